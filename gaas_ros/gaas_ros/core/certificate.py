@@ -1,0 +1,219 @@
+"""The gAAS certificate and every formula of the paper's Section 4, each in one function.
+
+Equation labels refer to ../shared/paper/gaas-continuous-time.tex.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+
+from .errors import InputError
+from .systems import LTI, Problem, as_matrix, as_positive
+
+
+@dataclass(frozen=True)
+class Certificate:
+    """(M, K, a1, P, Q, R, S) of V_g and u_g (eqs. linear simulation function, linear explicit interface function)."""
+
+    M: np.ndarray
+    K: np.ndarray
+    a1: float
+    P: np.ndarray
+    Q: np.ndarray
+    R: np.ndarray
+    S: np.ndarray
+
+    @classmethod
+    def build(cls, problem: Problem, M: object, K: object, a1: object, P: object, Q: object, R: object,
+              S: object, where: str = "certificate") -> "Certificate":
+        """Validate shapes against `problem` and return the certificate."""
+        c, a = problem.concrete, problem.abstract
+        n, m, nr, mr = c.n, c.m, a.n, a.m
+        return cls(
+            M=as_matrix(M, f"{where}.M", (n, n)),
+            K=as_matrix(K, f"{where}.K", (m, n)),
+            a1=as_positive(a1, f"{where}.a1"),
+            P=as_matrix(P, f"{where}.P", (n, nr)),
+            Q=as_matrix(Q, f"{where}.Q", (m, nr)),
+            R=as_matrix(R, f"{where}.R", (m, mr)),
+            S=as_matrix(S, f"{where}.S", (n, mr)),
+        )
+
+    def baseline(self, R: np.ndarray) -> "Certificate":
+        """The Girard & Pappas 2009 special case: S = 0 with its own R."""
+        return Certificate(self.M, self.K, self.a1, self.P, self.Q, R, np.zeros_like(self.S))
+
+    def to_dict(self) -> dict[str, object]:
+        return {k: (v.tolist() if isinstance(v, np.ndarray) else float(v))
+                for k, v in self.__dict__.items()}
+
+
+def sqrtm_psd(M: np.ndarray) -> np.ndarray:
+    """Symmetric square root M^{1/2} of a positive semidefinite matrix."""
+    w, V = np.linalg.eigh((M + M.T) / 2)
+    return (V * np.sqrt(np.clip(w, 0.0, None))) @ V.T
+
+
+# --- V_g and u_g ----------------------------------------------------------------------------
+
+def tracking_error(cert: Certificate, x: np.ndarray, xhat: np.ndarray, uhat: np.ndarray) -> np.ndarray:
+    """e = x − P x̂ − S û (proof of Thm 4.2)."""
+    return x - cert.P @ xhat - cert.S @ uhat
+
+
+def simulation_function(cert: Certificate, x: np.ndarray, xhat: np.ndarray, uhat: np.ndarray) -> float:
+    """V_g = sqrt(eᵀ M e) (eq. linear simulation function)."""
+    e = tracking_error(cert, x, xhat, uhat)
+    return float(np.sqrt(max(e @ cert.M @ e, 0.0)))
+
+
+def interface_input(cert: Certificate, x: np.ndarray, xhat: np.ndarray, uhat: np.ndarray) -> np.ndarray:
+    """u_g = K(x − P x̂ − S û) + Q x̂ + R û (eq. linear explicit interface function)."""
+    return cert.K @ tracking_error(cert, x, xhat, uhat) + cert.Q @ xhat + cert.R @ uhat
+
+
+def saturate(u: np.ndarray, bound: float) -> tuple[np.ndarray, bool]:
+    """Radial projection onto B_m(b); returns (u, whether it was clipped)."""
+    norm = float(np.linalg.norm(u))
+    return (u * (bound / norm), True) if norm > bound else (u, False)
+
+
+# --- Lyapunov inequality --------------------------------------------------------------------
+
+def lyapunov_matrix(sys: LTI, cert: Certificate) -> np.ndarray:
+    """(A + BK)ᵀM + M(A + BK) + a1 M, negative definite by eq. (linear Lyapunov ineq)."""
+    Acl = sys.A + sys.B @ cert.K
+    L = Acl.T @ cert.M + cert.M @ Acl + cert.a1 * cert.M
+    return (L + L.T) / 2
+
+
+def largest_decay_rate(sys: LTI, M: np.ndarray, K: np.ndarray) -> float:
+    """sup{a1 : (A+BK)ᵀM + M(A+BK) ≺ −a1 M}: the smallest generalized eigenvalue of (−L0, M)."""
+    Acl = sys.A + sys.B @ K
+    L0 = Acl.T @ M + M @ Acl
+    return float(sla.eigh(-(L0 + L0.T) / 2, (M + M.T) / 2, eigvals_only=True).min())
+
+
+# --- r̄1, r̄2, r̄3 (Thm 4.2) -----------------------------------------------------------------
+
+def drift_residual_state(problem: Problem, P: np.ndarray, Q: np.ndarray) -> np.ndarray:
+    """AP − PÂ + BQ (the matrix inside eq. linear bounded var1)."""
+    c, a = problem.concrete, problem.abstract
+    return c.A @ P - P @ a.A + c.B @ Q
+
+
+def drift_residual_input(problem: Problem, P: np.ndarray, R: np.ndarray, S: np.ndarray) -> np.ndarray:
+    """AS + BR − PB̂ (the matrix inside eq. linear bounded var2)."""
+    c, a = problem.concrete, problem.abstract
+    return c.A @ S + c.B @ R - P @ a.B
+
+
+def weighted_norm(M: np.ndarray, Z: np.ndarray) -> float:
+    """‖M^{1/2} Z‖ (spectral norm)."""
+    return float(np.linalg.norm(sqrtm_psd(M) @ Z, 2)) if Z.size else 0.0
+
+
+def rbar1(problem: Problem, cert: Certificate) -> float:
+    """r̄1 = ‖M^{1/2}(AP − PÂ + BQ)‖ at the certificate's Q (eq. linear bounded var1)."""
+    return weighted_norm(cert.M, drift_residual_state(problem, cert.P, cert.Q))
+
+
+def rbar2(problem: Problem, cert: Certificate) -> float:
+    """r̄2 = ‖M^{1/2}(AS + BR − PB̂)‖ at the certificate's R, S (eq. linear bounded var2)."""
+    return weighted_norm(cert.M, drift_residual_input(problem, cert.P, cert.R, cert.S))
+
+
+def rbar3(cert: Certificate) -> float:
+    """r̄3 = ‖M^{1/2} S‖ (eq. linear bounded var3)."""
+    return weighted_norm(cert.M, cert.S)
+
+
+def rbar(r1: float, r2: float, r3: float, xhat_norm: float, uhat_norm: float, rate_norm: float) -> float:
+    """r̄(x̂, û, dû/dt) = r̄1‖x̂‖ + r̄2‖û‖ + r̄3‖dû/dt‖ (Thm 4.2 (i))."""
+    return r1 * xhat_norm + r2 * uhat_norm + r3 * rate_norm
+
+
+def rate_bound(r1: float, r2: float, r3: float, rbar_max: float,
+               xhat_max: float | None, uhat_max: float | None) -> float:
+    """Largest ‖dû/dt‖ with r̄(x̂, û, dû/dt) ≤ r̄max on the abstract domain (Thm 4.2 (i)).
+
+    Returns inf when r̄3 = 0 (the input may change at any rate) and -inf when r̄1‖x̂‖ + r̄2‖û‖
+    alone may exceed r̄max (or is unbounded because a needed domain bound is missing).
+    """
+    used = _domain_term(r1, xhat_max) + _domain_term(r2, uhat_max)
+    room = rbar_max - used
+    if room < 0:
+        return -np.inf
+    return np.inf if r3 == 0 else room / r3
+
+
+def _domain_term(r: float, bound: float | None) -> float:
+    if r == 0:
+        return 0.0
+    return np.inf if bound is None else r * bound
+
+
+def drift_level(rbar_max: float, a1: float) -> float:
+    """2 r̄max / a1, the level V_g decays to (Thm 4.2 (i): must be ≤ ε)."""
+    return 2.0 * rbar_max / a1
+
+
+# --- jumps (Cor. 4.3) -----------------------------------------------------------------------
+
+def decay_bound(t: float, t_ref: float, v_ref: float, a1: float, rbar_max: float) -> float:
+    """e^{−a1(t−t_ref)/2} V_ref + (1 − e^{−a1(t−t_ref)/2}) 2r̄max/a1 (comparison lemma, proof of Thm 4.2).
+
+    With t_ref = t0 and V_ref = V_g(t0) this is the paper's ω(τ) (Cor. 4.3).
+    """
+    decay = np.exp(-a1 * max(t - t_ref, 0.0) / 2.0)
+    return float(decay * v_ref + (1.0 - decay) * drift_level(rbar_max, a1))
+
+
+def jump_size(cert: Certificate, delta: np.ndarray) -> float:
+    """sqrt(δᵀ Sᵀ M S δ) = ‖M^{1/2} S δ‖, the largest change of V_g a jump δ of û can cause (proof of Cor. 4.3)."""
+    return weighted_norm(cert.M, cert.S @ delta.reshape(-1, 1))
+
+
+def jump_allowed(size: float, omega: float, epsilon: float) -> bool:
+    """δᵀSᵀMSδ ≤ (ε − ω(τ))² with ε − ω(τ) ≥ 0 (eq. jump set restrict, in its sound square-root form)."""
+    return omega <= epsilon and size <= epsilon - omega
+
+
+def jump_norm_allowance(omega: float, epsilon: float, r3: float) -> float:
+    """A sufficient bound on ‖δ‖: (ε − ω)/r̄3, since ‖M^{1/2}Sδ‖ ≤ r̄3‖δ‖ (eq. jump set restrict)."""
+    return np.inf if r3 == 0 else max(epsilon - omega, 0.0) / r3
+
+
+# --- input bound (eq. input constraint) -----------------------------------------------------
+
+def input_bound_paper(cert: Certificate, epsilon: float, xhat_max: float | None, uhat_max: float | None) -> float:
+    """‖K‖ε/√λmin(M) + ‖Q‖‖x̂‖max + ‖R‖‖û‖max (eq. input constraint, as the paper bounds it)."""
+    lam = float(np.linalg.eigvalsh(cert.M).min())
+    if lam <= 0:
+        return np.inf
+    return float(np.linalg.norm(cert.K, 2) * epsilon / np.sqrt(lam)) + _feedthrough(cert, xhat_max, uhat_max)
+
+
+def input_bound_exact(cert: Certificate, epsilon: float, xhat_max: float | None, uhat_max: float | None) -> float:
+    """sup_{eᵀMe ≤ ε²} ‖Ke‖ + ‖Q‖‖x̂‖max + ‖R‖‖û‖max, with the sup = ε √λmax(K M⁻¹ Kᵀ)."""
+    try:
+        W = np.linalg.inv(cert.M)
+    except np.linalg.LinAlgError:
+        return np.inf
+    lam = float(np.linalg.eigvalsh(cert.K @ W @ cert.K.T).max())
+    return float(epsilon * np.sqrt(max(lam, 0.0))) + _feedthrough(cert, xhat_max, uhat_max)
+
+
+def _feedthrough(cert: Certificate, xhat_max: float | None, uhat_max: float | None) -> float:
+    return (_domain_term(float(np.linalg.norm(cert.Q, 2)), xhat_max)
+            + _domain_term(float(np.linalg.norm(cert.R, 2)), uhat_max))
+
+
+def check_problem_certificate(problem: Problem, cert: Certificate) -> None:
+    """Raise InputError when the certificate's shapes do not fit the problem."""
+    Certificate.build(problem, cert.M, cert.K, cert.a1, cert.P, cert.Q, cert.R, cert.S)
+    if not np.allclose(cert.M, cert.M.T, atol=1e-9 * max(1.0, np.abs(cert.M).max())):
+        raise InputError("certificate.M: must be symmetric")

@@ -1,0 +1,322 @@
+"""Synthesis of (M, K, a1) by SDP with a search over a1; P, Q, R, S from selection.py.
+
+With W = M⁻¹ and Y = K W, for a fixed a1 every condition is an LMI (Schur complements):
+  A W + W Aᵀ + B Y + Yᵀ Bᵀ + a1 W ≺ 0                   eq. (linear Lyapunov ineq), congruence by W
+  [[I, C W], [W Cᵀ, W]] ⪰ 0                            CᵀC ⪯ M
+  [[β² I, ε Y], [ε Yᵀ, W]] ⪰ 0                          ε √λmax(K M⁻¹ Kᵀ) ≤ β   (exact input bound)
+  [[γ I, Sᵀ], [S, W]] ⪰ 0                               r̄3² = ‖M^{1/2} S‖² ≤ γ  (eq. linear bounded var3)
+It is solved in the scaled variables Wn = ε² W, Yn = ε² Y, so that ε itself can be a variable
+(t = ε²) for the objective "minimise ε for a given rate". The a1-dependence is bilinear, hence the
+outer search over a1.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable
+
+import cvxpy as cp
+import numpy as np
+
+from . import certificate as cf
+from .certificate import Certificate
+from .errors import InfeasibleError, InputError
+from .sdp import solve_problem, solved
+from .selection import Affine, Selection, select
+from .systems import Problem
+from .verification import Verification, verify
+
+OBJECTIVES = ("max_rate", "min_epsilon")
+Progress = Callable[[int, int, str], None]
+
+# Strict inequalities become explicit margins.
+LYAPUNOV_MARGIN = 1e-3      # solve the LMI at a1·(1 + margin): the certificate's a1 holds strictly
+SCHUR_MARGIN = 1e-6         # relative slack in CᵀC ⪯ M and in the input bound
+W_MIN = 1e-9                # W ⪰ W_MIN·I: M stays finite
+
+
+@dataclass(frozen=True)
+class SynthesisOptions:
+    objective: str = "max_rate"
+    rate: float | None = None                # for min_epsilon: the ‖dû/dt‖ to admit
+    drift_fraction: float = 1.0              # r̄max = fraction · a1 ε / 2; the rest of ε is left for jumps
+    a1_range: tuple[float, float] = (1e-3, 1e2)
+    a1_grid: int = 25
+    a1_refine: int = 12
+    solver: str | None = None                # None: Clarabel, SCS fallback
+
+    def __post_init__(self) -> None:
+        if self.objective not in OBJECTIVES:
+            raise InputError(f"synthesis.objective: expected one of {OBJECTIVES}, got {self.objective!r}")
+        if self.objective == "min_epsilon" and (self.rate is None or not self.rate > 0):
+            raise InputError("synthesis.rate: min_epsilon needs a positive rate bound ‖dû/dt‖ to admit")
+        if not 0 < self.drift_fraction <= 1:
+            raise InputError(f"synthesis.drift_fraction: expected a number in (0, 1], got {self.drift_fraction}")
+        lo, hi = self.a1_range
+        if not 0 < lo < hi or not math.isfinite(hi):
+            raise InputError(f"synthesis.a1_range: expected 0 < low < high, got {list(self.a1_range)}")
+        if self.a1_grid < 2 or self.a1_refine < 0:
+            raise InputError("synthesis.a1_grid must be ≥ 2 and synthesis.a1_refine ≥ 0")
+        if self.solver is not None and self.solver.upper() not in ("CLARABEL", "SCS"):
+            raise InputError(f"synthesis.solver: expected clarabel or scs, got {self.solver!r}")
+
+
+@dataclass
+class SynthesisResult:
+    certificate: Certificate
+    problem: Problem
+    verification: Verification
+    objective_value: float                   # admissible ‖dû/dt‖ (max_rate) or ε (min_epsilon)
+    selection: Selection
+    trace: list[tuple[float, float | None, str]] = field(default_factory=list)   # (a1, value, status)
+
+
+@dataclass
+class _Point:
+    a1: float
+    value: float
+    cert: Certificate
+    epsilon: float
+    status: str
+
+
+def synthesize(problem: Problem, options: SynthesisOptions = SynthesisOptions(),
+               progress: Progress | None = None) -> SynthesisResult:
+    """Search a1, solve the SDP at each, re-verify the best certificate with `verify`."""
+    sel = select(problem)
+    _check_domain_bounds(problem, sel)
+    lo, hi = options.a1_range
+    grid = np.geomspace(lo, hi, options.a1_grid)
+    total = options.a1_grid + options.a1_refine
+    trace: list[tuple[float, float | None, str]] = []
+    points: dict[float, _Point | None] = {}
+
+    def evaluate(a1: float) -> _Point | None:
+        if a1 not in points:
+            pt = _solve_at(problem, sel, a1, options)
+            points[a1] = pt if pt is not None and pt.status != "fail" else None
+            trace.append((a1, None if points[a1] is None else points[a1].value, pt.status if pt else "infeasible"))
+            if progress:
+                progress(len(trace), total, f"a1 = {a1:.4g}: " + (
+                    "infeasible" if points[a1] is None else f"{_label(options)} = {points[a1].value:.5g}"))
+        return points[a1]
+
+    better = (lambda u, v: u > v) if options.objective == "max_rate" else (lambda u, v: u < v)
+    for a1 in grid:
+        evaluate(float(a1))
+    feasible = [a for a in grid if points[float(a)] is not None]
+    if not feasible:
+        statuses = sorted({s for _, _, s in trace})
+        raise InfeasibleError(
+            f"no certificate found for a1 in [{lo:g}, {hi:g}] ({options.a1_grid} log-spaced values; solver "
+            f"status {', '.join(statuses)}); {_hints(problem, sel, options)}")
+    # Golden-section refinement on log a1 around the best grid point.
+    best = max(feasible, key=lambda a: points[float(a)].value) if options.objective == "max_rate" else \
+        min(feasible, key=lambda a: points[float(a)].value)
+    i = int(np.where(grid == best)[0][0])
+    left, right = math.log(grid[max(i - 1, 0)]), math.log(grid[min(i + 1, len(grid) - 1)])
+    g = (math.sqrt(5) - 1) / 2
+    for _ in range(options.a1_refine):
+        c1, c2 = right - g * (right - left), left + g * (right - left)
+        p1, p2 = evaluate(math.exp(c1)), evaluate(math.exp(c2))
+        v1 = p1.value if p1 else (-np.inf if options.objective == "max_rate" else np.inf)
+        v2 = p2.value if p2 else (-np.inf if options.objective == "max_rate" else np.inf)
+        if better(v1, v2):
+            right = c2
+        else:
+            left = c1
+    winner = None
+    for pt in points.values():
+        if pt is not None and (winner is None or better(pt.value, winner.value)):
+            winner = pt
+    assert winner is not None
+    final_problem = _with_epsilon(problem, winner.epsilon)
+    rmax = options.drift_fraction * winner.a1 * winner.epsilon / 2
+    report = verify(final_problem, winner.cert, rbar_max=rmax)
+    if not report.passed:
+        failed = "; ".join(f"{c.name}: {c.detail}" for c in report.checks if c.in_verdict and not c.passed)
+        raise InfeasibleError(f"the SDP solution at a1 = {winner.a1:g} ({winner.status}) failed re-verification: "
+                              f"{failed}")
+    report.notes.extend(sel.notes)
+    value = report.bounds.rate_bound if options.objective == "max_rate" else winner.epsilon
+    return SynthesisResult(winner.cert, final_problem, report, float(value), sel, trace)
+
+
+def _label(options: SynthesisOptions) -> str:
+    return "‖dû/dt‖ bound" if options.objective == "max_rate" else "ε"
+
+
+def _with_epsilon(problem: Problem, eps: float) -> Problem:
+    return Problem(problem.concrete, problem.abstract, eps, problem.input_bound, problem.xhat_max, problem.uhat_max)
+
+
+def _check_domain_bounds(problem: Problem, sel: Selection) -> None:
+    if not sel.pq_exact and problem.xhat_max is None:
+        raise InputError("abstract_bounds.xhat_max: needed because r̄1 > 0 (A P − P Â + B Q = 0 has no solution "
+                         "with C P = Ĉ), so r̄1‖x̂‖ enters the budget of Thm 4.2 (i)")
+    if not sel.sr_exact and problem.uhat_max is None:
+        raise InputError("abstract_bounds.uhat_max: needed because r̄2 > 0 (the Remark's system has no solution), "
+                         "so r̄2‖û‖ enters the budget of Thm 4.2 (i)")
+
+
+def _feedthrough_limits(problem: Problem, sel: Selection) -> tuple[float, float, float]:
+    """(‖Q‖ cap, ‖R‖ cap, β): the SDP may not raise ‖Q‖, ‖R‖ above the particular solution's."""
+    q = float(np.linalg.norm(sel.Q.base, 2))
+    r = float(np.linalg.norm(sel.SR[1].base, 2))
+    for value, bound, key, mat in ((q, problem.xhat_max, "xhat_max", "Q"), (r, problem.uhat_max, "uhat_max", "R")):
+        if value > 0 and bound is None:
+            raise InputError(f"abstract_bounds.{key}: needed because {mat} ≠ 0 enters the input bound "
+                             "‖K e‖ + ‖Q x̂‖ + ‖R û‖ ≤ b (eq. input constraint)")
+    beta = problem.input_bound - q * (problem.xhat_max or 0.0) - r * (problem.uhat_max or 0.0)
+    return q, r, beta
+
+
+def _hints(problem: Problem, sel: Selection, options: SynthesisOptions) -> str:
+    _, _, beta = _feedthrough_limits(problem, sel)
+    hints = []
+    if beta <= 0:
+        hints.append(f"b = {problem.input_bound:g} is used up by ‖Q x̂‖ + ‖R û‖ alone")
+    hints.append("try a wider synthesis.a1_range, a larger input_bound or a larger epsilon")
+    return "; ".join(hints)
+
+
+def _param(aff: Affine, theta: cp.Variable | None) -> cp.Expression | np.ndarray:
+    if theta is None or not aff.basis:
+        return aff.base
+    return aff.base + sum(theta[i] * B for i, B in enumerate(aff.basis))
+
+
+def _solve_at(problem: Problem, sel: Selection, a1: float, opt: SynthesisOptions) -> _Point | None:
+    """One SDP at fixed a1. Returns None when infeasible."""
+    c, a = problem.concrete, problem.abstract
+    n, m, p, mr = c.n, c.m, c.p, a.m
+    q_cap, r_cap, beta = _feedthrough_limits(problem, sel)
+    if beta <= 0:
+        return None
+    beta *= 1 - SCHUR_MARGIN
+    Wn = cp.Variable((n, n), symmetric=True)
+    Yn = cp.Variable((m, n))
+    S_aff, R_aff = sel.SR
+    th_sr = cp.Variable(len(S_aff.basis)) if S_aff.basis else None
+    th_q = cp.Variable(len(sel.Q.basis)) if sel.Q.basis else None
+    S, R, Q = _param(S_aff, th_sr), _param(R_aff, th_sr), _param(sel.Q, th_q)
+    t = cp.Variable(nonneg=True) if opt.objective == "min_epsilon" else problem.epsilon ** 2
+    half = opt.drift_fraction * a1 / 2          # the budget  r̄1 X + r̄2 U + r̄3 ρ ≤ half · ε
+    cons = [
+        Wn >> W_MIN * np.eye(n),
+        c.A @ Wn + Wn @ c.A.T + c.B @ Yn + Yn.T @ c.B.T + a1 * (1 + LYAPUNOV_MARGIN) * Wn << 0,
+        cp.bmat([[t * (1 - SCHUR_MARGIN) * np.eye(p), c.C @ Wn], [Wn @ c.C.T, Wn]]) >> 0,
+        cp.bmat([[beta ** 2 * np.eye(m), Yn], [Yn.T, Wn]]) >> 0,
+    ]
+    if th_sr is not None and any(np.any(B) for B in R_aff.basis):
+        cons.append(cp.sigma_max(R) <= r_cap)
+    if th_q is not None:
+        cons.append(cp.sigma_max(Q) <= q_cap)
+
+    def bounded_square(Z: cp.Expression | np.ndarray, k: int) -> cp.Variable:
+        s = cp.Variable(nonneg=True)
+        cons.append(cp.bmat([[s * np.eye(k), Z.T], [Z, Wn]]) >> 0)
+        return s
+
+    g = bounded_square(S, mr)                                   # ‖Mn^{1/2} S‖² ≤ g
+    weights, squares = [], []
+    if not sel.pq_exact:
+        squares.append(bounded_square(cf.drift_residual_state(problem, sel.P, Q), a.n))
+        weights.append(problem.xhat_max)
+    if not sel.sr_exact:
+        squares.append(bounded_square(cf.drift_residual_input(problem, sel.P, R, S), mr))
+        weights.append(problem.uhat_max)
+
+    def run(extra: list, objective: cp.Expression) -> str:
+        return solve_problem(cp.Problem(cp.Minimize(objective), cons + extra), opt.solver)
+
+    if opt.objective == "min_epsilon":
+        rho = float(opt.rate)
+        if squares:
+            # Cauchy–Schwarz: (Σ w_i √s_i)² ≤ (Σ w_i)(Σ w_i s_i), a convex inner approximation of the budget.
+            total = sum(weights) + rho
+            extra = [sum(w * s for w, s in zip(weights, squares)) + rho * g <= half ** 2 / total]
+        else:
+            extra = [g <= (half / rho) ** 2]
+        status = run(extra, t)
+    elif not squares:
+        status = run([], g)
+    else:
+        status = _bisect_rate(run, weights, squares, g, half)
+    if not solved(status):
+        return None
+    eps = float(np.sqrt(t.value)) if isinstance(t, cp.Variable) else problem.epsilon
+    W = Wn.value / eps ** 2
+    M = np.linalg.inv((W + W.T) / 2)
+    M = (M + M.T) / 2
+    K = Yn.value @ np.linalg.inv(Wn.value)
+    value = lambda X: X.value if isinstance(X, cp.Expression) else X  # noqa: E731
+    cert = Certificate(M, K, a1, sel.P, np.asarray(value(Q)), np.asarray(value(R)), np.asarray(value(S)))
+    prob = _with_epsilon(problem, eps)
+    rmax = opt.drift_fraction * a1 * eps / 2
+    rep = verify(prob, cert, rbar_max=rmax)
+    if not rep.passed:
+        return _Point(a1, float("nan"), cert, eps, "fail")
+    val = rep.bounds.rate_bound if opt.objective == "max_rate" else eps
+    if not np.isfinite(val):
+        return None
+    return _Point(a1, float(val), cert, eps, status)
+
+
+def _bisect_rate(run: Callable[[list, cp.Expression], str], weights: list[float],
+                 squares: list[cp.Variable], g: cp.Variable, half: float, iters: int = 24) -> str:
+    """Largest ρ with (Σw + ρ)(Σ w_i s_i + ρ g) ≤ half² feasible (max_rate when r̄1 or r̄2 > 0)."""
+    base = sum(w * s for w, s in zip(weights, squares))
+    status = run([], base)
+    if not solved(status) or (sum(weights)) * base.value > half ** 2:
+        return "infeasible:r̄1‖x̂‖ + r̄2‖û‖ alone exceed the budget"
+    lo, hi = 0.0, 1.0
+    while hi < 1e9:
+        st = run([], base + hi * g)
+        if not solved(st) or (sum(weights) + hi) * (base.value + hi * g.value) > half ** 2:
+            break
+        lo, hi = hi, hi * 4
+    for _ in range(iters):
+        mid = (lo + hi) / 2
+        st = run([], base + mid * g)
+        if solved(st) and (sum(weights) + mid) * (base.value + mid * g.value) <= half ** 2:
+            lo = mid
+        else:
+            hi = mid
+    return run([(sum(weights) + lo) * (base + lo * g) <= half ** 2], base + lo * g)
+
+
+# --- the paper's minimisers, used by verify and by the baseline ------------------------------
+
+def minimal_rbar1(problem: Problem, cert: Certificate) -> float:
+    """min_Q ‖M^{1/2}(AP − PÂ + BQ)‖ (eq. linear bounded var1)."""
+    c, a = problem.concrete, problem.abstract
+    Q = cp.Variable((c.m, a.n))
+    Mh = cf.sqrtm_psd(cert.M)
+    prob = cp.Problem(cp.Minimize(cp.sigma_max(Mh @ (c.A @ cert.P - cert.P @ a.A + c.B @ Q))))
+    solve_problem(prob)
+    return float(prob.value)
+
+
+def minimal_rbar2(problem: Problem, cert: Certificate) -> float:
+    """min_{R, S: CS = 0} ‖M^{1/2}(AS + BR − PB̂)‖ (eq. linear bounded var2 with Assumption 4.1's CS = 0)."""
+    c, a = problem.concrete, problem.abstract
+    R = cp.Variable((c.m, a.m))
+    S = cp.Variable((c.n, a.m))
+    Mh = cf.sqrtm_psd(cert.M)
+    prob = cp.Problem(cp.Minimize(cp.sigma_max(Mh @ (c.A @ S + c.B @ R - cert.P @ a.B))), [c.C @ S == 0])
+    solve_problem(prob)
+    return float(prob.value)
+
+
+def minimal_baseline_R(problem: Problem, cert: Certificate) -> tuple[np.ndarray, float]:
+    """Girard & Pappas 2009 with S = 0: R = argmin ‖M^{1/2}(BR − PB̂)‖; returns (R, the minimum)."""
+    c, a = problem.concrete, problem.abstract
+    R = cp.Variable((c.m, a.m))
+    Mh = cf.sqrtm_psd(cert.M)
+    prob = cp.Problem(cp.Minimize(cp.sigma_max(Mh @ (c.B @ R - cert.P @ a.B))))
+    status = solve_problem(prob)
+    if R.value is None:
+        raise InfeasibleError(f"baseline R: the minimisation of ‖M^{{1/2}}(BR − PB̂)‖ failed ({status})")
+    return np.asarray(R.value), float(prob.value)

@@ -1,0 +1,123 @@
+"""Concrete and abstract LTI systems (eqs. linear-concrete and linear-abstract)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import InputError
+
+
+def as_matrix(value: object, name: str, shape: tuple[int | None, int | None] = (None, None)) -> np.ndarray:
+    """Return `value` as a finite 2-D float array, or raise InputError naming `name`."""
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{name}: expected a matrix of numbers, got {value!r}") from exc
+    if arr.ndim == 0:
+        arr = arr.reshape(1, 1)
+    elif arr.ndim == 1:
+        arr = arr.reshape(1, -1) if shape[0] == 1 else arr.reshape(-1, 1)
+    if arr.ndim != 2:
+        raise InputError(f"{name}: expected a 2-D matrix, got an array with {arr.ndim} dimensions")
+    for axis, want in enumerate(shape):
+        if want is not None and arr.shape[axis] != want:
+            raise InputError(f"{name}: expected shape {_shape(shape)}, got {arr.shape[0]}x{arr.shape[1]}")
+    if not np.all(np.isfinite(arr)):
+        raise InputError(f"{name}: all entries must be finite, got {arr.tolist()}")
+    return arr
+
+
+def as_vector(value: object, name: str, size: int | None = None) -> np.ndarray:
+    """Return `value` as a finite 1-D float array of length `size`."""
+    try:
+        arr = np.array(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{name}: expected a vector of numbers, got {value!r}") from exc
+    if size is not None and arr.size != size:
+        raise InputError(f"{name}: expected {size} entries, got {arr.size}")
+    if not np.all(np.isfinite(arr)):
+        raise InputError(f"{name}: all entries must be finite, got {arr.tolist()}")
+    return arr
+
+
+def as_positive(value: object, name: str, allow_zero: bool = False) -> float:
+    try:
+        x = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{name}: expected a number, got {value!r}") from exc
+    if not np.isfinite(x) or x < 0 or (x == 0 and not allow_zero):
+        raise InputError(f"{name}: expected a finite {'non-negative' if allow_zero else 'positive'} number, got {x}")
+    return x
+
+
+def _shape(shape: tuple[int | None, int | None]) -> str:
+    return "x".join("?" if s is None else str(s) for s in shape)
+
+
+@dataclass(frozen=True)
+class LTI:
+    """x' = A x + B u, y = C x (continuous time)."""
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    name: str = "system"
+
+    def __post_init__(self) -> None:
+        A = as_matrix(self.A, f"{self.name}.A")
+        n = A.shape[0]
+        if A.shape != (n, n):
+            raise InputError(f"{self.name}.A: expected a square matrix, got {A.shape[0]}x{A.shape[1]}")
+        B = as_matrix(self.B, f"{self.name}.B", (n, None))
+        C = as_matrix(self.C, f"{self.name}.C", (None, n))
+        object.__setattr__(self, "A", A)
+        object.__setattr__(self, "B", B)
+        object.__setattr__(self, "C", C)
+
+    @property
+    def n(self) -> int:
+        return self.A.shape[0]
+
+    @property
+    def m(self) -> int:
+        return self.B.shape[1]
+
+    @property
+    def p(self) -> int:
+        return self.C.shape[0]
+
+
+@dataclass(frozen=True)
+class Problem:
+    """A concrete system, its abstraction, the precision ε and the input bound b (U ⊇ B_m(b)).
+
+    `xhat_max` and `uhat_max` bound ‖x̂‖ and ‖û‖ on the abstract domain; they are needed
+    only where Q x̂, R û or r̄1, r̄2 enter a bound (eq. input constraint, Thm 4.2 (i)).
+    """
+
+    concrete: LTI
+    abstract: LTI
+    epsilon: float
+    input_bound: float
+    xhat_max: float | None = None
+    uhat_max: float | None = None
+
+    def __post_init__(self) -> None:
+        c, a = self.concrete, self.abstract
+        if a.n > c.n:
+            raise InputError(f"abstract.A: the abstract state dimension n_r={a.n} exceeds the concrete n={c.n}")
+        if a.m > c.m:
+            raise InputError(f"abstract.B: the abstract input dimension m_r={a.m} exceeds the concrete m={c.m}")
+        if a.p != c.p:
+            raise InputError(
+                f"abstract.C: output dimension must equal the concrete one; "
+                f"concrete.C is {c.p}x{c.n}, abstract.C is {a.p}x{a.n}"
+            )
+        object.__setattr__(self, "epsilon", as_positive(self.epsilon, "epsilon"))
+        object.__setattr__(self, "input_bound", as_positive(self.input_bound, "input_bound"))
+        for key in ("xhat_max", "uhat_max"):
+            value = getattr(self, key)
+            if value is not None:
+                object.__setattr__(self, key, as_positive(value, f"abstract_bounds.{key}", allow_zero=True))

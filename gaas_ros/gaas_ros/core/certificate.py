@@ -143,11 +143,15 @@ def rate_bound(r1: float, r2: float, r3: float, rbar_max: float,
     Returns inf when r̄3 = 0 (the input may change at any rate) and -inf when r̄1‖x̂‖ + r̄2‖û‖
     alone may exceed r̄max (or is unbounded because a needed domain bound is missing).
     """
-    used = _domain_term(r1, xhat_max) + _domain_term(r2, uhat_max)
-    room = rbar_max - used
+    room = rbar_max - domain_drift(r1, r2, xhat_max, uhat_max)
     if room < 0:
         return -np.inf
     return np.inf if r3 == 0 else room / r3
+
+
+def domain_drift(r1: float, r2: float, xhat_max: float | None, uhat_max: float | None) -> float:
+    """sup of r̄1‖x̂‖ + r̄2‖û‖ on the abstract domain (Thm 4.2 (i)); inf if a needed bound is missing."""
+    return _domain_term(r1, xhat_max) + _domain_term(r2, uhat_max)
 
 
 def _domain_term(r: float, bound: float | None) -> float:
@@ -211,9 +215,3 @@ def _feedthrough(cert: Certificate, xhat_max: float | None, uhat_max: float | No
     return (_domain_term(float(np.linalg.norm(cert.Q, 2)), xhat_max)
             + _domain_term(float(np.linalg.norm(cert.R, 2)), uhat_max))
 
-
-def check_problem_certificate(problem: Problem, cert: Certificate) -> None:
-    """Raise InputError when the certificate's shapes do not fit the problem."""
-    Certificate.build(problem, cert.M, cert.K, cert.a1, cert.P, cert.Q, cert.R, cert.S)
-    if not np.allclose(cert.M, cert.M.T, atol=1e-9 * max(1.0, np.abs(cert.M).max())):
-        raise InputError("certificate.M: must be symmetric")

@@ -1,0 +1,178 @@
+"""Exact integration of the abstract closed loop x̂' = Â x̂ + B̂ û under an abstract controller.
+
+Between events the loop is linear in ξ = (x̂, w0, w1) with û = G x̂ + w0, w0' = w1, w1' = 0, so it
+is propagated with the matrix exponential. State events (switching surfaces) are located with
+Brent's method to machine precision; time events (profile knots) are hit exactly. Because û
+depends only on (t, x̂), the events of the whole hierarchical loop are the abstract ones.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+from scipy.optimize import brentq
+
+from .controllers import Controller, Mode
+from .errors import GaasError
+from .systems import LTI
+
+MAX_EVENTS = 100_000
+
+
+@dataclass(frozen=True)
+class Segment:
+    """[t0, t1] under one mode; x̂ at t0."""
+
+    t0: float
+    t1: float
+    mode: Mode
+    xhat0: np.ndarray
+
+
+@dataclass(frozen=True)
+class Event:
+    """A switch of the abstract controller at t, with û on both sides (a jump when they differ)."""
+
+    t: float
+    xhat: np.ndarray
+    uhat_minus: np.ndarray
+    uhat_plus: np.ndarray
+    cause: str
+
+    @property
+    def delta(self) -> np.ndarray:
+        """δ(τ) = û(τ⁺) − û(τ⁻) (Definition 2.2)."""
+        return self.uhat_plus - self.uhat_minus
+
+    @property
+    def is_jump(self) -> bool:
+        return bool(np.any(self.delta != 0))
+
+
+def mode_matrix(abstract: LTI, mode: Mode) -> np.ndarray:
+    """F with ξ' = F ξ for ξ = (x̂, w0, w1) in one mode."""
+    nr, mr = abstract.n, abstract.m
+    F = np.zeros((nr + 2 * mr, nr + 2 * mr))
+    F[:nr, :nr] = abstract.A + abstract.B @ mode.G
+    F[:nr, nr:nr + mr] = abstract.B
+    F[nr:nr + mr, nr + mr:] = np.eye(mr)
+    return F
+
+
+class AbstractRollout:
+    """Steps the abstract closed loop forward in time, recording segments and events."""
+
+    def __init__(self, abstract: LTI, controller: Controller, t0: float, xhat0: np.ndarray) -> None:
+        self.sys, self.ctl = abstract, controller
+        self.t, self.xhat = float(t0), np.asarray(xhat0, dtype=float).copy()
+        self.key = controller.region(self.t, self.xhat)
+        self.mode = controller.mode(self.key, self.t)
+        self.events_seen = 0
+        self._cache: dict[tuple[bytes, float], np.ndarray] = {}
+
+    def _expm(self, F: np.ndarray, dt: float) -> np.ndarray:
+        """expm(F dt), cached: sampled runs ask for the same step again and again."""
+        key = (F.tobytes(), dt)
+        out = self._cache.get(key)
+        if out is None:
+            if len(self._cache) > 256:
+                self._cache.clear()
+            out = self._cache[key] = sla.expm(F * dt)
+        return out
+
+    @property
+    def uhat(self) -> np.ndarray:
+        """û(t⁺)."""
+        return self.mode.value(self.xhat)
+
+    def rate(self) -> np.ndarray:
+        """dû/dt(t⁺) = G x̂' + u1 within the current mode."""
+        m = self.mode
+        return m.G @ (self.sys.A @ self.xhat + self.sys.B @ self.uhat) + m.u1
+
+    def advance(self, t_end: float) -> tuple[list[Segment], list[Event]]:
+        """Integrate exactly to t_end; returns the segments covered and the events on the way."""
+        segments: list[Segment] = []
+        events: list[Event] = []
+        nr, mr = self.sys.n, self.sys.m
+        while self.t < t_end:
+            F = mode_matrix(self.sys, self.mode)
+            xi0 = np.concatenate([self.xhat, self.mode.u0, self.mode.u1])
+            t_knot = self.ctl.next_time_event(self.t)
+            hit = self._first_crossing(F, xi0, min(t_end, t_knot) - self.t)
+            if hit is not None:
+                t_new = self.t + hit[0]
+            else:
+                t_new = t_knot if t_knot <= t_end else t_end
+            xi = self._expm(F, t_new - self.t) @ xi0
+            segments.append(Segment(self.t, t_new, self.mode, self.xhat.copy()))
+            xhat_new = xi[:nr]
+            u_minus = self.mode.G @ xhat_new + xi[nr:nr + mr]
+            self.t, self.xhat = t_new, xhat_new
+            if hit is None and t_new != t_knot:      # reached t_end inside the mode: re-anchor it
+                self.mode = Mode(self.mode.G, xi[nr:nr + mr], xi[nr + mr:])
+                continue
+            if hit is not None:
+                surface, new_key = hit[1], hit[2]
+                xhat_new[surface.component] = surface.threshold   # exactly on the surface
+                cause = f"x̂[{surface.component}] crosses {surface.threshold:g}"
+            else:
+                new_key = self.ctl.region(t_new, xhat_new)
+                cause = f"profile knot at t = {t_new:g}"
+            self._switch(new_key, hit)
+            events.append(Event(self.t, self.xhat.copy(), u_minus, self.uhat, cause))
+            self.events_seen += 1
+            if self.events_seen > MAX_EVENTS:
+                raise GaasError(f"more than {MAX_EVENTS} controller switches by t = {self.t:g}: "
+                                "the abstract controller chatters (Zeno behaviour)")
+        return segments, events
+
+    def _switch(self, new_key: int, hit: tuple | None) -> None:
+        self.key = new_key
+        self.mode = self.ctl.mode(new_key, self.t)
+        if hit is None:
+            return
+        surface = hit[1]
+        # Sliding check: in the new region the flow must leave the surface on the new side.
+        flow = (self.sys.A @ self.xhat + self.sys.B @ self.uhat)[surface.component]
+        into_above = new_key == surface.above
+        if (flow < 0 and into_above) or (flow > 0 and not into_above):
+            raise GaasError(f"the abstract controller slides on x̂[{surface.component}] = {surface.threshold:g} "
+                            f"at t = {self.t:g}: both regions push the state back onto the surface")
+
+    def _first_crossing(self, F: np.ndarray, xi0: np.ndarray, horizon: float):
+        """(dt, surface, new region) of the first surface crossing within (0, horizon], or None."""
+        surfaces = self.ctl.surfaces(self.key)
+        if not surfaces or horizon <= 0:
+            return None
+        nr = self.sys.n
+        # Scan in steps over which x̂ changes by at most ~5 % (‖Â + B̂G‖ h ≤ 0.05), then bracket and refine.
+        rate = float(np.abs(F[:nr, :nr]).sum(axis=1).max())
+        steps = max(1, int(np.ceil(horizon * rate / 0.05)))
+        h = horizon / steps
+        step = self._expm(F, h)
+
+        def g(xi: np.ndarray, s: "Surface") -> float:  # noqa: F821
+            return float(xi[s.component] - s.threshold)
+
+        xi, s_a = xi0, 0.0
+        while s_a < horizon * (1 - 1e-15):
+            xi_b = step @ xi
+            s_b = min(s_a + h, horizon)
+            best = None
+            for surf in surfaces:
+                ga, gb = g(xi, surf), g(xi_b, surf)
+                if ga == 0 and s_a == 0:
+                    continue   # starting on the surface after a switch
+                if ga * gb <= 0 and gb != ga:
+                    root = brentq(lambda s: g(sla.expm(F * (s - s_a)) @ xi, surf), s_a, s_b,
+                                  xtol=4 * np.finfo(float).eps * max(1.0, abs(self.t) + s_b), rtol=4 * np.finfo(float).eps)
+                    new = surf.below if ga > 0 else surf.above
+                    if best is None or root < best[0]:
+                        best = (root, surf, new)
+            if best is not None:
+                return best
+            xi, s_a = xi_b, s_b
+        return None

@@ -1,0 +1,276 @@
+"""Offline simulation of the hierarchical loop: concrete system + abstract system + interface u_g.
+
+* continuous: u = u_g applied continuously; exact (matrix exponential) between the abstract
+  controller's events, which rollout.py locates to machine precision.
+* sampled: u_k = u_g(x_k, x̂_k, û_k) held over [t_k, t_k + h) (zero-order hold), the concrete system
+  integrated exactly; the abstract side is exact in continuous time. This is what the ROS lockstep
+  run computes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+import scipy.linalg as sla
+from scipy.integrate import solve_ivp
+
+from . import certificate as cf
+from .certificate import Certificate
+from .controllers import Controller, Mode
+from .errors import InputError
+from .jumps import JumpCheck, JumpMonitor
+from .rollout import AbstractRollout, Event, Segment
+from .systems import Problem, as_positive, as_vector
+
+MODES = ("continuous", "sampled")
+
+
+@dataclass(frozen=True)
+class SimOptions:
+    duration: float = 100.0
+    mode: str = "continuous"
+    step: float = 0.01            # sampled: the zero-order-hold step h
+    output_step: float = 0.05     # continuous: spacing of recorded samples (events are always recorded)
+    saturate: bool = False        # clip u at b (radially) and report it
+
+    def __post_init__(self) -> None:
+        if self.mode not in MODES:
+            raise InputError(f"simulation.mode: expected one of {MODES}, got {self.mode!r}")
+        for key in ("duration", "step", "output_step"):
+            as_positive(getattr(self, key), f"simulation.{key}")
+
+
+@dataclass(frozen=True)
+class Initial:
+    x: np.ndarray
+    xhat: np.ndarray
+    t0: float = 0.0
+
+
+def zoh(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact zero-order-hold discretization: x(t+h) = Φ x(t) + Γ u."""
+    n, m = B.shape
+    E = np.zeros((n + m, n + m))
+    E[:n, :n], E[:n, n:] = A, B
+    X = sla.expm(E * h)
+    return X[:n, :n], X[:n, n:]
+
+
+def interface_gains(cert: Certificate) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(Lx, Lxh, Lu) with u_g = Lx x + Lxh x̂ + Lu û, read off interface_input (it is linear)."""
+    n, nr, mr = cert.P.shape[0], cert.P.shape[1], cert.S.shape[1]
+    zn, znr, zmr = np.zeros(n), np.zeros(nr), np.zeros(mr)
+    cols = lambda f, k: np.column_stack([f(np.eye(k)[i]) for i in range(k)]) if k else np.zeros((cert.K.shape[0], 0))  # noqa: E731
+    return (cols(lambda v: cf.interface_input(cert, v, znr, zmr), n),
+            cols(lambda v: cf.interface_input(cert, zn, v, zmr), nr),
+            cols(lambda v: cf.interface_input(cert, zn, znr, v), mr))
+
+
+@dataclass
+class SimulationResult:
+    label: str
+    mode: str
+    epsilon: float
+    input_bound: float
+    rbar_max: float
+    t: np.ndarray
+    x: np.ndarray
+    xhat: np.ndarray
+    uhat: np.ndarray
+    u: np.ndarray
+    y: np.ndarray
+    yhat: np.ndarray
+    V: np.ndarray
+    output_error: np.ndarray
+    rbar: np.ndarray               # r̄(x̂, û, dû/dt) at each sample (right limits)
+    rate: np.ndarray               # ‖dû/dt‖ at each sample
+    saturated: np.ndarray
+    jumps: list[JumpCheck] = field(default_factory=list)
+    events: list[Event] = field(default_factory=list)
+
+    def summary(self) -> dict[str, object]:
+        j = self.jumps
+        return {
+            "label": self.label, "mode": self.mode, "samples": int(self.t.size),
+            "duration": float(self.t[-1] - self.t[0]),
+            "epsilon": self.epsilon,
+            "max_output_error": float(self.output_error.max()),
+            "output_error_within_epsilon": bool(self.output_error.max() <= self.epsilon),
+            "max_V": float(self.V.max()),
+            "V_within_epsilon": bool(self.V.max() <= self.epsilon),
+            "max_input_norm": float(np.linalg.norm(self.u, axis=1).max()),
+            "input_bound": self.input_bound,
+            "input_within_bound": bool(np.linalg.norm(self.u, axis=1).max() <= self.input_bound * (1 + 1e-12)),
+            "saturated_samples": int(self.saturated.sum()),
+            "max_rate": float(self.rate.max()),
+            "max_rbar": float(self.rbar.max()), "rbar_max": self.rbar_max,
+            "rbar_violations": int((self.rbar > self.rbar_max * (1 + 1e-9) + 1e-15).sum()),
+            "jumps": len(j),
+            "jumps_apriori_passed": sum(c.apriori_ok for c in j),
+            "jumps_apriori_failed": sum(not c.apriori_ok for c in j),
+            "jumps_literal_passed": sum(c.literal_ok for c in j),
+            "jumps_measured_failed": sum(c.measured_ok is False for c in j),
+        }
+
+
+def simulate(problem: Problem, cert: Certificate, controller: Controller, initial: Initial,
+             options: SimOptions, rbar_max: float, label: str = "gaas") -> SimulationResult:
+    """Simulate the loop from `initial` for options.duration."""
+    c, a = problem.concrete, problem.abstract
+    x0 = as_vector(initial.x, "initial.x", c.n)
+    xh0 = as_vector(initial.xhat, "initial.xhat", a.n)
+    rollout = AbstractRollout(a, controller, initial.t0, xh0)
+    r = (cf.rbar1(problem, cert), cf.rbar2(problem, cert), cf.rbar3(cert))
+    v0 = cf.simulation_function(cert, x0, xh0, rollout.uhat)
+    monitor = JumpMonitor(cert, problem.epsilon, rbar_max, initial.t0, v0)
+    rec = _Recorder(problem, cert, r, options.saturate)
+    t_end = initial.t0 + options.duration
+    if options.mode == "continuous":
+        _run_continuous(problem, cert, rollout, monitor, rec, x0, t_end, options)
+    else:
+        _run_sampled(problem, cert, rollout, monitor, rec, x0, t_end, options)
+    return rec.result(label, options.mode, problem, rbar_max, monitor.checks)
+
+
+class _Recorder:
+    """Collects samples; every per-sample quantity comes from certificate.py."""
+
+    def __init__(self, problem: Problem, cert: Certificate, r: tuple[float, float, float], saturate: bool) -> None:
+        self.p, self.cert, self.r, self.saturate = problem, cert, r, saturate
+        self.rows: list[tuple] = []
+        self.events: list[Event] = []
+
+    def applied_input(self, x: np.ndarray, xhat: np.ndarray, uhat: np.ndarray) -> tuple[np.ndarray, bool]:
+        u = cf.interface_input(self.cert, x, xhat, uhat)
+        if self.saturate:
+            return cf.saturate(u, self.p.input_bound)
+        return u, False
+
+    def add(self, t: float, x: np.ndarray, xhat: np.ndarray, uhat: np.ndarray, rate: np.ndarray,
+            u: np.ndarray | None = None, clipped: bool = False) -> None:
+        if u is None:
+            u, clipped = self.applied_input(x, xhat, uhat)
+        y, yhat = self.p.concrete.C @ x, self.p.abstract.C @ xhat
+        V = cf.simulation_function(self.cert, x, xhat, uhat)
+        rb = cf.rbar(*self.r, float(np.linalg.norm(xhat)), float(np.linalg.norm(uhat)), float(np.linalg.norm(rate)))
+        self.rows.append((t, x, xhat, uhat, u, y, yhat, V, float(np.linalg.norm(y - yhat)), rb,
+                          float(np.linalg.norm(rate)), clipped))
+
+    def result(self, label: str, mode: str, problem: Problem, rbar_max: float,
+               jumps: list[JumpCheck]) -> SimulationResult:
+        cols = list(zip(*self.rows))
+        arr = [np.array(col, dtype=float) for col in cols[:11]]
+        return SimulationResult(label, mode, problem.epsilon, problem.input_bound, rbar_max, *arr,
+                                saturated=np.array(cols[11], dtype=bool), jumps=jumps, events=self.events)
+
+
+def _mode_rate(problem: Problem, mode: Mode, xhat: np.ndarray, uhat: np.ndarray) -> np.ndarray:
+    """dû/dt = G (Â x̂ + B̂ û) + u1 inside a mode."""
+    a = problem.abstract
+    return mode.G @ (a.A @ xhat + a.B @ uhat) + mode.u1
+
+
+def _check_jumps(problem: Problem, cert: Certificate, monitor: JumpMonitor, rec: _Recorder,
+                 events: list[Event], x_at: Callable[[float], np.ndarray]) -> None:
+    for ev in events:
+        rec.events.append(ev)
+        if ev.is_jump:
+            x = x_at(ev.t)
+            monitor.check(ev.t, ev.delta, cf.simulation_function(cert, x, ev.xhat, ev.uhat_minus),
+                          cf.simulation_function(cert, x, ev.xhat, ev.uhat_plus))
+
+
+def _coupled_matrix(problem: Problem, cert: Certificate, mode: Mode) -> np.ndarray:
+    """z' = F z for z = (x, x̂, w0, w1), û = G x̂ + w0, u = u_g (continuous application)."""
+    c, a = problem.concrete, problem.abstract
+    n, nr, mr = c.n, a.n, a.m
+    Lx, Lxh, Lu = interface_gains(cert)
+    F = np.zeros((n + nr + 2 * mr,) * 2)
+    F[:n, :n] = c.A + c.B @ Lx
+    F[:n, n:n + nr] = c.B @ (Lxh + Lu @ mode.G)
+    F[:n, n + nr:n + nr + mr] = c.B @ Lu
+    F[n:n + nr, n:n + nr] = a.A + a.B @ mode.G
+    F[n:n + nr, n + nr:n + nr + mr] = a.B
+    F[n + nr:n + nr + mr, n + nr + mr:] = np.eye(mr)
+    return F
+
+
+def _run_continuous(problem: Problem, cert: Certificate, rollout: AbstractRollout, monitor: JumpMonitor,
+                    rec: _Recorder, x0: np.ndarray, t_end: float, opt: SimOptions) -> None:
+    x = x0.copy()
+    rec.add(rollout.t, x, rollout.xhat, rollout.uhat, rollout.rate())
+    segments, events = rollout.advance(t_end)
+    pending = iter(events)
+    ev = next(pending, None)
+    for i, seg in enumerate(segments):
+        x = _integrate_segment(problem, cert, rec, seg, x, opt)
+        if ev is not None and ev.t == seg.t1:
+            xe = x
+            _check_jumps(problem, cert, monitor, rec, [ev], lambda _t: xe)
+            mode = segments[i + 1].mode if i + 1 < len(segments) else rollout.mode
+            rec.add(ev.t, x, ev.xhat, ev.uhat_plus, _mode_rate(problem, mode, ev.xhat, ev.uhat_plus))
+            ev = next(pending, None)
+
+
+def _integrate_segment(problem: Problem, cert: Certificate, rec: _Recorder, seg: Segment, x: np.ndarray,
+                       opt: SimOptions) -> np.ndarray:
+    """Integrate one segment, recording grid samples inside it and its end (left limit)."""
+    n, nr, mr = problem.concrete.n, problem.abstract.n, problem.abstract.m
+    times = np.arange(np.floor(seg.t0 / opt.output_step) + 1, np.ceil(seg.t1 / opt.output_step)) * opt.output_step
+    times = np.append(times[(times > seg.t0) & (times < seg.t1)], seg.t1)
+    z0 = np.concatenate([x, seg.xhat0, seg.mode.u0, seg.mode.u1])
+
+    def unpack(z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        return z[:n], z[n:n + nr], z[n + nr:n + nr + mr], z[n + nr + mr:]
+
+    if opt.saturate:
+        a = problem.abstract
+
+        def rhs(_t: float, z: np.ndarray) -> np.ndarray:
+            xx, xh, w0, w1 = unpack(z)
+            uh = seg.mode.G @ xh + w0
+            u, _ = rec.applied_input(xx, xh, uh)
+            return np.concatenate([problem.concrete.A @ xx + problem.concrete.B @ u,
+                                   a.A @ xh + a.B @ uh, w1, np.zeros(mr)])
+
+        sol = solve_ivp(rhs, (seg.t0, seg.t1), z0, method="DOP853", t_eval=times, rtol=1e-11, atol=1e-12)
+        states = sol.y.T
+    else:
+        F = _coupled_matrix(problem, cert, seg.mode)
+        states = [sla.expm(F * (times[0] - seg.t0)) @ z0]
+        if times.size > 2:        # uniform grid inside the segment: one exponential for all its steps
+            step = sla.expm(F * opt.output_step)
+            for _ in range(times.size - 2):
+                states.append(step @ states[-1])
+        if times.size > 1:
+            states.append(sla.expm(F * (times[-1] - times[-2])) @ states[-1])
+    for tt, z in zip(times, states):
+        xx, xh, w0, _ = unpack(z)
+        uh = seg.mode.G @ xh + w0
+        rec.add(float(tt), xx, xh, uh, _mode_rate(problem, seg.mode, xh, uh))
+    return unpack(states[-1])[0].copy()
+
+
+def _run_sampled(problem: Problem, cert: Certificate, rollout: AbstractRollout, monitor: JumpMonitor,
+                 rec: _Recorder, x0: np.ndarray, t_end: float, opt: SimOptions) -> None:
+    c = problem.concrete
+    Phi, Gam = zoh(c.A, c.B, opt.step)
+    steps = int(round((t_end - rollout.t) / opt.step))
+    t0 = rollout.t
+    x = x0.copy()
+    for k in range(steps + 1):
+        u, clipped = rec.applied_input(x, rollout.xhat, rollout.uhat)
+        rec.add(rollout.t, x, rollout.xhat, rollout.uhat, rollout.rate(), u, clipped)
+        if k == steps:
+            break
+        tk, xk = rollout.t, x
+        _, events = rollout.advance(t0 + (k + 1) * opt.step)
+
+        def x_at(tau: float) -> np.ndarray:
+            P, G = zoh(c.A, c.B, tau - tk)
+            return P @ xk + G @ u
+
+        _check_jumps(problem, cert, monitor, rec, events, x_at)
+        x = Phi @ x + Gam @ u

@@ -48,7 +48,9 @@ class Event:
 
     @property
     def is_jump(self) -> bool:
-        return bool(np.any(self.delta != 0))
+        """A discontinuity larger than the rounding of a profile's affine pieces."""
+        scale = max(1.0, float(np.abs(self.uhat_minus).max(initial=0.0)), float(np.abs(self.uhat_plus).max(initial=0.0)))
+        return bool(np.abs(self.delta).max(initial=0.0) > 64 * np.finfo(float).eps * scale)
 
 
 def mode_matrix(abstract: LTI, mode: Mode) -> np.ndarray:

@@ -116,8 +116,9 @@ class SimulationResult:
 
 
 def simulate(problem: Problem, cert: Certificate, controller: Controller, initial: Initial,
-             options: SimOptions, rbar_max: float, label: str = "gaas") -> SimulationResult:
-    """Simulate the loop from `initial` for options.duration."""
+             options: SimOptions, rbar_max: float, label: str = "gaas",
+             progress: Callable[[int, int, str], None] | None = None) -> SimulationResult:
+    """Simulate the loop from `initial` for options.duration; `progress(done, 100, text)` if given."""
     c, a = problem.concrete, problem.abstract
     x0 = as_vector(initial.x, "initial.x", c.n)
     xh0 = as_vector(initial.xhat, "initial.xhat", a.n)
@@ -125,8 +126,8 @@ def simulate(problem: Problem, cert: Certificate, controller: Controller, initia
     r = (cf.rbar1(problem, cert), cf.rbar2(problem, cert), cf.rbar3(cert))
     v0 = cf.simulation_function(cert, x0, xh0, rollout.uhat)
     monitor = JumpMonitor(cert, problem.epsilon, rbar_max, initial.t0, v0)
-    rec = _Recorder(problem, cert, r, options.saturate)
     t_end = initial.t0 + options.duration
+    rec = _Recorder(problem, cert, r, options.saturate, progress, initial.t0, t_end, label)
     if options.mode == "continuous":
         _run_continuous(problem, cert, rollout, monitor, rec, x0, t_end, options)
     else:
@@ -137,10 +138,20 @@ def simulate(problem: Problem, cert: Certificate, controller: Controller, initia
 class _Recorder:
     """Collects samples; every per-sample quantity comes from certificate.py."""
 
-    def __init__(self, problem: Problem, cert: Certificate, r: tuple[float, float, float], saturate: bool) -> None:
+    def __init__(self, problem: Problem, cert: Certificate, r: tuple[float, float, float], saturate: bool,
+                 progress: Callable[[int, int, str], None] | None, t0: float, t_end: float, label: str) -> None:
         self.p, self.cert, self.r, self.saturate = problem, cert, r, saturate
         self.rows: list[tuple] = []
         self.events: list[Event] = []
+        self.progress, self.t0, self.t_end, self.label, self.shown = progress, t0, t_end, label, -1
+
+    def report(self, t: float) -> None:
+        if self.progress is None:
+            return
+        done = int(100 * (t - self.t0) / (self.t_end - self.t0))
+        if done > self.shown:
+            self.shown = done
+            self.progress(done, 100, f"simulating {self.label}: t = {t:.6g} of {self.t_end:g}")
 
     def applied_input(self, x: np.ndarray, xhat: np.ndarray, uhat: np.ndarray) -> tuple[np.ndarray, bool]:
         u = cf.interface_input(self.cert, x, xhat, uhat)
@@ -206,6 +217,7 @@ def _run_continuous(problem: Problem, cert: Certificate, rollout: AbstractRollou
     ev = next(pending, None)
     for i, seg in enumerate(segments):
         x = _integrate_segment(problem, cert, rec, seg, x, opt)
+        rec.report(seg.t1)
         if ev is not None and ev.t == seg.t1:
             xe = x
             _check_jumps(problem, cert, monitor, rec, [ev], lambda _t: xe)
@@ -263,6 +275,7 @@ def _run_sampled(problem: Problem, cert: Certificate, rollout: AbstractRollout, 
     for k in range(steps + 1):
         u, clipped = rec.applied_input(x, rollout.xhat, rollout.uhat)
         rec.add(rollout.t, x, rollout.xhat, rollout.uhat, rollout.rate(), u, clipped)
+        rec.report(rollout.t)
         if k == steps:
             break
         tk, xk = rollout.t, x

@@ -114,8 +114,9 @@ def verify(problem: Problem, cert: Certificate, rbar_max: float | None = None, i
                         f"2·{rmax:.6g}/{cert.a1:g} = {drift:.6g} against ε = {eps:g}"))
     rate = cf.rate_bound(r1, r2, r3, rmax, problem.xhat_max, problem.uhat_max)
     rate_full = cf.rate_bound(r1, r2, r3, full, problem.xhat_max, problem.uhat_max)
-    checks.append(Check("r̄1‖x̂‖ + r̄2‖û‖ ≤ r̄max", "Thm 4.2 (i)", rate >= 0, rate, 0.0,
-                        "budget left for ‖dû/dt‖" if rate >= 0 else
+    room = rmax - cf.domain_drift(r1, r2, problem.xhat_max, problem.uhat_max)
+    checks.append(Check("r̄1‖x̂‖ + r̄2‖û‖ ≤ r̄max", "Thm 4.2 (i)", room >= 0, room, 0.0,
+                        f"r̄max − r̄1‖x̂‖max − r̄2‖û‖max = {room:.6g} left for r̄3‖dû/dt‖" if room >= 0 else
                         "r̄1‖x̂‖ + r̄2‖û‖ may exceed r̄max on the abstract domain (or a domain bound is missing)"))
 
     paper = cf.input_bound_paper(cert, eps, problem.xhat_max, problem.uhat_max)

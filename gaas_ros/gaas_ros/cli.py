@@ -1,0 +1,263 @@
+"""`gaas`: synthesize, verify, simulate and compare scenarios. Thin over core/."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import sys
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")   # DDS stays on loopback
+
+EXIT_OK, EXIT_FAIL, EXIT_INPUT, EXIT_INFEASIBLE = 0, 1, 2, 3
+
+
+def _progress(enabled: bool) -> Callable[[int, int, str], None] | None:
+    """A one-line progress display on a terminal (stderr), nothing otherwise."""
+    if not (enabled and sys.stderr.isatty()):
+        return None
+
+    def show(done: int, total: int, message: str) -> None:
+        end = "\n" if done >= total else ""
+        sys.stderr.write(f"\r\033[K[{done}/{total}] {message}{end}")
+        sys.stderr.flush()
+    return show
+
+
+def _emit(args: argparse.Namespace, payload: dict[str, Any], text: str) -> None:
+    from .report import jsonable
+
+    if args.json:
+        print(json.dumps(jsonable(payload), indent=2, ensure_ascii=False))
+    else:
+        print(text)
+
+
+def _load(args: argparse.Namespace):
+    from .core.scenario import load_scenario
+
+    return load_scenario(args.scenario)
+
+
+def _synthesis_options(args: argparse.Namespace, base: Any) -> Any:
+    from .core.synthesis import SynthesisOptions
+
+    opts = base or SynthesisOptions()
+    changes = {k: v for k, v in (("objective", args.objective), ("rate", args.rate),
+                                 ("drift_fraction", args.drift_fraction), ("solver", args.solver),
+                                 ("a1_range", tuple(args.a1_range) if args.a1_range else None)) if v is not None}
+    return dataclasses.replace(opts, **changes)
+
+
+def cmd_synthesize(args: argparse.Namespace) -> int:
+    from .core.synthesis import synthesize
+    from .report import certificate_text, verification_text
+
+    sc = _load(args)
+    opts = _synthesis_options(args, sc.synthesis)
+    res = synthesize(sc.problem, opts, _progress(not args.json))
+    v = res.verification
+    label = "admissible ‖dû/dt‖" if opts.objective == "max_rate" else "ε"
+    text = "\n".join([f"scenario {sc.name}: synthesized ({opts.objective}, {label} = {res.objective_value:.6g}, "
+                      f"ε = {res.problem.epsilon:.6g}, b = {res.problem.input_bound:g})",
+                      certificate_text(res.certificate), "", verification_text(v, res.problem.epsilon)])
+    if args.output:
+        _write_certified(sc.source, args.output, res)
+        text += f"\nwrote {args.output}"
+    _emit(args, {"scenario": sc.name, "objective": opts.objective, "objective_value": res.objective_value,
+                 "epsilon": res.problem.epsilon, "certificate": res.certificate.to_dict(),
+                 "verification": v.to_dict(),
+                 "selection": {"pq_exact": res.selection.pq_exact, "sr_exact": res.selection.sr_exact,
+                               "invariant_zero_at_zero": res.selection.invariant_zero_at_zero},
+                 "a1_search": [{"a1": a, "value": val, "status": s} for a, val, s in res.trace]}, text)
+    return EXIT_OK if v.passed else EXIT_FAIL
+
+
+def _write_certified(source: str, output: str, res: Any) -> None:
+    """Copy the scenario with the synthesized certificate in place of the synthesis options."""
+    import yaml
+
+    data = yaml.safe_load(Path(source).read_text())
+    data.pop("synthesis", None)
+    data["epsilon"] = float(res.problem.epsilon)
+    data["certificate"] = res.certificate.to_dict()
+    Path(output).write_text(yaml.safe_dump(data, sort_keys=False, allow_unicode=True))
+
+
+def _verified(sc: Any, args: argparse.Namespace) -> tuple[Any, Any, float, Any, Any]:
+    from .core.verification import verify
+
+    problem, cert, rmax, syn = sc.resolve(_progress(not args.json))
+    if getattr(args, "rbar_max", None) is not None:
+        rmax = args.rbar_max
+    form = getattr(args, "input_form", None) or sc.input_form
+    v = verify(problem, cert, rbar_max=rmax, input_form=form, initial=sc.initial_state())
+    if syn is not None:
+        v.notes.insert(0, "certificate synthesized from the scenario's synthesis options")
+        v.notes.extend(syn.selection.notes)
+    return problem, cert, rmax, v, syn
+
+
+def cmd_verify(args: argparse.Namespace) -> int:
+    from .report import certificate_text, verification_text
+
+    sc = _load(args)
+    problem, cert, _, v, _ = _verified(sc, args)
+    text = f"scenario {sc.name}\n" + certificate_text(cert) + "\n\n" + verification_text(v, problem.epsilon)
+    _emit(args, {"scenario": sc.name, "certificate": cert.to_dict(), "verification": v.to_dict()}, text)
+    return EXIT_OK if v.passed else EXIT_FAIL
+
+
+def _sim_options(sc: Any, args: argparse.Namespace) -> Any:
+    changes = {k: v for k, v in (("mode", args.mode), ("step", args.step), ("duration", args.duration))
+               if v is not None}
+    if args.saturate:
+        changes["saturate"] = True
+    return dataclasses.replace(sc.simulation, **changes)
+
+
+def _run(sc: Any, args: argparse.Namespace, with_baseline: bool) -> tuple[Any, list[Any], Any]:
+    from .core.baseline import baseline_certificate, baseline_rbar_max
+    from .core.simulation import Initial, simulate
+    from .core.verification import verify
+
+    problem, cert, rmax, v, _ = _verified(sc, args)
+    x0, xh0, _ = sc.initial_state()
+    init = Initial(x0, xh0, sc.initial.t0)
+    opts = _sim_options(sc, args)
+    results = [simulate(problem, cert, sc.controller, init, opts, rmax, "gaas", _progress(not args.json))]
+    baseline = None
+    if with_baseline:
+        cert_b = baseline_certificate(problem, cert)
+        rmax_b = baseline_rbar_max(problem, cert_b)
+        baseline = (cert_b, verify(problem, cert_b, rbar_max=rmax_b, input_form=v.bounds.input_form,
+                                   initial=sc.initial_state()))
+        results.append(simulate(problem, cert_b, sc.controller, init, opts, rmax_b, "baseline"))
+    return (problem, cert, v), results, baseline
+
+
+def _sim_payload(results: list[Any]) -> list[dict[str, Any]]:
+    return [{"summary": r.summary(), "jumps": [j.to_dict() for j in r.jumps]} for r in results]
+
+
+def _plots(args: argparse.Namespace, sc: Any, results: list[Any]) -> list[str]:
+    if not args.plot:
+        return []
+    from .plotting import plot_results
+
+    return [str(p) for p in plot_results(results, args.plot, sc.name)]
+
+
+def _sim_ok(summary: dict[str, Any]) -> bool:
+    return bool(summary["output_error_within_epsilon"] and summary["V_within_epsilon"]
+                and summary["input_within_bound"] and summary["jumps_apriori_failed"] == 0
+                and summary["rbar_violations"] == 0)
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    from .report import jumps_text, simulation_text
+
+    sc = _load(args)
+    (problem, cert, v), results, _ = _run(sc, args, with_baseline=False)
+    plots = _plots(args, sc, results)
+    s = results[0].summary()
+    text = "\n".join([f"scenario {sc.name}: certificate verdict {'PASS' if v.passed else 'FAIL'}",
+                      simulation_text(results), "", jumps_text(results[0])] + [f"wrote {p}" for p in plots])
+    _emit(args, {"scenario": sc.name, "verification": v.to_dict(), "simulation": _sim_payload(results)[0],
+                 "plots": plots}, text)
+    return EXIT_OK if v.passed and _sim_ok(s) else EXIT_FAIL
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    from .core.baseline import baseline_epsilon
+    from .report import jumps_text, simulation_text, table
+
+    sc = _load(args)
+    (problem, cert, v), results, (cert_b, v_b) = _run(sc, args, with_baseline=True)
+    plots = _plots(args, sc, results)
+    g, b = (r.summary() for r in results)
+    eps_b = baseline_epsilon(problem, cert_b)
+    rows = [["certificate verdict", v.passed, v_b.passed],
+            ["r̄2 (‖M^½(AS + BR − PB̂)‖)", v.bounds.rbar2, v_b.bounds.rbar2],
+            ["r̄3 (‖M^½ S‖)", v.bounds.rbar3, v_b.bounds.rbar3],
+            ["smallest ε its bound certifies", v.bounds.drift_level, eps_b],
+            ["max ‖y − ŷ‖ in simulation", g["max_output_error"], b["max_output_error"]],
+            [f"‖y − ŷ‖ ≤ ε = {problem.epsilon:g}", g["output_error_within_epsilon"], b["output_error_within_epsilon"]]]
+    text = "\n".join([f"scenario {sc.name}: gAAS against Girard & Pappas 2009 (S = 0), same M, K",
+                      "baseline R = " + str(cert_b.R.tolist()), table(rows, ["", "gAAS", "baseline"]), "",
+                      simulation_text(results), "", jumps_text(results[0])] + [f"wrote {p}" for p in plots])
+    _emit(args, {"scenario": sc.name,
+                 "gaas": {"certificate": cert.to_dict(), "verification": v.to_dict(),
+                          "simulation": _sim_payload(results)[0]},
+                 "baseline": {"certificate": cert_b.to_dict(), "verification": v_b.to_dict(),
+                              "certified_epsilon": eps_b, "simulation": _sim_payload(results)[1]},
+                 "plots": plots}, text)
+    return EXIT_OK if v.passed and _sim_ok(g) else EXIT_FAIL
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="gaas", description=__doc__)
+    sub = p.add_subparsers(dest="command", required=True)
+
+    def common(sp: argparse.ArgumentParser) -> None:
+        sp.add_argument("scenario", help="scenario YAML file (see config/)")
+        sp.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
+
+    def cert_opts(sp: argparse.ArgumentParser) -> None:
+        sp.add_argument("--rbar-max", type=float, help="drift budget r̄max (default: the scenario's, else a1 ε / 2)")
+        sp.add_argument("--input-form", choices=("exact", "paper"), help="input bound the verdict uses")
+
+    s = sub.add_parser("synthesize", help="synthesize (M, K, a1) and P, Q, R, S, then verify")
+    common(s)
+    s.add_argument("--objective", choices=("max_rate", "min_epsilon"))
+    s.add_argument("--rate", type=float, help="for min_epsilon: the ‖dû/dt‖ to admit")
+    s.add_argument("--drift-fraction", type=float, help="r̄max = fraction · a1 ε / 2 (the rest is for jumps)")
+    s.add_argument("--a1-range", type=float, nargs=2, metavar=("LOW", "HIGH"))
+    s.add_argument("--solver", choices=("clarabel", "scs"))
+    s.add_argument("--output", "-o", help="write the scenario with the synthesized certificate to this YAML file")
+    s.set_defaults(func=cmd_synthesize)
+
+    s = sub.add_parser("verify", help="check every condition of Assumption 4.1 and Thm 4.2")
+    common(s)
+    cert_opts(s)
+    s.set_defaults(func=cmd_verify)
+
+    for name, func, text in (("simulate", cmd_simulate, "simulate the hierarchical loop offline"),
+                             ("compare", cmd_compare, "simulate gAAS and the Girard & Pappas 2009 baseline")):
+        s = sub.add_parser(name, help=text)
+        common(s)
+        cert_opts(s)
+        s.add_argument("--mode", choices=("continuous", "sampled"))
+        s.add_argument("--step", type=float, help="sampled mode: zero-order-hold step h")
+        s.add_argument("--duration", type=float)
+        s.add_argument("--saturate", action="store_true", help="clip u at b and report it")
+        s.add_argument("--plot", metavar="DIR", help="write PNG figures into DIR")
+        s.set_defaults(func=func)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    from .core.errors import InfeasibleError, InputError, GaasError
+
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except InputError as exc:
+        print(f"gaas {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_INPUT
+    except InfeasibleError as exc:
+        print(f"gaas {args.command}: infeasible: {exc}", file=sys.stderr)
+        return EXIT_INFEASIBLE
+    except GaasError as exc:
+        print(f"gaas {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_FAIL
+    except KeyboardInterrupt:
+        print(f"gaas {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,269 @@
+"""Scenario files (YAML): systems, ε, b, a certificate or synthesis options, controller, simulation.
+
+Every key is checked: an unknown key or a wrong type is an InputError naming its path, e.g.
+`controller.gains[2]`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+import yaml
+
+from .certificate import Certificate
+from .controllers import Controller, PiecewiseGain, Profile, constant, ramp_then_hold
+from .errors import InputError
+from .selection import select
+from .simulation import Initial, SimOptions
+from .synthesis import SynthesisOptions, SynthesisResult, synthesize
+from .systems import LTI, Problem, as_vector
+from .verification import INPUT_FORMS
+
+
+class _Map:
+    """Reads a mapping key by key and rejects what is left over."""
+
+    def __init__(self, data: Any, path: str) -> None:
+        if not isinstance(data, dict):
+            raise InputError(f"{path or 'scenario'}: expected a mapping, got {type(data).__name__}")
+        self.data, self.path, self.used = data, path, set()
+
+    def key(self, k: str) -> str:
+        return f"{self.path}.{k}" if self.path else k
+
+    def get(self, k: str, conv: Callable[[Any, str], Any], default: Any = ..., ) -> Any:
+        self.used.add(k)
+        if k not in self.data:
+            if default is ...:
+                raise InputError(f"{self.key(k)}: required key is missing")
+            return default
+        return conv(self.data[k], self.key(k))
+
+    def has(self, k: str) -> bool:
+        return k in self.data
+
+    def done(self) -> None:
+        extra = sorted(set(map(str, self.data)) - self.used)
+        if extra:
+            raise InputError(f"{self.key(extra[0])}: unknown key (allowed: {', '.join(sorted(self.used))})")
+
+
+def _number(v: Any, path: str) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise InputError(f"{path}: expected a number, got {type(v).__name__} {v!r}")
+    if not np.isfinite(v):
+        raise InputError(f"{path}: expected a finite number, got {v}")
+    return float(v)
+
+
+def _positive(v: Any, path: str) -> float:
+    x = _number(v, path)
+    if x <= 0:
+        raise InputError(f"{path}: expected a positive number, got {x}")
+    return x
+
+
+def _int(v: Any, path: str) -> int:
+    if isinstance(v, bool) or not isinstance(v, int):
+        raise InputError(f"{path}: expected an integer, got {type(v).__name__} {v!r}")
+    return v
+
+
+def _str(v: Any, path: str) -> str:
+    if not isinstance(v, str):
+        raise InputError(f"{path}: expected a string, got {type(v).__name__} {v!r}")
+    return v
+
+
+def _bool(v: Any, path: str) -> bool:
+    if not isinstance(v, bool):
+        raise InputError(f"{path}: expected true or false, got {v!r}")
+    return v
+
+
+def _choice(options: tuple[str, ...]) -> Callable[[Any, str], str]:
+    def conv(v: Any, path: str) -> str:
+        s = _str(v, path)
+        if s not in options:
+            raise InputError(f"{path}: expected one of {', '.join(options)}, got {s!r}")
+        return s
+    return conv
+
+
+def _numbers(v: Any, path: str) -> Any:
+    """A number, a list of numbers or a list of lists of numbers; checked entry by entry."""
+    if isinstance(v, list):
+        return [_numbers(x, f"{path}[{i}]") for i, x in enumerate(v)]
+    return _number(v, path)
+
+
+def _list(v: Any, path: str) -> list:
+    if not isinstance(v, list):
+        raise InputError(f"{path}: expected a list, got {type(v).__name__} {v!r}")
+    return v
+
+
+@dataclass
+class Scenario:
+    name: str
+    description: str
+    problem: Problem
+    certificate: Certificate | None
+    synthesis: SynthesisOptions | None
+    rbar_max: float | None
+    input_form: str
+    controller: Controller
+    initial: Initial
+    initial_uhat: np.ndarray | None
+    simulation: SimOptions
+    source: str
+
+    def initial_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(x0, x̂0, û0) with û0 from the controller (checked against initial.uhat if given)."""
+        u0 = self.controller.value(self.initial.t0, self.initial.xhat)
+        if self.initial_uhat is not None and not np.allclose(self.initial_uhat, u0, rtol=1e-9, atol=1e-9):
+            raise InputError(f"initial.uhat: the controller gives û(t0) = {u0.tolist()}, "
+                             f"the scenario says {self.initial_uhat.tolist()}")
+        return self.initial.x, self.initial.xhat, u0
+
+    def resolve(self, progress: Callable[[int, int, str], None] | None = None
+                ) -> tuple[Problem, Certificate, float, SynthesisResult | None]:
+        """(problem, certificate, r̄max, synthesis result or None): synthesizes if the scenario asks."""
+        if self.certificate is not None:
+            return self.problem, self.certificate, self.drift_budget(self.certificate), None
+        assert self.synthesis is not None
+        result = synthesize(self.problem, self.synthesis, progress)
+        return result.problem, result.certificate, result.verification.bounds.rbar_max, result
+
+    def drift_budget(self, cert: Certificate) -> float:
+        """r̄max: the scenario's, or the whole budget a1 ε / 2."""
+        return self.rbar_max if self.rbar_max is not None else cert.a1 * self.problem.epsilon / 2
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario file."""
+    p = Path(path)
+    try:
+        text = p.read_text()
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read the scenario file ({exc.strerror})") from exc
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise InputError(f"{path}: not valid YAML ({exc})") from exc
+    try:
+        return parse_scenario(data, source=str(p))
+    except InputError as exc:
+        raise InputError(f"{path}: {exc}") from None
+
+
+def parse_scenario(data: Any, source: str = "<dict>") -> Scenario:
+    top = _Map(data, "")
+    name = top.get("name", _str, Path(source).stem)
+    description = top.get("description", _str, "")
+    concrete = _system(top.get("concrete", lambda v, k: _Map(v, k)), "concrete")
+    abstract = _system(top.get("abstract", lambda v, k: _Map(v, k)), "abstract")
+    epsilon = top.get("epsilon", _positive)
+    b = top.get("input_bound", _positive)
+    bounds = top.get("abstract_bounds", lambda v, k: _Map(v, k), None)
+    xhat_max = uhat_max = None
+    if bounds is not None:
+        xhat_max = bounds.get("xhat_max", _positive, None)
+        uhat_max = bounds.get("uhat_max", _positive, None)
+        bounds.done()
+    problem = Problem(concrete, abstract, epsilon, b, xhat_max, uhat_max)
+    budget = top.get("budget", lambda v, k: _Map(v, k), None)
+    rbar_max = None
+    if budget is not None:
+        rbar_max = budget.get("rbar_max", _positive, None)
+        budget.done()
+    input_form = top.get("input_form", _choice(INPUT_FORMS), "exact")
+    cert_map = top.get("certificate", lambda v, k: _Map(v, k), None)
+    syn_map = top.get("synthesis", lambda v, k: _Map(v, k), None)
+    if (cert_map is None) == (syn_map is None):
+        raise InputError("certificate / synthesis: give exactly one of them (a certificate to verify, "
+                         "or synthesis options)")
+    cert = _certificate(cert_map, problem) if cert_map is not None else None
+    syn = _synthesis(syn_map) if syn_map is not None else None
+    controller = _controller(top.get("controller", lambda v, k: _Map(v, k)), problem)
+    init = top.get("initial", lambda v, k: _Map(v, k))
+    initial = Initial(init.get("x", lambda v, k: as_vector(_numbers(v, k), k, concrete.n)),
+                      init.get("xhat", lambda v, k: as_vector(_numbers(v, k), k, abstract.n)),
+                      init.get("t0", _number, 0.0))
+    uhat0 = init.get("uhat", lambda v, k: as_vector(_numbers(v, k), k, abstract.m), None)
+    init.done()
+    sim = top.get("simulation", lambda v, k: _Map(v, k), None)
+    options = SimOptions()
+    if sim is not None:
+        options = SimOptions(duration=sim.get("duration", _positive, options.duration),
+                             mode=sim.get("mode", _choice(("continuous", "sampled")), options.mode),
+                             step=sim.get("step", _positive, options.step),
+                             output_step=sim.get("output_step", _positive, options.output_step),
+                             saturate=sim.get("saturate", _bool, options.saturate))
+        sim.done()
+    top.done()
+    return Scenario(name, description, problem, cert, syn, rbar_max, input_form, controller, initial, uhat0,
+                    options, source)
+
+
+def _system(m: _Map, name: str) -> LTI:
+    A, B, C = (m.get(k, _numbers) for k in ("A", "B", "C"))
+    m.done()
+    return LTI(A, B, C, name)
+
+
+def _certificate(m: _Map, problem: Problem) -> Certificate:
+    M, K, a1 = m.get("M", _numbers), m.get("K", _numbers), m.get("a1", _positive)
+    given = {k: m.get(k, _numbers, None) for k in ("P", "Q", "R", "S")}
+    m.done()
+    if any(v is None for v in given.values()):
+        sel = select(problem)     # the paper's P, Q, R, S where the scenario leaves them out
+        fill = {"P": sel.P, "Q": sel.Q.base, "S": sel.SR[0].base, "R": sel.SR[1].base}
+        given = {k: (fill[k] if v is None else v) for k, v in given.items()}
+    return Certificate.build(problem, M, K, a1, given["P"], given["Q"], given["R"], given["S"])
+
+
+def _synthesis(m: _Map) -> SynthesisOptions:
+    d = SynthesisOptions()
+    a1_range = m.get("a1_range", lambda v, k: tuple(_numbers(_list(v, k), k)), d.a1_range)
+    if len(a1_range) != 2:
+        raise InputError(f"synthesis.a1_range: expected [low, high], got {list(a1_range)}")
+    opts = SynthesisOptions(
+        objective=m.get("objective", _choice(("max_rate", "min_epsilon")), d.objective),
+        rate=m.get("rate", _positive, None),
+        drift_fraction=m.get("drift_fraction", _positive, d.drift_fraction),
+        a1_range=a1_range,
+        a1_grid=m.get("a1_grid", _int, d.a1_grid),
+        a1_refine=m.get("a1_refine", _int, d.a1_refine),
+        solver=m.get("solver", _choice(("clarabel", "scs")), None),
+    )
+    m.done()
+    return opts
+
+
+def _controller(m: _Map, problem: Problem) -> Controller:
+    nr, mr = problem.abstract.n, problem.abstract.m
+    kind = m.get("type", _choice(("piecewise_gain", "profile", "ramp", "constant")))
+    where = m.path
+    if kind == "piecewise_gain":
+        ctl: Controller = PiecewiseGain(nr, mr, m.get("thresholds", lambda v, k: _numbers(_list(v, k), k)),
+                                        m.get("gains", lambda v, k: _numbers(_list(v, k), k)),
+                                        m.get("component", _int, 0), where)
+    elif kind == "profile":
+        knots = []
+        for i, knot in enumerate(m.get("knots", _list)):
+            km = _Map(knot, f"{where}.knots[{i}]")
+            knots.append((km.get("t", _number), km.get("u", _numbers)))
+            km.done()
+        ctl = Profile(nr, mr, knots, where)
+    elif kind == "ramp":
+        if mr != 1:
+            raise InputError(f"{where}.type: ramp needs m_r = 1, the abstract system has m_r = {mr}; use a profile")
+        ctl = ramp_then_hold(nr, m.get("slope", _number), m.get("until", _positive))
+    else:
+        ctl = constant(nr, m.get("u", lambda v, k: as_vector(_numbers(v, k), k, mr)))
+    m.done()
+    return ctl

@@ -1,0 +1,64 @@
+"""PNG figures like the paper's Figs. 2–4: y and ŷ; ‖y − ŷ‖ against ε; gAAS beside the baseline."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from .core.simulation import SimulationResult  # noqa: E402
+
+_LABELS = {"gaas": "gAAS (this paper)", "baseline": "Girard & Pappas 2009 (S = 0)"}
+
+
+def _outputs(ax: plt.Axes, r: SimulationResult) -> None:
+    for i in range(r.y.shape[1]):
+        ax.plot(r.t, r.y[:, i], label=f"y{'' if r.y.shape[1] == 1 else i + 1}", lw=1.6)
+        ax.plot(r.t, r.yhat[:, i], "--", label=f"ŷ{'' if r.y.shape[1] == 1 else i + 1}", lw=1.2)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("output")
+    ax.legend(loc="best")
+    ax.grid(alpha=0.3)
+
+
+def _error(ax: plt.Axes, r: SimulationResult) -> None:
+    ax.plot(r.t, r.output_error, label="‖y − ŷ‖", lw=1.4)
+    ax.plot(r.t, r.V, ":", label="V_g", lw=1.2)
+    ax.axhline(r.epsilon, color="r", ls="--", lw=1.0, label=f"ε = {r.epsilon:g}")
+    for j in r.jumps:
+        ax.axvline(j.t, color="0.6" if j.apriori_ok else "m", lw=0.6)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("‖y − ŷ‖")
+    ax.legend(loc="best")
+    ax.grid(alpha=0.3)
+
+
+def plot_results(results: list[SimulationResult], directory: str | Path, name: str) -> list[Path]:
+    """One figure per result (outputs above, error below), plus a side-by-side one for several."""
+    out = Path(directory)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for r in results:
+        fig, (a, b) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+        _outputs(a, r)
+        _error(b, r)
+        a.set_title(f"{name}: {_LABELS.get(r.label, r.label)}")
+        fig.tight_layout()
+        paths.append(out / f"{name}_{r.label}.png")
+        fig.savefig(paths[-1], dpi=120)
+        plt.close(fig)
+    if len(results) > 1:
+        fig, axes = plt.subplots(2, len(results), figsize=(6 * len(results), 6), sharex=True, squeeze=False)
+        for k, r in enumerate(results):
+            _outputs(axes[0][k], r)
+            _error(axes[1][k], r)
+            axes[0][k].set_title(_LABELS.get(r.label, r.label))
+        fig.suptitle(name)
+        fig.tight_layout()
+        paths.append(out / f"{name}_compare.png")
+        fig.savefig(paths[-1], dpi=120)
+        plt.close(fig)
+    return paths

@@ -1,0 +1,114 @@
+"""Human-readable tables and JSON-ready dicts for the CLI (no math here: values come from core)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from .core.certificate import Certificate
+from .core.simulation import SimulationResult
+from .core.verification import Verification
+
+
+def jsonable(obj: Any) -> Any:
+    """numpy → lists/floats; ±inf and nan → the strings 'inf', '-inf', 'nan' (JSON has no such numbers)."""
+    if isinstance(obj, dict):
+        return {str(k): jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return jsonable(obj.tolist())
+    if isinstance(obj, (np.bool_, bool)):
+        return bool(obj)
+    if isinstance(obj, (np.integer, int)):
+        return int(obj)
+    if isinstance(obj, (np.floating, float)):
+        x = float(obj)
+        return x if math.isfinite(x) else ("nan" if math.isnan(x) else ("inf" if x > 0 else "-inf"))
+    return obj
+
+
+def fmt(x: Any, digits: int = 6) -> str:
+    if isinstance(x, (bool, np.bool_)):
+        return "yes" if x else "no"
+    if isinstance(x, (int, np.integer)):
+        return str(int(x))
+    if isinstance(x, (float, np.floating)):
+        return f"{float(x):.{digits}g}"
+    if x is None:
+        return "-"
+    return str(x)
+
+
+def table(rows: list[list[Any]], header: list[str] | None = None) -> str:
+    cells = [[fmt(c) for c in r] for r in ([header] if header else []) + rows]
+    widths = [max(len(r[i]) for r in cells) for i in range(len(cells[0]))]
+    lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in cells]
+    if header:
+        lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(lines)
+
+
+def matrix(M: np.ndarray) -> str:
+    return "[" + "; ".join(" ".join(f"{v:.6g}" for v in row) for row in np.atleast_2d(M)) + "]"
+
+
+def certificate_text(cert: Certificate) -> str:
+    return "\n".join(f"  {k:<3}= {matrix(getattr(cert, k))}" for k in ("M", "K", "P", "Q", "R", "S")) + \
+        f"\n  a1 = {cert.a1:.6g}"
+
+
+def verification_text(v: Verification, epsilon: float) -> str:
+    b = v.bounds
+    rows = [[c.name, c.source, c.value, c.tolerance, ("PASS" if c.passed else "FAIL") + ("" if c.in_verdict else " (info)")]
+            for c in v.checks]
+    out = [table(rows, ["check", "source", "value", "tolerance", "result"]), ""]
+    out.append(table([
+        ["r̄1  (eq. linear bounded var1)", b.rbar1],
+        ["r̄2  (eq. linear bounded var2)", b.rbar2],
+        ["r̄3  (eq. linear bounded var3)", b.rbar3],
+        ["largest a1 for this M, K", b.largest_a1],
+        [f"r̄max ({b.rbar_max_source})", b.rbar_max],
+        ["drift level 2 r̄max / a1", b.drift_level],
+        ["left of ε for jumps: ε − 2 r̄max / a1", b.jump_room],
+        ["admissible ‖dû/dt‖ with this r̄max", b.rate_bound],
+        ["admissible ‖dû/dt‖ with the whole budget a1 ε / 2", b.rate_bound_full_budget],
+        ["admissible jump ‖δ‖ once settled: (ε − 2 r̄max/a1) / r̄3", b.jump_norm_allowance],
+        ["V_g(t0)", b.initial_value],
+        ["admissible first jump ‖δ‖ at t0: (ε − V_g(t0)) / r̄3", b.jump_norm_allowance_at_t0],
+        ["input bound, paper: ‖K‖ε/√λmin(M) + ‖Q‖‖x̂‖ + ‖R‖‖û‖", b.input_bound_paper],
+        ["input bound, exact: ε√λmax(K M⁻¹ Kᵀ) + ‖Q‖‖x̂‖ + ‖R‖‖û‖", b.input_bound_exact],
+        ["input bound used by the verdict", b.input_form],
+    ], ["bound", "value"]))
+    out += ["", f"verdict: {'PASS' if v.passed else 'FAIL'} (ε = {epsilon:g})"]
+    out += [f"note: {n}" for n in v.notes]
+    return "\n".join(out)
+
+
+def simulation_text(results: list[SimulationResult]) -> str:
+    keys = [("max ‖y − ŷ‖", "max_output_error"), ("‖y − ŷ‖ ≤ ε", "output_error_within_epsilon"),
+            ("max V_g", "max_V"), ("V_g ≤ ε", "V_within_epsilon"), ("max ‖u‖", "max_input_norm"),
+            ("‖u‖ ≤ b", "input_within_bound"), ("saturated samples", "saturated_samples"),
+            ("max ‖dû/dt‖", "max_rate"), ("max r̄(t)", "max_rbar"), ("r̄max", "rbar_max"),
+            ("samples with r̄ > r̄max", "rbar_violations"), ("jumps", "jumps"),
+            ("jumps passed (a-priori, propagated ω)", "jumps_apriori_passed"),
+            ("jumps failed (a-priori, propagated ω)", "jumps_apriori_failed"),
+            ("jumps passed by the literal Corollary", "jumps_literal_passed"),
+            ("jumps with V_g(τ⁻) + ‖M^½Sδ‖ > ε", "jumps_measured_failed"), ("samples", "samples")]
+    sums = [r.summary() for r in results]
+    rows = [[label] + [s[k] for s in sums] for label, k in keys]
+    return table(rows, ["simulation (" + results[0].mode + f", ε = {results[0].epsilon:g})"]
+                 + [s["label"] for s in sums])
+
+
+def jumps_text(result: SimulationResult, limit: int = 12) -> str:
+    rows = [[j.t, j.delta[0] if len(j.delta) == 1 else j.delta, j.size, j.omega_literal, j.omega, j.v_minus,
+             j.v_plus, "PASS" if j.apriori_ok else "FAIL", "PASS" if j.literal_ok else "FAIL"]
+            for j in result.jumps[:limit]]
+    if not rows:
+        return f"{result.label}: no jumps of û"
+    more = f"\n… {len(result.jumps) - limit} more" if len(result.jumps) > limit else ""
+    return f"jumps of û ({result.label}):\n" + table(
+        rows, ["τ", "δ", "‖M^½Sδ‖", "ω literal", "ω propagated", "V_g(τ⁻)", "V_g(τ⁺)", "a-priori", "literal"]) + more

@@ -1,0 +1,30 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = "gaas_ros"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test", "tests"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/config", glob("config/*.yaml")),
+        ("share/" + package_name + "/launch", glob("launch/*.py")),
+    ],
+    # rclpy and the message packages come from ROS (a real install) or the pinned wheels
+    # (requirements.txt); they are deliberately not pip requirements of the package.
+    install_requires=["setuptools", "numpy", "scipy", "cvxpy", "clarabel", "scs", "pyyaml", "matplotlib"],
+    zip_safe=True,
+    maintainer="gaas_ros developers",
+    maintainer_email="gaas_ros@example.invalid",
+    description="Hierarchical control under general approximate alternating simulation relations (gAAS).",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            "gaas = gaas_ros.cli:main",
+        ],
+    },
+)

@@ -251,6 +251,7 @@ def _solve_at(problem: Problem, sel: Selection, a1: float, opt: SynthesisOptions
     M = np.linalg.inv((W + W.T) / 2)
     M = (M + M.T) / 2
     K = Yn.value @ np.linalg.inv(Wn.value)
+    M = _rescale(M, K, c.C, eps, beta / (1 - SCHUR_MARGIN))
     value = lambda X: X.value if isinstance(X, cp.Expression) else X  # noqa: E731
     cert = Certificate(M, K, a1, sel.P, np.asarray(value(Q)), np.asarray(value(R)), np.asarray(value(S)))
     prob = _with_epsilon(problem, eps)
@@ -262,6 +263,18 @@ def _solve_at(problem: Problem, sel: Selection, a1: float, opt: SynthesisOptions
     if not np.isfinite(val):
         return None
     return _Point(a1, float(val), cert, eps, status)
+
+
+def _rescale(M: np.ndarray, K: np.ndarray, C: np.ndarray, eps: float, beta: float) -> np.ndarray:
+    """Scale M up by the least s ≥ 1 that makes CᵀC ⪯ sM and ε√λmax(K (sM)⁻¹ Kᵀ) ≤ β hold exactly.
+
+    Solver tolerances leave these ~1e-8 off; scaling keeps the Lyapunov LMI (it is homogeneous in M)
+    and costs r̄3 a factor √s.
+    """
+    W = np.linalg.inv(M)
+    s = max(1.0, float(np.linalg.eigvalsh(C @ W @ C.T).max()) if C.size else 1.0,
+            eps ** 2 * float(np.linalg.eigvalsh(K @ W @ K.T).max()) / beta ** 2)
+    return M * (s * (1 + 1e-12)) if s > 1.0 else M
 
 
 def _bisect_rate(run: Callable[[list, cp.Expression], str], weights: list[float],

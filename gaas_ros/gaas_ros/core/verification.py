@@ -12,6 +12,8 @@ from .errors import InputError
 from .systems import Problem
 
 INPUT_FORMS = ("exact", "paper")
+STRICT_RTOL = 1e-12     # M ≻ 0: λmin(M) > 1e-12 λmax(M)
+LMI_RTOL = 1e-9         # the Lyapunov LMI must hold for some a1' > a1 (1 + 1e-9)
 
 
 @dataclass(frozen=True)
@@ -93,14 +95,20 @@ def verify(problem: Problem, cert: Certificate, rbar_max: float | None = None, i
     equal("CS = 0", "Assumption 4.1", c.C @ cert.S, np.zeros((c.p, a.m)))
     equal("M = Mᵀ", "Assumption 4.1", cert.M, cert.M.T)
     M = (cert.M + cert.M.T) / 2
-    lam_min = float(np.linalg.eigvalsh(M).min())
+    # Strict inequalities are scale-free: M ≻ 0 needs cond(M) < 1e12, the LMI needs a1 below the
+    # largest decay rate of (M, K) by a relative 1e-9 (beyond the rounding of the eigenvalues).
+    eig = np.linalg.eigvalsh(M)
+    lam_min, lam_max = float(eig.min()), float(eig.max())
+    strict = STRICT_RTOL * max(abs(lam_max), 1e-300)
+    checks.append(Check("M ≻ 0", "Assumption 4.1", lam_min > strict, lam_min, strict, f"λmin(M) = {lam_min:.6g}"))
     t = scale(M)
-    checks.append(Check("M ≻ 0", "Assumption 4.1", lam_min > t, lam_min, t, f"λmin(M) = {lam_min:.6g}"))
     cc = float(np.linalg.eigvalsh(M - c.C.T @ c.C).min())
     checks.append(Check("CᵀC ⪯ M", "Assumption 4.1", cc >= -t, cc, t, f"λmin(M − CᵀC) = {cc:.6g}"))
     lyap = float(np.linalg.eigvalsh(cf.lyapunov_matrix(c, cert)).max())
     a1_max = cf.largest_decay_rate(c, M, cert.K) if lam_min > 0 else -np.inf
-    checks.append(Check("(A+BK)ᵀM + M(A+BK) ≺ −a1 M", "eq. (linear Lyapunov ineq)", lyap < -t, lyap, t,
+    margin = LMI_RTOL * cert.a1
+    checks.append(Check("(A+BK)ᵀM + M(A+BK) ≺ −a1 M", "eq. (linear Lyapunov ineq)",
+                        bool(lyap < 0 and a1_max - cert.a1 > margin), lyap, margin,
                         f"worst eigenvalue {lyap:.6g} at a1 = {cert.a1:g}; holds for every a1 < {a1_max:.6g}"))
 
     r1, r2, r3 = cf.rbar1(problem, cert), cf.rbar2(problem, cert), cf.rbar3(cert)

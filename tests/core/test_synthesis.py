@@ -1,0 +1,113 @@
+"""Synthesis: beats the paper's certificate, both objectives, invariant zeros, infeasibility."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from gaas_ros.core import certificate as cf
+from gaas_ros.core.controllers import Profile
+from gaas_ros.core.errors import InfeasibleError, InputError
+from gaas_ros.core.selection import invariant_zero_at_zero, select
+from gaas_ros.core.simulation import Initial, SimOptions, simulate
+from gaas_ros.core.synthesis import SynthesisOptions, synthesize
+from gaas_ros.core.systems import LTI, Problem
+from gaas_ros.core.verification import verify
+
+
+@pytest.fixture(scope="module")
+def best(request):
+    concrete = LTI([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], "concrete")
+    abstract = LTI([[0]], [[1]], [[1]], "abstract")
+    return synthesize(Problem(concrete, abstract, 0.5, 0.5690))
+
+
+def test_synthesis_beats_the_paper_by_more_than_four_times(best):
+    assert best.objective_value >= 0.25
+    assert best.objective_value > 4 * 0.0608
+    v = verify(best.problem, best.certificate)     # independent re-verification, plain numpy
+    assert v.passed
+    assert v.bounds.input_bound_exact <= 0.5690 * (1 + 1e-7)
+    assert v.bounds.rate_bound == pytest.approx(best.objective_value)
+
+
+def test_a_triangle_wave_at_the_certified_rate_keeps_epsilon_and_b(best):
+    rho = best.objective_value
+    # û rises and falls at ±rho (‖dû/dt‖ = rho everywhere but at the corners): the worst admissible drift.
+    knots = [(0.0, [0.0])]
+    for k in range(1, 9):
+        knots.append((4.0 * k, [rho * 4.0 * (k % 2)]))
+    res = simulate(best.problem, best.certificate, Profile(1, 1, knots), Initial(np.zeros(2), np.zeros(1)),
+                   SimOptions(duration=32, output_step=0.01), rbar_max=best.verification.bounds.rbar_max)
+    s = res.summary()
+    assert s["max_rate"] == pytest.approx(rho)
+    assert s["rbar_violations"] == 0
+    assert s["max_output_error"] <= 0.5 and s["max_V"] <= 0.5
+    assert s["max_input_norm"] <= 0.5690
+
+
+def test_min_epsilon_for_the_papers_rate(paper_problem):
+    res = synthesize(paper_problem, SynthesisOptions(objective="min_epsilon", rate=0.0608, a1_grid=12, a1_refine=8))
+    assert res.objective_value < 0.5 / 4       # far below the paper's ε = 0.5 for the same rate
+    v = verify(res.problem, res.certificate)
+    assert v.passed and v.bounds.rate_bound >= 0.0608 * (1 - 1e-6)
+    assert res.problem.epsilon == pytest.approx(res.objective_value)
+
+
+def test_drift_fraction_leaves_room_for_jumps(paper_problem):
+    res = synthesize(paper_problem, SynthesisOptions(drift_fraction=0.8, a1_grid=10, a1_refine=4))
+    b = res.verification.bounds
+    assert b.jump_room == pytest.approx(0.1, rel=1e-6)
+    assert b.jump_norm_allowance > 0
+
+
+def _zero_at_zero_problem(uhat_max=0.1):
+    # G(s) = s / (s + 1)²: an invariant zero at s = 0.
+    concrete = LTI([[0, 1], [-1, -2]], [[0], [1]], [[0, 1]], "concrete")
+    abstract = LTI([[-1]], [[1]], [[1]], "abstract")
+    return Problem(concrete, abstract, 1.0, 10.0, xhat_max=5.0, uhat_max=uhat_max)
+
+
+def test_invariant_zero_at_zero_is_detected_and_handled():
+    problem = _zero_at_zero_problem()
+    assert invariant_zero_at_zero(problem.concrete)
+    sel = select(problem)
+    assert sel.pq_exact and not sel.sr_exact and sel.invariant_zero_at_zero
+    assert any("invariant zero at zero" in n for n in sel.notes)
+    res = synthesize(problem, SynthesisOptions(a1_grid=10, a1_refine=4))
+    b = res.verification.bounds
+    assert b.rbar2 > 0 and res.verification.passed
+    # The budget holds: r̄2 ‖û‖max + r̄3 ρ ≤ a1 ε / 2.
+    assert b.rbar2 * 0.1 + b.rbar3 * b.rate_bound <= res.certificate.a1 * 0.5 * (1 + 1e-9)
+
+
+def test_invariant_zero_needs_an_input_bound():
+    with pytest.raises(InputError, match="uhat_max"):
+        synthesize(replace(_zero_at_zero_problem(), uhat_max=None))
+
+
+def test_infeasible_problem_says_what_was_tried():
+    # An unstable plant (eigenvalue 3) whose feedthrough R = −3 leaves almost nothing of b for K e.
+    concrete = LTI([[0.0, 1.0], [0.0, 3.0]], [[0], [1]], [[1, 0]], "concrete")
+    abstract = LTI([[0]], [[1]], [[1]], "abstract")
+    problem = Problem(concrete, abstract, 0.01, 3.0001, xhat_max=10.0, uhat_max=1.0)
+    np.testing.assert_allclose(select(problem).SR[1].base, [[-3.0]], atol=1e-12)
+    with pytest.raises(InfeasibleError) as err:
+        synthesize(problem, SynthesisOptions(a1_range=(0.1, 1.0), a1_grid=4, a1_refine=0))
+    msg = str(err.value)
+    assert "a1 in [0.1, 1]" in msg and "solver status" in msg
+
+
+def test_options_are_validated():
+    with pytest.raises(InputError, match="synthesis.rate"):
+        SynthesisOptions(objective="min_epsilon")
+    with pytest.raises(InputError, match="a1_range"):
+        SynthesisOptions(a1_range=(1.0, 0.5))
+    with pytest.raises(InputError, match="objective"):
+        SynthesisOptions(objective="fastest")
+
+
+def test_scs_fallback_solver_also_certifies(paper_problem):
+    res = synthesize(paper_problem, SynthesisOptions(solver="scs", a1_grid=6, a1_refine=2))
+    assert res.verification.passed and res.objective_value > 0.0608
+    assert any(s.startswith("SCS:") for _, _, s in res.trace)

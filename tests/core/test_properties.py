@@ -25,9 +25,14 @@ def problems(draw, max_n: int = 6):
     seed = draw(st.integers(0, 2**32 - 1))
     rng = np.random.default_rng(seed)
     A = rng.normal(size=(n, n)) / np.sqrt(n)
+    A -= max(0.0, np.linalg.eigvals(A).real.max() - 0.3) * np.eye(n)    # at most mildly unstable
     B = rng.normal(size=(n, m))
+    ctrb = np.hstack([np.linalg.matrix_power(A, k) @ B for k in range(n)])
+    sv = np.linalg.svd(ctrb, compute_uv=False)
+    assume(sv[-1] > 1e-2 * sv[0])                                       # not nearly uncontrollable
     C = rng.normal(size=(p, n))
-    Ah = rng.normal(size=(nr, nr)) / np.sqrt(nr) - np.eye(nr)
+    L = rng.normal(size=(nr, nr)) / np.sqrt(nr)
+    Ah = -L @ L.T - 0.1 * np.eye(nr) + (L - L.T) / 2                       # a stable abstraction
     Bh = rng.normal(size=(nr, mr))
     Ch = rng.normal(size=(p, nr))
     return Problem(LTI(A, B, C, "concrete"), LTI(Ah, Bh, Ch, "abstract"), 1.0, 1e3, xhat_max=1.0, uhat_max=1.0)

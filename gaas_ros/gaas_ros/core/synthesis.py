@@ -33,7 +33,10 @@ Progress = Callable[[int, int, str], None]
 # Strict inequalities become explicit margins.
 LYAPUNOV_MARGIN = 1e-3      # solve the LMI at a1·(1 + margin): the certificate's a1 holds strictly
 SCHUR_MARGIN = 1e-6         # relative slack in CᵀC ⪯ M and in the input bound
-W_MIN = 1e-9                # W ⪰ W_MIN·I: M stays finite
+# Boxes lo·ε²·I ⪯ Wn ⪯ hi·ε²·I (so 1/hi ⪯ M ⪯ 1/lo) keep the SDP well posed: without an upper bound
+# W may grow without end along directions C and K ignore. A tighter box is tried when the wide one
+# fails to solve or to re-verify (ill-conditioned optima).
+W_BOXES = ((1e-9, 1e6), (1e-6, 1e3))
 
 
 @dataclass(frozen=True)
@@ -76,7 +79,7 @@ class SynthesisResult:
 class _Point:
     a1: float
     value: float
-    cert: Certificate
+    cert: Certificate | None
     epsilon: float
     status: str
 
@@ -95,8 +98,8 @@ def synthesize(problem: Problem, options: SynthesisOptions = SynthesisOptions(),
     def evaluate(a1: float) -> _Point | None:
         if a1 not in points:
             pt = _solve_at(problem, sel, a1, options)
-            points[a1] = pt if pt is not None and pt.status != "fail" else None
-            trace.append((a1, None if points[a1] is None else points[a1].value, pt.status if pt else "infeasible"))
+            points[a1] = pt if pt is not None and np.isfinite(pt.value) else None
+            trace.append((a1, None if points[a1] is None else points[a1].value, pt.status))
             if progress:
                 progress(len(trace), total, f"a1 = {a1:.4g}: " + (
                     "infeasible" if points[a1] is None else f"{_label(options)} = {points[a1].value:.5g}"))
@@ -187,13 +190,24 @@ def _param(aff: Affine, theta: cp.Variable | None) -> cp.Expression | np.ndarray
     return aff.base + sum(theta[i] * B for i, B in enumerate(aff.basis))
 
 
-def _solve_at(problem: Problem, sel: Selection, a1: float, opt: SynthesisOptions) -> _Point | None:
-    """One SDP at fixed a1. Returns None when infeasible."""
+def _solve_at(problem: Problem, sel: Selection, a1: float, opt: SynthesisOptions) -> _Point:
+    """One SDP at fixed a1 (with the W boxes in turn); value nan when no certificate verifies."""
+    tried = []
+    for box in W_BOXES:
+        pt = _solve_in_box(problem, sel, a1, opt, box)
+        if np.isfinite(pt.value):
+            return pt
+        tried.append(pt.status)
+    return _Point(a1, float("nan"), None, problem.epsilon, "; ".join(dict.fromkeys(tried)))
+
+
+def _solve_in_box(problem: Problem, sel: Selection, a1: float, opt: SynthesisOptions,
+                  box: tuple[float, float]) -> _Point:
     c, a = problem.concrete, problem.abstract
     n, m, p, mr = c.n, c.m, c.p, a.m
     q_cap, r_cap, beta = _feedthrough_limits(problem, sel)
     if beta <= 0:
-        return None
+        return _Point(a1, float("nan"), None, problem.epsilon, "not solved: b used up by ‖Q x̂‖ + ‖R û‖")
     beta *= 1 - SCHUR_MARGIN
     Wn = cp.Variable((n, n), symmetric=True)
     Yn = cp.Variable((m, n))
@@ -204,7 +218,8 @@ def _solve_at(problem: Problem, sel: Selection, a1: float, opt: SynthesisOptions
     t = cp.Variable(nonneg=True) if opt.objective == "min_epsilon" else problem.epsilon ** 2
     half = opt.drift_fraction * a1 / 2          # the budget  r̄1 X + r̄2 U + r̄3 ρ ≤ half · ε
     cons = [
-        Wn >> W_MIN * np.eye(n),
+        Wn >> box[0] * t * np.eye(n),
+        Wn << box[1] * t * np.eye(n),
         c.A @ Wn + Wn @ c.A.T + c.B @ Yn + Yn.T @ c.B.T + a1 * (1 + LYAPUNOV_MARGIN) * Wn << 0,
         cp.bmat([[t * (1 - SCHUR_MARGIN) * np.eye(p), c.C @ Wn], [Wn @ c.C.T, Wn]]) >> 0,
         cp.bmat([[beta ** 2 * np.eye(m), Yn], [Yn.T, Wn]]) >> 0,
@@ -245,7 +260,7 @@ def _solve_at(problem: Problem, sel: Selection, a1: float, opt: SynthesisOptions
     else:
         status = _bisect_rate(run, weights, squares, g, half)
     if not solved(status):
-        return None
+        return _Point(a1, float("nan"), None, problem.epsilon, status)
     eps = float(np.sqrt(t.value)) if isinstance(t, cp.Variable) else problem.epsilon
     W = Wn.value / eps ** 2
     M = np.linalg.inv((W + W.T) / 2)
@@ -253,15 +268,21 @@ def _solve_at(problem: Problem, sel: Selection, a1: float, opt: SynthesisOptions
     K = Yn.value @ np.linalg.inv(Wn.value)
     M = _rescale(M, K, c.C, eps, beta / (1 - SCHUR_MARGIN))
     value = lambda X: X.value if isinstance(X, cp.Expression) else X  # noqa: E731
+    if np.linalg.eigvalsh(M).min() <= 0:
+        return _Point(a1, float("nan"), None, eps, f"{status} but M = (Wn/ε²)⁻¹ is not positive definite")
+    # Solver tolerances in W-coordinates can eat the margin once mapped to M: certify the decay rate
+    # (M, K) really has, never more than the a1 asked for.
+    a1 = min(a1, (1 - 1e-6) * cf.largest_decay_rate(c, M, K))
+    if a1 <= 0:
+        return _Point(a1, float("nan"), None, eps, f"{status} but (M, K) is not a Lyapunov pair")
     cert = Certificate(M, K, a1, sel.P, np.asarray(value(Q)), np.asarray(value(R)), np.asarray(value(S)))
     prob = _with_epsilon(problem, eps)
     rmax = opt.drift_fraction * a1 * eps / 2
     rep = verify(prob, cert, rbar_max=rmax)
     if not rep.passed:
-        return _Point(a1, float("nan"), cert, eps, "fail")
+        failed = ", ".join(c.name for c in rep.checks if c.in_verdict and not c.passed)
+        return _Point(a1, float("nan"), cert, eps, f"{status} but re-verification failed ({failed})")
     val = rep.bounds.rate_bound if opt.objective == "max_rate" else eps
-    if not np.isfinite(val):
-        return None
     return _Point(a1, float(val), cert, eps, status)
 
 

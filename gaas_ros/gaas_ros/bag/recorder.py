@@ -1,0 +1,163 @@
+"""Recorder: raw CDR subscriptions written to rosbag2-compatible MCAP (DESIGN.md §6).
+
+The bytes are the ones raw subscriptions deliver (not re-serialized: in these wheels
+serialize_message pads the buffer). log_time = receive time, publish_time = the publisher's source
+timestamp. On SIGINT/SIGTERM the executor is drained of every message already received, then the
+file is finalized (summary, statistics, indexes).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import sys
+import time
+from pathlib import Path
+
+os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+
+import rclpy  # noqa: E402
+from mcap.well_known import MessageEncoding, Profile, SchemaEncoding  # noqa: E402
+from mcap.writer import CompressionType, Writer  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
+
+from .definitions import full_definition, message_class  # noqa: E402
+
+DEFAULT_DEPTH = 1000
+INFINITE = {"sec": 9223372036, "nsec": 854775807}
+
+
+def qos_yaml(profiles: list[QoSProfile]) -> str:
+    """`offered_qos_profiles` metadata as rosbag2 writes it (a YAML list)."""
+    out = []
+    for q in profiles:
+        out.append(
+            f"- history: {int(q.history)}\n  depth: {int(q.depth)}\n  reliability: {int(q.reliability)}\n"
+            f"  durability: {int(q.durability)}\n"
+            + "".join(f"  {k}:\n    sec: {INFINITE['sec']}\n    nsec: {INFINITE['nsec']}\n"
+                      for k in ("deadline", "lifespan"))
+            + f"  liveliness: {int(q.liveliness)}\n"
+            + f"  liveliness_lease_duration:\n    sec: {INFINITE['sec']}\n    nsec: {INFINITE['nsec']}\n"
+            + "  avoid_ros_namespace_conventions: false")
+    return "\n".join(out)
+
+
+class Recorder(Node):
+    """Subscribes to the given topics (or every topic it discovers) and writes them to an MCAP file."""
+
+    def __init__(self, output: Path, topics: dict[str, str | None], discover: bool) -> None:
+        super().__init__("recorder")
+        self.stream = open(output, "wb")
+        self.writer = Writer(self.stream, chunk_size=1 << 20, compression=CompressionType.ZSTD)
+        self.writer.start(profile=Profile.ROS2, library="gaas_ros recorder")
+        self.schemas: dict[str, int] = {}
+        self.channels: dict[str, int] = {}
+        self.subs = []
+        self.counts: dict[str, int] = {}
+        self.wanted = topics
+        self.discover = discover
+        self.output = output
+        self.closed = False
+        self.scan()
+        self.create_timer(0.1, self.scan)
+        self.get_logger().info(f"ready: recording to {output}")
+
+    def resolve(self, topic: str) -> str:
+        return self.resolve_topic_name(topic)
+
+    def scan(self) -> None:
+        graph = dict(self.get_topic_names_and_types())
+        names = {self.resolve(t): ty for t, ty in self.wanted.items()}
+        if self.discover:
+            names.update({t: types[0] for t, types in graph.items() if t not in names})
+        for topic, type_name in names.items():
+            if topic in self.channels:
+                continue
+            type_name = type_name or (graph.get(topic) or [None])[0]
+            if type_name is None:
+                continue                      # not typed yet: wait until a publisher appears
+            self.subscribe(topic, type_name)
+
+    def subscribe(self, topic: str, type_name: str) -> None:
+        infos = self.get_publishers_info_by_topic(topic)
+        offered = [i.qos_profile for i in infos]
+        # Request what every publisher offers: transient-local only if all offer it (else volatile).
+        durable = bool(offered) and all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)
+        reliable = not offered or all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
+        if not offered:
+            durable = True                       # our control loop offers transient-local
+        qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=DEFAULT_DEPTH,
+                         reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL if durable else DurabilityPolicy.VOLATILE)
+        if type_name not in self.schemas:
+            self.schemas[type_name] = self.writer.register_schema(
+                name=type_name, encoding=SchemaEncoding.ROS2, data=full_definition(type_name).encode())
+        channel = self.writer.register_channel(
+            topic=topic, message_encoding=MessageEncoding.CDR, schema_id=self.schemas[type_name],
+            metadata={"offered_qos_profiles": qos_yaml(offered or [qos])})
+        self.channels[topic] = channel
+        self.counts[topic] = 0
+        self.subs.append(self.create_subscription(
+            message_class(type_name), topic, lambda data, info, c=channel, t=topic: self.write(c, t, data, info),
+            qos, raw=True))
+
+    def write(self, channel: int, topic: str, data: bytes, info: dict) -> None:
+        if self.closed:
+            return
+        received = int(info.get("received_timestamp") or time.time_ns())
+        source = int(info.get("source_timestamp") or received)
+        self.writer.add_message(channel_id=channel, log_time=received, data=bytes(data), publish_time=source,
+                                sequence=self.counts[topic])
+        self.counts[topic] += 1
+
+    def close(self) -> None:
+        if not self.closed:
+            self.closed = True
+            self.writer.finish()
+            self.stream.close()
+            total = sum(self.counts.values())
+            print(f"recorded {total} messages on {len(self.counts)} topics to {self.output}", flush=True)
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    ros_args = argv[argv.index("--ros-args"):] if "--ros-args" in argv else []
+    own = argv[: len(argv) - len(ros_args)]
+    p = argparse.ArgumentParser(prog="gaas bag record", description="record topics to a rosbag2-compatible MCAP")
+    p.add_argument("topics", nargs="*", help="topics (optionally TOPIC:pkg/msg/Type); default: every topic")
+    p.add_argument("-o", "--output", required=True, help="output .mcap file")
+    args = p.parse_args(own)
+    topics = {}
+    for spec in args.topics:
+        name, _, type_name = spec.partition(":")
+        topics[name] = type_name or None
+    stop = {"now": False}
+
+    def on_signal(signum, frame):  # noqa: ARG001
+        stop["now"] = True
+
+    rclpy.init(args=["gaas_recorder", *ros_args], signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    node = Recorder(Path(args.output), topics, discover=not topics)
+    try:
+        while not stop["now"]:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        # Drain: take every message that already arrived before finalizing.
+        quiet_since = time.monotonic()
+        while time.monotonic() - quiet_since < 0.3:
+            before = sum(node.counts.values())
+            rclpy.spin_once(node, timeout_sec=0.02)
+            if sum(node.counts.values()) != before:
+                quiet_since = time.monotonic()
+    finally:
+        node.close()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

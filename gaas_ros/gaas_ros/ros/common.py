@@ -1,0 +1,101 @@
+"""What the three nodes share: typed read-only parameters, the scenario, topic names, `main`."""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from typing import Callable
+
+os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")   # DDS stays on loopback
+
+import rclpy  # noqa: E402
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType  # noqa: E402
+from rclpy.executors import ExternalShutdownException  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+
+from ..core.errors import GaasError  # noqa: E402
+from ..core.scenario import Scenario, load_scenario  # noqa: E402
+from .qos import control_qos  # noqa: E402
+
+MODES = ("lockstep", "realtime")
+ABSTRACT_STATE, ABSTRACT_INPUT, ABSTRACT_JUMPS = "abstract/state", "abstract/input", "abstract/jumps"
+PLANT_STATE, PLANT_INPUT = "plant/state", "plant/input"
+SIM_FUNCTION, OUTPUT_ERROR = "interface/simulation_function", "interface/output_error"
+DIAGNOSTICS, CLOCK = "/diagnostics", "/clock"
+LINGER = 0.5          # seconds a finished node keeps spinning before it exits
+
+
+class GaasNode(Node):
+    """A node of the hierarchical loop; its parameters are fixed for the whole run (read-only)."""
+
+    def __init__(self, name: str) -> None:
+        super().__init__(name)
+        self.scenario_path = self._param("scenario", "", "scenario YAML file", ParameterType.PARAMETER_STRING)
+        self.mode = self._param("mode", "lockstep", "lockstep | realtime", ParameterType.PARAMETER_STRING)
+        self.step = self._param("step", 0.0, "control step h [s] (0: the scenario's simulation.step)",
+                                ParameterType.PARAMETER_DOUBLE, floating=(0.0, 10.0))
+        self.duration = self._param("duration", 0.0, "run length [s] (0: the scenario's simulation.duration)",
+                                    ParameterType.PARAMETER_DOUBLE, floating=(0.0, 1e7))
+        self.depth = self._param("qos_depth", 100, "history depth of the control-loop topics",
+                                 ParameterType.PARAMETER_INTEGER, integer=(1, 100000))
+        if self.mode not in MODES:
+            raise GaasError(f"parameter mode: expected one of {MODES}, got {self.mode!r}")
+        if not self.scenario_path:
+            raise GaasError("parameter scenario: a scenario file is required (-p scenario:=FILE.yaml)")
+        self.scenario: Scenario = load_scenario(self.scenario_path)
+        self.step = self.step or self.scenario.simulation.step
+        self.duration = self.duration or self.scenario.simulation.duration
+        self.t0 = self.scenario.initial.t0
+        self.steps = int(round(self.duration / self.step))
+        self.qos = control_qos(self.depth)
+
+    def _param(self, name: str, default: object, text: str, kind: int,
+               floating: tuple[float, float] | None = None, integer: tuple[int, int] | None = None,
+               read_only: bool = True) -> object:
+        desc = ParameterDescriptor(name=name, type=kind, description=text, read_only=read_only)
+        if floating:
+            desc.floating_point_range = [FloatingPointRange(from_value=floating[0], to_value=floating[1])]
+        if integer:
+            desc.integer_range = [IntegerRange(from_value=integer[0], to_value=integer[1], step=1)]
+        return self.declare_parameter(name, default, desc).value
+
+    def time_of(self, k: int) -> float:
+        """t_k = t0 + k h, computed as the offline simulator does."""
+        return self.t0 + k * self.step
+
+    def index_of(self, stamp_ns: int) -> int | None:
+        """k with t_k = stamp (to 1 µs), or None."""
+        k = int(round((stamp_ns * 1e-9 - self.t0) / self.step))
+        return k if abs(self.time_of(k) - stamp_ns * 1e-9) < 1e-6 else None
+
+    def ready(self) -> None:
+        self.get_logger().info("ready")
+
+
+def run(factory: Callable[[], Node], argv: list[str] | None = None) -> int:
+    """Spin a node until it finishes or is interrupted (ros2/demos talker style). Returns the exit code."""
+    rclpy.init(args=argv if argv is not None else sys.argv)
+    node = None
+    code = 0
+    try:
+        node = factory()
+        while rclpy.ok() and not getattr(node, "finished", False):
+            rclpy.spin_once(node, timeout_sec=0.1)
+        code = getattr(node, "exit_code", 0)
+        end = time.monotonic() + LINGER
+        while rclpy.ok() and time.monotonic() < end:     # let reliable DDS deliver the last messages
+            rclpy.spin_once(node, timeout_sec=0.05)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except GaasError as exc:
+        print(f"error: {exc}", file=sys.stderr, flush=True)
+        code = 2
+    finally:
+        if node is not None:
+            close = getattr(node, "close", None)
+            if close:
+                close()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code

@@ -1,0 +1,249 @@
+"""interface: applies u_g and checks the relation at every step (all formulas from core/).
+
+Lockstep step k waits for plant/state, abstract/state, abstract/input and abstract/jumps stamped
+t_k, then: checks every jump of û in (t_{k-1}, t_k] (a-priori with ω propagated from the last jump,
+and measured: V_g(τ⁻) + ‖M^{1/2} S δ‖ ≤ ε), checks r̄(x̂, û, dû/dt) ≤ r̄max, computes u_k = u_g
+(saturated at b if ever needed) and publishes plant/input, V_g, ‖y − ŷ‖ and /diagnostics.
+Realtime: the same on every plant/state, with the latest abstract samples and a staleness check.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+
+import numpy as np
+from rcl_interfaces.msg import ParameterType
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
+
+from ..core import certificate as cf
+from ..core.baseline import baseline_certificate, baseline_rbar_max
+from ..core.errors import GaasError
+from ..core.jumps import JumpCheck, JumpMonitor
+from ..core.simulation import zoh
+from ..core.verification import verify
+from .common import (ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, DIAGNOSTICS, OUTPUT_ERROR, PLANT_INPUT,
+                     PLANT_STATE, SIM_FUNCTION, GaasNode, run)
+from .messages import (ERROR, OK, WARN, MessageError, diagnostics, from_time, joint_state, labels, optional_vector,
+                       parse_jumps, status, vector)
+
+METHODS = ("gaas", "baseline")
+NAME = "gaas_ros: interface"
+
+
+class Interface(GaasNode):
+    def __init__(self) -> None:
+        super().__init__("interface")
+        self.method = self._param("method", "gaas", "gaas | baseline (Girard & Pappas 2009, S = 0)",
+                                  ParameterType.PARAMETER_STRING)
+        self.stale_timeout = self._param("stale_timeout", 0.5, "realtime: seconds after which a sample is stale",
+                                         ParameterType.PARAMETER_DOUBLE, floating=(0.001, 3600.0))
+        if self.method not in METHODS:
+            raise GaasError(f"parameter method: expected one of {METHODS}, got {self.method!r}")
+        sc = self.scenario
+        problem, cert, rmax, _ = sc.resolve()
+        if self.method == "baseline":
+            cert = baseline_certificate(problem, cert)
+            rmax = baseline_rbar_max(problem, cert)
+        self.problem, self.cert, self.rmax = problem, cert, rmax
+        bounds = verify(problem, cert, rbar_max=rmax, input_form=sc.input_form).bounds
+        self.r = (bounds.rbar1, bounds.rbar2, bounds.rbar3)
+        self.rate_bound = bounds.rate_bound
+        self.eps, self.b = problem.epsilon, problem.input_bound
+        c, a = problem.concrete, problem.abstract
+        self.n, self.m, self.nr, self.mr = c.n, c.m, a.n, a.m
+        self.monitor: JumpMonitor | None = None
+        self.pending: dict[int, dict[str, object]] = {}
+        self.prev: tuple[float, np.ndarray, np.ndarray, np.ndarray] | None = None   # t, x, u, û
+        self.latest: dict[str, tuple[float, object]] = {}
+        self.rt_faults: list[tuple[int, str]] = []
+        self.count = dict(steps=0, jumps=0, jumps_failed=0, jumps_measured_failed=0, jumps_literal_passed=0,
+                          rbar_violations=0, saturated=0, rejected=0, stale=0, undeclared_jumps=0)
+        self.max_err = self.max_v = 0.0
+        self.min_margin = np.inf
+        self.summary_printed = False
+        self.finished = False
+        self.ulabels = labels("u", self.m)
+        self.pub_u = self.create_publisher(JointState, PLANT_INPUT, self.qos)
+        self.pub_v = self.create_publisher(Float64, SIM_FUNCTION, self.qos)
+        self.pub_err = self.create_publisher(Float64, OUTPUT_ERROR, self.qos)
+        self.pub_diag = self.create_publisher(type(diagnostics(0.0, [])), DIAGNOSTICS, self.qos)
+        for topic in (PLANT_STATE, ABSTRACT_STATE, ABSTRACT_INPUT, ABSTRACT_JUMPS):
+            self.create_subscription(JointState, topic, lambda msg, t=topic: self.on_message(t, msg), self.qos)
+        self.ready()
+
+    # --- input -----------------------------------------------------------------------------
+    def on_message(self, topic: str, msg: JointState) -> None:
+        try:
+            value = self.parse(topic, msg)
+        except MessageError as exc:
+            self.reject(str(exc))
+            return
+        stamp = from_time(msg.header.stamp)
+        if self.mode == "realtime":
+            self.latest[topic] = (time.monotonic(), value)
+            if topic == ABSTRACT_JUMPS and value:
+                self.rt_faults += self.check_jumps(value, self.latest_x())
+            if topic == PLANT_STATE:
+                self.realtime_step(stamp, value)
+            return
+        k = self.index_of(stamp)
+        if k is None or k < self.count["steps"]:
+            return                                          # not a step we still wait for
+        self.pending.setdefault(k, {})[topic] = value
+        while self.count["steps"] in self.pending and len(self.pending[self.count["steps"]]) == 4:
+            self.lockstep_step(self.count["steps"], self.pending.pop(self.count["steps"]))
+
+    def parse(self, topic: str, msg: JointState) -> object:
+        if topic == PLANT_STATE:
+            return vector(msg, self.n, topic)
+        if topic == ABSTRACT_STATE:
+            return vector(msg, self.nr, topic)
+        if topic == ABSTRACT_INPUT:
+            return vector(msg, self.mr, topic), optional_vector(msg.velocity, self.mr, topic, "velocity")
+        return parse_jumps(msg, self.mr, self.nr, topic)
+
+    # --- one step ----------------------------------------------------------------------------
+    def lockstep_step(self, k: int, parts: dict[str, object]) -> None:
+        t = self.time_of(k)
+        x, xhat = parts[PLANT_STATE], parts[ABSTRACT_STATE]
+        uhat, rate = parts[ABSTRACT_INPUT]
+        faults = []
+        if self.monitor is None:
+            self.monitor = JumpMonitor(self.cert, self.eps, self.rmax, t, cf.simulation_function(self.cert, x, xhat, uhat))
+        else:
+            t_prev, x_prev, u_prev, uhat_prev = self.prev
+            x_at = lambda tau: self._x_between(t_prev, x_prev, u_prev, tau)  # noqa: E731
+            jumps = parts[ABSTRACT_JUMPS]
+            faults += self.check_jumps(jumps, x_at)
+            residual = uhat - uhat_prev - sum((up - um for _, um, up, _ in jumps), np.zeros(self.mr))
+            faults += self.check_undeclared(t, residual, x, xhat, uhat)
+        self.apply(t, x, xhat, uhat, rate, faults)
+        if k >= self.steps:
+            self.print_summary()
+
+    def realtime_step(self, stamp: int, x: np.ndarray) -> None:
+        now = time.monotonic()
+        if ABSTRACT_STATE not in self.latest or ABSTRACT_INPUT not in self.latest:
+            return
+        faults, self.rt_faults = self.rt_faults, []
+        age = now - min(self.latest[ABSTRACT_STATE][0], self.latest[ABSTRACT_INPUT][0])
+        if age > self.stale_timeout:
+            self.count["stale"] += 1
+            faults.append((WARN, f"abstract samples are stale: {age:.3f} s old > {self.stale_timeout:g} s"))
+        xhat = self.latest[ABSTRACT_STATE][1]
+        uhat, rate = self.latest[ABSTRACT_INPUT][1]
+        t = stamp * 1e-9
+        if self.monitor is None:
+            self.monitor = JumpMonitor(self.cert, self.eps, self.rmax, t, cf.simulation_function(self.cert, x, xhat, uhat))
+        self.apply(t, x, xhat, uhat, rate, faults)
+
+    def latest_x(self):
+        x = self.latest.get(PLANT_STATE, (0.0, None))[1]
+        return (lambda tau: x) if x is not None else None
+
+    def _x_between(self, t_prev: float, x_prev: np.ndarray, u_prev: np.ndarray, tau: float) -> np.ndarray:
+        """x(τ) for τ in (t_{k-1}, t_k] under the held u_{k-1} (exact ZOH, as the plant integrates)."""
+        Phi, Gam = zoh(self.problem.concrete.A, self.problem.concrete.B, tau - t_prev)
+        return Phi @ x_prev + Gam @ u_prev
+
+    def check_jumps(self, jumps, x_at) -> list[tuple[int, str]]:
+        faults = []
+        if self.monitor is None:
+            return faults
+        for tau, um, up, xh in jumps:
+            vm = vp = None
+            if x_at is not None:
+                x = x_at(tau)
+                vm = cf.simulation_function(self.cert, x, xh, um)
+                vp = cf.simulation_function(self.cert, x, xh, up)
+            faults += self._judge(self.monitor.check(tau, up - um, vm, vp))
+        return faults
+
+    def check_undeclared(self, t: float, residual: np.ndarray, x, xhat, uhat) -> list[tuple[int, str]]:
+        """A change of û that no announced jump and no admissible rate explains is checked as a jump at t_k."""
+        allowed = self.rate_bound * self.step if np.isfinite(self.rate_bound) else np.inf
+        size = float(np.linalg.norm(residual))
+        if not size > max(allowed, 0.0) * (1 + 1e-6) + 1e-12 * max(1.0, float(np.linalg.norm(uhat))):
+            return []
+        self.count["undeclared_jumps"] += 1
+        vm = cf.simulation_function(self.cert, x, xhat, uhat - residual)
+        vp = cf.simulation_function(self.cert, x, xhat, uhat)
+        return [(WARN, f"undeclared jump of û at t = {t:.9g}: ‖Δû‖ = {size:.6g} exceeds rate·h = {allowed:.6g}")] + \
+            self._judge(self.monitor.check(t, residual, vm, vp))
+
+    def _judge(self, j: JumpCheck) -> list[tuple[int, str]]:
+        self.count["jumps"] += 1
+        self.count["jumps_literal_passed"] += j.literal_ok
+        faults = []
+        if not j.apriori_ok:
+            self.count["jumps_failed"] += 1
+            faults.append((ERROR, f"jump at τ = {j.t:.9g} violates Cor. 4.3 (ω propagated): ‖M^½Sδ‖ = {j.size:.6g} "
+                                  f"> ε − ω(τ⁻) = {j.allowance:.6g}"))
+        if j.measured_ok is False:
+            self.count["jumps_measured_failed"] += 1
+            faults.append((ERROR, f"jump at τ = {j.t:.9g}: V_g(τ⁻) + ‖M^½Sδ‖ = {j.v_minus + j.size:.6g} > ε = {self.eps:g}"))
+        return faults
+
+    def apply(self, t: float, x, xhat, uhat, rate, faults: list[tuple[int, str]]) -> None:
+        V = cf.simulation_function(self.cert, x, xhat, uhat)
+        err = float(np.linalg.norm(self.problem.concrete.C @ x - self.problem.abstract.C @ xhat))
+        rb = cf.rbar(*self.r, float(np.linalg.norm(xhat)), float(np.linalg.norm(uhat)), float(np.linalg.norm(rate)))
+        if rb > self.rmax * (1 + 1e-9) + 1e-15:
+            self.count["rbar_violations"] += 1
+            faults.append((ERROR, f"r̄(x̂, û, dû/dt) = {rb:.6g} > r̄max = {self.rmax:.6g} (Thm 4.2 (i))"))
+        u = cf.interface_input(self.cert, x, xhat, uhat)
+        u, clipped = cf.saturate(u, self.b)
+        if clipped:
+            self.count["saturated"] += 1
+            faults.append((WARN, f"u_g saturated at b = {self.b:g}"))
+        if V > self.eps:
+            faults.append((ERROR, f"V_g = {V:.6g} > ε = {self.eps:g}"))
+        if not np.all(np.isfinite(u)):                       # never publish a non-finite input
+            faults.append((ERROR, "u_g is not finite; input withheld"))
+        else:
+            self.pub_u.publish(joint_state(t, u, self.ulabels))
+        self.pub_v.publish(Float64(data=V))
+        self.pub_err.publish(Float64(data=err))
+        self.count["steps"] += 1
+        self.max_err, self.max_v = max(self.max_err, err), max(self.max_v, V)
+        self.min_margin = min(self.min_margin, self.eps - V)
+        self.prev = (t, x, u, uhat)
+        self.publish_status(t, V, err, faults)
+
+    def publish_status(self, t: float, V: float, err: float, faults: list[tuple[int, str]]) -> None:
+        level = max([OK] + [f[0] for f in faults])
+        for lvl, text in faults:
+            (self.get_logger().error if lvl == ERROR else self.get_logger().warning)(text)
+        message = "; ".join(f[1] for f in faults) or f"relation holds: margin ε − V_g = {self.eps - V:.6g}"
+        values = {"method": self.method, "t": t, "V_g": V, "output_error": err, "epsilon": self.eps,
+                  "margin": self.eps - V, **self.count}
+        self.pub_diag.publish(diagnostics(t, [status(f"{NAME} relation", level, message, values)]))
+
+    def reject(self, reason: str) -> None:
+        self.count["rejected"] += 1
+        self.get_logger().error(f"rejected: {reason}")
+        self.pub_diag.publish(diagnostics(self.time_of(self.count["steps"]), [status(
+            f"{NAME} input", ERROR, f"rejected message: {reason}", {"rejected": self.count["rejected"]})]))
+
+    def summary(self) -> dict[str, object]:
+        return {"method": self.method, "epsilon": self.eps, "input_bound": self.b,
+                "max_output_error": self.max_err, "max_V": self.max_v,
+                "min_margin": None if not np.isfinite(self.min_margin) else self.min_margin, **self.count}
+
+    def print_summary(self) -> None:
+        if not self.summary_printed:
+            self.summary_printed = True
+            print("gaas-summary " + json.dumps(self.summary()), flush=True)
+
+    def close(self) -> None:
+        self.print_summary()
+
+
+def main(argv: list[str] | None = None) -> int:
+    return run(Interface, argv)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,58 @@
+"""abstract_planner: the abstract closed loop x̂' = Â x̂ + B̂ û, integrated exactly (core/rollout.py).
+
+Lockstep: on plant/state stamped t_k it advances to t_k and publishes abstract/jumps (every jump
+of û in (t_{k-1}, t_k]), abstract/state = x̂_k and abstract/input = û(t_k⁺) with velocity dû/dt.
+Realtime: the same on a wall-clock timer at rate 1/step.
+"""
+
+from __future__ import annotations
+
+from rclpy.clock import Clock, ClockType
+from sensor_msgs.msg import JointState
+
+from ..core.rollout import AbstractRollout
+from .common import ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, PLANT_STATE, GaasNode, run
+from .messages import from_time, joint_state, jumps_message, labels
+
+
+class AbstractPlanner(GaasNode):
+    def __init__(self) -> None:
+        super().__init__("abstract_planner")
+        a = self.scenario.problem.abstract
+        self.rollout = AbstractRollout(a, self.scenario.controller, self.t0, self.scenario.initial.xhat)
+        self.k = -1
+        self.xlabels, self.ulabels = labels("xhat", a.n), labels("uhat", a.m)
+        self.pub_state = self.create_publisher(JointState, ABSTRACT_STATE, self.qos)
+        self.pub_input = self.create_publisher(JointState, ABSTRACT_INPUT, self.qos)
+        self.pub_jumps = self.create_publisher(JointState, ABSTRACT_JUMPS, self.qos)
+        if self.mode == "lockstep":
+            self.create_subscription(JointState, PLANT_STATE, self.on_plant_state, self.qos)
+        else:
+            self.create_timer(self.step, lambda: self.advance_to(min(self.k + 1, self.steps)),
+                              clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.ready()
+
+    def on_plant_state(self, msg: JointState) -> None:
+        k = self.index_of(from_time(msg.header.stamp))     # only the stamp is used: x stays the plant's
+        if k is not None and k > self.k:
+            self.advance_to(k)
+
+    def advance_to(self, k: int) -> None:
+        while self.k < k:                                   # every step in order, none skipped
+            self.k += 1
+            t = self.time_of(self.k)
+            _, events = self.rollout.advance(t)
+            jumps = [(e.t, e.uhat_minus, e.uhat_plus, e.xhat) for e in events if e.is_jump]
+            for e in jumps:
+                self.get_logger().info(f"jump of û at τ = {e[0]:.9g}: δ = {(e[2] - e[1]).tolist()}")
+            self.pub_jumps.publish(jumps_message(t, jumps))
+            self.pub_state.publish(joint_state(t, self.rollout.xhat, self.xlabels))
+            self.pub_input.publish(joint_state(t, self.rollout.uhat, self.ulabels, self.rollout.rate()))
+
+
+def main(argv: list[str] | None = None) -> int:
+    return run(AbstractPlanner, argv)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

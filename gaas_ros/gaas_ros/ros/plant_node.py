@@ -1,0 +1,133 @@
+"""plant_simulator: integrates the concrete system exactly (ZOH, matrix exponential); owns /clock in lockstep.
+
+Lockstep step k: publish /clock = t_k and plant/state = x_k, wait for plant/input stamped t_k,
+then x_{k+1} = Φ x_k + Γ u_k. Before t_0 it waits until every expected subscriber of plant/state
+and the interface's plant/input publisher have matched, so no message is lost.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from rcl_interfaces.msg import ParameterType
+from rclpy.clock import Clock as Clock_, ClockType
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from ..core.simulation import zoh
+from .common import CLOCK, DIAGNOSTICS, PLANT_INPUT, PLANT_STATE, GaasNode, run
+from .messages import ERROR, OK, WARN, MessageError, diagnostics, from_time, joint_state, labels, status, \
+    to_time, vector
+
+
+class PlantSimulator(GaasNode):
+    def __init__(self) -> None:
+        super().__init__("plant_simulator")
+        self.expected = self._param("expected_subscribers", 2, "plant/state subscribers to wait for before t0",
+                                    ParameterType.PARAMETER_INTEGER, integer=(0, 100))
+        self.ready_timeout = self._param("ready_timeout", 30.0, "seconds to wait for subscribers",
+                                         ParameterType.PARAMETER_DOUBLE, floating=(0.1, 3600.0))
+        self.step_timeout = self._param("step_timeout", 10.0, "lockstep: seconds to wait for u_k",
+                                        ParameterType.PARAMETER_DOUBLE, floating=(0.01, 3600.0))
+        c = self.scenario.problem.concrete
+        self.sys = c
+        self.Phi, self.Gam = zoh(c.A, c.B, self.step)
+        self.x = self.scenario.initial.x.copy()
+        self.u = np.zeros(c.m)                   # realtime: held until the first input arrives
+        self.k = 0
+        self.rejected = 0
+        self.finished = False
+        self.exit_code = 0
+        self.labels = labels("x", c.n)
+        self.pub_state = self.create_publisher(JointState, PLANT_STATE, self.qos)
+        self.pub_clock = self.create_publisher(Clock, CLOCK, self.qos) if self.mode == "lockstep" else None
+        self.pub_diag = self.create_publisher(type(diagnostics(0.0, [])), DIAGNOSTICS, self.qos)
+        self.create_subscription(JointState, PLANT_INPUT, self.on_input, self.qos)
+        self.started = time.monotonic()
+        self.steady = Clock_(clock_type=ClockType.STEADY_TIME)   # timers must not wait for /clock: we own it
+        self.waiting = self.create_timer(0.02, self.wait_for_peers, clock=self.steady)
+        self.last_step_wall = None
+        self.ready()
+
+    # --- start-up -------------------------------------------------------------------------
+    def wait_for_peers(self) -> None:
+        subs = self.pub_state.get_subscription_count()
+        pubs = self.count_publishers(PLANT_INPUT)
+        if subs >= self.expected and pubs >= 1:
+            self.waiting.cancel()
+            self.get_logger().info(f"started: {subs} subscribers on {PLANT_STATE}, {self.steps} steps of {self.step:g} s")
+            if self.mode == "lockstep":
+                self.publish_step()
+                self.watchdog = self.create_timer(0.5, self.check_progress, clock=self.steady)
+            else:
+                self.publish_step()
+                self.create_timer(self.step, self.realtime_tick, clock=self.steady)
+        elif time.monotonic() - self.started > self.ready_timeout:
+            self.get_logger().error(f"timed out after {self.ready_timeout:g} s waiting for subscribers "
+                                    f"({subs}/{self.expected} on {PLANT_STATE}, {pubs} on {PLANT_INPUT})")
+            self.finish(1)
+
+    # --- stepping ---------------------------------------------------------------------------
+    def publish_step(self) -> None:
+        t = self.time_of(self.k)
+        if self.pub_clock is not None:
+            self.pub_clock.publish(Clock(clock=to_time(t)))
+        self.pub_state.publish(joint_state(t, self.x, self.labels))
+        self.last_step_wall = time.monotonic()
+
+    def on_input(self, msg: JointState) -> None:
+        try:
+            u = vector(msg, self.sys.m, PLANT_INPUT)
+        except MessageError as exc:
+            self.reject(str(exc))
+            return
+        if self.mode == "realtime":
+            self.u = u
+            return
+        k = self.index_of(from_time(msg.header.stamp))
+        if k != self.k or self.finished:
+            return                                   # a repeat or a stray stamp: not the step we wait for
+        if self.k >= self.steps:
+            self.get_logger().info(f"run complete: {self.steps} steps, t = {self.time_of(self.k):g}")
+            self.finish(0)
+            return
+        self.x = self.Phi @ self.x + self.Gam @ u
+        self.k += 1
+        self.publish_step()
+
+    def realtime_tick(self) -> None:
+        if self.finished:
+            return
+        self.x = self.Phi @ self.x + self.Gam @ self.u
+        self.k += 1
+        self.publish_step()
+        if self.k >= self.steps:
+            self.get_logger().info(f"run complete: {self.steps} steps")
+            self.finish(0)
+
+    def check_progress(self) -> None:
+        if not self.finished and time.monotonic() - self.last_step_wall > self.step_timeout:
+            self.get_logger().error(f"no valid {PLANT_INPUT} for t = {self.time_of(self.k):g} within "
+                                    f"{self.step_timeout:g} s; ending the run")
+            self.finish(1)
+
+    def reject(self, reason: str) -> None:
+        self.rejected += 1
+        self.get_logger().error(f"rejected: {reason}")
+        self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(
+            "gaas_ros: plant_simulator", ERROR, f"rejected message: {reason}", {"rejected": self.rejected})]))
+
+    def finish(self, code: int) -> None:
+        self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(
+            "gaas_ros: plant_simulator", OK if code == 0 else WARN, "run complete" if code == 0 else "run aborted",
+            {"steps": self.k, "rejected": self.rejected})]))
+        self.finished, self.exit_code = True, code
+
+
+def main(argv: list[str] | None = None) -> int:
+    return run(PlantSimulator, argv)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

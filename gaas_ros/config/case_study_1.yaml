@@ -36,3 +36,4 @@ simulation:
   duration: 1200
   mode: continuous
   output_step: 0.5
+  step: 0.1           # sampled mode and the live lockstep run (gaas launch)

@@ -35,3 +35,4 @@ simulation:
   duration: 100
   mode: continuous
   output_step: 0.05
+  step: 0.05          # sampled mode and the live lockstep run

@@ -198,6 +198,78 @@ def cmd_compare(args: argparse.Namespace) -> int:
     return EXIT_OK if v.passed and _sim_ok(g) else EXIT_FAIL
 
 
+def cmd_launch(args: argparse.Namespace) -> int:
+    from .launcher import Launch
+
+    if args.plot and not args.record:
+        raise _input_error("--plot needs --record FILE.mcap (the figures are drawn from the recording)")
+    code = Launch(args.scenario, mode=args.mode, duration=args.duration, step=args.step, record=args.record,
+                  namespace=args.namespace, method=args.method, quiet=args.quiet).run()
+    if args.plot and code == 0:
+        from .bag.tools import plot
+
+        for p in plot(args.record, args.plot):
+            print(f"wrote {p}")
+    return code
+
+
+def _input_error(text: str) -> Exception:
+    from .core.errors import InputError
+
+    return InputError(text)
+
+
+NODE_MAINS = {"abstract_planner": "gaas_ros.ros.planner_node", "interface": "gaas_ros.ros.interface_node",
+              "plant_simulator": "gaas_ros.ros.plant_node", "recorder": "gaas_ros.bag.recorder"}
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    import importlib
+
+    return importlib.import_module(NODE_MAINS[args.node]).main([args.node, *args.node_args])
+
+
+def cmd_bag(args: argparse.Namespace) -> int:
+    from .bag import tools
+
+    if args.bag_command == "record":
+        from .bag.recorder import main as record_main
+
+        return record_main([*args.topics, "-o", args.output])
+    if args.bag_command == "info":
+        print(tools.info_text(args.file))
+    elif args.bag_command == "play":
+        tools.play(args.file, rate=args.rate, topics=args.topics, clock=args.clock, delay=args.delay)
+    elif args.bag_command == "plot":
+        for p in tools.plot(args.file, args.output, args.scenario):
+            print(f"wrote {p}")
+    elif args.bag_command == "export":
+        for p in tools.export_csv(args.file, args.csv):
+            print(f"wrote {p}")
+    return EXIT_OK
+
+
+def cmd_topic(args: argparse.Namespace) -> int:
+    from .ros import graph_tools
+
+    if args.topic_command == "list":
+        print(graph_tools.topic_list(args.show_types))
+    elif args.topic_command == "echo":
+        n = graph_tools.echo(args.topic, once=args.once, as_csv=args.csv, count=args.count, wait=args.wait,
+                             timeout=args.timeout)
+        return EXIT_OK if n else EXIT_FAIL
+    elif args.topic_command == "hz":
+        graph_tools.hz(args.topic, window=args.window, reports=args.reports, wait=args.wait)
+    return EXIT_OK
+
+
+def cmd_node(args: argparse.Namespace) -> int:
+    from .ros import graph_tools
+
+    print(graph_tools.node_list())
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="gaas", description=__doc__)
     sub = p.add_subparsers(dest="command", required=True)
@@ -236,6 +308,69 @@ def build_parser() -> argparse.ArgumentParser:
         s.add_argument("--saturate", action="store_true", help="clip u at b and report it")
         s.add_argument("--plot", metavar="DIR", help="write PNG figures into DIR")
         s.set_defaults(func=func)
+
+    s = sub.add_parser("launch", help="run planner, interface, plant (and recorder) as ROS 2 processes")
+    s.add_argument("scenario")
+    s.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep")
+    s.add_argument("--duration", type=float, help="run length [s] (default: the scenario's)")
+    s.add_argument("--step", type=float, help="control step h [s] (default: the scenario's simulation.step)")
+    s.add_argument("--record", metavar="FILE.mcap", help="record every topic to this MCAP file")
+    s.add_argument("--namespace", help="push all nodes into this namespace")
+    s.add_argument("--method", choices=("gaas", "baseline"), default="gaas",
+                   help="interface: gAAS or the Girard & Pappas 2009 baseline (S = 0)")
+    s.add_argument("--plot", metavar="DIR", help="after the run, draw the figures from the recording into DIR")
+    s.add_argument("--quiet", action="store_true", help="do not echo the nodes' output")
+    s.set_defaults(func=cmd_launch)
+
+    s = sub.add_parser("run", help="run one node (what `ros2 run gaas_ros NODE` does)")
+    s.add_argument("node", choices=sorted(NODE_MAINS))
+    s.add_argument("node_args", nargs=argparse.REMAINDER, help="--ros-args -p scenario:=FILE …")
+    s.set_defaults(func=cmd_run)
+
+    bag = sub.add_parser("bag", help="record, inspect, replay, plot and export MCAP recordings")
+    bsub = bag.add_subparsers(dest="bag_command", required=True)
+    b = bsub.add_parser("record", help="record topics (default: all) to a rosbag2-compatible MCAP")
+    b.add_argument("topics", nargs="*")
+    b.add_argument("-o", "--output", required=True)
+    b = bsub.add_parser("info", help="topics, types, counts, duration")
+    b.add_argument("file")
+    b = bsub.add_parser("play", help="republish with the recorded timing")
+    b.add_argument("file")
+    b.add_argument("--rate", type=float, default=1.0)
+    b.add_argument("--topics", nargs="+")
+    b.add_argument("--clock", action="store_true", help="publish /clock from the recorded time")
+    b.add_argument("--delay", type=float, default=1.0, help="seconds to wait for subscribers before playing")
+    b = bsub.add_parser("plot", help="the paper's figures from a recording")
+    b.add_argument("file")
+    b.add_argument("-o", "--output", required=True, metavar="DIR")
+    b.add_argument("--scenario", help="scenario file, if the recording has none embedded")
+    b = bsub.add_parser("export", help="one CSV per topic")
+    b.add_argument("file")
+    b.add_argument("--csv", required=True, metavar="DIR")
+    bag.set_defaults(func=cmd_bag)
+
+    topic = sub.add_parser("topic", help="inspect live topics")
+    tsub = topic.add_subparsers(dest="topic_command", required=True)
+    t = tsub.add_parser("list")
+    t.add_argument("-t", "--show-types", action="store_true")
+    t = tsub.add_parser("echo")
+    t.add_argument("topic")
+    t.add_argument("--once", action="store_true")
+    t.add_argument("--csv", action="store_true")
+    t.add_argument("--count", type=int)
+    t.add_argument("--wait", type=float, default=10.0, help="seconds to wait for the topic to appear")
+    t.add_argument("--timeout", type=float, help="give up after this many seconds")
+    t = tsub.add_parser("hz")
+    t.add_argument("topic")
+    t.add_argument("--window", type=float, default=1.0)
+    t.add_argument("--reports", type=int, help="stop after this many reports")
+    t.add_argument("--wait", type=float, default=10.0)
+    topic.set_defaults(func=cmd_topic)
+
+    node = sub.add_parser("node", help="inspect live nodes")
+    nsub = node.add_subparsers(dest="node_command", required=True)
+    nsub.add_parser("list")
+    node.set_defaults(func=cmd_node)
     return p
 
 

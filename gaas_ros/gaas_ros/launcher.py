@@ -153,7 +153,9 @@ class Launch:
                           "use_sim_time": str(self.mode == "lockstep").lower()}
                 if self.record:
                     Path(self.record).parent.mkdir(parents=True, exist_ok=True)
-                    rec = self.start("recorder", [*RECORDED, "-o", self.record,
+                    rec = self.start("recorder", [*RECORDED, "-o", self.record, "--scenario", scenario,
+                                                  "--meta", f"method={self.method}", "--meta", f"mode={self.mode}",
+                                                  "--meta", f"step={step}",
                                                   *self._ros_args({"use_sim_time": common["use_sim_time"]})])
                     self.wait_ready(rec)
                 for name, extra in (("interface", {"method": self.method}), ("abstract_planner", {})):

@@ -24,6 +24,7 @@ from rclpy.node import Node  # noqa: E402
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 
 from .definitions import full_definition, message_class  # noqa: E402
+from .reader import METADATA  # noqa: E402
 
 DEFAULT_DEPTH = 1000
 INFINITE = {"sec": 9223372036, "nsec": 854775807}
@@ -47,11 +48,14 @@ def qos_yaml(profiles: list[QoSProfile]) -> str:
 class Recorder(Node):
     """Subscribes to the given topics (or every topic it discovers) and writes them to an MCAP file."""
 
-    def __init__(self, output: Path, topics: dict[str, str | None], discover: bool) -> None:
+    def __init__(self, output: Path, topics: dict[str, str | None], discover: bool,
+                 meta: dict[str, str] | None = None) -> None:
         super().__init__("recorder")
         self.stream = open(output, "wb")
         self.writer = Writer(self.stream, chunk_size=1 << 20, compression=CompressionType.ZSTD)
         self.writer.start(profile=Profile.ROS2, library="gaas_ros recorder")
+        if meta:
+            self.writer.add_metadata(name=METADATA, data=meta)
         self.schemas: dict[str, int] = {}
         self.channels: dict[str, int] = {}
         self.subs = []
@@ -128,7 +132,12 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="gaas bag record", description="record topics to a rosbag2-compatible MCAP")
     p.add_argument("topics", nargs="*", help="topics (optionally TOPIC:pkg/msg/Type); default: every topic")
     p.add_argument("-o", "--output", required=True, help="output .mcap file")
+    p.add_argument("--scenario", help="scenario file to embed (gaas bag plot reads C, Ĉ, ε, b from it)")
+    p.add_argument("--meta", action="append", default=[], metavar="KEY=VALUE", help="extra metadata")
     args = p.parse_args(own)
+    meta = dict(kv.split("=", 1) for kv in args.meta if "=" in kv)
+    if args.scenario:
+        meta["scenario"] = Path(args.scenario).read_text()
     topics = {}
     for spec in args.topics:
         name, _, type_name = spec.partition(":")
@@ -141,7 +150,7 @@ def main(argv: list[str] | None = None) -> int:
     rclpy.init(args=["gaas_recorder", *ros_args], signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
-    node = Recorder(Path(args.output), topics, discover=not topics)
+    node = Recorder(Path(args.output), topics, discover=not topics, meta=meta)
     try:
         while not stop["now"]:
             rclpy.spin_once(node, timeout_sec=0.05)

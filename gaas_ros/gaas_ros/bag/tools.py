@@ -1,0 +1,193 @@
+"""`gaas bag info | play | plot | export` over recordings made by the recorder (or rosbag2)."""
+
+from __future__ import annotations
+
+import csv
+import time
+from collections import defaultdict
+from datetime import datetime, timezone
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from ..core.errors import InputError
+from ..core.scenario import parse_scenario
+from ..ros.introspection import flatten, to_plain
+from .reader import metadata, records, summary
+
+
+def info_text(path: str) -> str:
+    """Like `ros2 bag info`."""
+    s = summary(path)
+    if s is None or s.statistics is None:
+        raise InputError(f"{path}: the MCAP file has no summary (was the recording finalized?)")
+    st = s.statistics
+    dur = (st.message_end_time - st.message_start_time) / 1e9
+    fmt = lambda ns: datetime.fromtimestamp(ns / 1e9, timezone.utc).strftime("%b %d %Y %H:%M:%S.%f UTC")  # noqa: E731
+    lines = [f"Files:             {path}",
+             f"Bag size:          {Path(path).stat().st_size / 1024:.1f} KiB",
+             "Storage id:        mcap",
+             f"Duration:          {dur:.6f}s",
+             f"Start:             {fmt(st.message_start_time)} ({st.message_start_time / 1e9:.9f})",
+             f"End:               {fmt(st.message_end_time)} ({st.message_end_time / 1e9:.9f})",
+             f"Messages:          {st.message_count}",
+             f"Topic information:"]
+    for cid, ch in sorted(s.channels.items(), key=lambda kv: kv[1].topic):
+        schema = s.schemas.get(ch.schema_id)
+        lines.append(f"  Topic: {ch.topic} | Type: {schema.name if schema else '?'} | "
+                     f"Count: {st.channel_message_counts.get(cid, 0)} | Serialization Format: {ch.message_encoding}")
+    return "\n".join(lines)
+
+
+def play(path: str, rate: float = 1.0, topics: list[str] | None = None, clock: bool = False,
+         delay: float = 1.0, loop_log: bool = True) -> int:
+    """Republish with the recorded timing (log_time deltas / rate), like `ros2 bag play`."""
+    import rclpy
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from rosgraph_msgs.msg import Clock
+
+    from ..ros.messages import to_time
+    from .definitions import message_class
+
+    if not rate > 0:
+        raise InputError(f"--rate: expected a positive number, got {rate}")
+    s = summary(path)
+    rclpy.init()
+    node = rclpy.create_node("gaas_bag_play")
+    pubs = {}
+    try:
+        for ch in s.channels.values():
+            if topics and ch.topic not in topics:
+                continue
+            offered = yaml.safe_load(ch.metadata.get("offered_qos_profiles", "") or "[]") or [{}]
+            q = offered[0]
+            qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy(q.get("reliability", 1)),
+                             durability=DurabilityPolicy(q.get("durability", 2)))
+            pubs[ch.topic] = node.create_publisher(message_class(s.schemas[ch.schema_id].name), ch.topic, qos)
+        clock_pub = node.create_publisher(Clock, "/clock", 10) if clock else None
+        time.sleep(delay)                                   # let subscribers discover us
+        start_wall, start_log, n = None, None, 0
+        for rec in records(path, list(pubs)):
+            if start_wall is None:
+                start_wall, start_log = time.monotonic(), rec.log_time
+            due = start_wall + (rec.log_time - start_log) / 1e9 / rate
+            while (wait := due - time.monotonic()) > 0:
+                time.sleep(min(wait, 0.05))
+            if clock_pub is not None:
+                clock_pub.publish(Clock(clock=to_time(rec.log_time / 1e9)))
+            pubs[rec.topic].publish(rec.data)               # the recorded CDR bytes as they are
+            n += 1
+        time.sleep(0.3)
+        print(f"played {n} messages on {len(pubs)} topics")
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+def _series(path: str) -> dict[str, list]:
+    data: dict[str, list] = defaultdict(list)
+    for rec in records(path):
+        name = rec.topic.rsplit("/", 2)[-2] + "/" + rec.topic.rsplit("/", 1)[-1] if rec.topic.count("/") >= 2 \
+            else rec.topic.lstrip("/")
+        data[name].append(rec.message())
+    return data
+
+
+def loaded(path: str, scenario: str | None = None) -> dict[str, object]:
+    """Arrays of a recorded run: t, x, x̂, û, u, V, ‖y − ŷ‖, y, ŷ, jump times, failed jump times."""
+    meta = metadata(path)
+    if scenario:
+        text = Path(scenario).read_text()
+    elif "scenario" in meta:
+        text = meta["scenario"]
+    else:
+        raise InputError(f"{path}: no embedded scenario; pass --scenario FILE")
+    sc = parse_scenario(yaml.safe_load(text), source=scenario or path)
+    d = _series(path)
+    for need in ("plant/state", "abstract/state", "abstract/input", "plant/input"):
+        if not d.get(need):
+            raise InputError(f"{path}: topic {need} has no messages")
+    stamp = lambda m: m.header.stamp.sec + m.header.stamp.nanosec * 1e-9  # noqa: E731
+    by_t = lambda msgs: {round(stamp(m), 9): np.array(m.position) for m in msgs}  # noqa: E731
+    xs, xh, uh, us = (by_t(d[k]) for k in ("plant/state", "abstract/state", "abstract/input", "plant/input"))
+    t = np.array(sorted(set(xs) & set(xh) & set(uh) & set(us)))
+    pick = lambda table: np.array([table[round(tt, 9)] for tt in t])  # noqa: E731
+    x, xhat, uhat, u = pick(xs), pick(xh), pick(uh), pick(us)
+    V = np.array([m.data for m in d.get("interface/simulation_function", [])])[:t.size]
+    err = np.array([m.data for m in d.get("interface/output_error", [])])[:t.size]
+    jumps = [float(m.position[i]) for m in d.get("abstract/jumps", []) for i, n in enumerate(m.name) if n.endswith(".tau")]
+    failed = []
+    for arr in d.get("diagnostics", []):
+        for st in arr.status:
+            if "jump at τ" in st.message and st.level[0] >= 2:
+                failed += [float(part.split("=")[1].split(":")[0]) for part in st.message.split(";")
+                           if "jump at τ" in part]
+    return {"scenario": sc, "meta": meta, "t": t, "x": x, "xhat": xhat, "uhat": uhat, "u": u, "V": V,
+            "output_error": err, "y": x @ sc.problem.concrete.C.T, "yhat": xhat @ sc.problem.abstract.C.T,
+            "jumps": jumps, "failed_jumps": failed}
+
+
+def plot(path: str, outdir: str, scenario: str | None = None) -> list[Path]:
+    """The paper's Figs. 2–4 from a recording: y and ŷ; ‖y − ŷ‖ with ε and V_g; u with ±b; û; jump markers."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    r = loaded(path, scenario)
+    sc, t = r["scenario"], r["t"]
+    eps, b = sc.problem.epsilon, sc.problem.input_bound
+    method = r["meta"].get("method", "gaas")
+    fig, ax = plt.subplots(4, 1, figsize=(8, 10), sharex=True)
+    for i in range(r["y"].shape[1]):
+        ax[0].plot(t, r["y"][:, i], label="y", lw=1.6)
+        ax[0].plot(t, r["yhat"][:, i], "--", label="ŷ", lw=1.2)
+    ax[0].set_ylabel("output")
+    ax[1].plot(t, r["output_error"], label="‖y − ŷ‖")
+    ax[1].plot(t[:r["V"].size], r["V"], ":", label="V_g")
+    ax[1].axhline(eps, color="r", ls="--", label=f"ε = {eps:g}")
+    ax[1].set_ylabel("‖y − ŷ‖")
+    for i in range(r["u"].shape[1]):
+        ax[2].step(t, r["u"][:, i], where="post", label=f"u{i + 1 if r['u'].shape[1] > 1 else ''}")
+    for s in (b, -b):
+        ax[2].axhline(s, color="r", ls="--", lw=0.8)
+    ax[2].set_ylabel("u (±b dashed)")
+    for i in range(r["uhat"].shape[1]):
+        ax[3].plot(t, r["uhat"][:, i], label="û")
+    ax[3].set_ylabel("û")
+    ax[3].set_xlabel("t [s]")
+    for a in ax:
+        for tau in r["jumps"]:
+            a.axvline(tau, color="m" if any(abs(tau - f) < 1e-6 for f in r["failed_jumps"]) else "0.6", lw=0.7)
+        a.grid(alpha=0.3)
+        a.legend(loc="best")
+    ax[0].set_title(f"{sc.name}: {method} ({r['meta'].get('mode', 'recorded')} run, {Path(path).name})")
+    fig.tight_layout()
+    out = Path(outdir)
+    out.mkdir(parents=True, exist_ok=True)
+    target = out / f"{sc.name}_{method}_recorded.png"
+    fig.savefig(target, dpi=120)
+    plt.close(fig)
+    return [target]
+
+
+def export_csv(path: str, outdir: str) -> list[Path]:
+    """One CSV per topic: log_time, publish_time and every field flattened."""
+    out = Path(outdir)
+    out.mkdir(parents=True, exist_ok=True)
+    rows: dict[str, list[dict]] = defaultdict(list)
+    for rec in records(path):
+        rows[rec.topic].append({"log_time": rec.log_time, "publish_time": rec.publish_time,
+                                **flatten(to_plain(rec.message()))})
+    files = []
+    for topic, table in rows.items():
+        target = out / (topic.strip("/").replace("/", "__") + ".csv")
+        fields = list(dict.fromkeys(k for row in table for k in row))
+        with target.open("w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=fields)
+            w.writeheader()
+            w.writerows(table)
+        files.append(target)
+    return files

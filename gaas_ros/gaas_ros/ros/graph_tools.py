@@ -1,0 +1,123 @@
+"""`gaas topic list | echo | hz` and `gaas node list` for machines without ros2cli (any message type)."""
+
+from __future__ import annotations
+
+import csv
+import io
+import sys
+import time
+
+import rclpy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+from ..bag.definitions import message_class
+from ..core.errors import InputError
+from .introspection import flatten, to_plain, to_yaml
+
+DISCOVERY = 1.5     # seconds to let discovery settle before reading the graph
+
+
+class _Session:
+    def __enter__(self):
+        rclpy.init()
+        self.node = rclpy.create_node(f"gaas_cli_{int(time.time() * 1000) % 100000}")
+        return self.node
+
+    def __exit__(self, *exc):
+        self.node.destroy_node()
+        rclpy.try_shutdown()
+        return False
+
+
+def _settle(node, seconds: float = DISCOVERY) -> None:
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        rclpy.spin_once(node, timeout_sec=0.05)
+
+
+def topic_list(show_types: bool = False) -> str:
+    with _Session() as node:
+        _settle(node)
+        names = sorted(node.get_topic_names_and_types())
+        return "\n".join(f"{n} [{', '.join(t)}]" if show_types else n for n, t in names)
+
+
+def node_list() -> str:
+    with _Session() as node:
+        _settle(node)
+        me = node.get_name()
+        return "\n".join(sorted(f"{ns.rstrip('/')}/{n}" for n, ns in node.get_node_names_and_namespaces()
+                                if n != me))
+
+
+def _subscribe(node, topic: str, callback, wait: float):
+    full = node.resolve_topic_name(topic)
+    end = time.monotonic() + wait
+    while True:
+        types = dict(node.get_topic_names_and_types()).get(full)
+        if types:
+            break
+        if time.monotonic() > end:
+            raise InputError(f"topic {full}: not published (waited {wait:g} s; `gaas topic list` shows what is)")
+        rclpy.spin_once(node, timeout_sec=0.05)
+    offered = [i.qos_profile for i in node.get_publishers_info_by_topic(full)]
+    durable = bool(offered) and all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)
+    reliable = bool(offered) and all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
+    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL if durable else DurabilityPolicy.VOLATILE)
+    return node.create_subscription(message_class(types[0]), full, callback, qos), types[0]
+
+
+def echo(topic: str, once: bool = False, as_csv: bool = False, count: int | None = None,
+         wait: float = 10.0, timeout: float | None = None, out=sys.stdout) -> int:
+    """Print messages as YAML (`---` separated) or CSV rows; returns how many were printed."""
+    seen = {"n": 0, "header": False}
+
+    def show(msg) -> None:
+        plain = to_plain(msg)
+        if as_csv:
+            row = flatten(plain)
+            buf = io.StringIO()
+            w = csv.writer(buf)
+            if not seen["header"]:
+                w.writerow(row.keys())
+                seen["header"] = True
+            w.writerow(row.values())
+            out.write(buf.getvalue())
+        else:
+            out.write(to_yaml(plain) + "\n---\n")
+        out.flush()
+        seen["n"] += 1
+
+    limit = 1 if once else count
+    with _Session() as node:
+        _subscribe(node, topic, show, wait)
+        end = None if timeout is None else time.monotonic() + timeout
+        while limit is None or seen["n"] < limit:
+            rclpy.spin_once(node, timeout_sec=0.1)
+            if end is not None and time.monotonic() > end:
+                break
+    return seen["n"]
+
+
+def hz(topic: str, window: float = 1.0, reports: int | None = None, wait: float = 10.0, out=sys.stdout) -> None:
+    """Average rate over successive windows, like `ros2 topic hz`."""
+    stamps: list[float] = []
+    with _Session() as node:
+        _subscribe(node, topic, lambda _m: stamps.append(time.monotonic()), wait)
+        done = 0
+        start = time.monotonic()
+        while reports is None or done < reports:
+            rclpy.spin_once(node, timeout_sec=0.05)
+            if time.monotonic() - start >= window:
+                recent = [s for s in stamps if s >= start]
+                if len(recent) > 1:
+                    gaps = [b - a for a, b in zip(recent, recent[1:])]
+                    mean = sum(gaps) / len(gaps)
+                    out.write(f"average rate: {1 / mean:.3f}\n\tmin: {min(gaps):.6f}s max: {max(gaps):.6f}s "
+                              f"window: {len(recent)}\n")
+                else:
+                    out.write("no new messages\n")
+                out.flush()
+                start = time.monotonic()
+                done += 1

@@ -76,6 +76,8 @@ class Launch:
                                  start_new_session=True)
         proc = Proc(name, popen)
         self.procs.append(proc)
+        if not self.quiet:
+            print(f"[launch] started {name} (pid {popen.pid})", flush=True)
         threading.Thread(target=self._pump, args=(proc,), daemon=True).start()
         return proc
 

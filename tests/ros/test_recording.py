@@ -1,0 +1,158 @@
+"""Recordings: independent readers, no lost step, bag play timing, SIGINT mid-run."""
+
+from __future__ import annotations
+
+import re
+import time
+from collections import Counter
+from pathlib import Path
+
+import pytest
+
+from paths import CONFIG, ROOT
+from rosproc import Process, gaas, pid_alive, unique_domain
+
+TOPICS = {"/abstract/state": "sensor_msgs/msg/JointState", "/abstract/input": "sensor_msgs/msg/JointState",
+          "/abstract/jumps": "sensor_msgs/msg/JointState", "/plant/state": "sensor_msgs/msg/JointState",
+          "/plant/input": "sensor_msgs/msg/JointState", "/interface/simulation_function": "std_msgs/msg/Float64",
+          "/interface/output_error": "std_msgs/msg/Float64", "/diagnostics": "diagnostic_msgs/msg/DiagnosticArray",
+          "/clock": "rosgraph_msgs/msg/Clock"}
+
+
+@pytest.fixture(scope="module")
+def recording(tmp_path_factory):
+    bag = tmp_path_factory.mktemp("rec") / "cs1.mcap"
+    r = gaas(["launch", str(CONFIG / "case_study_1.yaml"), "--duration", "20", "--record", str(bag), "--quiet"],
+             unique_domain())
+    assert r.returncode == 0, r.stdout + r.stderr
+    return bag, 201          # 20 s at h = 0.1: steps 0..200
+
+
+def test_mcap_ros2_support_reads_every_topic(recording):
+    from mcap_ros2.reader import read_ros2_messages
+
+    bag, n = recording
+    counts, types = Counter(), {}
+    for m in read_ros2_messages(str(bag)):
+        counts[m.channel.topic] += 1
+        types[m.channel.topic] = m.schema.name
+    assert types == TOPICS
+    for topic in TOPICS:
+        want = n + 1 if topic == "/diagnostics" else n   # + the plant's final status
+        assert counts[topic] == want, topic
+
+
+def test_rosbags_reads_and_deserializes_everything(recording):
+    from rosbags.highlevel import AnyReader
+
+    bag, n = recording
+    with AnyReader([Path(bag)]) as reader:
+        conns = {c.topic: c for c in reader.connections}
+        assert {t: c.msgtype for t, c in conns.items()} == TOPICS
+        total = 0
+        for conn, _, raw in reader.messages():
+            msg = reader.deserialize(raw, conn.msgtype)
+            total += 1
+        assert total == n * len(TOPICS) + 1
+        assert "offered_qos_profiles" in conns["/plant/state"].ext.offered_qos_profiles or \
+            conns["/plant/state"].ext.offered_qos_profiles is not None
+
+
+def test_mcap_structure_is_rosbag2_like(recording):
+    from mcap.reader import make_reader
+
+    bag, n = recording
+    with open(bag, "rb") as f:
+        reader = make_reader(f)
+        header = reader.get_header()
+        s = reader.get_summary()
+    assert header.profile == "ros2"
+    assert s.statistics.message_count == n * len(TOPICS) + 1
+    assert all(ch.message_encoding == "cdr" and "offered_qos_profiles" in ch.metadata for ch in s.channels.values())
+    assert all(sc.encoding == "ros2msg" for sc in s.schemas.values())
+    js = next(sc for sc in s.schemas.values() if sc.name == "sensor_msgs/msg/JointState").data.decode()
+    assert "=" * 80 + "\nMSG: std_msgs/msg/Header" in js and "MSG: builtin_interfaces/msg/Time" in js
+    assert s.chunk_indexes and all(ci.compression == "zstd" for ci in s.chunk_indexes)
+    assert all(ci.message_index_offsets for ci in s.chunk_indexes)
+
+
+def test_bag_info_and_export(recording, tmp_path):
+    bag, n = recording
+    r = gaas(["bag", "info", str(bag)], unique_domain())
+    assert r.returncode == 0
+    assert f"Topic: /plant/state | Type: sensor_msgs/msg/JointState | Count: {n}" in r.stdout
+    r = gaas(["bag", "export", str(bag), "--csv", str(tmp_path)], unique_domain())
+    assert r.returncode == 0
+    rows = (tmp_path / "plant__state.csv").read_text().splitlines()
+    assert len(rows) == n + 1 and "position[0]" in rows[0]
+
+
+def test_bag_plot_writes_the_figure(recording, tmp_path):
+    bag, _ = recording
+    r = gaas(["bag", "plot", str(bag), "-o", str(tmp_path)], unique_domain())
+    assert r.returncode == 0, r.stderr
+    png = tmp_path / "case_study_1_gaas_recorded.png"
+    assert png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_bag_play_recreates_topics_with_recorded_timing(recording):
+    import rclpy
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import JointState
+
+    from gaas_ros.bag.reader import records
+
+    bag, n = recording
+    recorded = list(records(bag, ["/plant/state"]))
+    logged = [r.log_time for r in recorded]
+    recorded_span = (logged[-1] - logged[0]) / 1e9
+    domain = unique_domain()
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    node = rclpy.create_node("timing_probe", context=ctx)
+    arrivals = []
+    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+    node.create_subscription(JointState, "/plant/state", lambda m: arrivals.append((time.monotonic(), m)), qos)
+    executor = rclpy.executors.SingleThreadedExecutor(context=ctx)
+    executor.add_node(node)
+    play = Process(["-m", "gaas_ros.cli", "bag", "play", str(bag), "--topics", "/plant/state", "--delay", "2"], domain)
+    try:
+        end = time.monotonic() + 60
+        while play.popen.poll() is None and time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+        for _ in range(20):
+            executor.spin_once(timeout_sec=0.05)
+    finally:
+        play.stop()
+        node.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+    assert play.popen.returncode == 0, play.output
+    assert len(arrivals) == n
+    played_span = arrivals[-1][0] - arrivals[0][0]
+    assert played_span == pytest.approx(recorded_span, rel=0.25, abs=0.05)
+    assert [list(a[1].position) for a in arrivals] == [list(r.message().position) for r in recorded]
+
+
+def test_sigint_mid_run_leaves_a_valid_mcap_and_no_process(tmp_path):
+    from gaas_ros.bag.reader import records, summary
+
+    bag = tmp_path / "cut.mcap"
+    domain = unique_domain()
+    run = Process(["-m", "gaas_ros.cli", "launch", str(CONFIG / "case_study_1.yaml"), "--record", str(bag)], domain,
+                  cwd=ROOT)
+    assert run.wait_for("started:", 90), run.output
+    time.sleep(2.0)                          # mid-run: the full run takes ~40 s
+    code = run.stop(timeout=30)
+    assert code == 130, run.output
+    pids = [int(p) for p in re.findall(r"\(pid (\d+)\)", run.output)]
+    assert len(pids) == 4
+    time.sleep(0.5)
+    assert not [p for p in pids if pid_alive(p)]
+    s = summary(bag)                         # finalized: summary and statistics present
+    counts = Counter(r.topic for r in records(bag))
+    assert s.statistics.message_count == sum(counts.values())
+    steps = counts["/plant/state"]
+    assert 10 < steps < 12001
+    # every step the recorder saw is complete up to the last one in flight at the signal
+    for topic in ("/abstract/state", "/abstract/input", "/plant/input", "/interface/simulation_function"):
+        assert steps - 1 <= counts[topic] <= steps, topic

@@ -59,6 +59,7 @@ class Launch:
         self.procs: list[Proc] = []
         self.summary: dict[str, object] | None = None
         self.stopping = False
+        self.run_started: float | None = None
         self.lock = threading.Lock()
 
     # --- processes -------------------------------------------------------------------------
@@ -88,6 +89,8 @@ class Launch:
             if line.startswith("gaas-summary "):
                 self.summary = json.loads(line.split(" ", 1)[1])
                 continue
+            if proc.name == "plant_simulator" and "started:" in line and self.run_started is None:
+                self.run_started = time.monotonic()        # t0: every peer matched, stepping begins
             if "ready" in line and not proc.ready.is_set():
                 proc.ready.set()
             if not self.quiet:
@@ -163,10 +166,12 @@ class Launch:
                 for name, extra in (("interface", {"method": self.method}), ("abstract_planner", {})):
                     self.wait_ready(self.start(name, self._ros_args({**common, **extra})))
                 plant = self.start("plant_simulator", self._ros_args(
-                    {**common, "use_sim_time": "false", "expected_subscribers": 3 if self.record else 2}))
-                run_start = time.monotonic()
+                    {**common, "use_sim_time": "false",
+                     # plant/state feeds the interface, the recorder and, in lockstep, the planner
+                     "expected_subscribers": 1 + (self.mode == "lockstep") + bool(self.record)}))
+                launched = time.monotonic()
                 code = self.supervise(plant)
-                wall = time.monotonic() - run_start
+                wall = time.monotonic() - (self.run_started or launched)
                 if code == 0 and self.record:
                     time.sleep(DRAIN)
         except RuntimeError as exc:

@@ -64,6 +64,7 @@ class PlantSimulator(GaasNode):
                 self.publish_step()
                 self.create_timer(self.step, self.realtime_tick, clock=self.steady)
         elif time.monotonic() - self.started > self.ready_timeout:
+            self.waiting.cancel()
             self.get_logger().error(f"timed out after {self.ready_timeout:g} s waiting for subscribers "
                                     f"({subs}/{self.expected} on {PLANT_STATE}, {pubs} on {PLANT_INPUT})")
             self.finish(1)
@@ -108,6 +109,7 @@ class PlantSimulator(GaasNode):
 
     def check_progress(self) -> None:
         if not self.finished and time.monotonic() - self.last_step_wall > self.step_timeout:
+            self.watchdog.cancel()
             self.get_logger().error(f"no valid {PLANT_INPUT} for t = {self.time_of(self.k):g} within "
                                     f"{self.step_timeout:g} s; ending the run")
             self.finish(1)

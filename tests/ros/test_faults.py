@@ -1,0 +1,132 @@
+"""Bad input on every input topic, live inspection, realtime mode, node errors."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import pytest
+
+from gaas_ros.bag.reader import records
+
+from paths import CONFIG, ROOT
+from rosproc import Process, gaas, unique_domain
+
+
+def _injector(domain):
+    import rclpy
+    from sensor_msgs.msg import JointState
+
+    from gaas_ros.ros.qos import control_qos
+
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    node = rclpy.create_node("fault_injector", context=ctx)
+    pubs = {t: node.create_publisher(JointState, t, control_qos(10))
+            for t in ("/plant/state", "/plant/input", "/abstract/state", "/abstract/input", "/abstract/jumps")}
+    return ctx, node, pubs
+
+
+def test_bad_messages_are_rejected_and_the_run_goes_on(tmp_path):
+    from sensor_msgs.msg import JointState
+
+    bag = tmp_path / "faults.mcap"
+    domain = unique_domain()
+    run = Process(["-m", "gaas_ros.cli", "launch", str(CONFIG / "case_study_1.yaml"), "--duration", "150",
+                   "--record", str(bag)], domain, cwd=ROOT)
+    ctx, node, pubs = _injector(domain)
+    try:
+        assert run.wait_for("started:", 90), run.output
+        time.sleep(1.0)
+        bad = []
+        for topic, pub in pubs.items():
+            for position in ([1.0, 2.0, 3.0, 4.0, 5.0], [math.nan] * (2 if "plant" in topic else 1),
+                             [math.inf, 0.0]):
+                msg = JointState()
+                msg.header.stamp.sec, msg.header.stamp.nanosec = 1, 12345     # off the 0.1 s step grid
+                msg.position = position
+                pub.publish(msg)
+                bad.append(topic)
+        code = run.wait(240)
+    finally:
+        node.destroy_node()
+        import rclpy
+        rclpy.try_shutdown(context=ctx)
+    assert code == 0, run.output
+    diag = [st for rec in records(bag, ["/diagnostics"]) for st in rec.message().status]
+    rejected = [st for st in diag if st.level[0] == 2 and "rejected message" in st.message]
+    topics_named = {t for t in ("plant/input", "plant/state", "abstract/state", "abstract/input", "abstract/jumps")
+                    if any(t in st.message for st in rejected)}
+    assert topics_named == {"plant/input", "plant/state", "abstract/state", "abstract/input", "abstract/jumps"}
+    # every input the interface published is finite, and the run still completed every step
+    msgs = [r.message() for r in records(bag, ["/plant/input"])]
+    injected = [m for m in msgs if m.header.stamp.nanosec == 12345]
+    ours = [list(m.position) for m in msgs if m.header.stamp.nanosec != 12345]
+    assert len(injected) == 3 and len(ours) == 1501
+    assert np.all(np.isfinite(ours))
+    assert "exit status                      0" in run.output
+
+
+def test_topic_echo_once_during_a_run():
+    domain = unique_domain()
+    run = Process(["-m", "gaas_ros.cli", "launch", str(CONFIG / "case_study_1.yaml"), "--duration", "100000"], domain,
+                  cwd=ROOT)                               # longer than the test: it is stopped with SIGINT
+    try:
+        assert run.wait_for("started:", 90), run.output
+        r = gaas(["topic", "echo", "plant/state", "--once", "--wait", "60"], domain, timeout=120)
+        assert r.returncode == 0, r.stderr
+        assert "header:" in r.stdout and "position:" in r.stdout and "x[0]" in r.stdout
+        r = gaas(["topic", "list", "-t"], domain, timeout=60)
+        assert "/plant/state [sensor_msgs/msg/JointState]" in r.stdout
+        r = gaas(["node", "list"], domain, timeout=60)
+        assert {"/interface", "/abstract_planner", "/plant_simulator"} <= set(r.stdout.split())
+        r = gaas(["topic", "hz", "/plant/state", "--reports", "1", "--window", "1.5"], domain, timeout=60)
+        assert "average rate:" in r.stdout
+    finally:
+        assert run.stop(timeout=30) == 130
+
+
+def test_realtime_mode_runs_on_wall_clock(tmp_path):
+    bag = tmp_path / "rt.mcap"
+    r = gaas(["launch", str(CONFIG / "case_study_2.yaml"), "--mode", "realtime", "--duration", "3", "--step", "0.05",
+              "--record", str(bag), "--quiet"], unique_domain())
+    assert r.returncode == 0, r.stdout + r.stderr
+    n = sum(1 for _ in records(bag, ["/plant/state"]))
+    assert 55 <= n <= 62                              # 3 s at 20 Hz (+ the initial state)
+    assert "real-time factor" in r.stdout
+    factor = float(r.stdout.split("real-time factor")[1].split()[0])
+    assert 0.5 < factor < 1.5
+
+
+def test_node_without_scenario_fails_clearly():
+    r = gaas(["run", "interface"], unique_domain(), timeout=60)
+    assert r.returncode == 2 and "parameter scenario: a scenario file is required" in r.stderr
+    assert "Traceback" not in r.stderr
+
+
+def test_parameters_are_read_only():
+    import rclpy
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import Parameter
+
+    domain = unique_domain()
+    node_proc = Process(["-m", "gaas_ros.cli", "run", "abstract_planner", "--ros-args", "-p",
+                         f"scenario:={CONFIG / 'case_study_1.yaml'}"], domain)
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    node = rclpy.create_node("param_probe", context=ctx)
+    try:
+        assert node_proc.wait_for("ready", 60), node_proc.output
+        client = node.create_client(SetParameters, "/abstract_planner/set_parameters")
+        assert client.wait_for_service(timeout_sec=20)
+        future = client.call_async(SetParameters.Request(parameters=[Parameter("step", value=0.5).to_parameter_msg()]))
+        executor = rclpy.executors.SingleThreadedExecutor(context=ctx)
+        executor.add_node(node)
+        executor.spin_until_future_complete(future, timeout_sec=20)
+        result = future.result().results[0]
+        assert not result.successful and "read-only" in result.reason
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+        assert node_proc.stop() == 0

@@ -14,7 +14,7 @@ from ..bag.definitions import message_class
 from ..core.errors import InputError
 from .introspection import flatten, to_plain, to_yaml
 
-DISCOVERY = 1.5     # seconds to let discovery settle before reading the graph
+DISCOVERY = (1.5, 1.0, 8.0)   # at least, quiet for, at most: seconds to let discovery settle
 
 
 class _Session:
@@ -29,10 +29,19 @@ class _Session:
         return False
 
 
-def _settle(node, seconds: float = DISCOVERY) -> None:
-    end = time.monotonic() + seconds
-    while time.monotonic() < end:
+def _settle(node) -> None:
+    """Spin until the graph (nodes and topics) has not changed for a while."""
+    least, quiet, most = DISCOVERY
+    start = changed = time.monotonic()
+    last = None
+    while True:
         rclpy.spin_once(node, timeout_sec=0.05)
+        now = time.monotonic()
+        seen = (tuple(sorted(node.get_node_names_and_namespaces())), tuple(sorted(node.get_topic_names_and_types())))
+        if seen != last:
+            last, changed = seen, now
+        if now - start >= most or (now - start >= least and now - changed >= quiet):
+            return
 
 
 def topic_list(show_types: bool = False) -> str:

@@ -14,7 +14,9 @@ from ..bag.definitions import message_class
 from ..core.errors import InputError
 from .introspection import flatten, to_plain, to_yaml
 
-DISCOVERY = (1.5, 1.0, 8.0)   # at least, quiet for, at most: seconds to let discovery settle
+# At least, quiet for, at most (s): FastDDS re-announces participants every ~3 s, so a graph that has
+# been quiet for less than that may still be missing a participant whose first announcement was lost.
+DISCOVERY = (2.0, 3.5, 12.0)
 
 
 class _Session:
@@ -52,11 +54,16 @@ def topic_list(show_types: bool = False) -> str:
 
 
 def node_list() -> str:
+    """Nodes from the graph, joined with the nodes behind every topic endpoint (discovered more reliably)."""
     with _Session() as node:
         _settle(node)
         me = node.get_name()
-        return "\n".join(sorted(f"{ns.rstrip('/')}/{n}" for n, ns in node.get_node_names_and_namespaces()
-                                if n != me))
+        names = {(n, ns) for n, ns in node.get_node_names_and_namespaces()}
+        for topic, _ in node.get_topic_names_and_types():
+            for info in node.get_publishers_info_by_topic(topic) + node.get_subscriptions_info_by_topic(topic):
+                if info.node_name and not info.node_name.startswith("_"):
+                    names.add((info.node_name, info.node_namespace))
+        return "\n".join(sorted({f"{ns.rstrip('/')}/{n}" for n, ns in names if n != me}))
 
 
 def _subscribe(node, topic: str, callback, wait: float):

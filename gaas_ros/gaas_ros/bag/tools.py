@@ -87,11 +87,11 @@ def play(path: str, rate: float = 1.0, topics: list[str] | None = None, clock: b
 
 
 def _series(path: str) -> dict[str, list]:
+    """Messages by topic without its namespace: '/ns/plant/state' → 'plant/state', '/diagnostics' → 'diagnostics'."""
     data: dict[str, list] = defaultdict(list)
     for rec in records(path):
-        name = rec.topic.rsplit("/", 2)[-2] + "/" + rec.topic.rsplit("/", 1)[-1] if rec.topic.count("/") >= 2 \
-            else rec.topic.lstrip("/")
-        data[name].append(rec.message())
+        data["/".join(rec.topic.strip("/").split("/")[-2:]) if rec.topic.count("/") >= 2
+             else rec.topic.strip("/")].append(rec.message())
     return data
 
 
@@ -109,9 +109,19 @@ def loaded(path: str, scenario: str | None = None) -> dict[str, object]:
     for need in ("plant/state", "abstract/state", "abstract/input", "plant/input"):
         if not d.get(need):
             raise InputError(f"{path}: topic {need} has no messages")
-    stamp = lambda m: m.header.stamp.sec + m.header.stamp.nanosec * 1e-9  # noqa: E731
-    by_t = lambda msgs: {round(stamp(m), 9): np.array(m.position) for m in msgs}  # noqa: E731
-    xs, xh, uh, us = (by_t(d[k]) for k in ("plant/state", "abstract/state", "abstract/input", "plant/input"))
+    c, a = sc.problem.concrete, sc.problem.abstract
+
+    def by_t(msgs: list, size: int) -> dict[float, np.ndarray]:
+        """Samples by stamp; messages of the wrong size or with non-finite entries (rejected live) are skipped."""
+        out = {}
+        for m in msgs:
+            v = np.array(m.position, dtype=float)
+            if v.size == size and np.all(np.isfinite(v)):
+                out[round(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, 9)] = v
+        return out
+
+    xs, xh, uh, us = (by_t(d[k], size) for k, size in (("plant/state", c.n), ("abstract/state", a.n),
+                                                        ("abstract/input", a.m), ("plant/input", c.m)))
     t = np.array(sorted(set(xs) & set(xh) & set(uh) & set(us)))
     pick = lambda table: np.array([table[round(tt, 9)] for tt in t])  # noqa: E731
     x, xhat, uhat, u = pick(xs), pick(xh), pick(uh), pick(us)

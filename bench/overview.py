@@ -1,6 +1,6 @@
 """Benchmarks: what each stage costs, measured in this process (plus one live run). Prints, asserts nothing.
 
-    ./run gaas …  (environment)  →  .venv/bin/python benchmarks/bench.py
+    ./run gaas …  (environment)  →  .venv/bin/python bench/overview.py
 """
 
 from __future__ import annotations

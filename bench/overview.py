@@ -56,7 +56,7 @@ def main() -> None:
     out = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=900).stdout
     total = time.perf_counter() - start
     wall = float(re.search(r"wall time\s+([\d.]+) s", out).group(1))
-    steps = int(re.search(r"steps\s+(\d+)", out).group(1))
+    steps = int(re.search(r"^\s+steps\s+(\d+)$", out, re.M).group(1))
     print(f"live lockstep h = 0.1 (3 nodes over DDS): {steps} steps in {wall:.3f} s of stepping "
           f"({steps / wall:,.0f} steps/s, {duration / wall:.1f}× real time); {total:.1f} s with start-up and shutdown")
     print(f"live / offline sampled (same h, same steps): {wall / offline_h01:.0f}× slower per step "

@@ -91,44 +91,45 @@ def synthesize(problem: Problem, options: SynthesisOptions = SynthesisOptions(),
     _check_domain_bounds(problem, sel)
     lo, hi = options.a1_range
     grid = np.geomspace(lo, hi, options.a1_grid)
-    total = options.a1_grid + options.a1_refine
+    total = options.a1_grid + options.a1_refine + 2
     trace: list[tuple[float, float | None, str]] = []
     points: dict[float, _Point | None] = {}
+    worst = -np.inf if options.objective == "max_rate" else np.inf
 
-    def evaluate(a1: float) -> _Point | None:
+    def evaluate(a1: float) -> float:
+        """The objective at a1 (worst possible when no certificate verifies there)."""
         if a1 not in points:
             pt = _solve_at(problem, sel, a1, options)
-            points[a1] = pt if pt is not None and np.isfinite(pt.value) else None
-            trace.append((a1, None if points[a1] is None else points[a1].value, pt.status))
+            points[a1] = pt if np.isfinite(pt.value) else None
+            trace.append((a1, None if points[a1] is None else pt.value, pt.status))
             if progress:
                 progress(len(trace), total, f"a1 = {a1:.4g}: " + (
-                    "infeasible" if points[a1] is None else f"{_label(options)} = {points[a1].value:.5g}"))
-        return points[a1]
+                    "infeasible" if points[a1] is None else f"{_label(options)} = {pt.value:.5g}"))
+        return worst if points[a1] is None else points[a1].value
 
     better = (lambda u, v: u > v) if options.objective == "max_rate" else (lambda u, v: u < v)
-    for a1 in grid:
-        evaluate(float(a1))
-    feasible = [a for a in grid if points[float(a)] is not None]
-    if not feasible:
+    values = [evaluate(float(a1)) for a1 in grid]
+    if all(points[float(a)] is None for a in grid):
         statuses = sorted({s for _, _, s in trace})
         raise InfeasibleError(
             f"no certificate found for a1 in [{lo:g}, {hi:g}] ({options.a1_grid} log-spaced values; solver "
             f"status {', '.join(statuses)}); {_hints(problem, sel, options)}")
-    # Golden-section refinement on log a1 around the best grid point.
-    best = max(feasible, key=lambda a: points[float(a)].value) if options.objective == "max_rate" else \
-        min(feasible, key=lambda a: points[float(a)].value)
-    i = int(np.where(grid == best)[0][0])
+    # Golden-section search on log a1 in the bracket around the best grid point (one SDP per step).
+    i = max(range(len(grid)), key=lambda j: values[j]) if options.objective == "max_rate" else \
+        min(range(len(grid)), key=lambda j: values[j])
     left, right = math.log(grid[max(i - 1, 0)]), math.log(grid[min(i + 1, len(grid) - 1)])
     g = (math.sqrt(5) - 1) / 2
+    c1, c2 = right - g * (right - left), left + g * (right - left)
+    v1, v2 = evaluate(math.exp(c1)), evaluate(math.exp(c2))
     for _ in range(options.a1_refine):
-        c1, c2 = right - g * (right - left), left + g * (right - left)
-        p1, p2 = evaluate(math.exp(c1)), evaluate(math.exp(c2))
-        v1 = p1.value if p1 else (-np.inf if options.objective == "max_rate" else np.inf)
-        v2 = p2.value if p2 else (-np.inf if options.objective == "max_rate" else np.inf)
         if better(v1, v2):
-            right = c2
+            right, c2, v2 = c2, c1, v1
+            c1 = right - g * (right - left)
+            v1 = evaluate(math.exp(c1))
         else:
-            left = c1
+            left, c1, v1 = c1, c2, v2
+            c2 = left + g * (right - left)
+            v2 = evaluate(math.exp(c2))
     winner = None
     for pt in points.values():
         if pt is not None and (winner is None or better(pt.value, winner.value)):

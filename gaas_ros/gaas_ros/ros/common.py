@@ -11,7 +11,7 @@ os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")   # DDS stay
 
 import rclpy  # noqa: E402
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType  # noqa: E402
-from rclpy.executors import ExternalShutdownException  # noqa: E402
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 
 from ..core.errors import GaasError  # noqa: E402
@@ -78,14 +78,18 @@ def run(factory: Callable[[], Node], argv: list[str] | None = None) -> int:
     rclpy.init(args=argv if argv is not None else sys.argv)
     node = None
     code = 0
+    # One executor for the whole run: rclpy.spin_once(node) would add and remove the node (and rebuild
+    # its wait set) on every call.
+    executor = SingleThreadedExecutor()
     try:
         node = factory()
+        executor.add_node(node)
         while rclpy.ok() and not getattr(node, "finished", False):
-            rclpy.spin_once(node, timeout_sec=0.1)
+            executor.spin_once(timeout_sec=0.1)
         code = getattr(node, "exit_code", 0)
         end = time.monotonic() + LINGER
         while rclpy.ok() and time.monotonic() < end:     # let reliable DDS deliver the last messages
-            rclpy.spin_once(node, timeout_sec=0.05)
+            executor.spin_once(timeout_sec=0.05)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except GaasError as exc:
@@ -97,5 +101,6 @@ def run(factory: Callable[[], Node], argv: list[str] | None = None) -> int:
             if close:
                 close()
             node.destroy_node()
+        executor.shutdown()
         rclpy.try_shutdown()
     return code

@@ -92,7 +92,8 @@ class Recorder(Node):
         reliable = not offered or all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
         if not offered:
             durable = True                       # our control loop offers transient-local
-        qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=DEFAULT_DEPTH,
+        # KEEP_ALL: a reliable writer then waits for the recorder instead of a burst overwriting its history.
+        qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=DEFAULT_DEPTH,
                          reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL if durable else DurabilityPolicy.VOLATILE)
         if type_name not in self.schemas:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import sys
 import time
+from pathlib import Path
 from typing import Callable
 
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")   # DDS stays on loopback
@@ -74,7 +75,23 @@ class GaasNode(Node):
 
 
 def run(factory: Callable[[], Node], argv: list[str] | None = None) -> int:
-    """Spin a node until it finishes or is interrupted (ros2/demos talker style). Returns the exit code."""
+    """Spin a node until it finishes or is interrupted (ros2/demos talker style). Returns the exit code.
+
+    With GAAS_PROFILE=DIR set, the run is profiled (cProfile) into DIR/<node>.prof (for benchmarks).
+    """
+    target = os.environ.get("GAAS_PROFILE")
+    if target:
+        import cProfile
+
+        profiler = cProfile.Profile()
+        code = profiler.runcall(_run, factory, argv)
+        Path(target).mkdir(parents=True, exist_ok=True)
+        profiler.dump_stats(str(Path(target) / f"{factory.__name__}.prof"))
+        return code
+    return _run(factory, argv)
+
+
+def _run(factory: Callable[[], Node], argv: list[str] | None) -> int:
     rclpy.init(args=argv if argv is not None else sys.argv)
     node = None
     code = 0

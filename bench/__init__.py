@@ -1,0 +1,1 @@
+"""gaas_ros benchmarks: every figure is a ratio against a baseline measured in the same run."""

@@ -1,0 +1,43 @@
+"""The project's lockstep loop (three nodes + recorder) against the relay ring, same run."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from .common import Row, domain, pct, ros_env
+from .ring import run_ring
+
+CONFIG = Path(__file__).resolve().parents[1] / "gaas_ros" / "config" / "case_study_1.yaml"
+
+
+def run_lockstep(steps: int, step: float = 0.1) -> dict[str, float]:
+    from gaas_ros.bag.reader import records
+
+    with tempfile.TemporaryDirectory() as tmp:
+        bag = Path(tmp) / "bench.mcap"
+        cmd = [sys.executable, "-m", "gaas_ros.cli", "launch", str(CONFIG), "--duration", str(steps * step),
+               "--step", str(step), "--record", str(bag), "--quiet"]
+        out = subprocess.run(cmd, capture_output=True, text=True, env=ros_env(domain()), timeout=1800)
+        if out.returncode != 0:
+            raise RuntimeError(out.stdout + out.stderr)
+        # step time = interval between successive plant/state receptions at the recorder
+        t = np.array([r.log_time for r in records(bag, ["/plant/state"])], dtype=float) * 1e-9
+    gaps = np.diff(t)
+    return {"steps_per_s": (t.size - 1) / (t[-1] - t[0]), "p50_ms": pct(gaps, 50) * 1e3, "p99_ms": pct(gaps, 99) * 1e3}
+
+
+def bench(quick: bool) -> list[Row]:
+    steps = 1000 if quick else 5000
+    ring = run_ring(steps)
+    loop = run_lockstep(steps)
+    ratio = loop["steps_per_s"] / ring["steps_per_s"]
+    return [Row(f"lockstep loop, {steps} steps, recorder on (steps/s)", f"{loop['steps_per_s']:.0f} "
+                f"(p50 {loop['p50_ms']:.2f} ms, p99 {loop['p99_ms']:.2f} ms)",
+                f"relay ring of 3 rclpy processes, standard executor: {ring['steps_per_s']:.0f} "
+                f"(p50 {ring['p50_ms']:.2f} ms, p99 {ring['p99_ms']:.2f} ms)", f"{ratio:.2f}×",
+                "≥ 0.7× the ring and ≥ 1000 steps/s")]

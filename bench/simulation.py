@@ -20,7 +20,7 @@ def bench(quick: bool) -> list[Row]:
     sc = load_scenario(CONFIG / "case_study_2.yaml")
     problem, cert, rmax, _ = sc.resolve()
     x0, xh0, _ = sc.initial_state()
-    T, h = (20.0, 0.01) if quick else (100.0, 0.01)
+    T, h = (20.0, 0.001) if quick else (100.0, 0.001)
     ours, t_ours = timed(lambda: simulate(problem, cert, sc.controller, Initial(x0, xh0),
                                           SimOptions(duration=T, mode="sampled", step=h), rmax))
     # the same ZOH loop with solve_ivp on every hold interval

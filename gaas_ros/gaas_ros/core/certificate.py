@@ -59,20 +59,23 @@ def sqrtm_psd(M: np.ndarray) -> np.ndarray:
 
 # --- V_g and u_g ----------------------------------------------------------------------------
 
+# Vectors are rows here: x, x̂, û may be single samples (1-D) or stacks of samples (2-D, one per row).
+
 def tracking_error(cert: Certificate, x: np.ndarray, xhat: np.ndarray, uhat: np.ndarray) -> np.ndarray:
     """e = x − P x̂ − S û (proof of Thm 4.2)."""
-    return x - cert.P @ xhat - cert.S @ uhat
+    return x - xhat @ cert.P.T - uhat @ cert.S.T
 
 
-def simulation_function(cert: Certificate, x: np.ndarray, xhat: np.ndarray, uhat: np.ndarray) -> float:
-    """V_g = sqrt(eᵀ M e) (eq. linear simulation function)."""
+def simulation_function(cert: Certificate, x: np.ndarray, xhat: np.ndarray, uhat: np.ndarray):
+    """V_g = sqrt(eᵀ M e) (eq. linear simulation function); a float for one sample, an array for a stack."""
     e = tracking_error(cert, x, xhat, uhat)
-    return float(np.sqrt(max(e @ cert.M @ e, 0.0)))
+    v = np.sqrt(np.clip(np.einsum("...i,ij,...j->...", e, cert.M, e), 0.0, None))
+    return float(v) if np.ndim(v) == 0 else v
 
 
 def interface_input(cert: Certificate, x: np.ndarray, xhat: np.ndarray, uhat: np.ndarray) -> np.ndarray:
     """u_g = K(x − P x̂ − S û) + Q x̂ + R û (eq. linear explicit interface function)."""
-    return cert.K @ tracking_error(cert, x, xhat, uhat) + cert.Q @ xhat + cert.R @ uhat
+    return tracking_error(cert, x, xhat, uhat) @ cert.K.T + xhat @ cert.Q.T + uhat @ cert.R.T
 
 
 def saturate(u: np.ndarray, bound: float) -> tuple[np.ndarray, bool]:
@@ -131,8 +134,8 @@ def rbar3(cert: Certificate) -> float:
     return weighted_norm(cert.M, cert.S)
 
 
-def rbar(r1: float, r2: float, r3: float, xhat_norm: float, uhat_norm: float, rate_norm: float) -> float:
-    """r̄(x̂, û, dû/dt) = r̄1‖x̂‖ + r̄2‖û‖ + r̄3‖dû/dt‖ (Thm 4.2 (i))."""
+def rbar(r1: float, r2: float, r3: float, xhat_norm, uhat_norm, rate_norm):
+    """r̄(x̂, û, dû/dt) = r̄1‖x̂‖ + r̄2‖û‖ + r̄3‖dû/dt‖ (Thm 4.2 (i)); norms may be arrays."""
     return r1 * xhat_norm + r2 * uhat_norm + r3 * rate_norm
 
 

@@ -84,6 +84,12 @@ class AbstractRollout:
             out = self._cache[key] = sla.expm(F * dt)
         return out
 
+    def resume(self, t: float, xi: np.ndarray) -> None:
+        """Continue from ξ = (x̂, w0, w1) at t inside the current mode (after a caller advanced it exactly)."""
+        nr, mr = self.sys.n, self.sys.m
+        self.t, self.xhat = float(t), xi[:nr].copy()
+        self.mode = Mode(self.mode.G, xi[nr:nr + mr].copy(), xi[nr + mr:].copy())
+
     @property
     def uhat(self) -> np.ndarray:
         """û(t⁺)."""

@@ -21,7 +21,7 @@ from .certificate import Certificate
 from .controllers import Controller, Mode
 from .errors import InputError
 from .jumps import JumpCheck, JumpMonitor
-from .rollout import AbstractRollout, Event, Segment
+from .rollout import AbstractRollout, Event, Segment, mode_matrix
 from .systems import Problem, as_positive, as_vector
 
 MODES = ("continuous", "sampled")
@@ -141,7 +141,7 @@ class _Recorder:
     def __init__(self, problem: Problem, cert: Certificate, r: tuple[float, float, float], saturate: bool,
                  progress: Callable[[int, int, str], None] | None, t0: float, t_end: float, label: str) -> None:
         self.p, self.cert, self.r, self.saturate = problem, cert, r, saturate
-        self.rows: list[tuple] = []
+        self.blocks: list[tuple] = []
         self.events: list[Event] = []
         self.progress, self.t0, self.t_end, self.label, self.shown = progress, t0, t_end, label, -1
 
@@ -163,18 +163,22 @@ class _Recorder:
             u: np.ndarray | None = None, clipped: bool = False) -> None:
         if u is None:
             u, clipped = self.applied_input(x, xhat, uhat)
-        y, yhat = self.p.concrete.C @ x, self.p.abstract.C @ xhat
-        V = cf.simulation_function(self.cert, x, xhat, uhat)
-        rb = cf.rbar(*self.r, float(np.linalg.norm(xhat)), float(np.linalg.norm(uhat)), float(np.linalg.norm(rate)))
-        self.rows.append((t, x, xhat, uhat, u, y, yhat, V, float(np.linalg.norm(y - yhat)), rb,
-                          float(np.linalg.norm(rate)), clipped))
+        self.add_block(np.array([t]), x[None], xhat[None], uhat[None], rate[None], u[None], np.array([clipped]))
+
+    def add_block(self, t: np.ndarray, x: np.ndarray, xhat: np.ndarray, uhat: np.ndarray, rate: np.ndarray,
+                  u: np.ndarray, clipped: np.ndarray | None = None) -> None:
+        """Samples as rows; V_g, ‖y − ŷ‖ and r̄ computed for all of them at once."""
+        y, yhat = x @ self.p.concrete.C.T, xhat @ self.p.abstract.C.T
+        V = np.atleast_1d(cf.simulation_function(self.cert, x, xhat, uhat))
+        rb = cf.rbar(*self.r, np.linalg.norm(xhat, axis=1), np.linalg.norm(uhat, axis=1), np.linalg.norm(rate, axis=1))
+        self.blocks.append((t, x, xhat, uhat, u, y, yhat, V, np.linalg.norm(y - yhat, axis=1), rb,
+                            np.linalg.norm(rate, axis=1), np.zeros(t.size, dtype=bool) if clipped is None else clipped))
 
     def result(self, label: str, mode: str, problem: Problem, rbar_max: float,
                jumps: list[JumpCheck]) -> SimulationResult:
-        cols = list(zip(*self.rows))
-        arr = [np.array(col, dtype=float) for col in cols[:11]]
-        return SimulationResult(label, mode, problem.epsilon, problem.input_bound, rbar_max, *arr,
-                                saturated=np.array(cols[11], dtype=bool), jumps=jumps, events=self.events)
+        cols = [np.concatenate(col) for col in zip(*self.blocks)]
+        return SimulationResult(label, mode, problem.epsilon, problem.input_bound, rbar_max, *cols[:11],
+                                saturated=cols[11].astype(bool), jumps=jumps, events=self.events)
 
 
 def _mode_rate(problem: Problem, mode: Mode, xhat: np.ndarray, uhat: np.ndarray) -> np.ndarray:
@@ -265,25 +269,86 @@ def _integrate_segment(problem: Problem, cert: Certificate, rec: _Recorder, seg:
     return unpack(states[-1])[0].copy()
 
 
+BLOCK = 1024  # sampled mode: steps propagated at once between events (powers of the one-step map)
+
+
 def _run_sampled(problem: Problem, cert: Certificate, rollout: AbstractRollout, monitor: JumpMonitor,
                  rec: _Recorder, x0: np.ndarray, t_end: float, opt: SimOptions) -> None:
+    """Exact ZOH stepping. Between events, where the loop is linear and u is not clipped, whole blocks of
+    steps come from precomputed powers of the one-step map; each event step is taken exactly."""
     c = problem.concrete
     Phi, Gam = zoh(c.A, c.B, opt.step)
     steps = int(round((t_end - rollout.t) / opt.step))
     t0 = rollout.t
     x = x0.copy()
-    for k in range(steps + 1):
-        u, clipped = rec.applied_input(x, rollout.xhat, rollout.uhat)
-        rec.add(rollout.t, x, rollout.xhat, rollout.uhat, rollout.rate(), u, clipped)
+    u, clipped = rec.applied_input(x, rollout.xhat, rollout.uhat)
+    rec.add(rollout.t, x, rollout.xhat, rollout.uhat, rollout.rate(), u, clipped)
+    powers: dict[bytes, np.ndarray] = {}
+    k = 0
+    while k < steps:
+        m, x = _sampled_block(problem, cert, rollout, rec, x, t0, k, steps, opt, Phi, Gam, powers)
+        if m == 0:
+            tk, xk, uk = rollout.t, x, u
+            _, events = rollout.advance(t0 + (k + 1) * opt.step)
+
+            def x_at(tau: float) -> np.ndarray:
+                P, G = zoh(c.A, c.B, tau - tk)
+                return P @ xk + G @ uk
+
+            _check_jumps(problem, cert, monitor, rec, events, x_at)
+            x = Phi @ x + Gam @ u
+            m = 1
+            u, clipped = rec.applied_input(x, rollout.xhat, rollout.uhat)
+            rec.add(rollout.t, x, rollout.xhat, rollout.uhat, rollout.rate(), u, clipped)
+        else:
+            u, clipped = rec.applied_input(x, rollout.xhat, rollout.uhat)
+        k += m
         rec.report(rollout.t)
-        if k == steps:
-            break
-        tk, xk = rollout.t, x
-        _, events = rollout.advance(t0 + (k + 1) * opt.step)
 
-        def x_at(tau: float) -> np.ndarray:
-            P, G = zoh(c.A, c.B, tau - tk)
-            return P @ xk + G @ u
 
-        _check_jumps(problem, cert, monitor, rec, events, x_at)
-        x = Phi @ x + Gam @ u
+def _sampled_block(problem: Problem, cert: Certificate, rollout: AbstractRollout, rec: _Recorder, x: np.ndarray,
+                   t0: float, k: int, steps: int, opt: SimOptions, Phi: np.ndarray, Gam: np.ndarray,
+                   powers: dict[bytes, np.ndarray]) -> tuple[int, np.ndarray]:
+    """Propagate up to BLOCK steps with z_{k+i} = Gᵢ z_k; returns (steps taken, x). 0 when an event,
+    a knot, clipping, or a fast abstract mode (scan step < h) needs the exact single step."""
+    a, ctl = problem.abstract, rollout.ctl
+    n, nr, mr = problem.concrete.n, a.n, a.m
+    mode = rollout.mode
+    F = mode_matrix(a, mode)
+    if float(np.abs(F[:nr, :nr]).sum(axis=1).max()) * opt.step > 0.05:
+        return 0, x                                    # the rollout would scan inside a step: stay exact
+    knot = ctl.next_time_event(rollout.t)
+    room = min(BLOCK, steps - k, int(np.floor((knot - t0) / opt.step - 1e-9)) - k if np.isfinite(knot) else BLOCK)
+    if room < 2:
+        return 0, x
+    key = F.tobytes() + opt.step.hex().encode()
+    if key not in powers:
+        Lx, Lxh, Lu = interface_gains(cert)
+        E = sla.expm(F * opt.step)
+        G = np.zeros((n + F.shape[0],) * 2)
+        G[:n, :n] = Phi + Gam @ Lx
+        G[:n, n:n + nr] = Gam @ (Lxh + Lu @ mode.G)
+        G[:n, n + nr:n + nr + mr] = Gam @ Lu
+        G[n:, n:] = E
+        stack = [G]
+        for _ in range(BLOCK - 1):
+            stack.append(G @ stack[-1])
+        powers[key] = np.array(stack)
+    Z = powers[key][:room] @ np.concatenate([x, rollout.xhat, mode.u0, mode.u1])
+    xs, xh, w0, w1 = Z[:, :n], Z[:, n:n + nr], Z[:, n + nr:n + nr + mr], Z[:, n + nr + mr:]
+    uh = xh @ mode.G.T + w0
+    ok = np.ones(room, dtype=bool)
+    for surf in ctl.surfaces(rollout.key):            # stop before any sample past a switching surface
+        g0 = rollout.xhat[surf.component] - surf.threshold
+        ok &= (xh[:, surf.component] - surf.threshold) * g0 > 0
+    us = cf.interface_input(cert, xs, xh, uh)
+    if rec.saturate:
+        ok &= np.linalg.norm(us, axis=1) <= problem.input_bound
+    m = int(np.argmin(ok)) if not ok.all() else room
+    if m < 1:
+        return 0, x
+    t = t0 + (k + 1 + np.arange(m)) * opt.step
+    rate = (xh[:m] @ a.A.T + uh[:m] @ a.B.T) @ mode.G.T + w1[:m]
+    rec.add_block(t, xs[:m], xh[:m], uh[:m], rate, us[:m])
+    rollout.resume(t[-1], Z[m - 1, n:])
+    return m, xs[m - 1].copy()

@@ -34,9 +34,12 @@ Progress = Callable[[int, int, str], None]
 LYAPUNOV_MARGIN = 1e-3      # solve the LMI at a1·(1 + margin): the certificate's a1 holds strictly
 SCHUR_MARGIN = 1e-6         # relative slack in CᵀC ⪯ M and in the input bound
 # Boxes lo·ε²·I ⪯ Wn ⪯ hi·ε²·I (so 1/hi ⪯ M ⪯ 1/lo) keep the SDP well posed: without an upper bound
-# W may grow without end along directions C and K ignore. A tighter box is tried when the wide one
-# fails to solve or to re-verify (ill-conditioned optima).
-W_BOXES = ((1e-9, 1e6), (1e-6, 1e3))
+# W may grow without end along directions C and K ignore. The wide box comes first (optima with small
+# M lie there); the moderate one, better conditioned, when Clarabel fails on it or its solution does
+# not re-verify (seen for n = 25: Clarabel fails on the wide box, solves the moderate one in 29
+# iterations); SCS, much slower, last.
+TIGHT, WIDE = (1e-6, 1e3), (1e-9, 1e6)
+LADDER = ((WIDE, "CLARABEL"), (TIGHT, "CLARABEL"), (TIGHT, "SCS"))
 
 
 @dataclass(frozen=True)
@@ -186,16 +189,19 @@ def _hints(problem: Problem, sel: Selection, options: SynthesisOptions) -> str:
 
 
 def _param(aff: Affine, theta: cp.Variable | None) -> cp.Expression | np.ndarray:
+    """X(θ) = X0 + Σ θ_i X_i as one matrix-vector product (a sum of many scaled matrices compiles slowly)."""
     if theta is None or not aff.basis:
         return aff.base
-    return aff.base + sum(theta[i] * B for i, B in enumerate(aff.basis))
+    basis = np.column_stack([B.reshape(-1, order="F") for B in aff.basis])
+    return aff.base + cp.reshape(basis @ theta, aff.base.shape, order="F")
 
 
 def _solve_at(problem: Problem, sel: Selection, a1: float, opt: SynthesisOptions) -> _Point:
     """One SDP at fixed a1 (with the W boxes in turn); value nan when no certificate verifies."""
     tried = []
-    for box in W_BOXES:
-        pt = _solve_in_box(problem, sel, a1, opt, box)
+    ladder = LADDER if opt.solver is None else ((WIDE, opt.solver.upper()), (TIGHT, opt.solver.upper()))
+    for box, solver in ladder:
+        pt = _solve_in_box(problem, sel, a1, opt, box, solver)
         if np.isfinite(pt.value):
             return pt
         tried.append(pt.status)
@@ -203,7 +209,7 @@ def _solve_at(problem: Problem, sel: Selection, a1: float, opt: SynthesisOptions
 
 
 def _solve_in_box(problem: Problem, sel: Selection, a1: float, opt: SynthesisOptions,
-                  box: tuple[float, float]) -> _Point:
+                  box: tuple[float, float], solver: str) -> _Point:
     c, a = problem.concrete, problem.abstract
     n, m, p, mr = c.n, c.m, c.p, a.m
     q_cap, r_cap, beta = _feedthrough_limits(problem, sel)
@@ -245,7 +251,7 @@ def _solve_in_box(problem: Problem, sel: Selection, a1: float, opt: SynthesisOpt
         weights.append(problem.uhat_max)
 
     def run(extra: list, objective: cp.Expression) -> str:
-        return solve_problem(cp.Problem(cp.Minimize(objective), cons + extra), opt.solver)
+        return solve_problem(cp.Problem(cp.Minimize(objective), cons + extra), solver)
 
     if opt.objective == "min_epsilon":
         rho = float(opt.rate)

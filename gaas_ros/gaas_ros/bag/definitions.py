@@ -31,11 +31,6 @@ def message_class(type_name: str) -> type:
         raise DefinitionError(f"unknown message type {type_name!r}") from exc
 
 
-def type_name_of(cls: type) -> str:
-    module = cls.__module__.split(".")
-    return f"{module[0]}/{module[1]}/{cls.__name__}"
-
-
 def _share_dirs() -> list[Path]:
     dirs = [Path(p) / "share" for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
     return dirs + [Path(sys.prefix) / "share"]

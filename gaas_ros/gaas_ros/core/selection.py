@@ -24,11 +24,6 @@ class Affine:
     base: np.ndarray
     basis: tuple[np.ndarray, ...] = ()
 
-    def at(self, theta: np.ndarray | None = None) -> np.ndarray:
-        if theta is None or not self.basis:
-            return self.base
-        return self.base + sum(t * B for t, B in zip(theta, self.basis))
-
 
 @dataclass(frozen=True)
 class Selection:

@@ -116,7 +116,7 @@ def synthesize(problem: Problem, options: SynthesisOptions = SynthesisOptions(),
         statuses = sorted({s for _, _, s in trace})
         raise InfeasibleError(
             f"no certificate found for a1 in [{lo:g}, {hi:g}] ({options.a1_grid} log-spaced values; solver "
-            f"status {', '.join(statuses)}); {_hints(problem, sel, options)}")
+            f"status {', '.join(statuses)}); {_hints(problem, sel)}")
     # Golden-section search on log a1 in the bracket around the best grid point (one SDP per step).
     i = max(range(len(grid)), key=lambda j: values[j]) if options.objective == "max_rate" else \
         min(range(len(grid)), key=lambda j: values[j])
@@ -179,7 +179,7 @@ def _feedthrough_limits(problem: Problem, sel: Selection) -> tuple[float, float,
     return q, r, beta
 
 
-def _hints(problem: Problem, sel: Selection, options: SynthesisOptions) -> str:
+def _hints(problem: Problem, sel: Selection) -> str:
     _, _, beta = _feedthrough_limits(problem, sel)
     hints = []
     if beta <= 0:

@@ -110,7 +110,6 @@ def level_value(level: object) -> int:
     return level[0] if isinstance(level, (bytes, bytearray)) else int(level)
 
 
-OK, WARN, ERROR, STALE = (level_value(v) for v in (DiagnosticStatus.OK, DiagnosticStatus.WARN,
-                                                    DiagnosticStatus.ERROR, DiagnosticStatus.STALE))
+OK, WARN, ERROR = (level_value(v) for v in (DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR))
 
 

@@ -239,7 +239,8 @@ def cmd_bag(args: argparse.Namespace) -> int:
     if args.bag_command == "info":
         print(tools.info_text(args.file))
     elif args.bag_command == "play":
-        tools.play(args.file, rate=args.rate, topics=args.topics, clock=args.clock, delay=args.delay)
+        tools.play(args.file, rate=args.rate, topics=args.topics, clock=args.clock, delay=args.delay,
+                   wait_subscribers=args.wait_subscribers)
     elif args.bag_command == "plot":
         for p in tools.plot(args.file, args.output, args.scenario):
             print(f"wrote {p}")
@@ -339,7 +340,9 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--rate", type=float, default=1.0)
     b.add_argument("--topics", nargs="+")
     b.add_argument("--clock", action="store_true", help="publish /clock from the recorded time")
-    b.add_argument("--delay", type=float, default=1.0, help="seconds to wait for subscribers before playing")
+    b.add_argument("--delay", type=float, default=1.0, help="seconds to wait before playing")
+    b.add_argument("--wait-subscribers", type=int, default=0, metavar="N",
+                   help="first wait until every played topic has N subscribers")
     b = bsub.add_parser("plot", help="the paper's figures from a recording")
     b.add_argument("file")
     b.add_argument("-o", "--output", required=True, metavar="DIR")

@@ -105,6 +105,13 @@ class Launch:
             if time.monotonic() > end or self.stopping:
                 raise RuntimeError(f"{proc.name} not ready within {self.ready_timeout:g} s")
 
+    def wait_line(self, proc: Proc, text: str) -> None:
+        end = time.monotonic() + self.ready_timeout
+        while not any(text in line for line in list(proc.lines)):
+            if proc.popen.poll() is not None or time.monotonic() > end or self.stopping:
+                raise RuntimeError(f"{proc.name}: no '{text}' within {self.ready_timeout:g} s")
+            time.sleep(0.02)
+
     def stop_all(self) -> None:
         """SIGINT, then SIGTERM, then SIGKILL, to each process we started (by PID)."""
         alive = [p for p in self.procs if p.popen.poll() is None]
@@ -163,8 +170,10 @@ class Launch:
                                                   "--meta", f"step={step}",
                                                   *self._ros_args({"use_sim_time": common["use_sim_time"]})])
                     self.wait_ready(rec)
-                for name, extra in (("interface", {"method": self.method}), ("abstract_planner", {})):
-                    self.wait_ready(self.start(name, self._ros_args({**common, **extra})))
+                interface = self.start("interface", self._ros_args({**common, "method": self.method}))
+                self.wait_ready(interface)
+                self.wait_ready(self.start("abstract_planner", self._ros_args(common)))
+                self.wait_line(interface, "abstract inputs matched")
                 plant = self.start("plant_simulator", self._ros_args(
                     {**common, "use_sim_time": "false",
                      # plant/state feeds the interface, the recorder and, in lockstep, the planner

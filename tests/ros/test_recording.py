@@ -115,7 +115,8 @@ def test_bag_play_recreates_topics_with_recorded_timing(recording):
     node.create_subscription(JointState, "/plant/state", lambda m: arrivals.append((time.monotonic(), m)), qos)
     executor = rclpy.executors.SingleThreadedExecutor(context=ctx)
     executor.add_node(node)
-    play = Process(["-m", "gaas_ros.cli", "bag", "play", str(bag), "--topics", "/plant/state", "--delay", "2"], domain)
+    play = Process(["-m", "gaas_ros.cli", "bag", "play", str(bag), "--topics", "/plant/state", "--delay", "0.5",
+                    "--wait-subscribers", "1"], domain)
     try:
         end = time.monotonic() + 60
         while play.popen.poll() is None and time.monotonic() < end:
@@ -141,7 +142,7 @@ def test_sigint_mid_run_leaves_a_valid_mcap_and_no_process(tmp_path):
     run = Process(["-m", "gaas_ros.cli", "launch", str(CONFIG / "case_study_1.yaml"), "--record", str(bag)], domain,
                   cwd=ROOT)
     assert run.wait_for("started:", 90), run.output
-    time.sleep(2.0)                          # mid-run: the full run takes ~40 s
+    time.sleep(4.0)                          # mid-run: the full run takes ~40 s
     code = run.stop(timeout=30)
     assert code == 130, run.output
     pids = [int(p) for p in re.findall(r"\(pid (\d+)\)", run.output)]

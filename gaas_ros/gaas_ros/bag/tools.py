@@ -41,7 +41,7 @@ def info_text(path: str) -> str:
 
 
 def play(path: str, rate: float = 1.0, topics: list[str] | None = None, clock: bool = False,
-         delay: float = 1.0, loop_log: bool = True) -> int:
+         delay: float = 1.0, wait_subscribers: int = 0, wait_timeout: float = 30.0) -> int:
     """Republish with the recorded timing (log_time deltas / rate), like `ros2 bag play`."""
     import rclpy
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -66,6 +66,11 @@ def play(path: str, rate: float = 1.0, topics: list[str] | None = None, clock: b
                              durability=DurabilityPolicy(q.get("durability", 2)))
             pubs[ch.topic] = node.create_publisher(message_class(s.schemas[ch.schema_id].name), ch.topic, qos)
         clock_pub = node.create_publisher(Clock, "/clock", 10) if clock else None
+        end = time.monotonic() + wait_timeout
+        while wait_subscribers and any(p.get_subscription_count() < wait_subscribers for p in pubs.values()):
+            if time.monotonic() > end:
+                raise InputError(f"--wait-subscribers {wait_subscribers}: not matched within {wait_timeout:g} s")
+            time.sleep(0.02)
         time.sleep(delay)                                   # let subscribers discover us
         start_wall, start_log, n = None, None, 0
         for rec in records(path, list(pubs)):

@@ -14,6 +14,7 @@ import time
 
 import numpy as np
 from rcl_interfaces.msg import ParameterType
+from rclpy.clock import Clock, ClockType
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
@@ -69,9 +70,18 @@ class Interface(GaasNode):
         self.pub_v = self.create_publisher(Float64, SIM_FUNCTION, self.qos)
         self.pub_err = self.create_publisher(Float64, OUTPUT_ERROR, self.qos)
         self.pub_diag = self.create_publisher(type(diagnostics(0.0, [])), DIAGNOSTICS, self.qos)
-        for topic in (PLANT_STATE, ABSTRACT_STATE, ABSTRACT_INPUT, ABSTRACT_JUMPS):
-            self.create_subscription(JointState, topic, lambda msg, t=topic: self.on_message(t, msg), self.qos)
+        self.subs = {topic: self.create_subscription(JointState, topic, lambda msg, t=topic: self.on_message(t, msg),
+                                                     self.qos)
+                     for topic in (PLANT_STATE, ABSTRACT_STATE, ABSTRACT_INPUT, ABSTRACT_JUMPS)}
+        # The launcher starts the plant only once the planner's topics have matched here: the plant can
+        # see its own matches, not this link, and discovery may take a FastDDS re-announcement (~3 s).
+        self.matching = self.create_timer(0.02, self.check_matched, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.ready()
+
+    def check_matched(self) -> None:
+        if all(self.subs[t].get_publisher_count() >= 1 for t in (ABSTRACT_STATE, ABSTRACT_INPUT, ABSTRACT_JUMPS)):
+            self.matching.cancel()
+            self.get_logger().info("abstract inputs matched")
 
     # --- input -----------------------------------------------------------------------------
     def on_message(self, topic: str, msg: JointState) -> None:

@@ -36,8 +36,9 @@ def relay(topic_in: str, topic_out: str) -> None:
         rclpy.try_shutdown()
 
 
-def run_ring(steps: int) -> dict[str, float]:
-    """Driver publishes r0, relays r0→r1, r1→r2, driver receives r2 and publishes the next step."""
+def run_ring(steps: int, period: float = 0.0) -> dict[str, float]:
+    """Driver publishes r0, relays r0→r1, r1→r2, driver receives r2 and publishes the next step
+    (at once, or at the next multiple of `period`: a paced ring for realtime latency)."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from sensor_msgs.msg import JointState
@@ -65,6 +66,9 @@ def run_ring(steps: int) -> dict[str, float]:
         times.append(time.perf_counter() - state["sent"])
         state["k"] += 1
         if state["k"] < steps:
+            if period:
+                while time.perf_counter() < state["start"] + state["k"] * period:
+                    time.sleep(min(1e-4, period / 10))
             send()
 
     node.create_subscription(JointState, "/r2", back, control_qos(100))
@@ -77,7 +81,7 @@ def run_ring(steps: int) -> dict[str, float]:
             if time.monotonic() > end:
                 raise RuntimeError("ring relays did not match")
         time.sleep(0.5)
-        start = time.perf_counter()
+        start = state["start"] = time.perf_counter()
         send()
         while state["k"] < steps:
             ex.spin_once(timeout_sec=1.0)

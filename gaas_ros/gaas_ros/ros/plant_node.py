@@ -48,6 +48,8 @@ class PlantSimulator(GaasNode):
         self.steady = Clock_(clock_type=ClockType.STEADY_TIME)   # timers must not wait for /clock: we own it
         self.waiting = self.create_timer(0.02, self.wait_for_peers, clock=self.steady)
         self.last_step_wall = None
+        self.sent: dict[int, float] = {}        # realtime: wall time each plant/state went out
+        self.latencies: list[float] = []        # realtime: plant/state publish → matching plant/input receive
         self.ready()
 
     # --- start-up -------------------------------------------------------------------------
@@ -76,6 +78,8 @@ class PlantSimulator(GaasNode):
             self.pub_clock.publish(Clock(clock=to_time(t)))
         self.pub_state.publish(joint_state(t, self.x, self.labels))
         self.last_step_wall = time.monotonic()
+        if self.mode == "realtime":
+            self.sent[self.k] = self.last_step_wall
 
     def on_input(self, msg: JointState) -> None:
         try:
@@ -85,6 +89,9 @@ class PlantSimulator(GaasNode):
             return
         if self.mode == "realtime":
             self.u = u
+            sent = self.sent.pop(self.index_of(from_time(msg.header.stamp)), None)
+            if sent is not None:
+                self.latencies.append(time.monotonic() - sent)
             return
         k = self.index_of(from_time(msg.header.stamp))
         if k != self.k or self.finished:
@@ -120,7 +127,19 @@ class PlantSimulator(GaasNode):
         self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(
             "gaas_ros: plant_simulator", ERROR, f"rejected message: {reason}", {"rejected": self.rejected})]))
 
+    def latency_report(self) -> str:
+        """Realtime: p50/p99/max of the loop latency and the deadline misses (latency > step)."""
+        lat = np.array(self.latencies) * 1e3
+        if lat.size == 0:
+            return "latency: no input matched a published state"
+        misses = int((lat > self.step * 1e3).sum()) + len(self.sent)   # late, or never answered
+        return (f"latency p50 {np.percentile(lat, 50):.3f} ms, p99 {np.percentile(lat, 99):.3f} ms, "
+                f"max {lat.max():.3f} ms; deadline misses {misses} of {self.k}")
+
     def finish(self, code: int) -> None:
+        if self.mode == "realtime":
+            self.sent.pop(self.k, None)                 # the last state needs no answer
+            self.get_logger().info(self.latency_report())
         self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(
             "gaas_ros: plant_simulator", OK if code == 0 else WARN, "run complete" if code == 0 else "run aborted",
             {"steps": self.k, "rejected": self.rejected})]))

@@ -15,13 +15,13 @@ from .ring import run_ring
 CONFIG = Path(__file__).resolve().parents[1] / "gaas_ros" / "config" / "case_study_1.yaml"
 
 
-def run_lockstep(steps: int, step: float = 0.1) -> dict[str, float]:
+def run_lockstep(steps: int, step: float = 0.1, executor: str = "standard") -> dict[str, float]:
     from gaas_ros.bag.reader import records
 
     with tempfile.TemporaryDirectory() as tmp:
         bag = Path(tmp) / "bench.mcap"
         cmd = [sys.executable, "-m", "gaas_ros.cli", "launch", str(CONFIG), "--duration", str(steps * step),
-               "--step", str(step), "--record", str(bag), "--quiet"]
+               "--step", str(step), "--record", str(bag), "--quiet", "--executor", executor]
         out = subprocess.run(cmd, capture_output=True, text=True, env=ros_env(domain()), timeout=1800)
         if out.returncode != 0:
             raise RuntimeError(out.stdout + out.stderr)
@@ -34,10 +34,12 @@ def run_lockstep(steps: int, step: float = 0.1) -> dict[str, float]:
 def bench(quick: bool) -> list[Row]:
     steps = 1000 if quick else 5000
     ring = run_ring(steps)
-    loop = run_lockstep(steps)
-    ratio = loop["steps_per_s"] / ring["steps_per_s"]
-    return [Row(f"lockstep loop, {steps} steps, recorder on (steps/s)", f"{loop['steps_per_s']:.0f} "
-                f"(p50 {loop['p50_ms']:.2f} ms, p99 {loop['p99_ms']:.2f} ms)",
-                f"relay ring of 3 rclpy processes, standard executor: {ring['steps_per_s']:.0f} "
-                f"(p50 {ring['p50_ms']:.2f} ms, p99 {ring['p99_ms']:.2f} ms)", f"{ratio:.2f}×",
-                "≥ 0.7× the ring and ≥ 1000 steps/s")]
+    rows = []
+    for executor in ("standard", "lean"):
+        loop = run_lockstep(steps, executor=executor)
+        rows.append(Row(f"lockstep loop ({executor} spin loop), {steps} steps, recorder on (steps/s)",
+                        f"{loop['steps_per_s']:.0f} (p50 {loop['p50_ms']:.2f} ms, p99 {loop['p99_ms']:.2f} ms)",
+                        f"relay ring of 3 rclpy processes, standard executor: {ring['steps_per_s']:.0f} "
+                        f"(p50 {ring['p50_ms']:.2f} ms, p99 {ring['p99_ms']:.2f} ms)",
+                        f"{loop['steps_per_s'] / ring['steps_per_s']:.2f}×", "≥ 0.7× the ring and ≥ 1000 steps/s"))
+    return rows

@@ -52,10 +52,11 @@ class Proc:
 class Launch:
     def __init__(self, scenario: str, mode: str = "lockstep", duration: float | None = None,
                  step: float | None = None, record: str | None = None, namespace: str | None = None,
-                 method: str = "gaas", ready_timeout: float = 60.0, quiet: bool = False) -> None:
+                 method: str = "gaas", ready_timeout: float = 60.0, quiet: bool = False,
+                 executor: str = "standard") -> None:
         self.scenario_path, self.mode, self.duration, self.step = scenario, mode, duration, step
         self.record, self.namespace, self.method = record, namespace, method
-        self.ready_timeout, self.quiet = ready_timeout, quiet
+        self.ready_timeout, self.quiet, self.executor = ready_timeout, quiet, executor
         self.procs: list[Proc] = []
         self.summary: dict[str, object] | None = None
         self.stopping = False
@@ -162,7 +163,7 @@ class Launch:
                 step = self.step or sc.simulation.step
                 duration = self.duration or sc.simulation.duration
                 common = {"scenario": scenario, "mode": self.mode, "step": float(step), "duration": float(duration),
-                          "use_sim_time": str(self.mode == "lockstep").lower()}
+                          "use_sim_time": str(self.mode == "lockstep").lower(), "executor": self.executor}
                 if self.record:
                     Path(self.record).parent.mkdir(parents=True, exist_ok=True)
                     rec = self.start("recorder", [*RECORDED, "-o", self.record, "--scenario", scenario,

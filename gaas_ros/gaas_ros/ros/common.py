@@ -40,6 +40,10 @@ class GaasNode(Node):
                                     ParameterType.PARAMETER_DOUBLE, floating=(0.0, 1e7))
         self.depth = self._param("qos_depth", 100, "history depth of the control-loop topics",
                                  ParameterType.PARAMETER_INTEGER, integer=(1, 100000))
+        self.executor_kind = self._param("executor", "standard", "standard | lean (ros/lean.py)",
+                                         ParameterType.PARAMETER_STRING)
+        if self.executor_kind not in ("standard", "lean"):
+            raise GaasError(f"parameter executor: expected standard or lean, got {self.executor_kind!r}")
         if self.mode not in MODES:
             raise GaasError(f"parameter mode: expected one of {MODES}, got {self.mode!r}")
         if not self.scenario_path:
@@ -101,8 +105,13 @@ def _run(factory: Callable[[], Node], argv: list[str] | None) -> int:
     try:
         node = factory()
         executor.add_node(node)
+        loop = executor
+        if getattr(node, "executor_kind", "standard") == "lean":
+            from .lean import LeanLoop
+
+            loop = LeanLoop(node, executor)
         while rclpy.ok() and not getattr(node, "finished", False):
-            executor.spin_once(timeout_sec=0.1)
+            loop.spin_once(timeout_sec=0.1)
         code = getattr(node, "exit_code", 0)
         end = time.monotonic() + LINGER
         while rclpy.ok() and time.monotonic() < end:     # let reliable DDS deliver the last messages

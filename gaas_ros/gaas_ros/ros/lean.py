@@ -1,0 +1,54 @@
+"""A lean spin loop: one rcl wait set over the node's subscriptions and timers, messages taken and
+dispatched directly (the standard executor rebuilds its wait set and generators on every wake).
+
+This is the only module that touches rclpy internals (`rclpy._rclpy_pybind11.WaitSet`, entity
+handles, `take_message`, `call_timer`); tests/ros/test_lean.py fails loudly if an rclpy upgrade
+changes them. Every `SERVICE_PERIOD` the standard executor runs once, so parameter services and
+anything else the node owns keep working.
+"""
+
+from __future__ import annotations
+
+import time
+
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.node import Node
+
+SERVICE_PERIOD = 0.1     # seconds between standard-executor passes (services, events)
+
+
+class LeanLoop:
+    def __init__(self, node: Node, fallback: SingleThreadedExecutor) -> None:
+        self.node, self.fallback = node, fallback
+        self.context = node.context
+        self.next_service = 0.0
+
+    def spin_once(self, timeout_sec: float) -> None:
+        now = time.monotonic()
+        if now >= self.next_service:
+            self.next_service = now + SERVICE_PERIOD
+            self.fallback.spin_once(timeout_sec=0)
+        subs = list(self.node.subscriptions)
+        timers = [t for t in self.node.timers if not t.is_canceled()]
+        ws = _rclpy.WaitSet(len(subs), 0, len(timers), 0, 0, 0, self.context.handle)
+        ws.clear_entities()
+        for s in subs:
+            ws.add_subscription(s.handle)
+        for t in timers:
+            ws.add_timer(t.handle)
+        ws.wait(int(timeout_sec * 1e9))
+        ready_subs = ws.get_ready_entities("subscription")
+        ready_timers = ws.get_ready_entities("timer")
+        for t in timers:
+            if t.handle.pointer in ready_timers and t.handle.is_timer_ready():
+                t.handle.call_timer()
+                t.callback()
+        for s in subs:
+            if s.handle.pointer in ready_subs:
+                taken = s.handle.take_message(s.msg_type, s.raw)
+                if taken is not None:
+                    if s._callback_type is s.CallbackType.MessageOnly:
+                        s.callback(taken[0])
+                    else:
+                        s.callback(*taken)

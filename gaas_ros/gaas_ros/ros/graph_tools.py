@@ -81,7 +81,12 @@ def _subscribe(node, topic: str, callback, wait: float):
     reliable = bool(offered) and all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
     qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL if durable else DurabilityPolicy.VOLATILE)
-    return node.create_subscription(message_class(types[0]), full, callback, qos), types[0]
+    sub = node.create_subscription(message_class(types[0]), full, callback, qos)
+    while sub.get_publisher_count() < 1:          # matched, so a measurement window starts with data flowing
+        if time.monotonic() > end:
+            raise InputError(f"topic {full}: no publisher matched within {wait:g} s")
+        rclpy.spin_once(node, timeout_sec=0.05)
+    return sub, types[0]
 
 
 def echo(topic: str, once: bool = False, as_csv: bool = False, count: int | None = None,

@@ -96,7 +96,7 @@ def test_realtime_mode_runs_on_wall_clock(tmp_path):
     assert 55 <= n <= 62                              # 3 s at 20 Hz (+ the initial state)
     assert "real-time factor" in r.stdout
     factor = float(r.stdout.split("real-time factor")[1].split()[0])
-    assert 0.5 < factor < 1.5
+    assert factor < 1.2          # paced by the wall clock: never (much) faster than real time
 
 
 def test_node_without_scenario_fails_clearly():

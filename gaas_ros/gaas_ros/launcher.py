@@ -106,6 +106,11 @@ class Launch:
             if time.monotonic() > end or self.stopping:
                 raise RuntimeError(f"{proc.name} not ready within {self.ready_timeout:g} s")
 
+    def _resolved(self, topic: str) -> str:
+        if topic.startswith("/") or not self.namespace:
+            return topic if topic.startswith("/") else "/" + topic
+        return f"/{self.namespace.strip('/')}/{topic}"
+
     def wait_line(self, proc: Proc, text: str) -> None:
         end = time.monotonic() + self.ready_timeout
         while not any(text in line for line in list(proc.lines)):
@@ -175,6 +180,10 @@ class Launch:
                 self.wait_ready(interface)
                 self.wait_ready(self.start("abstract_planner", self._ros_args(common)))
                 self.wait_line(interface, "abstract inputs matched")
+                if self.record:      # the recorder, too, must hear the planner and the interface before t0
+                    for topic in ("abstract/state", "abstract/input", "abstract/jumps", "plant/input",
+                                  "interface/simulation_function", "interface/output_error", "/diagnostics"):
+                        self.wait_line(rec, f"matched {self._resolved(topic)}")
                 plant = self.start("plant_simulator", self._ros_args(
                     {**common, "use_sim_time": "false",
                      # plant/state feeds the interface, the recorder and, in lockstep, the planner

@@ -20,6 +20,7 @@ os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 import rclpy  # noqa: E402
 from mcap.well_known import MessageEncoding, Profile, SchemaEncoding  # noqa: E402
 from mcap.writer import CompressionType, Writer  # noqa: E402
+from rclpy.clock import Clock, ClockType  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 
@@ -64,8 +65,11 @@ class Recorder(Node):
         self.discover = discover
         self.output = output
         self.closed = False
+        self.matched: set[str] = set()
         self.scan()
-        self.create_timer(0.1, self.scan)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)   # with use_sim_time, ROS-clock timers wait for /clock
+        self.create_timer(0.1, self.scan, clock=steady)
+        self.create_timer(0.02, self.report_matches, clock=steady)
         self.get_logger().info(f"ready: recording to {output}")
 
     def resolve(self, topic: str) -> str:
@@ -107,6 +111,13 @@ class Recorder(Node):
         self.subs.append(self.create_subscription(
             message_class(type_name), topic, lambda data, info, c=channel, t=topic: self.write(c, t, data, info),
             qos, raw=True))
+
+    def report_matches(self) -> None:
+        """Log each topic once its subscription has a publisher (the launcher waits for these)."""
+        for sub in self.subs:
+            if sub.topic_name not in self.matched and sub.get_publisher_count() >= 1:
+                self.matched.add(sub.topic_name)
+                self.get_logger().info(f"matched {sub.topic_name}")
 
     def write(self, channel: int, topic: str, data: bytes, info: dict) -> None:
         if self.closed:

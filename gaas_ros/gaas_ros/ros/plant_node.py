@@ -56,7 +56,9 @@ class PlantSimulator(GaasNode):
     def wait_for_peers(self) -> None:
         subs = self.pub_state.get_subscription_count()
         pubs = self.count_publishers(PLANT_INPUT)
-        if subs >= self.expected and pubs >= 1:
+        # lockstep: /clock has the same subscribers as plant/state (planner and interface on sim time, recorder)
+        clocks = self.pub_clock.get_subscription_count() if self.pub_clock is not None else self.expected
+        if subs >= self.expected and pubs >= 1 and clocks >= self.expected:
             self.waiting.cancel()
             self.get_logger().info(f"started: {subs} subscribers on {PLANT_STATE}, {self.steps} steps of {self.step:g} s")
             if self.mode == "lockstep":
@@ -68,7 +70,8 @@ class PlantSimulator(GaasNode):
         elif time.monotonic() - self.started > self.ready_timeout:
             self.waiting.cancel()
             self.get_logger().error(f"timed out after {self.ready_timeout:g} s waiting for subscribers "
-                                    f"({subs}/{self.expected} on {PLANT_STATE}, {pubs} on {PLANT_INPUT})")
+                                    f"({subs}/{self.expected} on {PLANT_STATE}, {clocks}/{self.expected} on {CLOCK}, "
+                                    f"{pubs} on {PLANT_INPUT})")
             self.finish(1)
 
     # --- stepping ---------------------------------------------------------------------------

@@ -65,7 +65,9 @@ def cmd_synthesize(args: argparse.Namespace) -> int:
                       f"ε = {res.problem.epsilon:.6g}, b = {res.problem.input_bound:g})",
                       certificate_text(res.certificate), "", verification_text(v, res.problem.epsilon)])
     if args.output:
-        _write_certified(sc.source, args.output, res)
+        from .core.scenario import write_certified
+
+        write_certified(sc.source, res.problem, res.certificate, args.output)
         text += f"\nwrote {args.output}"
     _emit(args, {"scenario": sc.name, "objective": opts.objective, "objective_value": res.objective_value,
                  "epsilon": res.problem.epsilon, "certificate": res.certificate.to_dict(),
@@ -74,17 +76,6 @@ def cmd_synthesize(args: argparse.Namespace) -> int:
                                "invariant_zero_at_zero": res.selection.invariant_zero_at_zero},
                  "a1_search": [{"a1": a, "value": val, "status": s} for a, val, s in res.trace]}, text)
     return EXIT_OK if v.passed else EXIT_FAIL
-
-
-def _write_certified(source: str, output: str, res: Any) -> None:
-    """Copy the scenario with the synthesized certificate in place of the synthesis options."""
-    import yaml
-
-    data = yaml.safe_load(Path(source).read_text())
-    data.pop("synthesis", None)
-    data["epsilon"] = float(res.problem.epsilon)
-    data["certificate"] = res.certificate.to_dict()
-    Path(output).write_text(yaml.safe_dump(data, sort_keys=False, allow_unicode=True))
 
 
 def _verified(sc: Any, args: argparse.Namespace) -> tuple[Any, Any, float, Any, Any]:
@@ -219,14 +210,12 @@ def _input_error(text: str) -> Exception:
     return InputError(text)
 
 
-NODE_MAINS = {"abstract_planner": "gaas_ros.ros.planner_node", "interface": "gaas_ros.ros.interface_node",
-              "plant_simulator": "gaas_ros.ros.plant_node", "recorder": "gaas_ros.bag.recorder"}
-
-
 def cmd_run(args: argparse.Namespace) -> int:
     import importlib
 
-    return importlib.import_module(NODE_MAINS[args.node]).main([args.node, *args.node_args])
+    from .launcher import NODES
+
+    return importlib.import_module(NODES[args.node]).main([args.node, *args.node_args])
 
 
 def cmd_bag(args: argparse.Namespace) -> int:
@@ -326,7 +315,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=cmd_launch)
 
     s = sub.add_parser("run", help="run one node (what `ros2 run gaas_ros NODE` does)")
-    s.add_argument("node", choices=sorted(NODE_MAINS))
+    s.add_argument("node", choices=("abstract_planner", "interface", "plant_simulator", "recorder"))
     s.add_argument("node_args", nargs=argparse.REMAINDER, help="--ros-args -p scenario:=FILE …")
     s.set_defaults(func=cmd_run)
 

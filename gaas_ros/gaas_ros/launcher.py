@@ -17,9 +17,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import yaml
-
-from .core.scenario import load_scenario
+from .core.scenario import load_scenario, write_certified
 
 NODES = {"abstract_planner": "gaas_ros.ros.planner_node", "interface": "gaas_ros.ros.interface_node",
          "plant_simulator": "gaas_ros.ros.plant_node", "recorder": "gaas_ros.bag.recorder"}
@@ -143,12 +141,8 @@ class Launch:
         if sc.certificate is not None:
             return str(Path(self.scenario_path).resolve())
         problem, cert, _, _ = sc.resolve()
-        data = yaml.safe_load(Path(self.scenario_path).read_text())
-        data.pop("synthesis")
-        data["epsilon"] = float(problem.epsilon)
-        data["certificate"] = cert.to_dict()
         path = Path(directory) / "certified.yaml"
-        path.write_text(yaml.safe_dump(data, sort_keys=False, allow_unicode=True))
+        write_certified(self.scenario_path, problem, cert, path)
         return str(path)
 
     def run(self) -> int:

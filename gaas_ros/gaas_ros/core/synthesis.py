@@ -2,12 +2,19 @@
 
 With W = M⁻¹ and Y = K W, for a fixed a1 every condition is an LMI (Schur complements):
   A W + W Aᵀ + B Y + Yᵀ Bᵀ + a1 W ≺ 0                   eq. (linear Lyapunov ineq), congruence by W
-  [[I, C W], [W Cᵀ, W]] ⪰ 0                            CᵀC ⪯ M
+  C W Cᵀ ⪯ I                                           CᵀC ⪯ M  (⟺ [[I, C W], [W Cᵀ, W]] ⪰ 0, p×p only)
   [[β² I, ε Y], [ε Yᵀ, W]] ⪰ 0                          ε √λmax(K M⁻¹ Kᵀ) ≤ β   (exact input bound)
   [[γ I, Sᵀ], [S, W]] ⪰ 0                               r̄3² = ‖M^{1/2} S‖² ≤ γ  (eq. linear bounded var3)
 It is solved in the scaled variables Wn = ε² W, Yn = ε² Y, so that ε itself can be a variable
 (t = ε²) for the objective "minimise ε for a given rate". The a1-dependence is bilinear, hence the
-outer search over a1.
+outer search over a1: a coarse log grid, then Brent's method on log a1 (scipy, bounded) in the
+bracket around the best grid point.
+
+Cost: Clarabel's KKT system holds a dense block of size k(k+1)/2 for every k×k PSD cone, so the
+(n + m) and (n + m_r) Schur cones dominate. The input-bound cone is therefore added lazily: solved
+without it first, and only if that optimum violates the bound is the SDP solved again with it (an
+exact relaxation: an optimum that satisfies the dropped constraint is optimal for the full SDP).
+Once needed at one a1 it stays in for the rest of the search.
 """
 
 from __future__ import annotations
@@ -18,6 +25,7 @@ from typing import Callable
 
 import cvxpy as cp
 import numpy as np
+from scipy.optimize import minimize_scalar
 
 from . import certificate as cf
 from .certificate import Certificate
@@ -33,13 +41,15 @@ Progress = Callable[[int, int, str], None]
 # Strict inequalities become explicit margins.
 LYAPUNOV_MARGIN = 1e-3      # solve the LMI at a1·(1 + margin): the certificate's a1 holds strictly
 SCHUR_MARGIN = 1e-6         # relative slack in CᵀC ⪯ M and in the input bound
-# Boxes lo·ε²·I ⪯ Wn ⪯ hi·ε²·I (so 1/hi ⪯ M ⪯ 1/lo) keep the SDP well posed: without an upper bound
-# W may grow without end along directions C and K ignore. The wide box comes first (optima with small
-# M lie there); the moderate one, better conditioned, when Clarabel fails on it or its solution does
-# not re-verify (seen for n = 25: Clarabel fails on the wide box, solves the moderate one in 29
-# iterations); SCS, much slower, last.
+# Bounds (lo, hi) keep the SDP well posed, without PSD cones of their own: the Lyapunov LMI is
+# tightened to ⪯ −lo·ε²·I (with W ⪰ 0 from the Schur cones this makes W ≻ 0, by the inertia
+# theorem), and tr Wn ≤ hi·ε²·n (without it W may grow without end along directions C and K
+# ignore). The wide pair comes first (optima with small M lie there); the moderate one, better
+# conditioned, when Clarabel fails on it or its solution does not re-verify; SCS, much slower, last.
 TIGHT, WIDE = (1e-6, 1e3), (1e-9, 1e6)
 LADDER = ((WIDE, "CLARABEL"), (TIGHT, "CLARABEL"), (TIGHT, "SCS"))
+A1_XATOL = 0.03             # Brent stops when log a1 is known to ±0.03 (a1 to 3 %; a 40-point grid over
+                            # three decades has steps of 19 %)
 
 
 @dataclass(frozen=True)
@@ -48,8 +58,8 @@ class SynthesisOptions:
     rate: float | None = None                # for min_epsilon: the ‖dû/dt‖ to admit
     drift_fraction: float = 1.0              # r̄max = fraction · a1 ε / 2; the rest of ε is left for jumps
     a1_range: tuple[float, float] = (1e-3, 1e2)
-    a1_grid: int = 25
-    a1_refine: int = 12
+    a1_grid: int = 9                         # coarse log grid over a1_range
+    a1_refine: int = 12                      # at most this many Brent steps on log a1 (0: grid only)
     solver: str | None = None                # None: Clarabel, SCS fallback
 
     def __post_init__(self) -> None:
@@ -79,6 +89,11 @@ class SynthesisResult:
 
 
 @dataclass
+class _Lazy:
+    input_cone: bool = False                 # the input-bound cone has been needed once: keep it
+
+
+@dataclass
 class _Point:
     a1: float
     value: float
@@ -94,48 +109,41 @@ def synthesize(problem: Problem, options: SynthesisOptions = SynthesisOptions(),
     _check_domain_bounds(problem, sel)
     lo, hi = options.a1_range
     grid = np.geomspace(lo, hi, options.a1_grid)
-    total = options.a1_grid + options.a1_refine + 2
+    total = options.a1_grid + options.a1_refine
     trace: list[tuple[float, float | None, str]] = []
     points: dict[float, _Point | None] = {}
-    worst = -np.inf if options.objective == "max_rate" else np.inf
+    lazy = _Lazy()
+    maximise = options.objective == "max_rate"
 
-    def evaluate(a1: float) -> float:
-        """The objective at a1 (worst possible when no certificate verifies there)."""
+    def evaluate(a1: float) -> float | None:
+        """The objective at a1, None when no certificate verifies there."""
         if a1 not in points:
-            pt = _solve_at(problem, sel, a1, options)
+            pt = _solve_at(problem, sel, a1, options, lazy)
             points[a1] = pt if np.isfinite(pt.value) else None
             trace.append((a1, None if points[a1] is None else pt.value, pt.status))
             if progress:
                 progress(len(trace), total, f"a1 = {a1:.4g}: " + (
                     "infeasible" if points[a1] is None else f"{_label(options)} = {pt.value:.5g}"))
-        return worst if points[a1] is None else points[a1].value
+        return None if points[a1] is None else points[a1].value
 
-    better = (lambda u, v: u > v) if options.objective == "max_rate" else (lambda u, v: u < v)
     values = [evaluate(float(a1)) for a1 in grid]
-    if all(points[float(a)] is None for a in grid):
+    feasible = [v for v in values if v is not None]
+    if not feasible:
         statuses = sorted({s for _, _, s in trace})
         raise InfeasibleError(
             f"no certificate found for a1 in [{lo:g}, {hi:g}] ({options.a1_grid} log-spaced values; solver "
             f"status {', '.join(statuses)}); {_hints(problem, sel)}")
-    # Golden-section search on log a1 in the bracket around the best grid point (one SDP per step).
-    i = max(range(len(grid)), key=lambda j: values[j]) if options.objective == "max_rate" else \
-        min(range(len(grid)), key=lambda j: values[j])
-    left, right = math.log(grid[max(i - 1, 0)]), math.log(grid[min(i + 1, len(grid) - 1)])
-    g = (math.sqrt(5) - 1) / 2
-    c1, c2 = right - g * (right - left), left + g * (right - left)
-    v1, v2 = evaluate(math.exp(c1)), evaluate(math.exp(c2))
-    for _ in range(options.a1_refine):
-        if better(v1, v2):
-            right, c2, v2 = c2, c1, v1
-            c1 = right - g * (right - left)
-            v1 = evaluate(math.exp(c1))
-        else:
-            left, c1, v1 = c1, c2, v2
-            c2 = left + g * (right - left)
-            v2 = evaluate(math.exp(c2))
+    # Brent's method on log a1 in the bracket around the best grid point; where no certificate
+    # verifies, a penalty worse than every value seen (finite, so the parabolic steps stay defined).
+    penalty = 0.0 if maximise else 2 * max(feasible)
+    i = max(range(len(grid)), key=lambda j: -np.inf if values[j] is None else (values[j] if maximise else -values[j]))
+    if options.a1_refine > 0:
+        cost = lambda z: (-1 if maximise else 1) * (v if (v := evaluate(math.exp(z))) is not None else penalty)  # noqa: E731
+        minimize_scalar(cost, bounds=(math.log(grid[max(i - 1, 0)]), math.log(grid[min(i + 1, len(grid) - 1)])),
+                        method="bounded", options={"xatol": A1_XATOL, "maxiter": options.a1_refine})
     winner = None
     for pt in points.values():
-        if pt is not None and (winner is None or better(pt.value, winner.value)):
+        if pt is not None and (winner is None or (pt.value > winner.value if maximise else pt.value < winner.value)):
             winner = pt
     assert winner is not None
     final_problem = _with_epsilon(problem, winner.epsilon)
@@ -146,7 +154,7 @@ def synthesize(problem: Problem, options: SynthesisOptions = SynthesisOptions(),
         raise InfeasibleError(f"the SDP solution at a1 = {winner.a1:g} ({winner.status}) failed re-verification: "
                               f"{failed}")
     report.notes.extend(sel.notes)
-    value = report.bounds.rate_bound if options.objective == "max_rate" else winner.epsilon
+    value = report.bounds.rate_bound if maximise else winner.epsilon
     return SynthesisResult(winner.cert, final_problem, report, float(value), sel, trace)
 
 
@@ -196,12 +204,16 @@ def _param(aff: Affine, theta: cp.Variable | None) -> cp.Expression | np.ndarray
     return aff.base + cp.reshape(basis @ theta, aff.base.shape, order="F")
 
 
-def _solve_at(problem: Problem, sel: Selection, a1: float, opt: SynthesisOptions) -> _Point:
-    """One SDP at fixed a1 (with the W boxes in turn); value nan when no certificate verifies."""
+def _solve_at(problem: Problem, sel: Selection, a1: float, opt: SynthesisOptions, lazy: _Lazy) -> _Point:
+    """One SDP at fixed a1 (with the W bounds in turn); value nan when no certificate verifies."""
     tried = []
     ladder = LADDER if opt.solver is None else ((WIDE, opt.solver.upper()), (TIGHT, opt.solver.upper()))
     for box, solver in ladder:
-        pt = _solve_in_box(problem, sel, a1, opt, box, solver)
+        pt = _solve_in_box(problem, sel, a1, opt, box, solver, lazy.input_cone)
+        if pt is None:                       # the bound was violated without its cone: solve with it
+            lazy.input_cone = True
+            pt = _solve_in_box(problem, sel, a1, opt, box, solver, True)
+        assert pt is not None
         if np.isfinite(pt.value):
             return pt
         tried.append(pt.status)
@@ -209,7 +221,8 @@ def _solve_at(problem: Problem, sel: Selection, a1: float, opt: SynthesisOptions
 
 
 def _solve_in_box(problem: Problem, sel: Selection, a1: float, opt: SynthesisOptions,
-                  box: tuple[float, float], solver: str) -> _Point:
+                  box: tuple[float, float], solver: str, input_cone: bool) -> _Point | None:
+    """The SDP at a1; None when it was solved without the input-bound cone and violates that bound."""
     c, a = problem.concrete, problem.abstract
     n, m, p, mr = c.n, c.m, c.p, a.m
     q_cap, r_cap, beta = _feedthrough_limits(problem, sel)
@@ -225,12 +238,12 @@ def _solve_in_box(problem: Problem, sel: Selection, a1: float, opt: SynthesisOpt
     t = cp.Variable(nonneg=True) if opt.objective == "min_epsilon" else problem.epsilon ** 2
     half = opt.drift_fraction * a1 / 2          # the budget  r̄1 X + r̄2 U + r̄3 ρ ≤ half · ε
     cons = [
-        Wn >> box[0] * t * np.eye(n),
-        Wn << box[1] * t * np.eye(n),
-        c.A @ Wn + Wn @ c.A.T + c.B @ Yn + Yn.T @ c.B.T + a1 * (1 + LYAPUNOV_MARGIN) * Wn << 0,
-        cp.bmat([[t * (1 - SCHUR_MARGIN) * np.eye(p), c.C @ Wn], [Wn @ c.C.T, Wn]]) >> 0,
-        cp.bmat([[beta ** 2 * np.eye(m), Yn], [Yn.T, Wn]]) >> 0,
+        c.A @ Wn + Wn @ c.A.T + c.B @ Yn + Yn.T @ c.B.T + a1 * (1 + LYAPUNOV_MARGIN) * Wn << -box[0] * t * np.eye(n),
+        cp.trace(Wn) <= box[1] * t * n,
+        c.C @ Wn @ c.C.T << t * (1 - SCHUR_MARGIN) * np.eye(p),
     ]
+    if input_cone:
+        cons.append(cp.bmat([[beta ** 2 * np.eye(m), Yn], [Yn.T, Wn]]) >> 0)
     if th_sr is not None and any(np.any(B) for B in R_aff.basis):
         cons.append(cp.sigma_max(R) <= r_cap)
     if th_q is not None:
@@ -268,6 +281,8 @@ def _solve_in_box(problem: Problem, sel: Selection, a1: float, opt: SynthesisOpt
         status = _bisect_rate(run, weights, squares, g, half)
     if not solved(status):
         return _Point(a1, float("nan"), None, problem.epsilon, status)
+    if not input_cone and _input_gain(Yn.value, Wn.value) > beta ** 2:
+        return None
     eps = float(np.sqrt(t.value)) if isinstance(t, cp.Variable) else problem.epsilon
     W = Wn.value / eps ** 2
     M = np.linalg.inv((W + W.T) / 2)
@@ -291,6 +306,16 @@ def _solve_in_box(problem: Problem, sel: Selection, a1: float, opt: SynthesisOpt
         return _Point(a1, float("nan"), cert, eps, f"{status} but re-verification failed ({failed})")
     val = rep.bounds.rate_bound if opt.objective == "max_rate" else eps
     return _Point(a1, float(val), cert, eps, status)
+
+
+def _input_gain(Yn: np.ndarray, Wn: np.ndarray) -> float:
+    """λmax(Yn Wn⁻¹ Ynᵀ) = ε² λmax(K M⁻¹ Kᵀ): the square of the input bound's left side."""
+    try:
+        L = np.linalg.cholesky((Wn + Wn.T) / 2)
+    except np.linalg.LinAlgError:            # not positive definite: rejected later in any case
+        return 0.0
+    Z = np.linalg.solve(L, Yn.T)
+    return float(np.linalg.eigvalsh(Z.T @ Z).max()) if Z.size else 0.0
 
 
 def _rescale(M: np.ndarray, K: np.ndarray, C: np.ndarray, eps: float, beta: float) -> np.ndarray:

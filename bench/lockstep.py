@@ -15,7 +15,7 @@ from .ring import run_ring
 CONFIG = Path(__file__).resolve().parents[1] / "gaas_ros" / "config" / "case_study_1.yaml"
 
 
-def run_lockstep(steps: int, step: float = 0.1, executor: str = "standard") -> dict[str, float]:
+def run_lockstep(steps: int, step: float = 0.1, executor: str = "lean") -> dict[str, float]:
     from gaas_ros.bag.reader import records
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -32,14 +32,18 @@ def run_lockstep(steps: int, step: float = 0.1, executor: str = "standard") -> d
 
 
 def bench(quick: bool) -> list[Row]:
+    """Each spin loop against the ring spun the same way (and the default loop against both rings)."""
     steps = 1000 if quick else 5000
-    ring = run_ring(steps)
+    rings = {loop: run_ring(steps, loop=loop) for loop in ("standard", "lean")}
     rows = []
-    for executor in ("standard", "lean"):
+    for executor in ("lean", "standard"):
         loop = run_lockstep(steps, executor=executor)
-        rows.append(Row(f"lockstep loop ({executor} spin loop), {steps} steps, recorder on (steps/s)",
-                        f"{loop['steps_per_s']:.0f} (p50 {loop['p50_ms']:.2f} ms, p99 {loop['p99_ms']:.2f} ms)",
-                        f"relay ring of 3 rclpy processes, standard executor: {ring['steps_per_s']:.0f} "
-                        f"(p50 {ring['p50_ms']:.2f} ms, p99 {ring['p99_ms']:.2f} ms)",
-                        f"{loop['steps_per_s'] / ring['steps_per_s']:.2f}×", "≥ 0.7× the ring and ≥ 1000 steps/s"))
+        for kind in ((executor, "standard") if executor == "lean" else (executor,)):
+            ring = rings[kind]
+            rows.append(Row(
+                f"lockstep loop ({executor} spin loop), {steps} steps, recorder on (steps/s)",
+                f"{loop['steps_per_s']:.0f} (p50 {loop['p50_ms']:.2f} ms, p99 {loop['p99_ms']:.2f} ms)",
+                f"relay ring of 3 rclpy processes, {kind} loop: {ring['steps_per_s']:.0f} "
+                f"(p50 {ring['p50_ms']:.2f} ms, p99 {ring['p99_ms']:.2f} ms)",
+                f"{loop['steps_per_s'] / ring['steps_per_s']:.2f}×", "≥ 0.7× the ring and ≥ 1000 steps/s"))
     return rows

@@ -1,7 +1,8 @@
 """The floor for the lockstep loop: three minimal rclpy relay processes passing a JointState around.
 
-Run as `python -m bench.ring relay IN OUT` (a relay) or imported (the driver is node 0 of the ring).
-Same QoS as the control loop, SingleThreadedExecutor with one node, subscription callbacks.
+Run as `python -m bench.ring relay IN OUT LOOP` (a relay) or imported (the driver is node 0 of the
+ring). Same QoS as the control loop, one node per process, subscription callbacks, spun by rclpy's
+SingleThreadedExecutor (loop "standard") or by the nodes' lean loop (loop "lean", ros/lean.py).
 """
 
 from __future__ import annotations
@@ -13,40 +14,43 @@ import time
 from .common import domain, pct, ros_env
 
 
-def relay(topic_in: str, topic_out: str) -> None:
+def relay(topic_in: str, topic_out: str, loop: str) -> None:
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from sensor_msgs.msg import JointState
 
+    from gaas_ros.ros.lean import spin_loop
     from gaas_ros.ros.qos import control_qos
 
     rclpy.init()
     node = rclpy.create_node(f"relay_{topic_out.strip('/')}")
     pub = node.create_publisher(JointState, topic_out, control_qos(100))
     node.create_subscription(JointState, topic_in, pub.publish, control_qos(100))
-    ex = SingleThreadedExecutor()
-    ex.add_node(node)
+    ex = spin_loop(node, SingleThreadedExecutor(), loop)
     try:
         while rclpy.ok():
             ex.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        if hasattr(ex, "close"):
+            ex.close()
         node.destroy_node()
         rclpy.try_shutdown()
 
 
-def run_ring(steps: int, period: float = 0.0) -> dict[str, float]:
+def run_ring(steps: int, period: float = 0.0, loop: str = "standard") -> dict[str, float]:
     """Driver publishes r0, relays r0→r1, r1→r2, driver receives r2 and publishes the next step
     (at once, or at the next multiple of `period`: a paced ring for realtime latency)."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from sensor_msgs.msg import JointState
 
+    from gaas_ros.ros.lean import spin_loop
     from gaas_ros.ros.qos import control_qos
 
     d = domain()
-    procs = [subprocess.Popen([sys.executable, "-m", "bench.ring", "relay", a, b], env=ros_env(d))
+    procs = [subprocess.Popen([sys.executable, "-m", "bench.ring", "relay", a, b, loop], env=ros_env(d))
              for a, b in (("/r0", "/r1"), ("/r1", "/r2"))]
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=d)
@@ -72,8 +76,7 @@ def run_ring(steps: int, period: float = 0.0) -> dict[str, float]:
             send()
 
     node.create_subscription(JointState, "/r2", back, control_qos(100))
-    ex = SingleThreadedExecutor(context=ctx)
-    ex.add_node(node)
+    ex = spin_loop(node, SingleThreadedExecutor(context=ctx), loop)
     try:
         end = time.monotonic() + 30
         while pub.get_subscription_count() < 1 or node.count_publishers("/r2") < 1:
@@ -90,6 +93,8 @@ def run_ring(steps: int, period: float = 0.0) -> dict[str, float]:
         for p in procs:
             p.send_signal(2)
             p.wait(10)
+        if hasattr(ex, "close"):
+            ex.close()
         node.destroy_node()
         rclpy.try_shutdown(context=ctx)
     return {"steps_per_s": steps / wall, "p50_ms": pct(times, 50) * 1e3, "p99_ms": pct(times, 99) * 1e3}
@@ -97,4 +102,4 @@ def run_ring(steps: int, period: float = 0.0) -> dict[str, float]:
 
 if __name__ == "__main__":
     if sys.argv[1] == "relay":
-        relay(sys.argv[2], sys.argv[3])
+        relay(sys.argv[2], sys.argv[3], sys.argv[4])

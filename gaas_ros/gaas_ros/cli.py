@@ -195,7 +195,8 @@ def cmd_launch(args: argparse.Namespace) -> int:
     if args.plot and not args.record:
         raise _input_error("--plot needs --record FILE.mcap (the figures are drawn from the recording)")
     code = Launch(args.scenario, mode=args.mode, duration=args.duration, step=args.step, record=args.record,
-                  namespace=args.namespace, method=args.method, quiet=args.quiet, executor=args.executor).run()
+                  namespace=args.namespace, method=args.method, quiet=args.quiet, executor=args.executor,
+                  lookahead=args.lookahead).run()
     if args.plot and code == 0:
         from .bag.tools import plot
 
@@ -310,8 +311,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="interface: gAAS or the Girard & Pappas 2009 baseline (S = 0)")
     s.add_argument("--plot", metavar="DIR", help="after the run, draw the figures from the recording into DIR")
     s.add_argument("--quiet", action="store_true", help="do not echo the nodes' output")
-    s.add_argument("--executor", choices=("standard", "lean"), default="standard",
-                   help="nodes' spin loop: rclpy's SingleThreadedExecutor or the lean wait-set loop")
+    s.add_argument("--executor", choices=("lean", "standard"), default="lean",
+                   help="nodes' spin loop: the lean wait-set loop (default) or rclpy's SingleThreadedExecutor")
+    s.add_argument("--lookahead", type=int, default=1, choices=range(0, 11), metavar="L",
+                   help="lockstep: steps the planner computes ahead of the plant (default 1; 0: strictly in step)")
     s.set_defaults(func=cmd_launch)
 
     s = sub.add_parser("run", help="run one node (what `ros2 run gaas_ros NODE` does)")

@@ -51,10 +51,10 @@ class Launch:
     def __init__(self, scenario: str, mode: str = "lockstep", duration: float | None = None,
                  step: float | None = None, record: str | None = None, namespace: str | None = None,
                  method: str = "gaas", ready_timeout: float = 60.0, quiet: bool = False,
-                 executor: str = "standard") -> None:
+                 executor: str = "lean", lookahead: int = 1) -> None:
         self.scenario_path, self.mode, self.duration, self.step = scenario, mode, duration, step
         self.record, self.namespace, self.method = record, namespace, method
-        self.ready_timeout, self.quiet, self.executor = ready_timeout, quiet, executor
+        self.ready_timeout, self.quiet, self.executor, self.lookahead = ready_timeout, quiet, executor, lookahead
         self.procs: list[Proc] = []
         self.summary: dict[str, object] | None = None
         self.stopping = False
@@ -167,12 +167,12 @@ class Launch:
                     Path(self.record).parent.mkdir(parents=True, exist_ok=True)
                     rec = self.start("recorder", [*RECORDED, "-o", self.record, "--scenario", scenario,
                                                   "--meta", f"method={self.method}", "--meta", f"mode={self.mode}",
-                                                  "--meta", f"step={step}",
+                                                  "--meta", f"step={step}", "--executor", self.executor,
                                                   *self._ros_args({"use_sim_time": common["use_sim_time"]})])
                     self.wait_ready(rec)
                 interface = self.start("interface", self._ros_args({**common, "method": self.method}))
                 self.wait_ready(interface)
-                self.wait_ready(self.start("abstract_planner", self._ros_args(common)))
+                self.wait_ready(self.start("abstract_planner", self._ros_args({**common, "lookahead": self.lookahead})))
                 self.wait_line(interface, "abstract inputs matched")
                 if self.record:      # the recorder, too, must hear the planner and the interface before t0
                     for topic in ("abstract/state", "abstract/input", "abstract/jumps", "plant/input",
@@ -227,7 +227,8 @@ class Launch:
                      ("jumps checked / passed / failed", f"{s['jumps']} / {s['jumps'] - s['jumps_failed']} / "
                       f"{s['jumps_failed']} (measured failures: {s['jumps_measured_failed']})"),
                      ("r̄ > r̄max at steps", s["rbar_violations"]), ("saturated steps", s["saturated"]),
-                     ("rejected messages", s["rejected"]), ("steps", s["steps"])]
+                     ("rejected messages", s["rejected"]), ("steps", s["steps"]),
+                     ("diagnostics published", s["statuses"])]
         rows += [("wall time", f"{wall:.3f} s")]
         if duration and wall > 0:
             rows += [("real-time factor", f"{duration / wall:.3g}")]

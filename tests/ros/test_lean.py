@@ -1,4 +1,5 @@
-"""The lean spin loop: the rclpy internals it relies on exist, and a lockstep run with it equals offline."""
+"""The spin loops: the rclpy internals the lean loop relies on exist; the standard executor with strict
+lockstep (lookahead 0) gives the same run as the offline simulation (the defaults are tested in test_lockstep)."""
 
 from __future__ import annotations
 
@@ -18,7 +19,8 @@ def test_rclpy_internals_used_by_the_lean_loop_are_there():
     from rclpy.subscription import Subscription
     from sensor_msgs.msg import JointState
 
-    for name in ("clear_entities", "add_subscription", "add_timer", "wait", "get_ready_entities"):
+    for name in ("clear_entities", "add_subscription", "add_timer", "wait", "get_ready_entities",
+                 "destroy_when_not_in_use"):
         assert hasattr(impl.WaitSet, name), name
     assert hasattr(Subscription.CallbackType, "MessageOnly")
     ctx = rclpy.Context()
@@ -37,10 +39,12 @@ def test_rclpy_internals_used_by_the_lean_loop_are_there():
         rclpy.try_shutdown(context=ctx)
 
 
-def test_lean_lockstep_equals_offline(tmp_path):
+def test_standard_executor_strict_lockstep_equals_offline(tmp_path):
+    """The fallbacks (rclpy's executor, lookahead 0) give the same run as the defaults and the offline sim."""
     path = CONFIG / "case_study_2.yaml"
     sc = load_scenario(path)
-    bag = tmp_path / "lean.mcap"
-    r = gaas(["launch", str(path), "--executor", "lean", "--record", str(bag), "--quiet"], unique_domain())
+    bag = tmp_path / "standard.mcap"
+    r = gaas(["launch", str(path), "--executor", "standard", "--lookahead", "0", "--record", str(bag), "--quiet"],
+             unique_domain())
     assert r.returncode == 0, r.stdout + r.stderr
     assert_equal_trajectories(loaded(str(bag)), offline(path, sc.simulation.step, sc.simulation.duration))

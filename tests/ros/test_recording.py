@@ -25,27 +25,29 @@ def recording(tmp_path_factory):
     r = gaas(["launch", str(CONFIG / "case_study_1.yaml"), "--duration", "20", "--record", str(bag), "--quiet"],
              unique_domain())
     assert r.returncode == 0, r.stdout + r.stderr
-    return bag, 201          # 20 s at h = 0.1: steps 0..200
+    statuses = int(re.search(r"diagnostics published\s+(\d+)", r.stdout).group(1))
+    assert 2 <= statuses <= 201                  # first and last step at least, at most one per step
+    return bag, 201, statuses + 1                # 20 s at h = 0.1: steps 0..200; + the plant's final status
 
 
 def test_mcap_ros2_support_reads_every_topic(recording):
     from mcap_ros2.reader import read_ros2_messages
 
-    bag, n = recording
+    bag, n, diagnostics = recording
     counts, types = Counter(), {}
     for m in read_ros2_messages(str(bag)):
         counts[m.channel.topic] += 1
         types[m.channel.topic] = m.schema.name
     assert types == TOPICS
     for topic in TOPICS:
-        want = n + 1 if topic == "/diagnostics" else n   # + the plant's final status
+        want = diagnostics if topic == "/diagnostics" else n
         assert counts[topic] == want, topic
 
 
 def test_rosbags_reads_and_deserializes_everything(recording):
     from rosbags.highlevel import AnyReader
 
-    bag, n = recording
+    bag, n, diagnostics = recording
     with AnyReader([Path(bag)]) as reader:
         conns = {c.topic: c for c in reader.connections}
         assert {t: c.msgtype for t, c in conns.items()} == TOPICS
@@ -53,7 +55,7 @@ def test_rosbags_reads_and_deserializes_everything(recording):
         for conn, _, raw in reader.messages():
             msg = reader.deserialize(raw, conn.msgtype)
             total += 1
-        assert total == n * len(TOPICS) + 1
+        assert total == n * (len(TOPICS) - 1) + diagnostics
         assert "offered_qos_profiles" in conns["/plant/state"].ext.offered_qos_profiles or \
             conns["/plant/state"].ext.offered_qos_profiles is not None
 
@@ -61,13 +63,13 @@ def test_rosbags_reads_and_deserializes_everything(recording):
 def test_mcap_structure_is_rosbag2_like(recording):
     from mcap.reader import make_reader
 
-    bag, n = recording
+    bag, n, diagnostics = recording
     with open(bag, "rb") as f:
         reader = make_reader(f)
         header = reader.get_header()
         s = reader.get_summary()
     assert header.profile == "ros2"
-    assert s.statistics.message_count == n * len(TOPICS) + 1
+    assert s.statistics.message_count == n * (len(TOPICS) - 1) + diagnostics
     assert all(ch.message_encoding == "cdr" and "offered_qos_profiles" in ch.metadata for ch in s.channels.values())
     assert all(sc.encoding == "ros2msg" for sc in s.schemas.values())
     js = next(sc for sc in s.schemas.values() if sc.name == "sensor_msgs/msg/JointState").data.decode()
@@ -77,7 +79,7 @@ def test_mcap_structure_is_rosbag2_like(recording):
 
 
 def test_bag_info_and_export(recording, tmp_path):
-    bag, n = recording
+    bag, n, _ = recording
     r = gaas(["bag", "info", str(bag)], unique_domain())
     assert r.returncode == 0
     assert f"Topic: /plant/state | Type: sensor_msgs/msg/JointState | Count: {n}" in r.stdout
@@ -88,7 +90,7 @@ def test_bag_info_and_export(recording, tmp_path):
 
 
 def test_bag_plot_writes_the_figure(recording, tmp_path):
-    bag, _ = recording
+    bag, _, _ = recording
     r = gaas(["bag", "plot", str(bag), "-o", str(tmp_path)], unique_domain())
     assert r.returncode == 0, r.stderr
     png = tmp_path / "case_study_1_gaas_recorded.png"
@@ -102,7 +104,7 @@ def test_bag_play_recreates_topics_with_recorded_timing(recording):
 
     from gaas_ros.bag.reader import records
 
-    bag, n = recording
+    bag, n, _ = recording
     recorded = list(records(bag, ["/plant/state"]))
     logged = [r.log_time for r in recorded]
     recorded_span = (logged[-1] - logged[0]) / 1e9

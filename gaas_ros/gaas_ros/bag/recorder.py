@@ -21,10 +21,12 @@ import rclpy  # noqa: E402
 from mcap.well_known import MessageEncoding, Profile, SchemaEncoding  # noqa: E402
 from mcap.writer import CompressionType, Writer  # noqa: E402
 from rclpy.clock import Clock, ClockType  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 
 from .definitions import full_definition, message_class  # noqa: E402
+from ..ros.lean import EXECUTORS, spin_loop  # noqa: E402
 from .reader import METADATA  # noqa: E402
 
 DEFAULT_DEPTH = 1000
@@ -146,6 +148,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("-o", "--output", required=True, help="output .mcap file")
     p.add_argument("--scenario", help="scenario file to embed (gaas bag plot reads C, Ĉ, ε, b from it)")
     p.add_argument("--meta", action="append", default=[], metavar="KEY=VALUE", help="extra metadata")
+    p.add_argument("--executor", choices=EXECUTORS, default="lean", help="spin loop (default: lean)")
     args = p.parse_args(own)
     meta = dict(kv.split("=", 1) for kv in args.meta if "=" in kv)
     if args.scenario:
@@ -163,17 +166,22 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
     node = Recorder(Path(args.output), topics, discover=not topics, meta=meta)
+    executor = SingleThreadedExecutor()
+    loop = spin_loop(node, executor, args.executor)
     try:
         while not stop["now"]:
-            rclpy.spin_once(node, timeout_sec=0.05)
+            loop.spin_once(timeout_sec=0.05)
         # Drain: take every message that already arrived before finalizing.
         quiet_since = time.monotonic()
         while time.monotonic() - quiet_since < 0.3:
             before = sum(node.counts.values())
-            rclpy.spin_once(node, timeout_sec=0.02)
+            loop.spin_once(timeout_sec=0.02)
             if sum(node.counts.values()) != before:
                 quiet_since = time.monotonic()
     finally:
+        if loop is not executor:
+            loop.close()
+        executor.shutdown()
         node.close()
         node.destroy_node()
         rclpy.try_shutdown()

@@ -17,6 +17,7 @@ from rclpy.node import Node  # noqa: E402
 
 from ..core.errors import GaasError  # noqa: E402
 from ..core.scenario import Scenario, load_scenario  # noqa: E402
+from .lean import EXECUTORS, spin_loop  # noqa: E402
 from .qos import control_qos  # noqa: E402
 
 MODES = ("lockstep", "realtime")
@@ -40,10 +41,10 @@ class GaasNode(Node):
                                     ParameterType.PARAMETER_DOUBLE, floating=(0.0, 1e7))
         self.depth = self._param("qos_depth", 100, "history depth of the control-loop topics",
                                  ParameterType.PARAMETER_INTEGER, integer=(1, 100000))
-        self.executor_kind = self._param("executor", "standard", "standard | lean (ros/lean.py)",
+        self.executor_kind = self._param("executor", "lean", "lean (ros/lean.py) | standard (rclpy's executor)",
                                          ParameterType.PARAMETER_STRING)
-        if self.executor_kind not in ("standard", "lean"):
-            raise GaasError(f"parameter executor: expected standard or lean, got {self.executor_kind!r}")
+        if self.executor_kind not in EXECUTORS:
+            raise GaasError(f"parameter executor: expected one of {EXECUTORS}, got {self.executor_kind!r}")
         if self.mode not in MODES:
             raise GaasError(f"parameter mode: expected one of {MODES}, got {self.mode!r}")
         if not self.scenario_path:
@@ -102,14 +103,10 @@ def _run(factory: Callable[[], Node], argv: list[str] | None) -> int:
     # One executor for the whole run: rclpy.spin_once(node) would add and remove the node (and rebuild
     # its wait set) on every call.
     executor = SingleThreadedExecutor()
+    loop = None
     try:
         node = factory()
-        executor.add_node(node)
-        loop = executor
-        if getattr(node, "executor_kind", "standard") == "lean":
-            from .lean import LeanLoop
-
-            loop = LeanLoop(node, executor)
+        loop = spin_loop(node, executor, getattr(node, "executor_kind", "lean"))
         while rclpy.ok() and not getattr(node, "finished", False):
             loop.spin_once(timeout_sec=0.1)
         code = getattr(node, "exit_code", 0)
@@ -122,6 +119,8 @@ def _run(factory: Callable[[], Node], argv: list[str] | None) -> int:
         print(f"error: {exc}", file=sys.stderr, flush=True)
         code = 2
     finally:
+        if loop is not None and loop is not executor:
+            loop.close()
         if node is not None:
             close = getattr(node, "close", None)
             if close:

@@ -31,6 +31,7 @@ from .messages import (ERROR, OK, WARN, MessageError, diagnostics, from_time, jo
 
 METHODS = ("gaas", "baseline")
 NAME = "gaas_ros: interface"
+STATUS_PERIOD = 0.25    # s (wall): an unchanged OK status is repeated at this period; faults go out at once
 
 
 class Interface(GaasNode):
@@ -64,6 +65,8 @@ class Interface(GaasNode):
         self.max_err = self.max_v = 0.0
         self.min_margin = np.inf
         self.summary_printed = False
+        self.statuses = 0                                # /diagnostics messages published
+        self.status_due, self.last_level = 0.0, None
         self.finished = False
         self.ulabels = labels("u", self.m)
         self.pub_u = self.create_publisher(JointState, PLANT_INPUT, self.qos)
@@ -129,7 +132,7 @@ class Interface(GaasNode):
             faults += self.check_jumps(jumps, x_at)
             residual = uhat - uhat_prev - sum((up - um for _, um, up, _ in jumps), np.zeros(self.mr))
             faults += self.check_undeclared(t, residual, x, xhat, uhat)
-        self.apply(t, x, xhat, uhat, rate, faults)
+        self.apply(t, x, xhat, uhat, rate, faults, final=k >= self.steps)
         if k >= self.steps:
             self.print_summary()
 
@@ -196,36 +199,43 @@ class Interface(GaasNode):
             faults.append((ERROR, f"jump at τ = {j.t:.9g}: V_g(τ⁻) + ‖M^½Sδ‖ = {j.v_minus + j.size:.6g} > ε = {self.eps:g}"))
         return faults
 
-    def apply(self, t: float, x, xhat, uhat, rate, faults: list[tuple[int, str]]) -> None:
+    def apply(self, t: float, x, xhat, uhat, rate, faults: list[tuple[int, str]], final: bool = False) -> None:
+        u = cf.interface_input(self.cert, x, xhat, uhat)
+        u, clipped = cf.saturate(u, self.b)
+        finite = bool(np.all(np.isfinite(u)))
+        if finite:                    # first: the plant waits for u; the checks below are off its critical path
+            self.pub_u.publish(joint_state(t, u, self.ulabels))
+        else:                                                # never publish a non-finite input
+            faults.append((ERROR, "u_g is not finite; input withheld"))
+        if clipped:
+            self.count["saturated"] += 1
+            faults.append((WARN, f"u_g saturated at b = {self.b:g}"))
         V = cf.simulation_function(self.cert, x, xhat, uhat)
         err = float(np.linalg.norm(self.problem.concrete.C @ x - self.problem.abstract.C @ xhat))
         rb = cf.rbar(*self.r, float(np.linalg.norm(xhat)), float(np.linalg.norm(uhat)), float(np.linalg.norm(rate)))
         if rb > self.rmax * (1 + 1e-9) + 1e-15:
             self.count["rbar_violations"] += 1
             faults.append((ERROR, f"r̄(x̂, û, dû/dt) = {rb:.6g} > r̄max = {self.rmax:.6g} (Thm 4.2 (i))"))
-        u = cf.interface_input(self.cert, x, xhat, uhat)
-        u, clipped = cf.saturate(u, self.b)
-        if clipped:
-            self.count["saturated"] += 1
-            faults.append((WARN, f"u_g saturated at b = {self.b:g}"))
         if V > self.eps:
             faults.append((ERROR, f"V_g = {V:.6g} > ε = {self.eps:g}"))
-        if not np.all(np.isfinite(u)):                       # never publish a non-finite input
-            faults.append((ERROR, "u_g is not finite; input withheld"))
-        else:
-            self.pub_u.publish(joint_state(t, u, self.ulabels))
         self.pub_v.publish(Float64(data=V))
         self.pub_err.publish(Float64(data=err))
         self.count["steps"] += 1
         self.max_err, self.max_v = max(self.max_err, err), max(self.max_v, V)
         self.min_margin = min(self.min_margin, self.eps - V)
         self.prev = (t, x, u, uhat)
-        self.publish_status(t, V, err, faults)
+        self.publish_status(t, V, err, faults, final)
 
-    def publish_status(self, t: float, V: float, err: float, faults: list[tuple[int, str]]) -> None:
+    def publish_status(self, t: float, V: float, err: float, faults: list[tuple[int, str]], force: bool) -> None:
+        """A status on every fault, on every change of level, at the last step and every STATUS_PERIOD."""
         level = max([OK] + [f[0] for f in faults])
         for lvl, text in faults:
             (self.get_logger().error if lvl == ERROR else self.get_logger().warning)(text)
+        now = time.monotonic()
+        if not (faults or force or level != self.last_level or now >= self.status_due):
+            return
+        self.status_due, self.last_level = now + STATUS_PERIOD, level
+        self.statuses += 1
         message = "; ".join(f[1] for f in faults) or f"relation holds: margin ε − V_g = {self.eps - V:.6g}"
         values = {"method": self.method, "t": t, "V_g": V, "output_error": err, "epsilon": self.eps,
                   "margin": self.eps - V, **self.count}
@@ -233,13 +243,14 @@ class Interface(GaasNode):
 
     def reject(self, reason: str) -> None:
         self.count["rejected"] += 1
+        self.statuses += 1
         self.get_logger().error(f"rejected: {reason}")
         self.pub_diag.publish(diagnostics(self.time_of(self.count["steps"]), [status(
             f"{NAME} input", ERROR, f"rejected message: {reason}", {"rejected": self.count["rejected"]})]))
 
     def summary(self) -> dict[str, object]:
         return {"method": self.method, "epsilon": self.eps, "input_bound": self.b,
-                "max_output_error": self.max_err, "max_V": self.max_v,
+                "max_output_error": self.max_err, "max_V": self.max_v, "statuses": self.statuses,
                 "min_margin": None if not np.isfinite(self.min_margin) else self.min_margin, **self.count}
 
     def print_summary(self) -> None:

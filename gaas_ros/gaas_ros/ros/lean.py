@@ -16,6 +16,13 @@ from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 
 SERVICE_PERIOD = 0.1     # seconds between standard-executor passes (services, events)
+EXECUTORS = ("lean", "standard")
+
+
+def spin_loop(node: Node, executor: SingleThreadedExecutor, kind: str) -> "LeanLoop | SingleThreadedExecutor":
+    """The loop that spins `node` (both have spin_once): the lean loop, or rclpy's executor itself."""
+    executor.add_node(node)
+    return executor if kind == "standard" else LeanLoop(node, executor)
 
 
 class LeanLoop:
@@ -23,6 +30,7 @@ class LeanLoop:
         self.node, self.fallback = node, fallback
         self.context = node.context
         self.next_service = 0.0
+        self.waitsets: dict[tuple[int, int], object] = {}    # one rcl wait set per entity count, reused
 
     def spin_once(self, timeout_sec: float) -> None:
         now = time.monotonic()
@@ -31,7 +39,10 @@ class LeanLoop:
             self.fallback.spin_once(timeout_sec=0)
         subs = list(self.node.subscriptions)
         timers = [t for t in self.node.timers if not t.is_canceled()]
-        ws = _rclpy.WaitSet(len(subs), 0, len(timers), 0, 0, 0, self.context.handle)
+        key = (len(subs), len(timers))
+        ws = self.waitsets.get(key)
+        if ws is None:
+            ws = self.waitsets[key] = _rclpy.WaitSet(len(subs), 0, len(timers), 0, 0, 0, self.context.handle)
         ws.clear_entities()
         for s in subs:
             ws.add_subscription(s.handle)
@@ -52,3 +63,8 @@ class LeanLoop:
                         s.callback(taken[0])
                     else:
                         s.callback(*taken)
+
+    def close(self) -> None:
+        for ws in self.waitsets.values():
+            ws.destroy_when_not_in_use()
+        self.waitsets.clear()

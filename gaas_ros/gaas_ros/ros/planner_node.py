@@ -1,13 +1,18 @@
 """abstract_planner: the abstract closed loop x̂' = Â x̂ + B̂ û, integrated exactly (core/rollout.py).
 
-Lockstep: on plant/state stamped t_k it advances to t_k and publishes abstract/jumps (every jump
-of û in (t_{k-1}, t_k]), abstract/state = x̂_k and abstract/input = û(t_k⁺) with velocity dû/dt.
+Lockstep: on plant/state stamped t_k it advances to t_{k+L} (L = parameter lookahead, default 1),
+publishing for each new step j abstract/jumps (every jump of û in (t_{j-1}, t_j]), abstract/state
+= x̂_j and abstract/input = û(t_j⁺) with velocity dû/dt. The abstract loop is autonomous (it never
+reads the plant), so step k+1's samples can be computed while the plant and the interface are
+still at step k: with L = 1 the planner is off the loop's critical path (plant → interface → plant)
+and the run is the same to the last bit. L = 0 is strict step-by-step lockstep.
 Realtime: the same on a wall-clock timer at rate 1/step.
 """
 
 from __future__ import annotations
 
 from rclpy.clock import Clock, ClockType
+from rcl_interfaces.msg import ParameterType
 from sensor_msgs.msg import JointState
 
 from ..core.rollout import AbstractRollout
@@ -21,6 +26,8 @@ class AbstractPlanner(GaasNode):
         a = self.scenario.problem.abstract
         self.rollout = AbstractRollout(a, self.scenario.controller, self.t0, self.scenario.initial.xhat)
         self.k = -1
+        self.lookahead = self._param("lookahead", 1, "lockstep: steps computed ahead of the plant's stamp",
+                                     ParameterType.PARAMETER_INTEGER, integer=(0, 1000))
         self.xlabels, self.ulabels = labels("xhat", a.n), labels("uhat", a.m)
         self.pub_state = self.create_publisher(JointState, ABSTRACT_STATE, self.qos)
         self.pub_input = self.create_publisher(JointState, ABSTRACT_INPUT, self.qos)
@@ -34,8 +41,8 @@ class AbstractPlanner(GaasNode):
 
     def on_plant_state(self, msg: JointState) -> None:
         k = self.index_of(from_time(msg.header.stamp))     # only the stamp is used: x stays the plant's
-        if k is not None and k > self.k:
-            self.advance_to(k)
+        if k is not None and k + self.lookahead > self.k:
+            self.advance_to(min(k + self.lookahead, self.steps))
 
     def advance_to(self, k: int) -> None:
         while self.k < k:                                   # every step in order, none skipped

@@ -77,9 +77,9 @@ class PlantSimulator(GaasNode):
     # --- stepping ---------------------------------------------------------------------------
     def publish_step(self) -> None:
         t = self.time_of(self.k)
+        self.pub_state.publish(joint_state(t, self.x, self.labels))    # first: the planner steps on it
         if self.pub_clock is not None:
             self.pub_clock.publish(Clock(clock=to_time(t)))
-        self.pub_state.publish(joint_state(t, self.x, self.labels))
         self.last_step_wall = time.monotonic()
         if self.mode == "realtime":
             self.sent[self.k] = self.last_step_wall

@@ -1,5 +1,6 @@
 """Realtime mode: loop latency (plant/state publish → plant/input receive) at 100 and 500 Hz, against a
-paced relay ring (the same three-process ring, one message per period)."""
+paced two-process ring (driver → relay → driver, one message per period: the same two hops as
+plant → interface → plant), spun by rclpy's executor and by the lean loop."""
 
 from __future__ import annotations
 
@@ -18,7 +19,7 @@ def bench(quick: bool) -> list[Row]:
     rows = []
     seconds = 3.0 if quick else 10.0
     for hz in (100, 500):
-        ring = run_ring(int(seconds * hz), period=1.0 / hz)
+        rings = {loop: run_ring(int(seconds * hz), period=1.0 / hz, loop=loop, hops=2) for loop in ("standard", "lean")}
         out = subprocess.run([sys.executable, "-m", "gaas_ros.cli", "launch", str(CONFIG), "--mode", "realtime",
                               "--step", str(1.0 / hz), "--duration", str(seconds)], capture_output=True, text=True,
                              env=ros_env(domain()), timeout=600).stdout
@@ -28,8 +29,10 @@ def bench(quick: bool) -> list[Row]:
             rows.append(Row(f"realtime {hz} Hz", "no latency line", "-", "-", "p99 ≤ 2× the ring's"))
             continue
         p50, p99, mx, miss, n = float(m[1]), float(m[2]), float(m[3]), int(m[4]), int(m[5])
-        rows.append(Row(f"realtime {hz} Hz, {seconds:g} s: plant/state → plant/input latency",
-                        f"p50 {p50:.2f} ms, p99 {p99:.2f} ms, max {mx:.2f} ms; {miss} of {n} deadlines missed",
-                        f"paced ring: p50 {ring['p50_ms']:.2f} ms, p99 {ring['p99_ms']:.2f} ms",
-                        f"p99 {p99 / ring['p99_ms']:.1f}×", "p99 ≤ 2× the ring's"))
+        for loop, ring in rings.items():
+            rows.append(Row(f"realtime {hz} Hz, {seconds:g} s: plant/state → plant/input latency (lean loop)",
+                            f"p50 {p50:.2f} ms, p99 {p99:.2f} ms, max {mx:.2f} ms; {miss} of {n} deadlines missed",
+                            f"paced 2-process ring, {loop} loop: p50 {ring['p50_ms']:.2f} ms, "
+                            f"p99 {ring['p99_ms']:.2f} ms", f"p99 {p99 / ring['p99_ms']:.1f}×",
+                            "p99 ≤ 2× the ring's"))
     return rows

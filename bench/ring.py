@@ -39,9 +39,9 @@ def relay(topic_in: str, topic_out: str, loop: str) -> None:
         rclpy.try_shutdown()
 
 
-def run_ring(steps: int, period: float = 0.0, loop: str = "standard") -> dict[str, float]:
-    """Driver publishes r0, relays r0→r1, r1→r2, driver receives r2 and publishes the next step
-    (at once, or at the next multiple of `period`: a paced ring for realtime latency)."""
+def run_ring(steps: int, period: float = 0.0, loop: str = "standard", hops: int = 3) -> dict[str, float]:
+    """Driver publishes r0, relays r0→r1, r1→r2, …, driver receives r{hops−1} and publishes the next
+    step (at once, or at the next multiple of `period`: a paced ring for realtime latency)."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from sensor_msgs.msg import JointState
@@ -51,7 +51,7 @@ def run_ring(steps: int, period: float = 0.0, loop: str = "standard") -> dict[st
 
     d = domain()
     procs = [subprocess.Popen([sys.executable, "-m", "bench.ring", "relay", a, b, loop], env=ros_env(d))
-             for a, b in (("/r0", "/r1"), ("/r1", "/r2"))]
+             for a, b in ((f"/r{i}", f"/r{i + 1}") for i in range(hops - 1))]
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=d)
     node = rclpy.create_node("ring_driver", context=ctx)
@@ -75,11 +75,11 @@ def run_ring(steps: int, period: float = 0.0, loop: str = "standard") -> dict[st
                     time.sleep(min(1e-4, period / 10))
             send()
 
-    node.create_subscription(JointState, "/r2", back, control_qos(100))
+    node.create_subscription(JointState, f"/r{hops - 1}", back, control_qos(100))
     ex = spin_loop(node, SingleThreadedExecutor(context=ctx), loop)
     try:
         end = time.monotonic() + 30
-        while pub.get_subscription_count() < 1 or node.count_publishers("/r2") < 1:
+        while pub.get_subscription_count() < 1 or node.count_publishers(f"/r{hops - 1}") < 1:
             ex.spin_once(timeout_sec=0.05)
             if time.monotonic() > end:
                 raise RuntimeError("ring relays did not match")

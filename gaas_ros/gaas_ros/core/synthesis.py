@@ -86,11 +86,13 @@ class SynthesisResult:
     objective_value: float                   # admissible ‖dû/dt‖ (max_rate) or ε (min_epsilon)
     selection: Selection
     trace: list[tuple[float, float | None, str]] = field(default_factory=list)   # (a1, value, status)
+    solves: int = 0                          # SDPs solved in the search
 
 
 @dataclass
-class _Lazy:
+class _Search:
     input_cone: bool = False                 # the input-bound cone has been needed once: keep it
+    solves: int = 0                          # SDPs solved (a1 values × bound pairs × lazy re-solves)
 
 
 @dataclass
@@ -112,13 +114,13 @@ def synthesize(problem: Problem, options: SynthesisOptions = SynthesisOptions(),
     total = options.a1_grid + options.a1_refine
     trace: list[tuple[float, float | None, str]] = []
     points: dict[float, _Point | None] = {}
-    lazy = _Lazy()
+    search = _Search()
     maximise = options.objective == "max_rate"
 
     def evaluate(a1: float) -> float | None:
         """The objective at a1, None when no certificate verifies there."""
         if a1 not in points:
-            pt = _solve_at(problem, sel, a1, options, lazy)
+            pt = _solve_at(problem, sel, a1, options, search)
             points[a1] = pt if np.isfinite(pt.value) else None
             trace.append((a1, None if points[a1] is None else pt.value, pt.status))
             if progress:
@@ -155,7 +157,7 @@ def synthesize(problem: Problem, options: SynthesisOptions = SynthesisOptions(),
                               f"{failed}")
     report.notes.extend(sel.notes)
     value = report.bounds.rate_bound if maximise else winner.epsilon
-    return SynthesisResult(winner.cert, final_problem, report, float(value), sel, trace)
+    return SynthesisResult(winner.cert, final_problem, report, float(value), sel, trace, search.solves)
 
 
 def _label(options: SynthesisOptions) -> str:
@@ -204,14 +206,16 @@ def _param(aff: Affine, theta: cp.Variable | None) -> cp.Expression | np.ndarray
     return aff.base + cp.reshape(basis @ theta, aff.base.shape, order="F")
 
 
-def _solve_at(problem: Problem, sel: Selection, a1: float, opt: SynthesisOptions, lazy: _Lazy) -> _Point:
+def _solve_at(problem: Problem, sel: Selection, a1: float, opt: SynthesisOptions, search: _Search) -> _Point:
     """One SDP at fixed a1 (with the W bounds in turn); value nan when no certificate verifies."""
     tried = []
     ladder = LADDER if opt.solver is None else ((WIDE, opt.solver.upper()), (TIGHT, opt.solver.upper()))
     for box, solver in ladder:
-        pt = _solve_in_box(problem, sel, a1, opt, box, solver, lazy.input_cone)
+        search.solves += 1
+        pt = _solve_in_box(problem, sel, a1, opt, box, solver, search.input_cone)
         if pt is None:                       # the bound was violated without its cone: solve with it
-            lazy.input_cone = True
+            search.input_cone = True
+            search.solves += 1
             pt = _solve_in_box(problem, sel, a1, opt, box, solver, True)
         assert pt is not None
         if np.isfinite(pt.value):

@@ -20,13 +20,16 @@ def bench(quick: bool) -> list[Row]:
     seconds = 3.0 if quick else 10.0
     for hz in (100, 500):
         rings = {loop: run_ring(int(seconds * hz), period=1.0 / hz, loop=loop, hops=2) for loop in ("standard", "lean")}
-        out = subprocess.run([sys.executable, "-m", "gaas_ros.cli", "launch", str(CONFIG), "--mode", "realtime",
+        run = subprocess.run([sys.executable, "-m", "gaas_ros.cli", "launch", str(CONFIG), "--mode", "realtime",
                               "--step", str(1.0 / hz), "--duration", str(seconds)], capture_output=True, text=True,
-                             env=ros_env(domain()), timeout=600).stdout
+                             env=ros_env(domain()), timeout=600)
+        out = run.stdout
         m = re.search(r"latency p50 ([\d.]+) ms, p99 ([\d.]+) ms, max ([\d.]+) ms; deadline misses (\d+) of (\d+)",
                       out)
         if not m:
-            rows.append(Row(f"realtime {hz} Hz", "no latency line", "-", "-", "p99 ≤ 2× the ring's"))
+            tail = " / ".join((out + run.stderr).strip().splitlines()[-3:])
+            rows.append(Row(f"realtime {hz} Hz", f"no latency line (exit {run.returncode}): {tail}"[:300], "-", "-",
+                            "p99 ≤ 2× the ring's"))
             continue
         p50, p99, mx, miss, n = float(m[1]), float(m[2]), float(m[3]), int(m[4]), int(m[5])
         for loop, ring in rings.items():

@@ -29,7 +29,7 @@ def random_problem(n: int, seed: int = 0) -> Problem:
 
 def bench(quick: bool) -> list[Row]:
     rows = []
-    runs = [(2, "CLARABEL"), (10, "CLARABEL"), (2, "SCS")] + ([] if quick else [(25, "CLARABEL"), (10, "SCS")])
+    runs = [(2, "CLARABEL"), (10, "CLARABEL"), (2, "SCS")] + ([] if quick else [(25, "CLARABEL")])
     for n, solver in runs:
         problem = random_problem(n)
         ours = SynthesisOptions(a1_range=(0.01, 10.0), a1_grid=5, a1_refine=12, solver=solver.lower())
@@ -39,6 +39,7 @@ def bench(quick: bool) -> list[Row]:
         except Exception as exc:  # report, do not hide: a benchmark prints what it measured
             rows.append(Row(f"synthesis n = {n} ({solver})", f"failed: {exc}"[:160], "-", "-", TARGET))
             continue
+        print(f"<!-- synthesis n = {n} {solver}: {ta:.1f} s + grid {tg:.1f} s -->", flush=True)
         rows.append(Row(f"synthesis n = {n}, m = n_r = {max(1, n // 2)} ({solver})",
                         f"{ta:.2f} s, {len(a.trace)} a1 values, {a.solves} SDPs, rate {a.objective_value:.4g}",
                         f"40-point grid: {tg:.2f} s, {g.solves} SDPs, rate {g.objective_value:.4g}",

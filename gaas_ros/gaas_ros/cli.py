@@ -226,7 +226,15 @@ def cmd_bag(args: argparse.Namespace) -> int:
         from .bag.recorder import main as record_main
 
         return record_main([*args.topics, "-o", args.output])
-    if args.bag_command == "info":
+    if args.bag_command == "info" and args.recover or args.bag_command == "recover":
+        from .bag import recover
+
+        if args.bag_command == "info":
+            print(recover.report(recover.scan(args.file), args.file))
+        else:
+            out = args.output or str(Path(args.file).with_suffix("")) + ".recovered.mcap"
+            print(recover.report(recover.recover(args.file, out), args.file, out))
+    elif args.bag_command == "info":
         print(tools.info_text(args.file))
     elif args.bag_command == "play":
         tools.play(args.file, rate=args.rate, topics=args.topics, clock=args.clock, delay=args.delay,
@@ -329,6 +337,11 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("-o", "--output", required=True)
     b = bsub.add_parser("info", help="topics, types, counts, duration")
     b.add_argument("file")
+    b.add_argument("--recover", action="store_true",
+                   help="scan a damaged or truncated file record by record and report what can be salvaged")
+    b = bsub.add_parser("recover", help="write the complete messages of a truncated recording to a new MCAP")
+    b.add_argument("file")
+    b.add_argument("-o", "--output", help="output file (default: FILE.recovered.mcap)")
     b = bsub.add_parser("play", help="republish with the recorded timing")
     b.add_argument("file")
     b.add_argument("--rate", type=float, default=1.0)

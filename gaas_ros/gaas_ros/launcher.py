@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .core.scenario import load_scenario, write_certified
+from .ros.exit_report import PREFIX as EXIT_PREFIX
 
 NODES = {"abstract_planner": "gaas_ros.ros.planner_node", "interface": "gaas_ros.ros.interface_node",
          "plant_simulator": "gaas_ros.ros.plant_node", "recorder": "gaas_ros.bag.recorder"}
@@ -26,6 +27,9 @@ RECORDED = ["abstract/state:sensor_msgs/msg/JointState", "abstract/input:sensor_
             "plant/input:sensor_msgs/msg/JointState", "interface/simulation_function:std_msgs/msg/Float64",
             "interface/output_error:std_msgs/msg/Float64", "/diagnostics:diagnostic_msgs/msg/DiagnosticArray",
             "/clock:rosgraph_msgs/msg/Clock"]
+PUBLISHES = {"abstract_planner": ("abstract/state", "abstract/input", "abstract/jumps"),
+             "interface": ("plant/input", "interface/simulation_function", "interface/output_error", "/diagnostics"),
+             "plant_simulator": ("plant/state", "/clock", "/diagnostics")}
 GRACE = (5.0, 3.0)          # seconds after SIGINT, then after SIGTERM, before SIGKILL
 DRAIN = 1.0                 # seconds the recorder keeps listening after the plant finished
 
@@ -45,6 +49,8 @@ class Proc:
     popen: subprocess.Popen
     ready: threading.Event = field(default_factory=threading.Event)
     lines: list[str] = field(default_factory=list)
+    exit: dict[str, object] | None = None    # its exit report (ros/exit_report.py): counts, memory
+    pump: threading.Thread | None = None      # reads its output until EOF
 
 
 class Launch:
@@ -78,7 +84,8 @@ class Launch:
         self.procs.append(proc)
         if not self.quiet:
             print(f"[launch] started {name} (pid {popen.pid})", flush=True)
-        threading.Thread(target=self._pump, args=(proc,), daemon=True).start()
+        proc.pump = threading.Thread(target=self._pump, args=(proc,), daemon=True)
+        proc.pump.start()
         return proc
 
     def _pump(self, proc: Proc) -> None:
@@ -87,6 +94,9 @@ class Launch:
             proc.lines.append(line)
             if line.startswith("gaas-summary "):
                 self.summary = json.loads(line.split(" ", 1)[1])
+                continue
+            if line.startswith(EXIT_PREFIX):
+                proc.exit = json.loads(line[len(EXIT_PREFIX):])
                 continue
             if proc.name == "plant_simulator" and "started:" in line and self.run_started is None:
                 self.run_started = time.monotonic()        # t0: every peer matched, stepping begins
@@ -133,6 +143,8 @@ class Launch:
                 break
         for p in self.procs:
             p.popen.wait()
+            if p.pump is not None:
+                p.pump.join(timeout=5)            # its last lines (counts, summary) are read
 
     # --- the run -----------------------------------------------------------------------------
     def certified_scenario(self, directory: str) -> str:
@@ -175,8 +187,7 @@ class Launch:
                 self.wait_ready(self.start("abstract_planner", self._ros_args({**common, "lookahead": self.lookahead})))
                 self.wait_line(interface, "abstract inputs matched")
                 if self.record:      # the recorder, too, must hear the planner and the interface before t0
-                    for topic in ("abstract/state", "abstract/input", "abstract/jumps", "plant/input",
-                                  "interface/simulation_function", "interface/output_error", "/diagnostics"):
+                    for topic in PUBLISHES["abstract_planner"] + PUBLISHES["interface"]:
                         self.wait_line(rec, f"matched {self._resolved(topic)}")
                 plant = self.start("plant_simulator", self._ros_args(
                     {**common, "use_sim_time": "false",
@@ -206,16 +217,43 @@ class Launch:
         return code
 
     def supervise(self, plant: Proc) -> int:
+        """Until the plant completes: any process that ends before is named, and the run stops (exit 1)."""
         while True:
             if self.stopping:
                 return 130
-            if plant.popen.poll() is not None:
-                return 0 if plant.popen.returncode == 0 else 1
             for p in self.procs:
-                if p is not plant and p.popen.poll() is not None:
-                    print(f"gaas launch: {p.name} stopped early (code {p.popen.returncode})", file=sys.stderr)
-                    return 1
+                code = p.popen.poll()
+                if code is None or (p is plant and code == 0):
+                    continue
+                how = f"was killed by {signal.Signals(-code).name}" if code < 0 else f"exited with code {code}"
+                print(f"gaas launch: {p.name} (pid {p.popen.pid}) {how} during the run; stopping the others",
+                      file=sys.stderr, flush=True)
+                return 1
+            if plant.popen.poll() == 0:
+                return 0
             time.sleep(0.02)
+
+    def loss_report(self) -> str:
+        """Recorded against published, per topic, for every topic whose publishers all exited cleanly."""
+        rec = next((p for p in self.procs if p.name == "recorder"), None)
+        if rec is None or rec.exit is None:
+            return "no recorder count (the recorder did not finish)"
+        recorded: dict[str, int] = rec.exit["counts"]
+        published: dict[str, int] = {}
+        unknown: set[str] = set()
+        for p in self.procs:
+            if p is rec:
+                continue
+            if p.exit is None:            # died: its topics cannot be checked
+                unknown |= {self._resolved(t) for t in PUBLISHES.get(p.name, ())}
+                continue
+            for topic, n in p.exit["counts"].items():
+                published[topic] = published.get(topic, 0) + n
+        checked = {t: n for t, n in published.items() if t not in unknown and t in recorded}
+        lost = {t: n - recorded[t] for t, n in checked.items() if recorded[t] != n}
+        head = f"{sum(recorded[t] for t in checked)} / {sum(checked.values())} on {len(checked)} topics"
+        return head + (" (none lost)" if not lost else " (LOST " + ", ".join(f"{n} on {t}" for t, n in lost.items())
+                       + ")")
 
     def print_summary(self, wall: float, duration: float | None, code: int) -> None:
         s = self.summary or {}
@@ -229,10 +267,14 @@ class Launch:
                      ("r̄ > r̄max at steps", s["rbar_violations"]), ("saturated steps", s["saturated"]),
                      ("rejected messages", s["rejected"]), ("steps", s["steps"]),
                      ("diagnostics published", s["statuses"])]
+        memory = [f"{p.name} {p.exit['rss_start_mb']:.0f} → {p.exit['rss_end_mb']:.0f}" for p in self.procs
+                  if p.exit and p.exit.get("rss_start_mb") is not None]
+        if memory:
+            rows += [("memory (RSS MiB, ready → end)", ", ".join(memory))]
         rows += [("wall time", f"{wall:.3f} s")]
         if duration and wall > 0:
             rows += [("real-time factor", f"{duration / wall:.3g}")]
         if self.record:
-            rows += [("recording", self.record)]
+            rows += [("recording", self.record), ("recorded / published", self.loss_report())]
         width = max(len(k) for k, _ in rows)
         print("\n".join(["gaas launch summary:"] + [f"  {k.ljust(width)}  {v}" for k, v in rows]), flush=True)

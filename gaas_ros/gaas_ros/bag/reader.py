@@ -27,11 +27,18 @@ class Record:
         return deserialize_message(self.data, message_class(self.type_name))
 
 
+def unreadable(path: object, exc: Exception) -> InputError:
+    """The error for a file the mcap library cannot read (it raises several exception types)."""
+    why = f"{exc.__class__.__name__}: {exc}" if str(exc) else exc.__class__.__name__
+    return InputError(f"{path}: not a readable MCAP file ({why}); if the recording was cut off, "
+                      f"`gaas bag info --recover {path}` shows what `gaas bag recover {path}` can salvage")
+
+
 def _reader(f):
     try:
         return make_reader(f)
-    except Exception as exc:  # the mcap library raises several exception types on bad input
-        raise InputError(f"{f.name}: not a readable MCAP file ({exc})") from exc
+    except Exception as exc:
+        raise unreadable(f.name, exc) from exc
 
 
 def _open(path: str | Path):
@@ -49,7 +56,7 @@ def records(path: str | Path, topics: list[str] | None = None) -> Iterator[Recor
         except InputError:
             raise
         except Exception as exc:
-            raise InputError(f"{path}: not a readable MCAP file ({exc})") from exc
+            raise unreadable(path, exc) from exc
 
 
 def summary(path: str | Path):
@@ -59,7 +66,7 @@ def summary(path: str | Path):
         except InputError:
             raise
         except Exception as exc:
-            raise InputError(f"{path}: not a readable MCAP file ({exc})") from exc
+            raise unreadable(path, exc) from exc
 
 
 def metadata(path: str | Path) -> dict[str, str]:

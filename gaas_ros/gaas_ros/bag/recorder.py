@@ -2,7 +2,8 @@
 
 The bytes are the ones raw subscriptions deliver (not re-serialized: in these wheels
 serialize_message pads the buffer). log_time = receive time, publish_time = the publisher's source
-timestamp. On SIGINT/SIGTERM the executor is drained of every message already received, then the
+timestamp. Chunks are flushed every FLUSH_PERIOD, so a crash loses at most that much (`gaas bag recover`
+salvages the rest). On SIGINT/SIGTERM the executor is drained of every message already received, then the
 file is finalized (summary, statistics, indexes).
 """
 
@@ -26,8 +27,11 @@ from rclpy.node import Node  # noqa: E402
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 
 from .definitions import full_definition, message_class  # noqa: E402
+from ..ros.exit_report import exit_line, rss_mb  # noqa: E402
 from ..ros.lean import EXECUTORS, spin_loop  # noqa: E402
 from .reader import METADATA  # noqa: E402
+
+FLUSH_PERIOD = 0.25     # s: chunks are closed and written at least this often (see bag/recover.py)
 
 DEFAULT_DEPTH = 1000
 INFINITE = {"sec": 9223372036, "nsec": 854775807}
@@ -72,6 +76,9 @@ class Recorder(Node):
         steady = Clock(clock_type=ClockType.STEADY_TIME)   # with use_sim_time, ROS-clock timers wait for /clock
         self.create_timer(0.1, self.scan, clock=steady)
         self.create_timer(0.02, self.report_matches, clock=steady)
+        self.unflushed = 0
+        self.create_timer(FLUSH_PERIOD, self.flush, clock=steady)
+        self.rss_ready = rss_mb()
         self.get_logger().info(f"ready: recording to {output}")
 
     def resolve(self, topic: str) -> str:
@@ -121,6 +128,12 @@ class Recorder(Node):
                 self.matched.add(sub.topic_name)
                 self.get_logger().info(f"matched {sub.topic_name}")
 
+    def flush(self) -> None:
+        """Close the chunk in progress and hand it to the OS: a kill -9 then loses at most FLUSH_PERIOD."""
+        if self.unflushed and not self.closed:
+            self.writer.flush()
+            self.unflushed = 0
+
     def write(self, channel: int, topic: str, data: bytes, info: dict) -> None:
         if self.closed:
             return
@@ -129,6 +142,7 @@ class Recorder(Node):
         self.writer.add_message(channel_id=channel, log_time=received, data=bytes(data), publish_time=source,
                                 sequence=self.counts[topic])
         self.counts[topic] += 1
+        self.unflushed += 1
 
     def close(self) -> None:
         if not self.closed:
@@ -137,6 +151,7 @@ class Recorder(Node):
             self.stream.close()
             total = sum(self.counts.values())
             print(f"recorded {total} messages on {len(self.counts)} topics to {self.output}", flush=True)
+            print(exit_line(self.counts, self.rss_ready), flush=True)
 
 
 def main(argv: list[str] | None = None) -> int:

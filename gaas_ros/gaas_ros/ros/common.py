@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import sys
 import time
+from collections import Counter
 from pathlib import Path
 from typing import Callable
 
@@ -17,6 +18,7 @@ from rclpy.node import Node  # noqa: E402
 
 from ..core.errors import GaasError  # noqa: E402
 from ..core.scenario import Scenario, load_scenario  # noqa: E402
+from .exit_report import exit_line, rss_mb  # noqa: E402
 from .lean import EXECUTORS, spin_loop  # noqa: E402
 from .qos import control_qos  # noqa: E402
 
@@ -32,6 +34,7 @@ class GaasNode(Node):
     """A node of the hierarchical loop; its parameters are fixed for the whole run (read-only)."""
 
     def __init__(self, name: str) -> None:
+        self.published: Counter[str] = Counter()      # per topic; printed at exit (the launcher checks the recording)
         super().__init__(name)
         self.scenario_path = self._param("scenario", "", "scenario YAML file", ParameterType.PARAMETER_STRING)
         self.mode = self._param("mode", "lockstep", "lockstep | realtime", ParameterType.PARAMETER_STRING)
@@ -75,8 +78,23 @@ class GaasNode(Node):
         k = int(round((stamp_ns * 1e-9 - self.t0) / self.step))
         return k if abs(self.time_of(k) - stamp_ns * 1e-9) < 1e-6 else None
 
+    def create_publisher(self, *args, **kwargs):
+        """rclpy's publisher, counting what it publishes."""
+        pub = super().create_publisher(*args, **kwargs)
+        send, topic, count = pub.publish, pub.topic_name, self.published
+
+        def publish(msg) -> None:
+            send(msg)
+            count[topic] += 1
+        pub.publish = publish
+        return pub
+
     def ready(self) -> None:
+        self.rss_ready = rss_mb()
         self.get_logger().info("ready")
+
+    def close(self) -> None:
+        print(exit_line(dict(self.published), getattr(self, "rss_ready", None)), flush=True)
 
 
 def run(factory: Callable[[], Node], argv: list[str] | None = None) -> int:

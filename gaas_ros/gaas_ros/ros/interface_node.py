@@ -32,6 +32,8 @@ from .messages import (ERROR, OK, WARN, MessageError, diagnostics, from_time, jo
 METHODS = ("gaas", "baseline")
 NAME = "gaas_ros: interface"
 STATUS_PERIOD = 0.25    # s (wall): an unchanged OK status is repeated at this period; faults go out at once
+POLICIES = ("hold", "zero")
+AHEAD_MAX = 10          # lockstep: a stamp more steps ahead than this is "from the future" (planner lookahead ≤ 10)
 
 
 class Interface(GaasNode):
@@ -41,8 +43,12 @@ class Interface(GaasNode):
                                   ParameterType.PARAMETER_STRING)
         self.stale_timeout = self._param("stale_timeout", 0.5, "realtime: seconds after which a sample is stale",
                                          ParameterType.PARAMETER_DOUBLE, floating=(0.001, 3600.0))
+        self.stale_policy = self._param("stale_policy", "hold", "realtime, stale abstract samples: hold (the last "
+                                        "valid u) | zero (u = 0)", ParameterType.PARAMETER_STRING)
         if self.method not in METHODS:
             raise GaasError(f"parameter method: expected one of {METHODS}, got {self.method!r}")
+        if self.stale_policy not in POLICIES:
+            raise GaasError(f"parameter stale_policy: expected one of {POLICIES}, got {self.stale_policy!r}")
         sc = self.scenario
         problem, cert, rmax, _ = sc.resolve()
         if self.method == "baseline":
@@ -59,6 +65,10 @@ class Interface(GaasNode):
         self.pending: dict[int, dict[str, object]] = {}
         self.prev: tuple[float, np.ndarray, np.ndarray, np.ndarray] | None = None   # t, x, u, û
         self.latest: dict[str, tuple[float, object]] = {}
+        self.last_stamp: dict[str, int] = {}              # realtime: newest stamp per topic
+        self.last_state_wall: float | None = None         # wall time of the last plant/state
+        self.last_u: np.ndarray | None = None
+        self.done = False
         self.rt_faults: list[tuple[int, str]] = []
         self.count = dict(steps=0, jumps=0, jumps_failed=0, jumps_measured_failed=0, jumps_literal_passed=0,
                           rbar_violations=0, saturated=0, rejected=0, stale=0, undeclared_jumps=0)
@@ -78,7 +88,9 @@ class Interface(GaasNode):
                      for topic in (PLANT_STATE, ABSTRACT_STATE, ABSTRACT_INPUT, ABSTRACT_JUMPS)}
         # The launcher starts the plant only once the planner's topics have matched here: the plant can
         # see its own matches, not this link, and discovery may take a FastDDS re-announcement (~3 s).
-        self.matching = self.create_timer(0.02, self.check_matched, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.matching = self.create_timer(0.02, self.check_matched, clock=steady)
+        self.create_timer(self.stale_timeout / 2, self.check_plant_alive, clock=steady)
         self.ready()
 
     def check_matched(self) -> None:
@@ -94,17 +106,31 @@ class Interface(GaasNode):
             self.reject(str(exc))
             return
         stamp = from_time(msg.header.stamp)
+        if topic == PLANT_STATE:
+            self.last_state_wall = time.monotonic()
         if self.mode == "realtime":
+            if stamp <= self.last_stamp.get(topic, -1):
+                self.reject(f"{topic}: stamp t = {stamp * 1e-9:.9g} s is not newer than the last one "
+                            f"({self.last_stamp[topic] * 1e-9:.9g} s): duplicate or out of order")
+                return
+            self.last_stamp[topic] = stamp
             self.latest[topic] = (time.monotonic(), value)
             if topic == ABSTRACT_JUMPS and value:
                 self.rt_faults += self.check_jumps(value, self.latest_x())
             if topic == PLANT_STATE:
                 self.realtime_step(stamp, value)
             return
-        k = self.index_of(stamp)
-        if k is None or k < self.count["steps"]:
-            return                                          # not a step we still wait for
-        self.pending.setdefault(k, {})[topic] = value
+        k, done = self.index_of(stamp), self.count["steps"]
+        t = stamp * 1e-9
+        if k is None:
+            self.reject(f"{topic}: stamp t = {t:.9g} s is not on the step grid t0 + k·h (h = {self.step:g} s)")
+        elif k < done or topic in self.pending.get(k, {}):
+            self.reject(f"{topic}: stamp t = {t:.9g} s repeats a sample already received (duplicate or out of order)")
+        elif k > done + AHEAD_MAX:
+            self.reject(f"{topic}: stamp t = {t:.9g} s is from the future: more than {AHEAD_MAX} steps after the "
+                        f"step awaited (t = {self.time_of(done):.9g} s)")
+        else:
+            self.pending.setdefault(k, {})[topic] = value
         while self.count["steps"] in self.pending and len(self.pending[self.count["steps"]]) == 4:
             self.lockstep_step(self.count["steps"], self.pending.pop(self.count["steps"]))
 
@@ -134,6 +160,7 @@ class Interface(GaasNode):
             faults += self.check_undeclared(t, residual, x, xhat, uhat)
         self.apply(t, x, xhat, uhat, rate, faults, final=k >= self.steps)
         if k >= self.steps:
+            self.done = True
             self.print_summary()
 
     def realtime_step(self, stamp: int, x: np.ndarray) -> None:
@@ -141,16 +168,37 @@ class Interface(GaasNode):
         if ABSTRACT_STATE not in self.latest or ABSTRACT_INPUT not in self.latest:
             return
         faults, self.rt_faults = self.rt_faults, []
+        t = stamp * 1e-9
+        k = self.index_of(stamp)
+        self.done = k is not None and k >= self.steps
         age = now - min(self.latest[ABSTRACT_STATE][0], self.latest[ABSTRACT_INPUT][0])
-        if age > self.stale_timeout:
+        if age > self.stale_timeout:                 # never extrapolate: the configured safe input instead
             self.count["stale"] += 1
-            faults.append((WARN, f"abstract samples are stale: {age:.3f} s old > {self.stale_timeout:g} s"))
+            hold = self.stale_policy == "hold" and self.last_u is not None
+            u = self.last_u if hold else np.zeros(self.m)
+            self.pub_u.publish(joint_state(t, u, self.ulabels))
+            text = (f"abstract samples are stale: {age:.3f} s old > stale_timeout {self.stale_timeout:g} s; "
+                    + ("holding the last valid u" if hold else "applying u = 0"))
+            self.publish_status(t, float("nan"), float("nan"), faults + [(ERROR, text)], True)
+            return
         xhat = self.latest[ABSTRACT_STATE][1]
         uhat, rate = self.latest[ABSTRACT_INPUT][1]
-        t = stamp * 1e-9
         if self.monitor is None:
             self.monitor = JumpMonitor(self.cert, self.eps, self.rmax, t, cf.simulation_function(self.cert, x, xhat, uhat))
         self.apply(t, x, xhat, uhat, rate, faults)
+
+    def check_plant_alive(self) -> None:
+        """plant/state silent for longer than stale_timeout once the run has begun: say so."""
+        if self.done or self.last_state_wall is None:
+            return
+        age = time.monotonic() - self.last_state_wall
+        if age > self.stale_timeout:
+            self.count["stale"] += 1
+            level = ERROR if self.mode == "realtime" else WARN
+            text = (f"plant/state is stale: no sample for {age:.3f} s > stale_timeout {self.stale_timeout:g} s"
+                    + ("" if self.mode == "realtime" else f" (lockstep: waiting for t = "
+                                                          f"{self.time_of(self.count['steps']):.9g} s)"))
+            self.publish_status(self.time_of(self.count["steps"]), float("nan"), float("nan"), [(level, text)], True)
 
     def latest_x(self):
         x = self.latest.get(PLANT_STATE, (0.0, None))[1]
@@ -224,6 +272,8 @@ class Interface(GaasNode):
         self.max_err, self.max_v = max(self.max_err, err), max(self.max_v, V)
         self.min_margin = min(self.min_margin, self.eps - V)
         self.prev = (t, x, u, uhat)
+        if finite:
+            self.last_u = u
         self.publish_status(t, V, err, faults, final)
 
     def publish_status(self, t: float, V: float, err: float, faults: list[tuple[int, str]], force: bool) -> None:
@@ -260,6 +310,7 @@ class Interface(GaasNode):
 
     def close(self) -> None:
         self.print_summary()
+        super().close()
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -27,7 +27,7 @@ class AbstractPlanner(GaasNode):
         self.rollout = AbstractRollout(a, self.scenario.controller, self.t0, self.scenario.initial.xhat)
         self.k = -1
         self.lookahead = self._param("lookahead", 1, "lockstep: steps computed ahead of the plant's stamp",
-                                     ParameterType.PARAMETER_INTEGER, integer=(0, 1000))
+                                     ParameterType.PARAMETER_INTEGER, integer=(0, 10))
         self.xlabels, self.ulabels = labels("xhat", a.n), labels("uhat", a.m)
         self.pub_state = self.create_publisher(JointState, ABSTRACT_STATE, self.qos)
         self.pub_input = self.create_publisher(JointState, ABSTRACT_INPUT, self.qos)

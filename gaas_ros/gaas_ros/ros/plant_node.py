@@ -35,6 +35,7 @@ class PlantSimulator(GaasNode):
         self.Phi, self.Gam = zoh(c.A, c.B, self.step)
         self.x = self.scenario.initial.x.copy()
         self.u = np.zeros(c.m)                   # realtime: held until the first input arrives
+        self.u_k = -1                            # realtime: the step of the input in force
         self.k = 0
         self.rejected = 0
         self.finished = False
@@ -90,15 +91,28 @@ class PlantSimulator(GaasNode):
         except MessageError as exc:
             self.reject(str(exc))
             return
+        stamp = from_time(msg.header.stamp)
+        k = self.index_of(stamp)
+        if self.finished:
+            return
+        if k is None:
+            self.reject(f"{PLANT_INPUT}: stamp t = {stamp * 1e-9:.9g} s is not on the step grid t0 + k·h")
+            return
         if self.mode == "realtime":
-            self.u = u
-            sent = self.sent.pop(self.index_of(from_time(msg.header.stamp)), None)
+            if k <= self.u_k:
+                self.reject(f"{PLANT_INPUT}: stamp t = {stamp * 1e-9:.9g} s is not newer than the input in force "
+                            f"(t = {self.time_of(self.u_k):.9g} s): duplicate or out of order")
+                return
+            self.u, self.u_k = u, k
+            sent = self.sent.pop(k, None)
             if sent is not None:
                 self.latencies.append(time.monotonic() - sent)
             return
-        k = self.index_of(from_time(msg.header.stamp))
-        if k != self.k or self.finished:
-            return                                   # a repeat or a stray stamp: not the step we wait for
+        if k != self.k:
+            self.reject(f"{PLANT_INPUT}: stamp t = {stamp * 1e-9:.9g} s is not the step awaited (t = "
+                        f"{self.time_of(self.k):.9g} s): " + ("duplicate or out of order" if k < self.k else
+                                                              "from the future"))
+            return
         if self.k >= self.steps:
             self.get_logger().info(f"run complete: {self.steps} steps, t = {self.time_of(self.k):g}")
             self.finish(0)

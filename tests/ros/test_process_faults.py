@@ -1,0 +1,58 @@
+"""kill -9 of each node in turn mid-run: the launcher names the dead node, stops the others, exits
+non-zero; the recording is finalized with every message the surviving nodes published (or, when the
+recorder itself was killed, `gaas bag recover` salvages it)."""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+import time
+
+import numpy as np
+import pytest
+
+from gaas_ros.bag.reader import records
+from gaas_ros.bag.recover import recover
+
+from paths import CONFIG, ROOT
+from rosproc import Process, pid_alive, unique_domain
+
+NODES = ("abstract_planner", "interface", "plant_simulator", "recorder")
+
+
+@pytest.mark.parametrize("victim", NODES)
+def test_kill_9_of_a_node(tmp_path, victim):
+    bag = tmp_path / "run.mcap"
+    run = Process(["-m", "gaas_ros.cli", "launch", str(CONFIG / "case_study_1.yaml"), "--duration", "100000",
+                   "--record", str(bag)], unique_domain(), cwd=ROOT)
+    try:
+        assert run.wait_for("started:", 90), run.output
+        time.sleep(1.5)                                            # well into the run
+        pids = {name: int(pid) for name, pid in re.findall(r"\[launch\] started (\w+) \(pid (\d+)\)", run.output)}
+        assert set(pids) == set(NODES), run.output
+        os.kill(pids[victim], signal.SIGKILL)
+        killed = time.monotonic()
+        code = run.wait(60)
+        took = time.monotonic() - killed
+    finally:
+        run.stop()
+    out = run.output
+    assert code == 1, out
+    assert f"gaas launch: {victim} (pid {pids[victim]}) was killed by SIGKILL during the run; stopping the others" \
+        in out, out
+    assert not any(pid_alive(p) for p in pids.values()), "a node outlived the launcher"
+    print(f"{victim}: launcher exited {took:.2f} s after the kill")
+
+    if victim == "recorder":
+        s = recover(bag, tmp_path / "recovered.mcap")
+        assert not s.complete and len(s.messages) > 0
+        bag = tmp_path / "recovered.mcap"
+    else:
+        m = re.search(r"recorded / published\s+(\d+) / (\d+) on (\d+) topics \(none lost\)", out)
+        assert m and m[1] == m[2] and int(m[3]) >= 2, out       # every message of every surviving publisher
+    # what was recorded is a gap-free prefix of the run: plant/state stamps 0, h, 2h, …
+    t = np.array([r.message().header.stamp.sec + r.message().header.stamp.nanosec * 1e-9
+                  for r in records(bag, ["/plant/state"])])
+    assert t.size > 10
+    np.testing.assert_allclose(np.diff(t), 0.1, atol=1e-6)

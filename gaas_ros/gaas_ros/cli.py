@@ -194,9 +194,11 @@ def cmd_launch(args: argparse.Namespace) -> int:
 
     if args.plot and not args.record:
         raise _input_error("--plot needs --record FILE.mcap (the figures are drawn from the recording)")
+    if not 0.001 <= args.stale_timeout <= 3600:
+        raise _input_error(f"--stale-timeout: expected seconds in [0.001, 3600], got {args.stale_timeout:g}")
     code = Launch(args.scenario, mode=args.mode, duration=args.duration, step=args.step, record=args.record,
                   namespace=args.namespace, method=args.method, quiet=args.quiet, executor=args.executor,
-                  lookahead=args.lookahead).run()
+                  lookahead=args.lookahead, stale_policy=args.stale_policy, stale_timeout=args.stale_timeout).run()
     if args.plot and code == 0:
         from .bag.tools import plot
 
@@ -323,6 +325,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="nodes' spin loop: the lean wait-set loop (default) or rclpy's SingleThreadedExecutor")
     s.add_argument("--lookahead", type=int, default=1, choices=range(0, 11), metavar="L",
                    help="lockstep: steps the planner computes ahead of the plant (default 1; 0: strictly in step)")
+    s.add_argument("--stale-timeout", type=float, default=0.5, metavar="S",
+                   help="realtime: age [s] after which a sample is stale (default 0.5)")
+    s.add_argument("--stale-policy", choices=("hold", "zero"), default="hold",
+                   help="realtime, stale abstract samples: hold the last valid u (default) or apply u = 0")
     s.set_defaults(func=cmd_launch)
 
     s = sub.add_parser("run", help="run one node (what `ros2 run gaas_ros NODE` does)")

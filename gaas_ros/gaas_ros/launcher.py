@@ -57,10 +57,12 @@ class Launch:
     def __init__(self, scenario: str, mode: str = "lockstep", duration: float | None = None,
                  step: float | None = None, record: str | None = None, namespace: str | None = None,
                  method: str = "gaas", ready_timeout: float = 60.0, quiet: bool = False,
-                 executor: str = "lean", lookahead: int = 1) -> None:
+                 executor: str = "lean", lookahead: int = 1, stale_policy: str = "hold",
+                 stale_timeout: float = 0.5) -> None:
         self.scenario_path, self.mode, self.duration, self.step = scenario, mode, duration, step
         self.record, self.namespace, self.method = record, namespace, method
         self.ready_timeout, self.quiet, self.executor, self.lookahead = ready_timeout, quiet, executor, lookahead
+        self.stale = {"stale_policy": stale_policy, "stale_timeout": float(stale_timeout)}
         self.procs: list[Proc] = []
         self.summary: dict[str, object] | None = None
         self.stopping = False
@@ -182,7 +184,7 @@ class Launch:
                                                   "--meta", f"step={step}", "--executor", self.executor,
                                                   *self._ros_args({"use_sim_time": common["use_sim_time"]})])
                     self.wait_ready(rec)
-                interface = self.start("interface", self._ros_args({**common, "method": self.method}))
+                interface = self.start("interface", self._ros_args({**common, "method": self.method, **self.stale}))
                 self.wait_ready(interface)
                 self.wait_ready(self.start("abstract_planner", self._ros_args({**common, "lookahead": self.lookahead})))
                 self.wait_line(interface, "abstract inputs matched")
@@ -191,8 +193,8 @@ class Launch:
                         self.wait_line(rec, f"matched {self._resolved(topic)}")
                 plant = self.start("plant_simulator", self._ros_args(
                     {**common, "use_sim_time": "false",
-                     # plant/state feeds the interface, the recorder and, in lockstep, the planner
-                     "expected_subscribers": 1 + (self.mode == "lockstep") + bool(self.record)}))
+                     # plant/state feeds the interface, the planner (its steps or its t0) and the recorder
+                     "expected_subscribers": 2 + bool(self.record)}))
                 launched = time.monotonic()
                 code = self.supervise(plant)
                 wall = time.monotonic() - (self.run_started or launched)

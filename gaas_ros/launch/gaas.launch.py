@@ -39,7 +39,7 @@ def _nodes(context):
     ]
     plant = Node(package="gaas_ros", executable="plant_simulator", name="plant_simulator", output="screen",
                  parameters=[{**common, "use_sim_time": False,
-                              "expected_subscribers": 1 + int(lockstep) + int(bool(record))}])
+                              "expected_subscribers": 2 + int(bool(record))}])
     nodes.append(plant)
     nodes.append(RegisterEventHandler(OnProcessExit(target_action=plant, on_exit=[EmitEvent(event=Shutdown())])))
     return nodes

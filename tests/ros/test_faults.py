@@ -130,3 +130,50 @@ def test_parameters_are_read_only():
         node.destroy_node()
         rclpy.try_shutdown(context=ctx)
         assert node_proc.stop() == 0
+
+
+@pytest.mark.parametrize("policy", ["hold", "zero"])
+def test_realtime_staleness_is_reported_and_the_safe_input_applied(tmp_path, policy):
+    """Planner paused (SIGSTOP) 1.5 s, later the plant: ERROR on /diagnostics naming what is stale; while
+    the abstract samples are stale the interface applies the configured safe input, never an extrapolation."""
+    import os
+    import re
+    import signal
+
+    bag = tmp_path / "stale.mcap"
+    run = Process(["-m", "gaas_ros.cli", "launch", str(CONFIG / "case_study_2.yaml"), "--mode", "realtime",
+                   "--step", "0.01", "--duration", "8", "--stale-timeout", "0.3", "--stale-policy", policy,
+                   "--record", str(bag)], unique_domain(), cwd=ROOT)
+    try:
+        assert run.wait_for("started:", 90), run.output
+        pids = {n: int(p) for n, p in re.findall(r"\[launch\] started (\w+) \(pid (\d+)\)", run.output)}
+        for victim in ("abstract_planner", "plant_simulator"):
+            time.sleep(1.0)
+            os.kill(pids[victim], signal.SIGSTOP)        # a process we started, by PID
+            time.sleep(1.5)
+            os.kill(pids[victim], signal.SIGCONT)
+        code = run.wait(120)
+    finally:
+        run.stop()
+    assert code == 0, run.output
+    diag = [st for rec in records(bag, ["/diagnostics"]) for st in rec.message().status]
+    stale_abstract = [st for st in diag if st.level[0] == 2 and "abstract samples are stale" in st.message]
+    stale_plant = [st for st in diag if st.level[0] == 2 and "plant/state is stale" in st.message]
+    assert stale_abstract and stale_plant, [st.message for st in diag if st.level[0]]
+    want = "holding the last valid u" if policy == "hold" else "applying u = 0"
+    assert all(want in st.message for st in stale_abstract)
+    # during the stale window the applied inputs are the safe ones
+    stale_t = {float(v.value) for st in stale_abstract for v in st.values if v.key == "t"}
+    u = {r.message().header.stamp.sec + r.message().header.stamp.nanosec * 1e-9: np.array(r.message().position)
+         for r in records(bag, ["/plant/input"])}
+    window = sorted(t for t in u if any(abs(t - s) < 1e-6 for s in stale_t))
+    assert len(window) >= 10
+    assert all(np.all(np.isfinite(v)) for v in u.values())
+    if policy == "zero":
+        assert all(np.all(u[t] == 0) for t in window)
+    else:                                       # each stale episode holds the input in force before it
+        episodes = np.split(np.array(window), np.flatnonzero(np.diff(window) > 0.015) + 1)
+        times = sorted(u)
+        for ep in episodes:
+            before = u[times[times.index(ep[0]) - 1]]
+            assert all(np.array_equal(u[t], before) for t in ep), [u[t].tolist() for t in ep]

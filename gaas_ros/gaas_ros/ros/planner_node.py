@@ -6,12 +6,15 @@ publishing for each new step j abstract/jumps (every jump of û in (t_{j-1}, t_j
 reads the plant), so step k+1's samples can be computed while the plant and the interface are
 still at step k: with L = 1 the planner is off the loop's critical path (plant → interface → plant)
 and the run is the same to the last bit. L = 0 is strict step-by-step lockstep.
-Realtime: the same on a wall-clock timer at rate 1/step.
+Realtime: the same on a wall-clock timer at rate 1/step, at the step the wall clock has reached
+since the plant's first plant/state (t0 is the plant's).
 """
 
 from __future__ import annotations
 
 from rclpy.clock import Clock, ClockType
+import time
+
 from rcl_interfaces.msg import ParameterType
 from sensor_msgs.msg import JointState
 
@@ -32,16 +35,26 @@ class AbstractPlanner(GaasNode):
         self.pub_state = self.create_publisher(JointState, ABSTRACT_STATE, self.qos)
         self.pub_input = self.create_publisher(JointState, ABSTRACT_INPUT, self.qos)
         self.pub_jumps = self.create_publisher(JointState, ABSTRACT_JUMPS, self.qos)
-        if self.mode == "lockstep":
-            self.create_subscription(JointState, PLANT_STATE, self.on_plant_state, self.qos)
-        else:
-            self.create_timer(self.step, lambda: self.advance_to(min(self.k + 1, self.steps)),
-                              clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.started: float | None = None     # realtime: wall time of t0, from the plant's first state
+        self.create_subscription(JointState, PLANT_STATE, self.on_plant_state, self.qos)
+        if self.mode == "realtime":
+            self.create_timer(self.step, self.on_tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.ready()
+
+    def on_tick(self) -> None:
+        """Realtime: the step the wall clock has reached since t0 (after a stall, the missed steps in order)."""
+        if self.started is not None:
+            self.advance_to(min(int((time.monotonic() - self.started) / self.step + 1e-9), self.steps))
 
     def on_plant_state(self, msg: JointState) -> None:
         k = self.index_of(from_time(msg.header.stamp))     # only the stamp is used: x stays the plant's
-        if k is not None and k + self.lookahead > self.k:
+        if k is None:
+            return
+        if self.mode == "realtime":                         # the plant owns t0: align the wall clock to it
+            if self.started is None:
+                self.started = time.monotonic() - k * self.step
+                self.advance_to(min(k, self.steps))
+        elif k + self.lookahead > self.k:
             self.advance_to(min(k + self.lookahead, self.steps))
 
     def advance_to(self, k: int) -> None:

@@ -27,7 +27,7 @@ RECORDED = ["abstract/state:sensor_msgs/msg/JointState", "abstract/input:sensor_
             "plant/input:sensor_msgs/msg/JointState", "interface/simulation_function:std_msgs/msg/Float64",
             "interface/output_error:std_msgs/msg/Float64", "/diagnostics:diagnostic_msgs/msg/DiagnosticArray",
             "/clock:rosgraph_msgs/msg/Clock"]
-PUBLISHES = {"abstract_planner": ("abstract/state", "abstract/input", "abstract/jumps"),
+PUBLISHES = {"abstract_planner": ("abstract/state", "abstract/input", "abstract/jumps", "/diagnostics"),
              "interface": ("plant/input", "interface/simulation_function", "interface/output_error", "/diagnostics"),
              "plant_simulator": ("plant/state", "/clock", "/diagnostics")}
 GRACE = (5.0, 3.0)          # seconds after SIGINT, then after SIGTERM, before SIGKILL

@@ -14,6 +14,7 @@ import yaml
 from ..core.errors import InputError
 from ..core.scenario import parse_scenario
 from ..ros.introspection import flatten, to_plain
+from ..ros.messages import labels
 from .reader import metadata, records, summary
 
 
@@ -116,17 +117,19 @@ def loaded(path: str, scenario: str | None = None) -> dict[str, object]:
             raise InputError(f"{path}: topic {need} has no messages")
     c, a = sc.problem.concrete, sc.problem.abstract
 
-    def by_t(msgs: list, size: int) -> dict[float, np.ndarray]:
-        """Samples by stamp; messages of the wrong size or with non-finite entries (rejected live) are skipped."""
-        out = {}
+    def by_t(msgs: list, prefix: str, size: int) -> dict[float, np.ndarray]:
+        """The nodes' samples by stamp: labelled as the nodes label them (prefix[i]), first per stamp.
+        Anything else on the topic (injected, rejected live) is left out."""
+        want, out = labels(prefix, size), {}
         for m in msgs:
-            v = np.array(m.position, dtype=float)
-            if v.size == size and np.all(np.isfinite(v)):
-                out[round(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, 9)] = v
+            if list(m.name) == want:
+                out.setdefault(round(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, 9),
+                               np.array(m.position, dtype=float))
         return out
 
-    xs, xh, uh, us = (by_t(d[k], size) for k, size in (("plant/state", c.n), ("abstract/state", a.n),
-                                                        ("abstract/input", a.m), ("plant/input", c.m)))
+    xs, xh, uh, us = (by_t(d[k], prefix, size) for k, prefix, size in (
+        ("plant/state", "x", c.n), ("abstract/state", "xhat", a.n), ("abstract/input", "uhat", a.m),
+        ("plant/input", "u", c.m)))
     t = np.array(sorted(set(xs) & set(xh) & set(uh) & set(us)))
     pick = lambda table: np.array([table[round(tt, 9)] for tt in t])  # noqa: E731
     x, xhat, uhat, u = pick(xs), pick(xh), pick(uh), pick(us)

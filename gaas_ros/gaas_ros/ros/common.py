@@ -12,6 +12,7 @@ from typing import Callable
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")   # DDS stays on loopback
 
 import rclpy  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType  # noqa: E402
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
@@ -20,6 +21,7 @@ from ..core.errors import GaasError  # noqa: E402
 from ..core.scenario import Scenario, load_scenario  # noqa: E402
 from .exit_report import exit_line, rss_mb  # noqa: E402
 from .lean import EXECUTORS, spin_loop  # noqa: E402
+from .messages import ERROR, diagnostics, status  # noqa: E402
 from .qos import control_qos  # noqa: E402
 
 MODES = ("lockstep", "realtime")
@@ -58,6 +60,8 @@ class GaasNode(Node):
         self.t0 = self.scenario.initial.t0
         self.steps = int(round(self.duration / self.step))
         self.qos = control_qos(self.depth)
+        self.rejected = 0
+        self.pub_diag = self.create_publisher(DiagnosticArray, DIAGNOSTICS, self.qos)
 
     def _param(self, name: str, default: object, text: str, kind: int,
                floating: tuple[float, float] | None = None, integer: tuple[int, int] | None = None,
@@ -88,6 +92,13 @@ class GaasNode(Node):
             count[topic] += 1
         pub.publish = publish
         return pub
+
+    def reject(self, reason: str, t: float, label: str = "") -> None:
+        """A message that cannot be used: logged and an ERROR on /diagnostics naming topic and defect."""
+        self.rejected += 1
+        self.get_logger().error(f"rejected: {reason}")
+        self.pub_diag.publish(diagnostics(t, [status(f"gaas_ros: {self.get_name()}{label}", ERROR,
+                                                     f"rejected message: {reason}", {"rejected": self.rejected})]))
 
     def ready(self) -> None:
         self.rss_ready = rss_mb()

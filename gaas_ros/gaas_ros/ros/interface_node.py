@@ -82,7 +82,6 @@ class Interface(GaasNode):
         self.pub_u = self.create_publisher(JointState, PLANT_INPUT, self.qos)
         self.pub_v = self.create_publisher(Float64, SIM_FUNCTION, self.qos)
         self.pub_err = self.create_publisher(Float64, OUTPUT_ERROR, self.qos)
-        self.pub_diag = self.create_publisher(type(diagnostics(0.0, [])), DIAGNOSTICS, self.qos)
         self.subs = {topic: self.create_subscription(JointState, topic, lambda msg, t=topic: self.on_message(t, msg),
                                                      self.qos)
                      for topic in (PLANT_STATE, ABSTRACT_STATE, ABSTRACT_INPUT, ABSTRACT_JUMPS)}
@@ -292,11 +291,9 @@ class Interface(GaasNode):
         self.pub_diag.publish(diagnostics(t, [status(f"{NAME} relation", level, message, values)]))
 
     def reject(self, reason: str) -> None:
-        self.count["rejected"] += 1
         self.statuses += 1
-        self.get_logger().error(f"rejected: {reason}")
-        self.pub_diag.publish(diagnostics(self.time_of(self.count["steps"]), [status(
-            f"{NAME} input", ERROR, f"rejected message: {reason}", {"rejected": self.count["rejected"]})]))
+        super().reject(reason, self.time_of(self.count["steps"]), " input")
+        self.count["rejected"] = self.rejected
 
     def summary(self) -> dict[str, object]:
         return {"method": self.method, "epsilon": self.eps, "input_bound": self.b,

@@ -20,7 +20,7 @@ from sensor_msgs.msg import JointState
 
 from ..core.rollout import AbstractRollout
 from .common import ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, PLANT_STATE, GaasNode, run
-from .messages import from_time, joint_state, jumps_message, labels
+from .messages import MessageError, from_time, joint_state, jumps_message, labels, vector
 
 
 class AbstractPlanner(GaasNode):
@@ -29,6 +29,7 @@ class AbstractPlanner(GaasNode):
         a = self.scenario.problem.abstract
         self.rollout = AbstractRollout(a, self.scenario.controller, self.t0, self.scenario.initial.xhat)
         self.k = -1
+        self.plant_k = -1                     # the last plant step seen
         self.lookahead = self._param("lookahead", 1, "lockstep: steps computed ahead of the plant's stamp",
                                      ParameterType.PARAMETER_INTEGER, integer=(0, 10))
         self.xlabels, self.ulabels = labels("xhat", a.n), labels("uhat", a.m)
@@ -47,9 +48,24 @@ class AbstractPlanner(GaasNode):
             self.advance_to(min(int((time.monotonic() - self.started) / self.step + 1e-9), self.steps))
 
     def on_plant_state(self, msg: JointState) -> None:
-        k = self.index_of(from_time(msg.header.stamp))     # only the stamp is used: x stays the plant's
+        """Only the stamp is used (x stays the plant's). Lockstep: the plant steps one at a time, so the only
+        stamp accepted is the step after the last one; realtime: any newer one (a stalled reader may
+        have lost older samples from its history)."""
+        stamp = from_time(msg.header.stamp)
+        k, t = self.index_of(stamp), stamp * 1e-9
+        try:
+            vector(msg, self.scenario.problem.concrete.n, PLANT_STATE)
+        except MessageError as exc:
+            return self.reject(str(exc), self.time_of(self.plant_k + 1))
         if k is None:
-            return
+            return self.reject(f"{PLANT_STATE}: stamp t = {t:.9g} s is not on the step grid t0 + k·h",
+                               self.time_of(self.plant_k + 1))
+        if k <= self.plant_k or (self.mode == "lockstep" and k != self.plant_k + 1):
+            return self.reject(f"{PLANT_STATE}: stamp t = {t:.9g} s is not the next step (t = "
+                               f"{self.time_of(self.plant_k + 1):.9g} s): " +
+                               ("duplicate or out of order" if k <= self.plant_k else "from the future"),
+                               self.time_of(self.plant_k + 1))
+        self.plant_k = k
         if self.mode == "realtime":                         # the plant owns t0: align the wall clock to it
             if self.started is None:
                 self.started = time.monotonic() - k * self.step

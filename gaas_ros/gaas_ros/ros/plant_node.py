@@ -37,13 +37,11 @@ class PlantSimulator(GaasNode):
         self.u = np.zeros(c.m)                   # realtime: held until the first input arrives
         self.u_k = -1                            # realtime: the step of the input in force
         self.k = 0
-        self.rejected = 0
         self.finished = False
         self.exit_code = 0
         self.labels = labels("x", c.n)
         self.pub_state = self.create_publisher(JointState, PLANT_STATE, self.qos)
         self.pub_clock = self.create_publisher(Clock, CLOCK, self.qos) if self.mode == "lockstep" else None
-        self.pub_diag = self.create_publisher(type(diagnostics(0.0, [])), DIAGNOSTICS, self.qos)
         self.create_subscription(JointState, PLANT_INPUT, self.on_input, self.qos)
         self.started = time.monotonic()
         self.steady = Clock_(clock_type=ClockType.STEADY_TIME)   # timers must not wait for /clock: we own it
@@ -89,18 +87,18 @@ class PlantSimulator(GaasNode):
         try:
             u = vector(msg, self.sys.m, PLANT_INPUT)
         except MessageError as exc:
-            self.reject(str(exc))
+            self.reject_input(str(exc))
             return
         stamp = from_time(msg.header.stamp)
         k = self.index_of(stamp)
         if self.finished:
             return
         if k is None:
-            self.reject(f"{PLANT_INPUT}: stamp t = {stamp * 1e-9:.9g} s is not on the step grid t0 + k·h")
+            self.reject_input(f"{PLANT_INPUT}: stamp t = {stamp * 1e-9:.9g} s is not on the step grid t0 + k·h")
             return
         if self.mode == "realtime":
             if k <= self.u_k:
-                self.reject(f"{PLANT_INPUT}: stamp t = {stamp * 1e-9:.9g} s is not newer than the input in force "
+                self.reject_input(f"{PLANT_INPUT}: stamp t = {stamp * 1e-9:.9g} s is not newer than the input in force "
                             f"(t = {self.time_of(self.u_k):.9g} s): duplicate or out of order")
                 return
             self.u, self.u_k = u, k
@@ -109,7 +107,7 @@ class PlantSimulator(GaasNode):
                 self.latencies.append(time.monotonic() - sent)
             return
         if k != self.k:
-            self.reject(f"{PLANT_INPUT}: stamp t = {stamp * 1e-9:.9g} s is not the step awaited (t = "
+            self.reject_input(f"{PLANT_INPUT}: stamp t = {stamp * 1e-9:.9g} s is not the step awaited (t = "
                         f"{self.time_of(self.k):.9g} s): " + ("duplicate or out of order" if k < self.k else
                                                               "from the future"))
             return
@@ -138,11 +136,8 @@ class PlantSimulator(GaasNode):
                                     f"{self.step_timeout:g} s; ending the run")
             self.finish(1)
 
-    def reject(self, reason: str) -> None:
-        self.rejected += 1
-        self.get_logger().error(f"rejected: {reason}")
-        self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(
-            "gaas_ros: plant_simulator", ERROR, f"rejected message: {reason}", {"rejected": self.rejected})]))
+    def reject_input(self, reason: str) -> None:
+        self.reject(reason, self.time_of(self.k))
 
     def latency_report(self) -> str:
         """Realtime: p50/p99/max of the loop latency and the deadline misses (latency > step)."""

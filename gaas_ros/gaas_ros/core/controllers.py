@@ -93,7 +93,7 @@ class PiecewiseGain(Controller):
         self.gains = [self._gain(g, f"{where}.gains[{i}]") for i, g in enumerate(gains)]
 
     def _gain(self, g: object, where: str) -> np.ndarray:
-        if np.ndim(g) == 0:
+        if not isinstance(g, (list, tuple)) and np.ndim(g) == 0:   # (np.ndim fails on a ragged list)
             if self.nr != self.mr:
                 raise InputError(f"{where}: a scalar gain needs n_r = m_r; give a {self.mr}x{self.nr} matrix")
             return float(as_vector(g, where, 1)[0]) * np.eye(self.mr)

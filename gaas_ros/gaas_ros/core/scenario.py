@@ -6,6 +6,8 @@ Every key is checked: an unknown key or a wrong type is an InputError naming its
 
 from __future__ import annotations
 
+import math
+import reprlib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
@@ -48,15 +50,52 @@ class _Map:
     def done(self) -> None:
         extra = sorted(set(map(str, self.data)) - self.used)
         if extra:
-            raise InputError(f"{self.key(extra[0])}: unknown key (allowed: {', '.join(sorted(self.used))})")
+            name = extra[0] if extra[0].isprintable() and extra[0].strip() == extra[0] != "" else repr(extra[0])
+            raise InputError(f"{self.key(name)}: unknown key (allowed: {', '.join(sorted(self.used))})")
+
+
+_SHORT = reprlib.Repr()
+_SHORT.maxstring, _SHORT.maxother, _SHORT.maxlist, _SHORT.maxdict, _SHORT.maxlevel = 40, 40, 4, 4, 2
+
+
+def _show(v: Any) -> str:
+    """`type value`, shortened, for messages: one line even for long strings and big structures."""
+    return f"{type(v).__name__} {_SHORT.repr(v)}"
+
+
+def _complex_text(v: str) -> bool:
+    try:
+        complex(v.replace(" ", ""))
+    except ValueError:
+        return False
+    return "j" in v.lower()
 
 
 def _number(v: Any, path: str) -> float:
+    if isinstance(v, complex) or (isinstance(v, str) and _complex_text(v)):
+        raise InputError(f"{path}: expected a real number, got the complex value {_SHORT.repr(v)} "
+                         "(complex numbers are not allowed)")
+    if isinstance(v, str) and _float_text(v):
+        raise InputError(f"{path}: expected a number, got the string {_SHORT.repr(v)} (write it without quotes; "
+                         "YAML reads an exponent without a dot, like 1e-3, as text: write 1.0e-3)")
     if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise InputError(f"{path}: expected a number, got {type(v).__name__} {v!r}")
-    if not np.isfinite(v):
-        raise InputError(f"{path}: expected a finite number, got {v}")
-    return float(v)
+        raise InputError(f"{path}: expected a number, got {_show(v)}")
+    try:
+        x = float(v)
+    except OverflowError:
+        raise InputError(f"{path}: expected a finite number, got an integer beyond the float range "
+                         f"({v.bit_length()} bits)") from None
+    if not math.isfinite(x):
+        raise InputError(f"{path}: expected a finite number, got {x}")
+    return x
+
+
+def _float_text(v: str) -> bool:
+    try:
+        float(v)
+    except ValueError:
+        return False
+    return True
 
 
 def _positive(v: Any, path: str) -> float:
@@ -68,19 +107,19 @@ def _positive(v: Any, path: str) -> float:
 
 def _int(v: Any, path: str) -> int:
     if isinstance(v, bool) or not isinstance(v, int):
-        raise InputError(f"{path}: expected an integer, got {type(v).__name__} {v!r}")
+        raise InputError(f"{path}: expected an integer, got {_show(v)}")
     return v
 
 
 def _str(v: Any, path: str) -> str:
     if not isinstance(v, str):
-        raise InputError(f"{path}: expected a string, got {type(v).__name__} {v!r}")
+        raise InputError(f"{path}: expected a string, got {_show(v)}")
     return v
 
 
 def _bool(v: Any, path: str) -> bool:
     if not isinstance(v, bool):
-        raise InputError(f"{path}: expected true or false, got {v!r}")
+        raise InputError(f"{path}: expected true or false, got {_show(v)}")
     return v
 
 
@@ -88,21 +127,24 @@ def _choice(options: tuple[str, ...]) -> Callable[[Any, str], str]:
     def conv(v: Any, path: str) -> str:
         s = _str(v, path)
         if s not in options:
-            raise InputError(f"{path}: expected one of {', '.join(options)}, got {s!r}")
+            raise InputError(f"{path}: expected one of {', '.join(options)}, got {_SHORT.repr(s)}")
         return s
     return conv
 
 
-def _numbers(v: Any, path: str) -> Any:
-    """A number, a list of numbers or a list of lists of numbers; checked entry by entry."""
+def _numbers(v: Any, path: str, levels: int = 2) -> Any:
+    """A number or lists of numbers nested at most `levels` deep (2: a matrix); checked entry by entry."""
     if isinstance(v, list):
-        return [_numbers(x, f"{path}[{i}]") for i, x in enumerate(v)]
+        if levels == 0:
+            raise InputError(f"{path}: expected a number, got a list (nested too deeply: a matrix is a list "
+                             "of rows, [[a, b], [c, d]])")
+        return [_numbers(x, f"{path}[{i}]", levels - 1) for i, x in enumerate(v)]
     return _number(v, path)
 
 
 def _list(v: Any, path: str) -> list:
     if not isinstance(v, list):
-        raise InputError(f"{path}: expected a list, got {type(v).__name__} {v!r}")
+        raise InputError(f"{path}: expected a list, got {_show(v)}")
     return v
 
 
@@ -156,17 +198,31 @@ def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario file."""
     p = Path(path)
     try:
-        text = p.read_text()
+        text = p.read_text(encoding="utf-8")
     except OSError as exc:
         raise InputError(f"{path}: cannot read the scenario file ({exc.strerror})") from exc
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{path}: not UTF-8 text (byte {exc.start}: {exc.reason})") from None
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
-        raise InputError(f"{path}: not valid YAML ({exc})") from exc
+        raise InputError(f"{path}: not valid YAML ({_yaml_reason(exc)})") from None
+    except RecursionError:
+        raise InputError(f"{path}: not valid YAML (nested too deeply)") from None
     try:
         return parse_scenario(data, source=str(p))
     except InputError as exc:
         raise InputError(f"{path}: {exc}") from None
+
+
+def _yaml_reason(exc: yaml.YAMLError) -> str:
+    """The YAML error on one line: 'line 3, column 5: expected ',' or ']', but got '<stream end>''."""
+    if not isinstance(exc, yaml.MarkedYAMLError):
+        return " ".join(str(exc).split())
+    mark = exc.problem_mark or exc.context_mark
+    where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
+    what = "; ".join(x for x in (exc.context, exc.problem) if x)
+    return where + " ".join(what.split())
 
 
 def parse_scenario(data: Any, source: str = "<dict>") -> Scenario:
@@ -237,7 +293,7 @@ def _certificate(m: _Map, problem: Problem) -> Certificate:
 
 def _synthesis(m: _Map) -> SynthesisOptions:
     d = SynthesisOptions()
-    a1_range = m.get("a1_range", lambda v, k: tuple(_numbers(_list(v, k), k)), d.a1_range)
+    a1_range = m.get("a1_range", lambda v, k: tuple(_numbers(_list(v, k), k, 1)), d.a1_range)
     if len(a1_range) != 2:
         raise InputError(f"synthesis.a1_range: expected [low, high], got {list(a1_range)}")
     opts = SynthesisOptions(
@@ -258,8 +314,8 @@ def _controller(m: _Map, problem: Problem) -> Controller:
     kind = m.get("type", _choice(("piecewise_gain", "profile", "ramp", "constant")))
     where = m.path
     if kind == "piecewise_gain":
-        ctl: Controller = PiecewiseGain(nr, mr, m.get("thresholds", lambda v, k: _numbers(_list(v, k), k)),
-                                        m.get("gains", lambda v, k: _numbers(_list(v, k), k)),
+        ctl: Controller = PiecewiseGain(nr, mr, m.get("thresholds", lambda v, k: _numbers(_list(v, k), k, 1)),
+                                        m.get("gains", lambda v, k: _numbers(_list(v, k), k, 3)),
                                         m.get("component", _int, 0), where)
     elif kind == "profile":
         knots = []

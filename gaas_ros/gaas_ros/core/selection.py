@@ -131,8 +131,8 @@ def _closest_pq(problem: Problem) -> tuple[np.ndarray, Affine]:
 
     status = solve_problem(prob)
     if P.value is None or np.linalg.norm(c.C @ P.value - a.C) > 1e-6 * max(1.0, np.abs(a.C).max()):
-        raise InputError(f"C P = Ĉ has no solution (solver status {status}): the rows of abstract.C must lie "
-                         "in the row space of concrete.C")
+        raise InputError(f"abstract.C: C P = Ĉ has no solution (solver status {status}): the rows of abstract.C "
+                         "must lie in the row space of concrete.C")
     P0 = P.value + np.linalg.pinv(c.C) @ (a.C - c.C @ P.value)   # C P0 = Ĉ to rounding
     basis = tuple(np.outer(np.eye(c.m)[i], np.eye(a.n)[j]) for j in range(a.n) for i in range(c.m))
     return P0, Affine(np.zeros((c.m, a.n)), basis)

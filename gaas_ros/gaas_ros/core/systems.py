@@ -67,11 +67,16 @@ class LTI:
 
     def __post_init__(self) -> None:
         A = as_matrix(self.A, f"{self.name}.A")
+        if A.size == 0:
+            raise InputError(f"{self.name}.A: expected at least one state, got an empty matrix")
         n = A.shape[0]
         if A.shape != (n, n):
             raise InputError(f"{self.name}.A: expected a square matrix, got {A.shape[0]}x{A.shape[1]}")
         B = as_matrix(self.B, f"{self.name}.B", (n, None))
         C = as_matrix(self.C, f"{self.name}.C", (None, n))
+        if B.shape[1] == 0 or C.shape[0] == 0:
+            key, what = ("B", "input (column)") if B.shape[1] == 0 else ("C", "output (row)")
+            raise InputError(f"{self.name}.{key}: expected at least one {what}, got an empty matrix")
         object.__setattr__(self, "A", A)
         object.__setattr__(self, "B", B)
         object.__setattr__(self, "C", C)

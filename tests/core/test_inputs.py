@@ -77,9 +77,8 @@ def test_scenario_errors_name_the_key_path(mutate, message):
 def test_initial_uhat_must_match_the_controller():
     data = _scenario()
     data["initial"]["uhat"] = [0.5]
-    sc = parse_scenario(data)
-    with pytest.raises(InputError, match=r"initial\.uhat: the controller gives"):
-        sc.initial_state()
+    with pytest.raises(InputError, match=r"initial\.uhat: the controller gives û\(t0\) = \[-0\.0401\]"):
+        parse_scenario(data)
 
 
 def test_unreadable_and_invalid_files(tmp_path):

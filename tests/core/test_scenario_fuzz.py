@@ -11,6 +11,7 @@ from __future__ import annotations
 import copy
 import math
 import os
+import re
 import tempfile
 from pathlib import Path
 from typing import Any
@@ -255,3 +256,65 @@ def test_random_text_gives_only_input_errors(text):
 ], ids=["alias-loop", "5000-brackets", "alias-loop-in-a-matrix"])
 def test_recursive_and_deeply_nested_yaml(text):
     _load_text(text)
+
+
+# --- what the fuzzing found, pinned ------------------------------------------------------------
+
+def _cs1() -> dict:
+    return copy.deepcopy(CONFIGS["case_study_1.yaml"])
+
+
+def _syn() -> dict:
+    return copy.deepcopy(CONFIGS["case_study_1_synthesis.yaml"])
+
+
+def _ragged_gain(d: dict) -> None:
+    d["abstract"] = {"A": [[0, 0], [0, 0]], "B": [[1], [0]], "C": [[1, 0]]}
+    d["initial"] = {"x": [0.0, 0.0], "xhat": [0.0, 0.0]}
+    d["certificate"].update(P=[[1, 0], [0, 1]], Q=[[0, 0]], R=[[0]], S=[[0], [0]])
+    d["controller"].update(gains=[[[1, 0]], [[1, 0]], [[1, 0]], [[], [1]]])
+
+
+@pytest.mark.parametrize("base, edit, message", [
+    (_cs1, lambda d: d["concrete"]["C"][0].__setitem__(0, -(2 ** 63) - 1), None),   # beyond int64: np.isfinite
+    #                                                  raised TypeError; it is a float, so it is accepted now
+    (_cs1, lambda d: d.update(epsilon=10 ** 400), r"epsilon: expected a finite number, got an integer beyond"),
+    (_syn, lambda d: d["synthesis"].update(a1_range=[[1], [2]]),              # TypeError in the range check
+     r"synthesis\.a1_range\[0\]: expected a number, got a list"),
+    (_cs1, lambda d: d["abstract"]["B"].pop(0),                               # B = []: a 1x0 matrix
+     r"abstract\.B: expected at least one input \(column\), got an empty matrix"),
+    (_cs1, lambda d: d["concrete"].update(C=[[]]), r"concrete\.C: expected shape \?x2, got 1x0"),
+    (_cs1, _ragged_gain, r"controller\.gains\[3\]: expected a matrix of numbers"),   # np.ndim on a ragged list
+    (_cs1, lambda d: d["concrete"].update(C=[[0, 0]]),                        # message without its key path
+     r"abstract\.C: C P = Ĉ has no solution"),
+    (_cs1, lambda d: d["concrete"].update(A=[[[0, 1], [0, 0]]]), r"concrete\.A\[0\]\[0\]: expected a number, got a list"),
+    (_cs1, lambda d: d["certificate"].update(a1=1 + 2j), r"certificate\.a1: expected a real number, got the complex"),
+    (_cs1, lambda d: d["certificate"]["M"][1].__setitem__(0, "(1+2j)"),
+     r"certificate\.M\[1\]\[0\]: expected a real number, got the complex value '\(1\+2j\)'"),
+    (_cs1, lambda d: d["controller"].update({"bad\nkey": 1}), r"^controller\.'bad\\nkey': unknown key"),
+    (_cs1, lambda d: d.update(name="x" * 500), None),                          # long values are fine ...
+    (_cs1, lambda d: d.update(description=["x" * 500] * 50), r"^description: expected a string, got list \['x"),
+], ids=["int-beyond-int64", "int-beyond-float", "nested-a1_range", "B-without-columns", "C-without-columns",
+        "ragged-gain", "C-P-unsolvable", "3-D-matrix", "complex-a1", "complex-text", "odd-unknown-key",
+        "long-name", "long-value-in-message"])
+def test_found_by_fuzzing(base, edit, message):
+    data = base()
+    edit(data)
+    exc = parse_or_input_error(data)
+    if message is None:
+        assert exc is None
+    else:
+        assert exc is not None and re.search(message, str(exc)), exc
+        assert len(str(exc)) < 300, str(exc)                                     # ... and messages stay short
+
+
+@pytest.mark.parametrize("raw, message", [
+    (b"\xff\xfename: x\n", r"not UTF-8 text \(byte 0: invalid start byte\)"),
+    (b"[" * 5000, r"not valid YAML \("),
+    (b"concrete: {A: &x [*x], B: [[1]], C: [[1]]}\n", r"concrete\.A\[0\]\[0\]: expected a number, got a list"),
+], ids=["not-utf8", "5000-brackets", "alias-loop-in-a-matrix"])
+def test_files_found_by_fuzzing(tmp_path, raw, message):
+    path = tmp_path / "bad.yaml"
+    path.write_bytes(raw)
+    with pytest.raises(InputError, match=message):
+        load_scenario(path)

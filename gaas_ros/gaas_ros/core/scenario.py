@@ -142,6 +142,10 @@ def _numbers(v: Any, path: str, levels: int = 2) -> Any:
     return _number(v, path)
 
 
+def _floats(a: np.ndarray) -> str:
+    return "[" + ", ".join(f"{x:.6g}" for x in a) + "]"
+
+
 def _list(v: Any, path: str) -> list:
     if not isinstance(v, list):
         raise InputError(f"{path}: expected a list, got {_show(v)}")
@@ -164,12 +168,8 @@ class Scenario:
     source: str
 
     def initial_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(x0, x̂0, û0) with û0 from the controller (checked against initial.uhat if given)."""
-        u0 = self.controller.value(self.initial.t0, self.initial.xhat)
-        if self.initial_uhat is not None and not np.allclose(self.initial_uhat, u0, rtol=1e-9, atol=1e-9):
-            raise InputError(f"initial.uhat: the controller gives û(t0) = {u0.tolist()}, "
-                             f"the scenario says {self.initial_uhat.tolist()}")
-        return self.initial.x, self.initial.xhat, u0
+        """(x0, x̂0, û0) with û0 from the controller (initial.uhat, if given, was checked against it)."""
+        return self.initial.x, self.initial.xhat, self.controller.value(self.initial.t0, self.initial.xhat)
 
     def resolve(self, progress: Callable[[int, int, str], None] | None = None
                 ) -> tuple[Problem, Certificate, float, SynthesisResult | None]:
@@ -219,10 +219,14 @@ def _yaml_reason(exc: yaml.YAMLError) -> str:
     """The YAML error on one line: 'line 3, column 5: expected ',' or ']', but got '<stream end>''."""
     if not isinstance(exc, yaml.MarkedYAMLError):
         return " ".join(str(exc).split())
-    mark = exc.problem_mark or exc.context_mark
-    where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
-    what = "; ".join(x for x in (exc.context, exc.problem) if x)
-    return where + " ".join(what.split())
+    def at(mark: Any) -> str:
+        return f"line {mark.line + 1}, column {mark.column + 1}"
+
+    out = " ".join(f"{at(exc.problem_mark) + ': ' if exc.problem_mark else ''}{exc.problem or ''}".split())
+    if exc.context:
+        out += f" ({' '.join(exc.context.split())}" + (f" that starts at {at(exc.context_mark)}" if exc.context_mark
+                                                     else "") + ")"
+    return out.strip()
 
 
 def parse_scenario(data: Any, source: str = "<dict>") -> Scenario:
@@ -260,6 +264,11 @@ def parse_scenario(data: Any, source: str = "<dict>") -> Scenario:
                       init.get("t0", _number, 0.0))
     uhat0 = init.get("uhat", lambda v, k: as_vector(_numbers(v, k), k, abstract.m), None)
     init.done()
+    if uhat0 is not None:
+        u0 = controller.value(initial.t0, initial.xhat)
+        if not np.allclose(uhat0, u0, rtol=1e-9, atol=1e-9):
+            raise InputError(f"initial.uhat: the controller gives û(t0) = {_floats(u0)}, "
+                             f"the scenario says {_floats(uhat0)}")
     sim = top.get("simulation", lambda v, k: _Map(v, k), None)
     options = SimOptions()
     if sim is not None:

@@ -36,6 +36,13 @@ def _emit(args: argparse.Namespace, payload: dict[str, Any], text: str) -> None:
         print(text)
 
 
+def _verdict(args: argparse.Namespace, v: Any, passed: bool | None = None) -> int:
+    """EXIT_OK or EXIT_FAIL; a failed certificate verdict also gets one stderr line naming the failed checks."""
+    if not v.passed:
+        print(f"gaas {args.command}: check failed: {v.failures()}", file=sys.stderr)
+    return EXIT_OK if (v.passed if passed is None else passed) else EXIT_FAIL
+
+
 def _load(args: argparse.Namespace):
     from .core.scenario import load_scenario
 
@@ -75,7 +82,7 @@ def cmd_synthesize(args: argparse.Namespace) -> int:
                  "selection": {"pq_exact": res.selection.pq_exact, "sr_exact": res.selection.sr_exact,
                                "invariant_zero_at_zero": res.selection.invariant_zero_at_zero},
                  "a1_search": [{"a1": a, "value": val, "status": s} for a, val, s in res.trace]}, text)
-    return EXIT_OK if v.passed else EXIT_FAIL
+    return _verdict(args, v)
 
 
 def _verified(sc: Any, args: argparse.Namespace) -> tuple[Any, Any, float, Any, Any]:
@@ -99,7 +106,7 @@ def cmd_verify(args: argparse.Namespace) -> int:
     problem, cert, _, v, _ = _verified(sc, args)
     text = f"scenario {sc.name}\n" + certificate_text(cert) + "\n\n" + verification_text(v, problem.epsilon)
     _emit(args, {"scenario": sc.name, "certificate": cert.to_dict(), "verification": v.to_dict()}, text)
-    return EXIT_OK if v.passed else EXIT_FAIL
+    return _verdict(args, v)
 
 
 def _sim_options(sc: Any, args: argparse.Namespace) -> Any:
@@ -159,7 +166,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
                       simulation_text(results), "", jumps_text(results[0])] + [f"wrote {p}" for p in plots])
     _emit(args, {"scenario": sc.name, "verification": v.to_dict(), "simulation": _sim_payload(results)[0],
                  "plots": plots}, text)
-    return EXIT_OK if v.passed and _sim_ok(s) else EXIT_FAIL
+    return _verdict(args, v, v.passed and _sim_ok(s))
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
@@ -186,7 +193,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
                  "baseline": {"certificate": cert_b.to_dict(), "verification": v_b.to_dict(),
                               "certified_epsilon": eps_b, "simulation": _sim_payload(results)[1]},
                  "plots": plots}, text)
-    return EXIT_OK if v.passed and _sim_ok(g) else EXIT_FAIL
+    return _verdict(args, v, v.passed and _sim_ok(g))
 
 
 def cmd_launch(args: argparse.Namespace) -> int:

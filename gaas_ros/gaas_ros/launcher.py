@@ -17,7 +17,9 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .core.errors import GaasError
 from .core.scenario import load_scenario, write_certified
+from .core.verification import verify
 
 NODES = {"abstract_planner": "gaas_ros.ros.planner_node", "interface": "gaas_ros.ros.interface_node",
          "plant_simulator": "gaas_ros.ros.plant_node", "recorder": "gaas_ros.bag.recorder"}
@@ -136,11 +138,18 @@ class Launch:
 
     # --- the run -----------------------------------------------------------------------------
     def certified_scenario(self, directory: str) -> str:
-        """Resolve synthesis once; the nodes get a scenario with the certificate in it."""
+        """Resolve synthesis once and check the certificate; the nodes get a scenario with it in.
+
+        Raises (InputError, InfeasibleError, GaasError for a failed verdict) before any node starts.
+        """
         sc = load_scenario(self.scenario_path)
+        problem, cert, rmax, _ = sc.resolve()
+        v = verify(problem, cert, rbar_max=rmax, input_form=sc.input_form, initial=sc.initial_state())
+        if not v.passed:
+            raise GaasError(f"{self.scenario_path}: the certificate fails {v.failures()} "
+                            f"(`gaas verify {self.scenario_path}` shows every check); no node started")
         if sc.certificate is not None:
             return str(Path(self.scenario_path).resolve())
-        problem, cert, _, _ = sc.resolve()
         path = Path(directory) / "certified.yaml"
         write_certified(self.scenario_path, problem, cert, path)
         return str(path)

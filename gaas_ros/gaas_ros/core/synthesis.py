@@ -109,6 +109,12 @@ def synthesize(problem: Problem, options: SynthesisOptions = SynthesisOptions(),
     """Search a1, solve the SDP at each, re-verify the best certificate with `verify`."""
     sel = select(problem)
     _check_domain_bounds(problem, sel)
+    _, _, beta = _feedthrough_limits(problem, sel)
+    if beta <= 0:      # no a1 can help: ‖u‖ ≤ b fails at e = 0 already
+        raise InfeasibleError(
+            f"input_bound: b = {problem.input_bound:g} is used up by ‖Q x̂‖ + ‖R û‖ = "
+            f"{problem.input_bound - beta:.6g} alone (Q, R from eqs. linear QRS select 1 and 2 with "
+            "abstract_bounds); raise input_bound or lower abstract_bounds.xhat_max / uhat_max")
     lo, hi = options.a1_range
     grid = np.geomspace(lo, hi, options.a1_grid)
     total = options.a1_grid + options.a1_refine
@@ -134,7 +140,8 @@ def synthesize(problem: Problem, options: SynthesisOptions = SynthesisOptions(),
         statuses = sorted({s for _, _, s in trace})
         raise InfeasibleError(
             f"no certificate found for a1 in [{lo:g}, {hi:g}] ({options.a1_grid} log-spaced values; solver "
-            f"status {', '.join(statuses)}); {_hints(problem, sel)}")
+            f"status {', '.join(statuses)}); try a wider synthesis.a1_range, a larger input_bound or a larger "
+            "epsilon")
     # Brent's method on log a1 in the bracket around the best grid point; where no certificate
     # verifies, a penalty worse than every value seen (finite, so the parabolic steps stay defined).
     penalty = 0.0 if maximise else 2 * max(feasible)
@@ -187,15 +194,6 @@ def _feedthrough_limits(problem: Problem, sel: Selection) -> tuple[float, float,
                              "‖K e‖ + ‖Q x̂‖ + ‖R û‖ ≤ b (eq. input constraint)")
     beta = problem.input_bound - q * (problem.xhat_max or 0.0) - r * (problem.uhat_max or 0.0)
     return q, r, beta
-
-
-def _hints(problem: Problem, sel: Selection) -> str:
-    _, _, beta = _feedthrough_limits(problem, sel)
-    hints = []
-    if beta <= 0:
-        hints.append(f"b = {problem.input_bound:g} is used up by ‖Q x̂‖ + ‖R û‖ alone")
-    hints.append("try a wider synthesis.a1_range, a larger input_bound or a larger epsilon")
-    return "; ".join(hints)
 
 
 def _param(aff: Affine, theta: cp.Variable | None) -> cp.Expression | np.ndarray:

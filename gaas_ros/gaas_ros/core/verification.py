@@ -63,6 +63,10 @@ class Verification:
     def passed(self) -> bool:
         return all(c.passed for c in self.checks if c.in_verdict)
 
+    def failures(self) -> str:
+        """The failed checks of the verdict on one line: 'M ≻ 0 (Assumption 4.1): λmin(M) = -1; …'."""
+        return "; ".join(f"{c.name} ({c.source}): {c.detail}" for c in self.checks if c.in_verdict and not c.passed)
+
     def check(self, name: str) -> Check:
         for c in self.checks:
             if c.name == name:

@@ -203,7 +203,7 @@ class Launch:
                 plant = self.start("plant_simulator", self._ros_args(
                     {**common, "use_sim_time": "false",
                      # plant/state feeds the interface, the planner (its steps or its t0) and the recorder
-                     "expected_subscribers": 2 + bool(self.record)}))
+                     "expected_subscribers": 2 + bool(self.record), "stale_timeout": self.stale["stale_timeout"]}))
                 launched = time.monotonic()
                 code = self.supervise(plant)
                 wall = time.monotonic() - (self.run_started or launched)

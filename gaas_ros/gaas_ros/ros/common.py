@@ -59,7 +59,7 @@ class GaasNode(Node):
         self.duration = self.duration or self.scenario.simulation.duration
         self.t0 = self.scenario.initial.t0
         self.steps = int(round(self.duration / self.step))
-        self.qos = control_qos(self.depth)
+        self.qos = control_qos(self.depth, self.mode)
         self.rejected = 0
         self.pub_diag = self.create_publisher(DiagnosticArray, DIAGNOSTICS, self.qos)
 

@@ -30,6 +30,11 @@ class PlantSimulator(GaasNode):
                                          ParameterType.PARAMETER_DOUBLE, floating=(0.1, 3600.0))
         self.step_timeout = self._param("step_timeout", 10.0, "lockstep: seconds to wait for u_k",
                                         ParameterType.PARAMETER_DOUBLE, floating=(0.01, 3600.0))
+        self.stale_timeout = self._param("stale_timeout", 0.5, "realtime: seconds without plant/input that "
+                                         "are reported (the last u is held)", ParameterType.PARAMETER_DOUBLE,
+                                         floating=(0.001, 3600.0))
+        self.input_wall = self.stale_reported = 0.0     # realtime: wall time of the last input, of the last report
+        self.stale_inputs = 0
         c = self.scenario.problem.concrete
         self.sys = c
         self.Phi, self.Gam = zoh(c.A, c.B, self.step)
@@ -64,6 +69,7 @@ class PlantSimulator(GaasNode):
                 self.publish_step()
                 self.watchdog = self.create_timer(0.5, self.check_progress, clock=self.steady)
             else:
+                self.started_wall = time.monotonic()
                 self.publish_step()
                 self.create_timer(self.step, self.realtime_tick, clock=self.steady)
         elif time.monotonic() - self.started > self.ready_timeout:
@@ -101,7 +107,7 @@ class PlantSimulator(GaasNode):
                 self.reject_input(f"{PLANT_INPUT}: stamp t = {stamp * 1e-9:.9g} s is not newer than the input in force "
                             f"(t = {self.time_of(self.u_k):.9g} s): duplicate or out of order")
                 return
-            self.u, self.u_k = u, k
+            self.u, self.u_k, self.input_wall = u, k, time.monotonic()
             sent = self.sent.pop(k, None)
             if sent is not None:
                 self.latencies.append(time.monotonic() - sent)
@@ -125,6 +131,17 @@ class PlantSimulator(GaasNode):
         self.x = self.Phi @ self.x + self.Gam @ self.u
         self.k += 1
         self.publish_step()
+        now = time.monotonic()
+        age = now - (self.input_wall or self.started_wall)
+        if age > self.stale_timeout:
+            self.stale_inputs += 1
+            if now - self.stale_reported > self.stale_timeout:      # at most once per stale_timeout
+                self.stale_reported = now
+                text = (f"{PLANT_INPUT} is stale: no input for {age:.3f} s > stale_timeout {self.stale_timeout:g} s; "
+                        + ("holding the last u" if self.u_k >= 0 else "applying u = 0 (no input yet)"))
+                self.get_logger().error(text)
+                self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(
+                    f"gaas_ros: {self.get_name()}", ERROR, text, {"stale_steps": self.stale_inputs})]))
         if self.k >= self.steps:
             self.get_logger().info(f"run complete: {self.steps} steps")
             self.finish(0)
@@ -154,7 +171,7 @@ class PlantSimulator(GaasNode):
             self.get_logger().info(self.latency_report())
         self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(
             "gaas_ros: plant_simulator", OK if code == 0 else WARN, "run complete" if code == 0 else "run aborted",
-            {"steps": self.k, "rejected": self.rejected})]))
+            {"steps": self.k, "rejected": self.rejected, "stale_steps": self.stale_inputs})]))
         self.finished, self.exit_code = True, code
 
 

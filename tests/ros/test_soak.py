@@ -31,7 +31,7 @@ def test_one_hour_lockstep_soak(tmp_path):
     assert set(rss) == {"recorder", "interface", "abstract_planner", "plant_simulator"}, memory
     for name, (start, end) in rss.items():
         assert end - start < GROWTH_MIB, f"{name}: RSS {start} → {end} MiB"
-    steps = int(re.search(r"steps\s+(\d+)", r.stdout)[1])
+    steps = int(re.search(r"^\s*steps\s+(\d+)", r.stdout, re.MULTILINE)[1])
     assert steps == 36001
     off = offline(path, 0.1, HOUR)
     summary_err = float(re.search(r"max ‖y − ŷ‖\s+([\d.e+-]+)", r.stdout)[1])

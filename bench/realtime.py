@@ -19,7 +19,8 @@ def bench(quick: bool) -> list[Row]:
     rows = []
     seconds = 3.0 if quick else 10.0
     for hz in (100, 500):
-        rings = {loop: run_ring(int(seconds * hz), period=1.0 / hz, loop=loop, hops=2) for loop in ("standard", "lean")}
+        rings = {loop: run_ring(int(seconds * hz), period=1.0 / hz, loop=loop, hops=2,
+                                  mode="realtime") for loop in ("standard", "lean")}
         run = subprocess.run([sys.executable, "-m", "gaas_ros.cli", "launch", str(CONFIG), "--mode", "realtime",
                               "--step", str(1.0 / hz), "--duration", str(seconds)], capture_output=True, text=True,
                              env=ros_env(domain()), timeout=600)

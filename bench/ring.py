@@ -14,7 +14,7 @@ import time
 from .common import domain, pct, ros_env
 
 
-def relay(topic_in: str, topic_out: str, loop: str) -> None:
+def relay(topic_in: str, topic_out: str, loop: str, mode: str) -> None:
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from sensor_msgs.msg import JointState
@@ -24,8 +24,8 @@ def relay(topic_in: str, topic_out: str, loop: str) -> None:
 
     rclpy.init()
     node = rclpy.create_node(f"relay_{topic_out.strip('/')}")
-    pub = node.create_publisher(JointState, topic_out, control_qos(100))
-    node.create_subscription(JointState, topic_in, pub.publish, control_qos(100))
+    pub = node.create_publisher(JointState, topic_out, control_qos(100, mode))
+    node.create_subscription(JointState, topic_in, pub.publish, control_qos(100, mode))
     ex = spin_loop(node, SingleThreadedExecutor(), loop)
     try:
         while rclpy.ok():
@@ -39,9 +39,11 @@ def relay(topic_in: str, topic_out: str, loop: str) -> None:
         rclpy.try_shutdown()
 
 
-def run_ring(steps: int, period: float = 0.0, loop: str = "standard", hops: int = 3) -> dict[str, float]:
+def run_ring(steps: int, period: float = 0.0, loop: str = "standard", hops: int = 3,
+             mode: str = "lockstep") -> dict[str, float]:
     """Driver publishes r0, relays r0→r1, r1→r2, …, driver receives r{hops−1} and publishes the next
-    step (at once, or at the next multiple of `period`: a paced ring for realtime latency)."""
+    step (at once, or at the next multiple of `period`: a paced ring for realtime latency), with the
+    control loop's QoS for `mode`."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from sensor_msgs.msg import JointState
@@ -50,12 +52,12 @@ def run_ring(steps: int, period: float = 0.0, loop: str = "standard", hops: int 
     from gaas_ros.ros.qos import control_qos
 
     d = domain()
-    procs = [subprocess.Popen([sys.executable, "-m", "bench.ring", "relay", a, b, loop], env=ros_env(d))
+    procs = [subprocess.Popen([sys.executable, "-m", "bench.ring", "relay", a, b, loop, mode], env=ros_env(d))
              for a, b in ((f"/r{i}", f"/r{i + 1}") for i in range(hops - 1))]
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=d)
     node = rclpy.create_node("ring_driver", context=ctx)
-    pub = node.create_publisher(JointState, "/r0", control_qos(100))
+    pub = node.create_publisher(JointState, "/r0", control_qos(100, mode))
     times: list[float] = []
     state = {"k": 0, "sent": 0.0}
 
@@ -75,7 +77,7 @@ def run_ring(steps: int, period: float = 0.0, loop: str = "standard", hops: int 
                     time.sleep(min(1e-4, period / 10))
             send()
 
-    node.create_subscription(JointState, f"/r{hops - 1}", back, control_qos(100))
+    node.create_subscription(JointState, f"/r{hops - 1}", back, control_qos(100, mode))
     ex = spin_loop(node, SingleThreadedExecutor(context=ctx), loop)
     try:
         end = time.monotonic() + 30
@@ -102,4 +104,4 @@ def run_ring(steps: int, period: float = 0.0, loop: str = "standard", hops: int 
 
 if __name__ == "__main__":
     if sys.argv[1] == "relay":
-        relay(sys.argv[2], sys.argv[3], sys.argv[4])
+        relay(*sys.argv[2:6])

@@ -191,6 +191,7 @@ class Launch:
                     rec = self.start("recorder", [*RECORDED, "-o", self.record, "--scenario", scenario,
                                                   "--meta", f"method={self.method}", "--meta", f"mode={self.mode}",
                                                   "--meta", f"step={step}", "--executor", self.executor,
+                                                  "--expect", self.mode,
                                                   *self._ros_args({"use_sim_time": common["use_sim_time"]})])
                     self.wait_ready(rec)
                 interface = self.start("interface", self._ros_args({**common, "method": self.method, **self.stale}))

@@ -30,7 +30,7 @@ def _nodes(context):
     nodes = []
     if record:
         nodes.append(Node(package="gaas_ros", executable="recorder", name="recorder", output="screen",
-                          arguments=[*RECORDED, "-o", record, "--scenario", scenario]))
+                          arguments=[*RECORDED, "-o", record, "--scenario", scenario, "--expect", mode]))
     nodes += [
         Node(package="gaas_ros", executable="interface", name="interface", output="screen",
              parameters=[{**common, "method": LaunchConfiguration("method").perform(context)}]),

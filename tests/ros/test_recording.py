@@ -156,6 +156,11 @@ def test_sigint_mid_run_leaves_a_valid_mcap_and_no_process(tmp_path):
     assert s.statistics.message_count == sum(counts.values())
     steps = counts["/plant/state"]
     assert 10 < steps < 12001
-    # every step the recorder saw is complete up to the last one in flight at the signal
-    for topic in ("/abstract/state", "/abstract/input", "/plant/input", "/interface/simulation_function"):
-        assert steps - 1 <= counts[topic] <= steps, topic
+    # every topic is a gap-free prefix of the run, up to the last messages in flight at the signal (the
+    # planner runs one step ahead; a sender that exits on SIGINT takes its unacknowledged samples along)
+    for topic in ("/plant/state", "/abstract/state", "/abstract/input", "/plant/input"):
+        stamps = [r.message().header.stamp for r in records(bag, [topic])]
+        k = [round((st.sec + st.nanosec * 1e-9) / 0.1) for st in stamps]
+        assert k == list(range(len(k))), topic
+        assert abs(len(k) - steps) <= 3, topic
+    assert abs(counts["/interface/simulation_function"] - steps) <= 3

@@ -29,6 +29,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from .definitions import full_definition, message_class  # noqa: E402
 from ..ros.exit_report import exit_line, rss_mb  # noqa: E402
 from ..ros.lean import EXECUTORS, spin_loop  # noqa: E402
+from ..ros.qos import control_qos  # noqa: E402
 from .reader import METADATA  # noqa: E402
 
 FLUSH_PERIOD = 0.25     # s: chunks are closed and written at least this often (see bag/recover.py)
@@ -56,8 +57,9 @@ class Recorder(Node):
     """Subscribes to the given topics (or every topic it discovers) and writes them to an MCAP file."""
 
     def __init__(self, output: Path, topics: dict[str, str | None], discover: bool,
-                 meta: dict[str, str] | None = None) -> None:
+                 meta: dict[str, str] | None = None, expect: str = "lockstep") -> None:
         super().__init__("recorder")
+        self.expect = expect                      # the QoS our nodes offer in this mode (ros/qos.py)
         self.stream = open(output, "wb")
         self.writer = Writer(self.stream, chunk_size=1 << 20, compression=CompressionType.ZSTD)
         self.writer.start(profile=Profile.ROS2, library="gaas_ros recorder")
@@ -101,10 +103,12 @@ class Recorder(Node):
         infos = self.get_publishers_info_by_topic(topic)
         offered = [i.qos_profile for i in infos]
         # Request what every publisher offers: transient-local only if all offer it (else volatile).
-        durable = bool(offered) and all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)
-        reliable = not offered or all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
-        if not offered:
-            durable = True                       # our control loop offers transient-local
+        durable = all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)
+        reliable = all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
+        if not offered:                           # what our nodes will offer in this mode
+            ref = control_qos(1, self.expect)
+            durable = ref.durability == DurabilityPolicy.TRANSIENT_LOCAL
+            reliable = ref.reliability == ReliabilityPolicy.RELIABLE
         # KEEP_ALL: a reliable writer then waits for the recorder instead of a burst overwriting its history.
         qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=DEFAULT_DEPTH,
                          reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
@@ -164,6 +168,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--scenario", help="scenario file to embed (gaas bag plot reads C, Ĉ, ε, b from it)")
     p.add_argument("--meta", action="append", default=[], metavar="KEY=VALUE", help="extra metadata")
     p.add_argument("--executor", choices=EXECUTORS, default="lean", help="spin loop (default: lean)")
+    p.add_argument("--expect", choices=("lockstep", "realtime"), default="lockstep",
+                   help="QoS to request on a topic before its publisher is known: what the nodes offer in this mode")
     args = p.parse_args(own)
     meta = dict(kv.split("=", 1) for kv in args.meta if "=" in kv)
     if args.scenario:
@@ -180,7 +186,7 @@ def main(argv: list[str] | None = None) -> int:
     rclpy.init(args=["gaas_recorder", *ros_args], signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
-    node = Recorder(Path(args.output), topics, discover=not topics, meta=meta)
+    node = Recorder(Path(args.output), topics, discover=not topics, meta=meta, expect=args.expect)
     executor = SingleThreadedExecutor()
     loop = spin_loop(node, executor, args.executor)
     try:

@@ -5,7 +5,6 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from gaas_ros.core import certificate as cf
 from gaas_ros.core.controllers import Profile
 from gaas_ros.core.errors import InfeasibleError, InputError
 from gaas_ros.core.selection import invariant_zero_at_zero, select

@@ -53,7 +53,7 @@ def test_rosbags_reads_and_deserializes_everything(recording):
         assert {t: c.msgtype for t, c in conns.items()} == TOPICS
         total = 0
         for conn, _, raw in reader.messages():
-            msg = reader.deserialize(raw, conn.msgtype)
+            assert reader.deserialize(raw, conn.msgtype) is not None
             total += 1
         assert total == n * (len(TOPICS) - 1) + diagnostics
         assert "offered_qos_profiles" in conns["/plant/state"].ext.offered_qos_profiles or \

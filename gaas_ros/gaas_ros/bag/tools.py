@@ -33,7 +33,7 @@ def info_text(path: str) -> str:
              f"Start:             {fmt(st.message_start_time)} ({st.message_start_time / 1e9:.9f})",
              f"End:               {fmt(st.message_end_time)} ({st.message_end_time / 1e9:.9f})",
              f"Messages:          {st.message_count}",
-             f"Topic information:"]
+             "Topic information:"]
     for cid, ch in sorted(s.channels.items(), key=lambda kv: kv[1].topic):
         schema = s.schemas.get(ch.schema_id)
         lines.append(f"  Topic: {ch.topic} | Type: {schema.name if schema else '?'} | "

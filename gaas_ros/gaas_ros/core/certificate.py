@@ -10,7 +10,6 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from .errors import InputError
 from .systems import LTI, Problem, as_matrix, as_positive
 
 

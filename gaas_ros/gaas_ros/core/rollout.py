@@ -14,7 +14,7 @@ import numpy as np
 import scipy.linalg as sla
 from scipy.optimize import brentq
 
-from .controllers import Controller, Mode
+from .controllers import Controller, Mode, Surface
 from .errors import GaasError
 from .systems import LTI
 
@@ -162,7 +162,7 @@ class AbstractRollout:
         h = horizon / steps
         step = self._expm(F, h)
 
-        def g(xi: np.ndarray, s: "Surface") -> float:  # noqa: F821
+        def g(xi: np.ndarray, s: Surface) -> float:
             return float(xi[s.component] - s.threshold)
 
         xi, s_a = xi0, 0.0

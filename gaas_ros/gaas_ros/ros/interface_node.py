@@ -24,8 +24,8 @@ from ..core.errors import GaasError
 from ..core.jumps import JumpCheck, JumpMonitor
 from ..core.simulation import zoh
 from ..core.verification import verify
-from .common import (ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, DIAGNOSTICS, OUTPUT_ERROR, PLANT_INPUT,
-                     PLANT_STATE, SIM_FUNCTION, GaasNode, run)
+from .common import (ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, OUTPUT_ERROR, PLANT_INPUT, PLANT_STATE,
+                     SIM_FUNCTION, GaasNode, run)
 from .messages import (ERROR, OK, WARN, MessageError, diagnostics, from_time, joint_state, labels, optional_vector,
                        parse_jumps, status, vector)
 

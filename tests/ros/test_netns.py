@@ -41,8 +41,14 @@ def ns(name: str) -> str:
     return f"gaas_{name.split('_')[0]}"
 
 
+def _remove_namespaces() -> None:
+    for name in [ns(node) for node in HOSTS] + [HUB]:
+        subprocess.run(["ip", "netns", "del", name], capture_output=True)
+
+
 @pytest.fixture(scope="module")
 def hosts():
+    _remove_namespaces()                      # left over from an interrupted run of this test
     sh("ip", "netns", "add", HUB)
     try:
         sh("ip", "-n", HUB, "link", "add", "br0", "type", "bridge")
@@ -60,9 +66,7 @@ def hosts():
             sh("ip", "-n", n, "route", "add", "224.0.0.0/4", "dev", f"gaasv{i}")   # discovery multicast
         yield
     finally:
-        for node in HOSTS:
-            subprocess.run(["ip", "netns", "del", ns(node)], capture_output=True)
-        subprocess.run(["ip", "netns", "del", HUB], capture_output=True)
+        _remove_namespaces()
 
 
 def impair(loss_percent: int = 0, rate: str | None = None) -> None:

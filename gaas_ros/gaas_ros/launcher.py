@@ -33,6 +33,8 @@ PUBLISHES = {"abstract_planner": ("abstract/state", "abstract/input", "abstract/
              "interface": ("plant/input", "interface/simulation_function", "interface/output_error", "/diagnostics"),
              "plant_simulator": ("plant/state", "/clock", "/diagnostics")}
 GRACE = (5.0, 3.0)          # seconds after SIGINT, then after SIGTERM, before SIGKILL
+STOP_ORDER = (("plant_simulator",), ("abstract_planner", "interface"), ("recorder",))
+SETTLE = 0.3                # seconds between stop stages: reliable writers repair what is still in flight
 DRAIN = 1.0                 # seconds the recorder keeps listening after the plant finished
 
 
@@ -131,8 +133,22 @@ class Launch:
             time.sleep(0.02)
 
     def stop_all(self) -> None:
-        """SIGINT, then SIGTERM, then SIGKILL, to each process we started (by PID)."""
-        alive = [p for p in self.procs if p.popen.poll() is None]
+        """SIGINT, then SIGTERM, then SIGKILL, to each process we started (by PID), in stages: the plant
+        first (the loop stops), then the planner and the interface once what they sent is delivered,
+        the recorder last, so that it has received everything the others published."""
+        for stage in STOP_ORDER:
+            group = [p for p in self.procs if p.name in stage]
+            if any(p.popen.poll() is None for p in group):
+                self._stop(group)
+                if stage is not STOP_ORDER[-1]:
+                    time.sleep(SETTLE)
+        for p in self.procs:
+            p.popen.wait()
+            if p.pump is not None:
+                p.pump.join(timeout=5)            # its last lines (counts, summary) are read
+
+    def _stop(self, procs: list[Proc]) -> None:
+        alive = [p for p in procs if p.popen.poll() is None]
         for sig, grace in ((signal.SIGINT, GRACE[0]), (signal.SIGTERM, GRACE[1]), (signal.SIGKILL, 0.0)):
             for p in alive:
                 try:
@@ -145,10 +161,6 @@ class Launch:
             alive = [p for p in alive if p.popen.poll() is None]
             if not alive:
                 break
-        for p in self.procs:
-            p.popen.wait()
-            if p.pump is not None:
-                p.pump.join(timeout=5)            # its last lines (counts, summary) are read
 
     # --- the run -----------------------------------------------------------------------------
     def certified_scenario(self, directory: str) -> str:

@@ -147,8 +147,10 @@ def test_sigint_mid_run_leaves_a_valid_mcap_and_no_process(tmp_path):
     time.sleep(4.0)                          # mid-run: the full run takes ~40 s
     code = run.stop(timeout=30)
     assert code == 130, run.output
-    pids = [int(p) for p in re.findall(r"\(pid (\d+)\)", run.output)]
+    pids = [int(p) for p in re.findall(r"\[launch\] started \w+ \(pid (\d+)\)", run.output)]
     assert len(pids) == 4
+    # stopped in stages (plant, then planner and interface, recorder last): nothing published is lost
+    assert re.search(r"recorded / published\s+(\d+) / \1 on 9 topics \(none lost\)", run.output), run.output
     time.sleep(0.5)
     assert not [p for p in pids if pid_alive(p)]
     s = summary(bag)                         # finalized: summary and statistics present

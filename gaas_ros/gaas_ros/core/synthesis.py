@@ -122,6 +122,7 @@ def synthesize(problem: Problem, options: SynthesisOptions = SynthesisOptions(),
     points: dict[float, _Point | None] = {}
     search = _Search()
     maximise = options.objective == "max_rate"
+    sign = 1.0 if maximise else -1.0          # the search maximises sign · value
 
     def evaluate(a1: float) -> float | None:
         """The objective at a1, None when no certificate verifies there."""
@@ -145,16 +146,12 @@ def synthesize(problem: Problem, options: SynthesisOptions = SynthesisOptions(),
     # Brent's method on log a1 in the bracket around the best grid point; where no certificate
     # verifies, a penalty worse than every value seen (finite, so the parabolic steps stay defined).
     penalty = 0.0 if maximise else 2 * max(feasible)
-    i = max(range(len(grid)), key=lambda j: -np.inf if values[j] is None else (values[j] if maximise else -values[j]))
+    i = max(range(len(grid)), key=lambda j: -np.inf if values[j] is None else sign * values[j])
     if options.a1_refine > 0:
-        cost = lambda z: (-1 if maximise else 1) * (v if (v := evaluate(math.exp(z))) is not None else penalty)  # noqa: E731
+        cost = lambda z: -sign * (v if (v := evaluate(math.exp(z))) is not None else penalty)  # noqa: E731
         minimize_scalar(cost, bounds=(math.log(grid[max(i - 1, 0)]), math.log(grid[min(i + 1, len(grid) - 1)])),
                         method="bounded", options={"xatol": A1_XATOL, "maxiter": options.a1_refine})
-    winner = None
-    for pt in points.values():
-        if pt is not None and (winner is None or (pt.value > winner.value if maximise else pt.value < winner.value)):
-            winner = pt
-    assert winner is not None
+    winner = max((pt for pt in points.values() if pt is not None), key=lambda pt: sign * pt.value)
     final_problem = _with_epsilon(problem, winner.epsilon)
     rmax = options.drift_fraction * winner.a1 * winner.epsilon / 2
     report = verify(final_problem, winner.cert, rbar_max=rmax)

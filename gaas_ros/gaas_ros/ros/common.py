@@ -93,6 +93,20 @@ class GaasNode(Node):
         pub.publish = publish
         return pub
 
+    def next_index(self, topic: str, stamp_ns: int, last: int) -> tuple[int | None, str]:
+        """(k, "") when the stamp may follow step `last` on a topic one sender steps along (lockstep:
+        exactly the next step; realtime: any newer one), else (None, the defect)."""
+        k, t = self.index_of(stamp_ns), stamp_ns * 1e-9
+        if k is None:
+            return None, f"{topic}: stamp t = {t:.9g} s is not on the step grid t0 + k·h"
+        if k <= last:
+            return None, (f"{topic}: stamp t = {t:.9g} s is not after the last step taken (t = "
+                          f"{self.time_of(last):.9g} s): duplicate or out of order")
+        if self.mode == "lockstep" and k != last + 1:
+            return None, (f"{topic}: stamp t = {t:.9g} s is from the future: the next step is "
+                          f"t = {self.time_of(last + 1):.9g} s")
+        return k, ""
+
     def reject(self, reason: str, t: float, label: str = "") -> None:
         """A message that cannot be used: logged and an ERROR on /diagnostics naming topic and defect."""
         self.rejected += 1

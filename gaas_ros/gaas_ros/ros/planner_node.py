@@ -51,20 +51,13 @@ class AbstractPlanner(GaasNode):
         """Only the stamp is used (x stays the plant's). Lockstep: the plant steps one at a time, so the only
         stamp accepted is the step after the last one; realtime: any newer one (a stalled reader may
         have lost older samples from its history)."""
-        stamp = from_time(msg.header.stamp)
-        k, t = self.index_of(stamp), stamp * 1e-9
         try:
             vector(msg, self.scenario.problem.concrete.n, PLANT_STATE)
+            k, defect = self.next_index(PLANT_STATE, from_time(msg.header.stamp), self.plant_k)
         except MessageError as exc:
-            return self.reject(str(exc), self.time_of(self.plant_k + 1))
+            k, defect = None, str(exc)
         if k is None:
-            return self.reject(f"{PLANT_STATE}: stamp t = {t:.9g} s is not on the step grid t0 + k·h",
-                               self.time_of(self.plant_k + 1))
-        if k <= self.plant_k or (self.mode == "lockstep" and k != self.plant_k + 1):
-            return self.reject(f"{PLANT_STATE}: stamp t = {t:.9g} s is not the next step (t = "
-                               f"{self.time_of(self.plant_k + 1):.9g} s): " +
-                               ("duplicate or out of order" if k <= self.plant_k else "from the future"),
-                               self.time_of(self.plant_k + 1))
+            return self.reject(defect, self.time_of(self.plant_k + 1))
         self.plant_k = k
         if self.mode == "realtime":                         # the plant owns t0: align the wall clock to it
             if self.started is None:

@@ -95,27 +95,19 @@ class PlantSimulator(GaasNode):
         except MessageError as exc:
             self.reject_input(str(exc))
             return
-        stamp = from_time(msg.header.stamp)
-        k = self.index_of(stamp)
         if self.finished:
             return
+        # realtime: newer than the input in force; lockstep: the input for the step awaited, t_k
+        k, defect = self.next_index(PLANT_INPUT, from_time(msg.header.stamp),
+                                    self.u_k if self.mode == "realtime" else self.k - 1)
         if k is None:
-            self.reject_input(f"{PLANT_INPUT}: stamp t = {stamp * 1e-9:.9g} s is not on the step grid t0 + k·h")
+            self.reject_input(defect)
             return
         if self.mode == "realtime":
-            if k <= self.u_k:
-                self.reject_input(f"{PLANT_INPUT}: stamp t = {stamp * 1e-9:.9g} s is not newer than the input in force "
-                            f"(t = {self.time_of(self.u_k):.9g} s): duplicate or out of order")
-                return
             self.u, self.u_k, self.input_wall = u, k, time.monotonic()
             sent = self.sent.pop(k, None)
             if sent is not None:
                 self.latencies.append(time.monotonic() - sent)
-            return
-        if k != self.k:
-            self.reject_input(f"{PLANT_INPUT}: stamp t = {stamp * 1e-9:.9g} s is not the step awaited (t = "
-                        f"{self.time_of(self.k):.9g} s): " + ("duplicate or out of order" if k < self.k else
-                                                              "from the future"))
             return
         if self.k >= self.steps:
             self.get_logger().info(f"run complete: {self.steps} steps, t = {self.time_of(self.k):g}")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import signal
 import sys
 import time
 from collections import Counter
@@ -140,7 +141,17 @@ def run(factory: Callable[[], Node], argv: list[str] | None = None) -> int:
 
 
 def _run(factory: Callable[[], Node], argv: list[str] | None) -> int:
-    rclpy.init(args=argv if argv is not None else sys.argv)
+    # SIGINT/SIGTERM only set a flag, seen between spins: an exception raised inside a callback (say
+    # right after a publish, before its count) would leave the exit report short of what was sent.
+    stop = {"now": False}
+
+    def on_signal(signum, frame) -> None:  # noqa: ARG001
+        stop["now"] = True
+
+    rclpy.init(args=argv if argv is not None else sys.argv,
+               signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
     node = None
     code = 0
     # One executor for the whole run: rclpy.spin_once(node) would add and remove the node (and rebuild
@@ -150,13 +161,13 @@ def _run(factory: Callable[[], Node], argv: list[str] | None) -> int:
     try:
         node = factory()
         loop = spin_loop(node, executor, getattr(node, "executor_kind", "lean"))
-        while rclpy.ok() and not getattr(node, "finished", False):
+        while rclpy.ok() and not getattr(node, "finished", False) and not stop["now"]:
             loop.spin_once(timeout_sec=0.1)
         code = getattr(node, "exit_code", 0)
         end = time.monotonic() + LINGER
-        while rclpy.ok() and time.monotonic() < end:     # let reliable DDS deliver the last messages
+        while rclpy.ok() and time.monotonic() < end and not stop["now"]:   # reliable DDS delivers the last
             executor.spin_once(timeout_sec=0.05)
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except ExternalShutdownException:
         pass
     except GaasError as exc:
         print(f"error: {exc}", file=sys.stderr, flush=True)

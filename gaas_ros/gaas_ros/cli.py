@@ -117,6 +117,14 @@ def _sim_options(sc: Any, args: argparse.Namespace) -> Any:
     return dataclasses.replace(sc.simulation, **changes)
 
 
+def _governor(sc: Any, args: argparse.Namespace) -> Any:
+    """The scenario's governor with --governor / --governor-margin applied."""
+    from .core.governor import GovernorOptions
+
+    g = sc.governor
+    return GovernorOptions(args.governor or g.policy, args.governor_margin or g.margin)
+
+
 def _run(sc: Any, args: argparse.Namespace, with_baseline: bool) -> tuple[Any, list[Any], Any]:
     from .core.baseline import baseline_certificate, baseline_rbar_max
     from .core.simulation import Initial, simulate
@@ -125,15 +133,15 @@ def _run(sc: Any, args: argparse.Namespace, with_baseline: bool) -> tuple[Any, l
     problem, cert, rmax, v, _ = _verified(sc, args)
     x0, xh0, _ = sc.initial_state()
     init = Initial(x0, xh0, sc.initial.t0)
-    opts = _sim_options(sc, args)
-    results = [simulate(problem, cert, sc.controller, init, opts, rmax, "gaas", _progress(not args.json))]
+    opts, gov = _sim_options(sc, args), _governor(sc, args)
+    results = [simulate(problem, cert, sc.controller, init, opts, rmax, "gaas", _progress(not args.json), gov)]
     baseline = None
     if with_baseline:
         cert_b = baseline_certificate(problem, cert)
         rmax_b = baseline_rbar_max(problem, cert_b)
         baseline = (cert_b, verify(problem, cert_b, rbar_max=rmax_b, input_form=v.bounds.input_form,
                                    initial=sc.initial_state()))
-        results.append(simulate(problem, cert_b, sc.controller, init, opts, rmax_b, "baseline"))
+        results.append(simulate(problem, cert_b, sc.controller, init, opts, rmax_b, "baseline", governor=gov))
     return (problem, cert, v), results, baseline
 
 
@@ -205,7 +213,8 @@ def cmd_launch(args: argparse.Namespace) -> int:
         raise _input_error(f"--stale-timeout: expected seconds in [0.001, 3600], got {args.stale_timeout:g}")
     code = Launch(args.scenario, mode=args.mode, duration=args.duration, step=args.step, record=args.record,
                   namespace=args.namespace, method=args.method, quiet=args.quiet, executor=args.executor,
-                  lookahead=args.lookahead, stale_policy=args.stale_policy, stale_timeout=args.stale_timeout).run()
+                  lookahead=args.lookahead, stale_policy=args.stale_policy, stale_timeout=args.stale_timeout,
+                  governor=args.governor, governor_margin=args.governor_margin).run()
     if args.plot and code == 0:
         from .bag.tools import plot
 
@@ -278,6 +287,13 @@ def cmd_node(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _governor_args(s: argparse.ArgumentParser) -> None:
+    s.add_argument("--governor", choices=("off", "clip", "spread"),
+                   help="jump and rate governor of the abstract planner (default: the scenario's, else spread)")
+    s.add_argument("--governor-margin", choices=("apriori", "measured"),
+                   help="the governor's margin: the a-priori ω, or ω restarted from measured V_g (sampled/live)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="gaas", description=__doc__)
     sub = p.add_subparsers(dest="command", required=True)
@@ -315,6 +331,7 @@ def build_parser() -> argparse.ArgumentParser:
         s.add_argument("--duration", type=float)
         s.add_argument("--saturate", action="store_true", help="clip u at b and report it")
         s.add_argument("--plot", metavar="DIR", help="write PNG figures into DIR")
+        _governor_args(s)
         s.set_defaults(func=func)
 
     s = sub.add_parser("launch", help="run planner, interface, plant (and recorder) as ROS 2 processes")
@@ -336,6 +353,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="realtime: age [s] after which a sample is stale (default 0.5)")
     s.add_argument("--stale-policy", choices=("hold", "zero"), default="hold",
                    help="realtime, stale abstract samples: hold the last valid u (default) or apply u = 0")
+    _governor_args(s)
     s.set_defaults(func=cmd_launch)
 
     s = sub.add_parser("run", help="run one node (what `ros2 run gaas_ros NODE` does)")

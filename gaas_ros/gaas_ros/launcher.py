@@ -62,11 +62,13 @@ class Launch:
                  step: float | None = None, record: str | None = None, namespace: str | None = None,
                  method: str = "gaas", ready_timeout: float = 60.0, quiet: bool = False,
                  executor: str = "lean", lookahead: int = 1, stale_policy: str = "hold",
-                 stale_timeout: float = 0.5) -> None:
+                 stale_timeout: float = 0.5, governor: str | None = None, governor_margin: str | None = None) -> None:
         self.scenario_path, self.mode, self.duration, self.step = scenario, mode, duration, step
         self.record, self.namespace, self.method = record, namespace, method
         self.ready_timeout, self.quiet, self.executor, self.lookahead = ready_timeout, quiet, executor, lookahead
         self.stale = {"stale_policy": stale_policy, "stale_timeout": float(stale_timeout)}
+        self.governor = {k: v for k, v in (("governor", governor), ("governor_margin", governor_margin)) if v}
+        self.governor_summary: dict[str, object] | None = None
         self.procs: list[Proc] = []
         self.summary: dict[str, object] | None = None
         self.stopping = False
@@ -100,6 +102,9 @@ class Launch:
             proc.lines.append(line)
             if line.startswith("gaas-summary "):
                 self.summary = json.loads(line.split(" ", 1)[1])
+                continue
+            if line.startswith("gaas-governor "):
+                self.governor_summary = json.loads(line.split(" ", 1)[1])
                 continue
             if line.startswith(EXIT_PREFIX):
                 proc.exit = json.loads(line[len(EXIT_PREFIX):])
@@ -197,7 +202,8 @@ class Launch:
                 step = self.step or sc.simulation.step
                 duration = self.duration or sc.simulation.duration
                 common = {"scenario": scenario, "mode": self.mode, "step": float(step), "duration": float(duration),
-                          "use_sim_time": str(self.mode == "lockstep").lower(), "executor": self.executor}
+                          "use_sim_time": str(self.mode == "lockstep").lower(), "executor": self.executor,
+                          **self.governor}
                 if self.record:
                     Path(self.record).parent.mkdir(parents=True, exist_ok=True)
                     rec = self.start("recorder", [*RECORDED, "-o", self.record, "--scenario", scenario,
@@ -291,6 +297,10 @@ class Launch:
                      ("r̄ > r̄max at steps", s["rbar_violations"]), ("saturated steps", s["saturated"]),
                      ("rejected messages", s["rejected"]), ("steps", s["steps"]),
                      ("diagnostics published", s["statuses"])]
+        g = self.governor_summary
+        rows += [("governor", "off" if g is None else
+                  f"{g['governor']} ({g['governor_margin']} margin): {g['jumps_limited']} jumps limited, "
+                  f"{g['releases']} releases, ‖d‖ withheld at the end {g['withheld_at_end']:.6g}")]
         memory = [f"{p.name} {p.exit['rss_start_mb']:.0f} → {p.exit['rss_end_mb']:.0f}" for p in self.procs
                   if p.exit and p.exit.get("rss_start_mb") is not None]
         if memory:

@@ -4,6 +4,8 @@ Between events the loop is linear in ξ = (x̂, w0, w1) with û = G x̂ + w0, w0
 is propagated with the matrix exponential. State events (switching surfaces) are located with
 Brent's method to machine precision; time events (profile knots) are hit exactly. Because û
 depends only on (t, x̂), the events of the whole hierarchical loop are the abstract ones.
+With a governor (core/governor.py) the loop integrates the applied û = û_int − d instead of the
+controller's intent û_int: d is affine in time, so every segment stays linear and exact.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from scipy.optimize import brentq
 
 from .controllers import Controller, Mode, Surface
 from .errors import GaasError
+from .governor import Governor
 from .systems import LTI
 
 MAX_EVENTS = 100_000
@@ -66,11 +69,13 @@ def mode_matrix(abstract: LTI, mode: Mode) -> np.ndarray:
 class AbstractRollout:
     """Steps the abstract closed loop forward in time, recording segments and events."""
 
-    def __init__(self, abstract: LTI, controller: Controller, t0: float, xhat0: np.ndarray) -> None:
-        self.sys, self.ctl = abstract, controller
+    def __init__(self, abstract: LTI, controller: Controller, t0: float, xhat0: np.ndarray,
+                 governor: Governor | None = None) -> None:
+        self.sys, self.ctl, self.governor = abstract, controller, governor
         self.t, self.xhat = float(t0), np.asarray(xhat0, dtype=float).copy()
+        self.t0 = self.t
         self.key = controller.region(self.t, self.xhat)
-        self.mode = controller.mode(self.key, self.t)
+        self.mode = controller.mode(self.key, self.t)      # the applied law (the intent's while d = 0)
         self.events_seen = 0
         self._cache: dict[tuple[bytes, float], np.ndarray] = {}
 
@@ -101,7 +106,30 @@ class AbstractRollout:
         return m.G @ (self.sys.A @ self.xhat + self.sys.B @ self.uhat) + m.u1
 
     def advance(self, t_end: float) -> tuple[list[Segment], list[Event]]:
-        """Integrate exactly to t_end; returns the segments covered and the events on the way."""
+        """Integrate exactly to t_end; returns the segments covered and the events on the way.
+
+        With a spreading governor every planner step t0 + k h on the way is an event too: the release
+        of the withheld rest (a jump when the margin allows, then the ramp)."""
+        g = self.governor
+        if g is None or not g.spreading:
+            return self._advance(t_end)
+        segments: list[Segment] = []
+        events: list[Event] = []
+        while self.t < t_end:
+            k = int(np.floor((self.t - self.t0) / g.step + 1e-9)) + 1
+            t_grid = self.t0 + k * g.step                  # as the planner and the sampled simulator compute t_k
+            s, e = self._advance(min(t_grid, t_end))
+            segments += s
+            events += e
+            if self.t == t_grid:
+                intent, u_minus = g.intent_mode(self.mode, self.t), self.uhat
+                g.release(self.t, intent)
+                self.mode = g.applied_mode(intent, self.t)
+                if Event(self.t, self.xhat, u_minus, self.uhat, "").is_jump:
+                    events.append(Event(self.t, self.xhat.copy(), u_minus, self.uhat, "governor releases withheld input"))
+        return segments, events
+
+    def _advance(self, t_end: float) -> tuple[list[Segment], list[Event]]:
         segments: list[Segment] = []
         events: list[Event] = []
         nr, mr = self.sys.n, self.sys.m
@@ -129,7 +157,7 @@ class AbstractRollout:
             else:
                 new_key = self.ctl.region(t_new, xhat_new)
                 cause = f"profile knot at t = {t_new:g}"
-            self._switch(new_key, hit)
+            self._switch(new_key, hit, u_minus)
             events.append(Event(self.t, self.xhat.copy(), u_minus, self.uhat, cause))
             self.events_seen += 1
             if self.events_seen > MAX_EVENTS:
@@ -137,9 +165,16 @@ class AbstractRollout:
                                 "the abstract controller chatters (Zeno behaviour)")
         return segments, events
 
-    def _switch(self, new_key: int, hit: tuple | None) -> None:
+    def _switch(self, new_key: int, hit: tuple | None, u_minus: np.ndarray) -> None:
         self.key = new_key
         self.mode = self.ctl.mode(new_key, self.t)
+        g = self.governor
+        if g is not None:                                   # the intent's jump goes through the governor
+            intent = self.mode
+            intent_minus = u_minus + g.withheld(self.t)
+            if Event(self.t, self.xhat, intent_minus, intent.value(self.xhat), "").is_jump:
+                g.jump(self.t, intent.value(self.xhat) - u_minus)
+            self.mode = g.applied_mode(intent, self.t)
         if hit is None:
             return
         surface = hit[1]

@@ -18,6 +18,7 @@ import yaml
 from .certificate import Certificate
 from .controllers import Controller, PiecewiseGain, Profile, constant, ramp_then_hold
 from .errors import InputError
+from .governor import MARGINS, POLICIES, GovernorOptions
 from .selection import select
 from .simulation import Initial, SimOptions
 from .synthesis import SynthesisOptions, SynthesisResult, synthesize
@@ -166,6 +167,7 @@ class Scenario:
     initial_uhat: np.ndarray | None
     simulation: SimOptions
     source: str
+    governor: GovernorOptions = GovernorOptions()
 
     def initial_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(x0, x̂0, û0) with û0 from the controller (initial.uhat, if given, was checked against it)."""
@@ -278,9 +280,26 @@ def parse_scenario(data: Any, source: str = "<dict>") -> Scenario:
                              output_step=sim.get("output_step", _positive, options.output_step),
                              saturate=sim.get("saturate", _bool, options.saturate))
         sim.done()
+    governor = top.get("governor", _governor, GovernorOptions())
     top.done()
     return Scenario(name, description, problem, cert, syn, rbar_max, input_form, controller, initial, uhat0,
-                    options, source)
+                    options, source, governor)
+
+
+def _policy(v: Any, path: str) -> str:
+    """One of POLICIES; YAML 1.1 reads a bare `off` as false, which means "off" here."""
+    return "off" if v is False else _choice(POLICIES)(v, path)
+
+
+def _governor(v: Any, path: str) -> GovernorOptions:
+    """`governor: spread` or `governor: {policy: spread, margin: measured}`."""
+    if not isinstance(v, dict):
+        return GovernorOptions(policy=_policy(v, path))
+    m = _Map(v, path)
+    out = GovernorOptions(policy=m.get("policy", _policy, "spread"),
+                          margin=m.get("margin", _choice(MARGINS), "apriori"))
+    m.done()
+    return out
 
 
 def _system(m: _Map, name: str) -> LTI:

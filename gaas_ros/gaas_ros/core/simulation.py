@@ -20,6 +20,7 @@ from . import certificate as cf
 from .certificate import Certificate
 from .controllers import Controller, Mode
 from .errors import InputError
+from .governor import Governor, GovernorOptions, Limit
 from .jumps import JumpCheck, JumpMonitor
 from .rollout import AbstractRollout, Event, Segment, mode_matrix
 from .systems import Problem, as_positive, as_vector
@@ -89,6 +90,8 @@ class SimulationResult:
     saturated: np.ndarray
     jumps: list[JumpCheck] = field(default_factory=list)
     events: list[Event] = field(default_factory=list)
+    governor: dict[str, object] | None = None      # Governor.summary() when one was active
+    limits: list[Limit] = field(default_factory=list)
 
     def summary(self) -> dict[str, object]:
         j = self.jumps
@@ -112,19 +115,30 @@ class SimulationResult:
             "jumps_apriori_failed": sum(not c.apriori_ok for c in j),
             "jumps_literal_passed": sum(c.literal_ok for c in j),
             "jumps_measured_failed": sum(c.measured_ok is False for c in j),
+            **(self.governor or {"governor": "off"}),
         }
 
 
 def simulate(problem: Problem, cert: Certificate, controller: Controller, initial: Initial,
              options: SimOptions, rbar_max: float, label: str = "gaas",
-             progress: Callable[[int, int, str], None] | None = None) -> SimulationResult:
-    """Simulate the loop from `initial` for options.duration; `progress(done, 100, text)` if given."""
+             progress: Callable[[int, int, str], None] | None = None,
+             governor: GovernorOptions | None = None) -> SimulationResult:
+    """Simulate the loop from `initial` for options.duration; `progress(done, 100, text)` if given.
+
+    With an active `governor` the abstract planner limits û's jumps (core/governor.py) with its planner
+    step = options.step; margin `measured` needs the sampled mode (V_g measured at the steps)."""
     c, a = problem.concrete, problem.abstract
     x0 = as_vector(initial.x, "initial.x", c.n)
     xh0 = as_vector(initial.xhat, "initial.xhat", a.n)
-    rollout = AbstractRollout(a, controller, initial.t0, xh0)
+    v0 = cf.simulation_function(cert, x0, xh0, controller.value(initial.t0, xh0))
+    gov = None
+    if governor is not None and governor.active:
+        if governor.margin == "measured" and options.mode != "sampled":
+            raise InputError("governor.margin: 'measured' needs simulation.mode 'sampled' (V_g is measured at the "
+                             "planner's steps)")
+        gov = Governor(problem, cert, rbar_max, options.step, governor, initial.t0, v0)
+    rollout = AbstractRollout(a, controller, initial.t0, xh0, gov)
     r = (cf.rbar1(problem, cert), cf.rbar2(problem, cert), cf.rbar3(cert))
-    v0 = cf.simulation_function(cert, x0, xh0, rollout.uhat)
     monitor = JumpMonitor(cert, problem.epsilon, rbar_max, initial.t0, v0)
     t_end = initial.t0 + options.duration
     rec = _Recorder(problem, cert, r, options.saturate, progress, initial.t0, t_end, label)
@@ -132,7 +146,10 @@ def simulate(problem: Problem, cert: Certificate, controller: Controller, initia
         _run_continuous(problem, cert, rollout, monitor, rec, x0, t_end, options)
     else:
         _run_sampled(problem, cert, rollout, monitor, rec, x0, t_end, options)
-    return rec.result(label, options.mode, problem, rbar_max, monitor.checks)
+    out = rec.result(label, options.mode, problem, rbar_max, monitor.checks)
+    if gov is not None:
+        out.governor, out.limits = gov.summary(rollout.t), gov.limits
+    return out
 
 
 class _Recorder:
@@ -285,10 +302,14 @@ def _run_sampled(problem: Problem, cert: Certificate, rollout: AbstractRollout, 
     rec.add(rollout.t, x, rollout.xhat, rollout.uhat, rollout.rate(), u, clipped)
     powers: dict[bytes, np.ndarray] = {}
     k = 0
+    gov = rollout.governor
+    measured = gov is not None and gov.options.margin == "measured"
     while k < steps:
         m, x = _sampled_block(problem, cert, rollout, rec, x, t0, k, steps, opt, Phi, Gam, powers)
         if m == 0:
             tk, xk, uk = rollout.t, x, u
+            if measured:             # the planner sees V_g(t_k) on plant/state t_k before it computes step k+1
+                gov.observe(tk, cf.simulation_function(cert, xk, rollout.xhat, rollout.uhat))
             _, events = rollout.advance(t0 + (k + 1) * opt.step)
 
             def x_at(tau: float) -> np.ndarray:
@@ -298,6 +319,8 @@ def _run_sampled(problem: Problem, cert: Certificate, rollout: AbstractRollout, 
             _check_jumps(problem, cert, monitor, rec, events, x_at)
             x = Phi @ x + Gam @ u
             m = 1
+            if measured:             # the interface's monitor, as in interface_node: after the step's jumps
+                monitor.observe(rollout.t, cf.simulation_function(cert, x, rollout.xhat, rollout.uhat))
             u, clipped = rec.applied_input(x, rollout.xhat, rollout.uhat)
             rec.add(rollout.t, x, rollout.xhat, rollout.uhat, rollout.rate(), u, clipped)
         else:
@@ -311,9 +334,11 @@ def _sampled_block(problem: Problem, cert: Certificate, rollout: AbstractRollout
                    powers: dict[bytes, np.ndarray]) -> tuple[int, np.ndarray]:
     """Propagate up to BLOCK steps with z_{k+i} = Gᵢ z_k; returns (steps taken, x). 0 when an event,
     a knot, clipping, or a fast abstract mode (scan step < h) needs the exact single step."""
-    a, ctl = problem.abstract, rollout.ctl
+    a, ctl, gov = problem.abstract, rollout.ctl, rollout.governor
     n, nr, mr = problem.concrete.n, a.n, a.m
     mode = rollout.mode
+    if gov is not None and (gov.options.margin == "measured" or np.any(gov.withheld(rollout.t))):
+        return 0, x                                    # the governor acts at every step
     F = mode_matrix(a, mode)
     if float(np.abs(F[:nr, :nr]).sum(axis=1).max()) * opt.step > 0.05:
         return 0, x                                    # the rollout would scan inside a step: stay exact

@@ -18,7 +18,8 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 
-from ..core.errors import GaasError  # noqa: E402
+from ..core.errors import GaasError, InputError  # noqa: E402
+from ..core.governor import GovernorOptions  # noqa: E402
 from ..core.scenario import Scenario, load_scenario  # noqa: E402
 from .exit_report import exit_line, rss_mb  # noqa: E402
 from .lean import EXECUTORS, spin_loop  # noqa: E402
@@ -56,6 +57,15 @@ class GaasNode(Node):
         if not self.scenario_path:
             raise GaasError("parameter scenario: a scenario file is required (-p scenario:=FILE.yaml)")
         self.scenario: Scenario = load_scenario(self.scenario_path)
+        policy = self._param("governor", "", "off | clip | spread (empty: the scenario's governor)",
+                             ParameterType.PARAMETER_STRING)
+        margin = self._param("governor_margin", "", "apriori | measured (empty: the scenario's)",
+                             ParameterType.PARAMETER_STRING)
+        try:
+            g = self.scenario.governor
+            self.governor = GovernorOptions(policy or g.policy, margin or g.margin)
+        except InputError as exc:
+            raise GaasError(f"parameter {exc}") from None
         self.step = self.step or self.scenario.simulation.step
         self.duration = self.duration or self.scenario.simulation.duration
         self.t0 = self.scenario.initial.t0

@@ -8,30 +8,55 @@ still at step k: with L = 1 the planner is off the loop's critical path (plant �
 and the run is the same to the last bit. L = 0 is strict step-by-step lockstep.
 Realtime: the same on a wall-clock timer at rate 1/step, at the step the wall clock has reached
 since the plant's first plant/state (t0 is the plant's).
+Governor (parameter governor, default the scenario's): the planner publishes the applied
+û = û_int − d of core/governor.py; every jump it limits is a WARN on /diagnostics. With margin
+`measured` it computes V_g(t_k) from plant/state t_k and its own x̂_k, û_k (what the interface
+computes) before it computes step k+1, so it looks ahead at most one step.
 """
 
 from __future__ import annotations
 
-from rclpy.clock import Clock, ClockType
+import json
 import time
 
+import numpy as np
+from rclpy.clock import Clock, ClockType
 from rcl_interfaces.msg import ParameterType
 from sensor_msgs.msg import JointState
 
+from ..core import certificate as cf
+from ..core.governor import Governor
 from ..core.rollout import AbstractRollout
 from .common import ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, PLANT_STATE, GaasNode, run
-from .messages import MessageError, from_time, joint_state, jumps_message, labels, vector
+from .messages import WARN, MessageError, diagnostics, from_time, joint_state, jumps_message, labels, status, vector
+
+KEEP = 64             # published steps kept for measuring V_g (realtime samples may arrive late)
 
 
 class AbstractPlanner(GaasNode):
     def __init__(self) -> None:
         super().__init__("abstract_planner")
-        a = self.scenario.problem.abstract
-        self.rollout = AbstractRollout(a, self.scenario.controller, self.t0, self.scenario.initial.xhat)
+        sc = self.scenario
+        a = sc.problem.abstract
+        self.gov: Governor | None = None
+        self.measured = self.governor.active and self.governor.margin == "measured"
+        if self.governor.active:       # the gAAS certificate, also when the interface runs the baseline
+            problem, cert, rmax, _ = sc.resolve()
+            x0, xh0, uh0 = sc.initial_state()
+            self.cert = cert
+            self.gov = Governor(problem, cert, rmax, self.step, self.governor, self.t0,
+                                cf.simulation_function(cert, x0, xh0, uh0))
+        self.rollout = AbstractRollout(a, sc.controller, self.t0, sc.initial.xhat, self.gov)
         self.k = -1
         self.plant_k = -1                     # the last plant step seen
         self.lookahead = self._param("lookahead", 1, "lockstep: steps computed ahead of the plant's stamp",
                                      ParameterType.PARAMETER_INTEGER, integer=(0, 10))
+        if self.measured and self.lookahead > 1:
+            self.get_logger().info(f"governor margin measured: lookahead {self.lookahead} reduced to 1")
+            self.lookahead = 1
+        self.sent: dict[int, tuple[np.ndarray, np.ndarray]] = {}   # k -> (x̂_k, û_k) published
+        self.states: dict[int, np.ndarray] = {}                     # k -> x_k not yet measured
+        self.limits_reported = 0
         self.xlabels, self.ulabels = labels("xhat", a.n), labels("uhat", a.m)
         self.pub_state = self.create_publisher(JointState, ABSTRACT_STATE, self.qos)
         self.pub_input = self.create_publisher(JointState, ABSTRACT_INPUT, self.qos)
@@ -52,19 +77,29 @@ class AbstractPlanner(GaasNode):
         stamp accepted is the step after the last one; realtime: any newer one (a stalled reader may
         have lost older samples from its history)."""
         try:
-            vector(msg, self.scenario.problem.concrete.n, PLANT_STATE)
+            x = vector(msg, self.scenario.problem.concrete.n, PLANT_STATE)
             k, defect = self.next_index(PLANT_STATE, from_time(msg.header.stamp), self.plant_k)
         except MessageError as exc:
             k, defect = None, str(exc)
         if k is None:
             return self.reject(defect, self.time_of(self.plant_k + 1))
         self.plant_k = k
+        if self.measured:
+            self.states[k] = x
+            self.measure()
         if self.mode == "realtime":                         # the plant owns t0: align the wall clock to it
             if self.started is None:
                 self.started = time.monotonic() - k * self.step
                 self.advance_to(min(k, self.steps))
         elif k + self.lookahead > self.k:
             self.advance_to(min(k + self.lookahead, self.steps))
+
+    def measure(self) -> None:
+        """Margin measured: V_g(t_j) for every step j with both x_j and our x̂_j, û_j, in order."""
+        for j in sorted(j for j in self.states if j in self.sent):
+            self.gov.observe(self.time_of(j), cf.simulation_function(self.cert, self.states.pop(j), *self.sent[j]))
+        for j in [j for j in self.states if j < self.k - KEEP]:
+            del self.states[j]
 
     def advance_to(self, k: int) -> None:
         while self.k < k:                                   # every step in order, none skipped
@@ -77,6 +112,27 @@ class AbstractPlanner(GaasNode):
             self.pub_jumps.publish(jumps_message(t, jumps))
             self.pub_state.publish(joint_state(t, self.rollout.xhat, self.xlabels))
             self.pub_input.publish(joint_state(t, self.rollout.uhat, self.ulabels, self.rollout.rate()))
+            if self.gov is not None:
+                self.report_limits(t)
+                if self.measured:
+                    self.sent[self.k] = (self.rollout.xhat.copy(), self.rollout.uhat.copy())
+                    self.sent.pop(self.k - KEEP, None)
+                    self.measure()
+
+    def report_limits(self, t: float) -> None:
+        """Each jump the governor limited since the last step: a WARN on /diagnostics."""
+        for lim in self.gov.limits[self.limits_reported:]:
+            text = lim.describe(self.governor.policy)
+            self.get_logger().warning(text)
+            values = {"governor": self.governor.policy, "wanted": lim.wanted, "applied": lim.applied,
+                      "allowance": lim.allowance, "withheld": lim.withheld, "limited": len(self.gov.limits)}
+            self.pub_diag.publish(diagnostics(t, [status("gaas_ros: abstract_planner governor", WARN, text, values)]))
+        self.limits_reported = len(self.gov.limits)
+
+    def close(self) -> None:
+        if self.gov is not None:
+            print("gaas-governor " + json.dumps(self.gov.summary(self.rollout.t)), flush=True)
+        super().close()
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -149,12 +149,12 @@ def _sim_payload(results: list[Any]) -> list[dict[str, Any]]:
     return [{"summary": r.summary(), "jumps": [j.to_dict() for j in r.jumps]} for r in results]
 
 
-def _plots(args: argparse.Namespace, sc: Any, results: list[Any]) -> list[str]:
+def _plots(args: argparse.Namespace, sc: Any, results: list[Any], with_input: bool = False) -> list[str]:
     if not args.plot:
         return []
     from .plotting import plot_results
 
-    return [str(p) for p in plot_results(results, args.plot, sc.name)]
+    return [str(p) for p in plot_results(results, args.plot, sc.name, with_input)]
 
 
 def _sim_ok(summary: dict[str, Any]) -> bool:
@@ -181,6 +181,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
     from .core.baseline import baseline_epsilon
     from .report import jumps_text, simulation_text, table
 
+    if args.against == "governor":
+        return _compare_governors(args)
     sc = _load(args)
     (problem, cert, v), results, (cert_b, v_b) = _run(sc, args, with_baseline=True)
     plots = _plots(args, sc, results)
@@ -202,6 +204,28 @@ def cmd_compare(args: argparse.Namespace) -> int:
                               "certified_epsilon": eps_b, "simulation": _sim_payload(results)[1]},
                  "plots": plots}, text)
     return _verdict(args, v, v.passed and _sim_ok(g))
+
+
+def _compare_governors(args: argparse.Namespace) -> int:
+    """The scenario under each governor policy (same certificate, margin and step); the verdict is the
+    chosen policy's (--governor, else the scenario's)."""
+    from .core.governor import POLICIES, GovernorOptions
+    from .core.simulation import Initial, simulate
+    from .report import jumps_text, simulation_text
+
+    sc = _load(args)
+    problem, cert, rmax, v, _ = _verified(sc, args)
+    x0, xh0, _ = sc.initial_state()
+    init, opts, chosen = Initial(x0, xh0, sc.initial.t0), _sim_options(sc, args), _governor(sc, args)
+    results = [simulate(problem, cert, sc.controller, init, opts, rmax, f"governor {p}", _progress(not args.json),
+                        GovernorOptions(p, chosen.margin)) for p in POLICIES]
+    plots = _plots(args, sc, results, with_input=True)
+    text = "\n".join([f"scenario {sc.name}: the abstract planner's jump governor, off / clip / spread "
+                      f"(margin {chosen.margin})", simulation_text(results), "", jumps_text(results[0])]
+                     + [f"wrote {p}" for p in plots])
+    _emit(args, {"scenario": sc.name, "verification": v.to_dict(), "plots": plots,
+                 "simulations": dict(zip(POLICIES, _sim_payload(results)))}, text)
+    return _verdict(args, v, v.passed and _sim_ok(results[POLICIES.index(chosen.policy)].summary()))
 
 
 def cmd_launch(args: argparse.Namespace) -> int:
@@ -332,6 +356,9 @@ def build_parser() -> argparse.ArgumentParser:
         s.add_argument("--saturate", action="store_true", help="clip u at b and report it")
         s.add_argument("--plot", metavar="DIR", help="write PNG figures into DIR")
         _governor_args(s)
+        if name == "compare":
+            s.add_argument("--against", choices=("baseline", "governor"), default="baseline",
+                           help="baseline: gAAS beside Girard & Pappas 2009; governor: off, clip and spread")
         s.set_defaults(func=func)
 
     s = sub.add_parser("launch", help="run planner, interface, plant (and recorder) as ROS 2 processes")

@@ -96,9 +96,14 @@ def simulation_text(results: list[SimulationResult]) -> str:
             ("jumps passed (a-priori, propagated ω)", "jumps_apriori_passed"),
             ("jumps failed (a-priori, propagated ω)", "jumps_apriori_failed"),
             ("jumps passed by the literal Corollary", "jumps_literal_passed"),
-            ("jumps with V_g(τ⁻) + ‖M^½Sδ‖ > ε", "jumps_measured_failed"), ("samples", "samples")]
+            ("jumps with V_g(τ⁻) + ‖M^½Sδ‖ > ε", "jumps_measured_failed"), ("samples", "samples"),
+            ("governor (margin)", "governor"), ("jumps limited by the governor", "jumps_limited"),
+            ("governor releases", "releases"), ("‖d‖ still withheld at the end", "withheld_at_end")]
     sums = [r.summary() for r in results]
-    rows = [[label] + [s[k] for s in sums] for label, k in keys]
+    for s in sums:
+        if s.get("governor_margin"):
+            s["governor"] = f"{s['governor']} ({s['governor_margin']})"
+    rows = [[label] + [s.get(k, "-") for s in sums] for label, k in keys]
     return table(rows, ["simulation (" + results[0].mode + f", ε = {results[0].epsilon:g})"]
                  + [s["label"] for s in sums])
 

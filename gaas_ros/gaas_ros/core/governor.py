@@ -141,7 +141,7 @@ class Governor:
             self.released += 1
         d = d - applied
         norm = float(np.linalg.norm(d))
-        room = self.rate_bound - intent_rate_bound(self.problem, mode)
+        room = (self.rate_bound - intent_rate_bound(self.problem, mode)) * (1 - SAFETY)
         rate = min(max(room, 0.0), norm / self.step) if norm > 0 else 0.0
         self.d_ref, self.t_ref, self.ddot = d, float(t), (d * (rate / norm) if rate > 0 else np.zeros_like(d))
         return applied

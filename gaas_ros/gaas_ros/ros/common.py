@@ -15,6 +15,7 @@ os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")   # DDS stay
 import rclpy  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType  # noqa: E402
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException  # noqa: E402
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 
@@ -58,7 +59,8 @@ class GaasNode(Node):
             raise GaasError("parameter scenario: a scenario file is required (-p scenario:=FILE.yaml)")
         self.scenario: Scenario = load_scenario(self.scenario_path)
         policy = self._param("governor", "", "off | clip | spread (empty: the scenario's governor)",
-                             ParameterType.PARAMETER_STRING)
+                             ParameterType.PARAMETER_STRING, dynamic=True)
+        policy = "off" if policy is False else str(policy)      # `governor:=off` arrives as YAML false
         margin = self._param("governor_margin", "", "apriori | measured (empty: the scenario's)",
                              ParameterType.PARAMETER_STRING)
         try:
@@ -76,13 +78,17 @@ class GaasNode(Node):
 
     def _param(self, name: str, default: object, text: str, kind: int,
                floating: tuple[float, float] | None = None, integer: tuple[int, int] | None = None,
-               read_only: bool = True) -> object:
-        desc = ParameterDescriptor(name=name, type=kind, description=text, read_only=read_only)
+               read_only: bool = True, dynamic: bool = False) -> object:
+        desc = ParameterDescriptor(name=name, type=kind, description=text, read_only=read_only, dynamic_typing=dynamic)
         if floating:
             desc.floating_point_range = [FloatingPointRange(from_value=floating[0], to_value=floating[1])]
         if integer:
             desc.integer_range = [IntegerRange(from_value=integer[0], to_value=integer[1], step=1)]
-        return self.declare_parameter(name, default, desc).value
+        try:
+            return self.declare_parameter(name, default, desc).value
+        except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
+            reason = exc.args[0] if exc.args else str(exc)
+            raise GaasError(f"parameter {name} ({text}): {reason}") from None
 
     def time_of(self, k: int) -> float:
         """t_k = t0 + k h, computed as the offline simulator does."""

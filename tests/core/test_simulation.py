@@ -8,7 +8,7 @@ from gaas_ros.core import certificate as cf
 from gaas_ros.core.baseline import baseline_certificate, baseline_epsilon, baseline_rbar_max
 from gaas_ros.core.controllers import PiecewiseGain, constant, ramp_then_hold
 from gaas_ros.core.scenario import load_scenario
-from gaas_ros.core.simulation import Initial, SimOptions, simulate
+from gaas_ros.core.simulation import Initial, SimOptions, simulate, zoh
 from gaas_ros.core.verification import verify
 
 from paths import CONFIG
@@ -119,3 +119,20 @@ def test_saturation_is_applied_and_reported(paper_problem, paper_cert):
                        SimOptions(duration=5, output_step=0.1, mode=mode, saturate=True), 0.1)
         assert np.linalg.norm(sat.u, axis=1).max() <= paper_problem.input_bound * (1 + 1e-12)
         assert sat.summary()["saturated_samples"] > 0
+
+
+def test_sampled_saturation_equals_the_step_by_step_loop(paper_problem, paper_cert):
+    """u_g clipped for a while, then not: the block fast path must not start from a clipped u_k
+    (it once did and returned a trajectory off by 0.03 after the clipping ended)."""
+    init = Initial(np.array([5.0, 0.0]), np.array([0.0]))
+    h = 0.1
+    sat = simulate(paper_problem, paper_cert, constant(1, [0.0]), init,
+                   SimOptions(duration=20, mode="sampled", step=h, saturate=True), 0.1)
+    Phi, Gam = zoh(paper_problem.concrete.A, paper_problem.concrete.B, h)
+    x, xs = init.x.copy(), []
+    for _ in range(sat.t.size):
+        xs.append(x)
+        u, _ = cf.saturate(cf.interface_input(paper_cert, x, np.zeros(1), np.zeros(1)), paper_problem.input_bound)
+        x = Phi @ x + Gam @ u
+    assert 0 < sat.summary()["saturated_samples"] < sat.t.size
+    np.testing.assert_allclose(sat.x, np.array(xs), atol=1e-12)

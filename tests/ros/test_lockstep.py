@@ -14,7 +14,8 @@ from paths import CONFIG
 from rosproc import gaas, unique_domain
 
 
-def offline(path, step, duration, method="gaas"):
+def offline(path, step, duration, method="gaas", governor=None):
+    """The offline sampled simulation a live lockstep run must equal (the scenario's governor unless given)."""
     sc = load_scenario(path)
     problem, cert, rmax, _ = sc.resolve()
     if method == "baseline":
@@ -22,7 +23,8 @@ def offline(path, step, duration, method="gaas"):
         rmax = baseline_rbar_max(problem, cert)
     x0, xh0, _ = sc.initial_state()
     return simulate(problem, cert, sc.controller, Initial(x0, xh0), SimOptions(duration=duration, mode="sampled",
-                                                                             step=step), rmax, method)
+                                                                             step=step), rmax, method,
+                    governor=governor or sc.governor)
 
 
 def launch(tmp_path, scenario, *extra):

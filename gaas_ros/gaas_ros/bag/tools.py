@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import re
 import time
 from collections import defaultdict
 from datetime import datetime, timezone
@@ -16,6 +17,8 @@ from ..core.scenario import parse_scenario
 from ..ros.introspection import flatten, to_plain
 from ..ros.messages import labels
 from .reader import metadata, records, summary
+
+FAILED_JUMP = re.compile(r"jump at τ = ([-+0-9.eE]+)")    # the interface's ERRORs on a jump name its τ
 
 
 def info_text(path: str) -> str:
@@ -136,12 +139,8 @@ def loaded(path: str, scenario: str | None = None) -> dict[str, object]:
     V = np.array([m.data for m in d.get("interface/simulation_function", [])])[:t.size]
     err = np.array([m.data for m in d.get("interface/output_error", [])])[:t.size]
     jumps = [float(m.position[i]) for m in d.get("abstract/jumps", []) for i, n in enumerate(m.name) if n.endswith(".tau")]
-    failed = []
-    for arr in d.get("diagnostics", []):
-        for st in arr.status:
-            if "jump at τ" in st.message and st.level[0] >= 2:
-                failed += [float(part.split("=")[1].split(":")[0]) for part in st.message.split(";")
-                           if "jump at τ" in part]
+    failed = sorted({float(tau) for arr in d.get("diagnostics", []) for st in arr.status if st.level[0] >= 2
+                     for tau in FAILED_JUMP.findall(st.message)})      # one per jump (a-priori and measured)
     return {"scenario": sc, "meta": meta, "t": t, "x": x, "xhat": xhat, "uhat": uhat, "u": u, "V": V,
             "output_error": err, "y": x @ sc.problem.concrete.C.T, "yhat": xhat @ sc.problem.abstract.C.T,
             "jumps": jumps, "failed_jumps": failed}

@@ -339,6 +339,8 @@ def _sampled_block(problem: Problem, cert: Certificate, rollout: AbstractRollout
     mode = rollout.mode
     if gov is not None and (gov.options.margin == "measured" or np.any(gov.withheld(rollout.t))):
         return 0, x                                    # the governor acts at every step
+    if rec.saturate and rec.applied_input(x, rollout.xhat, rollout.uhat)[1]:
+        return 0, x                                    # u_k itself is clipped: the powers assume it is not
     F = mode_matrix(a, mode)
     if float(np.abs(F[:nr, :nr]).sum(axis=1).max()) * opt.step > 0.05:
         return 0, x                                    # the rollout would scan inside a step: stay exact

@@ -280,8 +280,11 @@ class Interface(GaasNode):
     def publish_status(self, t: float, V: float, err: float, faults: list[tuple[int, str]], force: bool) -> None:
         """A status on every fault, on every change of level, at the last step and every STATUS_PERIOD."""
         level = max([OK] + [f[0] for f in faults])
-        for lvl, text in faults:
-            (self.get_logger().error if lvl == ERROR else self.get_logger().warning)(text)
+        for lvl, text in faults:        # one call site per severity: rclpy refuses a severity change at a site
+            if lvl == ERROR:
+                self.get_logger().error(text)
+            else:
+                self.get_logger().warning(text)
         now = time.monotonic()
         if not (faults or force or level != self.last_level or now >= self.status_due):
             return

@@ -1,0 +1,128 @@
+"""The abstract planner's jump and rate governor (core/governor.py), offline."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+import yaml
+
+from gaas_ros.core import certificate as cf
+from gaas_ros.core.controllers import Profile
+from gaas_ros.core.errors import InputError
+from gaas_ros.core.governor import GovernorOptions
+from gaas_ros.core.jumps import JumpMonitor
+from gaas_ros.core.scenario import load_scenario, parse_scenario
+from gaas_ros.core.simulation import Initial, SimOptions, simulate
+
+from paths import CONFIG
+
+
+def run(name, policy, margin="apriori", **options):
+    sc = load_scenario(CONFIG / name)
+    problem, cert, rmax, _ = sc.resolve()
+    x0, xh0, _ = sc.initial_state()
+    opts = dataclasses.replace(sc.simulation, **options)
+    return simulate(problem, cert, sc.controller, Initial(x0, xh0), opts, rmax, policy,
+                    governor=GovernorOptions(policy, margin)), (problem, cert, rmax)
+
+
+def holds(s):
+    return (s["output_error_within_epsilon"] and s["V_within_epsilon"] and s["jumps_apriori_failed"] == 0
+            and s["jumps_measured_failed"] == 0 and s["rbar_violations"] == 0 and s["input_within_bound"])
+
+
+def test_aggressive_gain_breaks_the_corollary_without_the_governor_and_not_with_it():
+    off, _ = run("aggressive_gain.yaml", "off")
+    assert off.summary()["jumps_apriori_failed"] == 3            # k̂ × 10: every jump beyond its allowance
+    for policy in ("clip", "spread"):
+        res, _ = run("aggressive_gain.yaml", policy)
+        s = res.summary()
+        assert holds(s), (policy, s)
+        assert s["jumps_limited"] == 3
+    spread, _ = run("aggressive_gain.yaml", "spread")
+    clip, _ = run("aggressive_gain.yaml", "clip")
+    assert spread.summary()["withheld_at_end"] == 0 < clip.summary()["withheld_at_end"]
+    # spread reaches the controller's intent: û = −k̂ x̂ again once everything is released
+    k_final = 0.04
+    assert spread.uhat[-1, 0] == pytest.approx(-k_final * spread.xhat[-1, 0], rel=1e-12)
+
+
+@pytest.mark.parametrize("margin", ["apriori", "measured"])
+def test_step_commands_break_epsilon_without_the_governor_and_keep_it_with_spread(margin):
+    off, _ = run("step_commands.yaml", "off")
+    assert off.summary()["max_output_error"] > 0.5 and off.summary()["jumps_apriori_failed"] == 2
+    res, (problem, cert, rmax) = run("step_commands.yaml", "spread", margin)
+    s = res.summary()
+    assert holds(s), s
+    rate_bound = cf.rate_bound(cf.rbar1(problem, cert), cf.rbar2(problem, cert), cf.rbar3(cert), rmax,
+                               problem.xhat_max, problem.uhat_max)
+    assert s["max_rate"] <= rate_bound * (1 + 1e-12)             # the ramps respect Thm 4.2 (i)
+    assert s["withheld_at_end"] == 0 and abs(res.uhat[-1, 0]) < 1e-12   # the intent (0 after t = 20) is reached
+
+
+def test_the_measured_margin_reaches_the_intent_sooner():
+    apriori, _ = run("step_commands.yaml", "spread", "apriori")
+    measured, _ = run("step_commands.yaml", "spread", "measured")
+    # the intent is û = −2 on [5, 20): the measured margin gets there, the a-priori one does not
+    assert measured.uhat[:, 0].min() == pytest.approx(-2.0, abs=1e-12)
+    assert apriori.uhat[:, 0].min() > -1.0
+    assert measured.summary()["releases"] < apriori.summary()["releases"]
+
+
+def test_a_governor_with_nothing_to_limit_changes_nothing():
+    off, _ = run("case_study_1.yaml", "off", mode="sampled", duration=200.0)
+    spread, _ = run("case_study_1.yaml", "spread", mode="sampled", duration=200.0)
+    assert spread.summary()["jumps_limited"] == 0
+    for key in ("x", "xhat", "uhat", "u", "V"):
+        np.testing.assert_array_equal(getattr(spread, key), getattr(off, key))
+
+
+def test_continuous_and_sampled_modes_govern_the_same_abstract_trajectory():
+    cont, _ = run("aggressive_gain.yaml", "spread", mode="continuous", output_step=0.1)
+    samp, _ = run("aggressive_gain.yaml", "spread", mode="sampled")
+    assert cont.summary()["releases"] == samp.summary()["releases"]
+    grid = np.isin(np.round(cont.t, 9), np.round(samp.t, 9))
+    np.testing.assert_allclose(cont.xhat[grid][-5:], samp.xhat[-5:], rtol=1e-9)
+
+
+def test_the_governor_admits_no_burst_of_jumps(paper_problem, paper_cert):
+    """docs/several_jumps.md: 30 jumps of 0.0482 1 ms apart break ε ungoverned; governed, every one passes."""
+    knots = [(0.0, [0.0])]
+    for i in range(30):
+        t = 1.0 + 0.001 * i
+        knots += [(t, [-0.0482 * i]), (t, [-0.0482 * (i + 1)])]
+    ctl = Profile(1, 1, knots)
+    init = Initial(np.array([0.0, -0.1946]), np.zeros(1))
+    opts = SimOptions(duration=3.0, mode="sampled", step=0.001)
+    off = simulate(paper_problem, paper_cert, ctl, init, opts, 0.1)
+    gov = simulate(paper_problem, paper_cert, ctl, init, opts, 0.1, governor=GovernorOptions("spread"))
+    assert off.summary()["max_V"] > 0.5
+    assert holds(gov.summary()) and gov.summary()["jumps_limited"] >= 29
+
+
+def test_observe_restarts_omega_only_downwards_and_through_later_jumps(paper_cert):
+    m = JumpMonitor(paper_cert, 0.5, 0.1, 0.0, 0.4)
+    m.observe(1.0, 0.45)                              # above the bound: no change
+    assert m.omega(2.0) == pytest.approx(cf.decay_bound(2.0, 0.0, 0.4, 0.5, 0.1), rel=1e-15)
+    m.check(3.0, np.array([0.01]))
+    m.observe(2.0, 0.05)                              # older than the jump at 3: propagated through it
+    size = cf.jump_size(paper_cert, np.array([0.01]))
+    expected = cf.decay_bound(3.0, 2.0, 0.05, 0.5, 0.1) + size
+    assert m.omega(4.0) == pytest.approx(cf.decay_bound(4.0, 3.0, expected, 0.5, 0.1), rel=1e-14)
+
+
+def test_the_scenario_key_governor():
+    base = yaml.safe_load((CONFIG / "aggressive_gain.yaml").read_text())
+    assert parse_scenario({**base, "governor": False}).governor.policy == "off"      # YAML `governor: off`
+    assert parse_scenario({**base, "governor": {"policy": "clip", "margin": "measured"}}).governor == \
+        GovernorOptions("clip", "measured")
+    assert parse_scenario({k: v for k, v in base.items() if k != "governor"}).governor == GovernorOptions()
+    for bad, where in (("fast", "governor"), ({"policy": "spread", "speed": 1}, "governor.speed"),
+                       ({"margin": "guess"}, "governor.margin")):
+        with pytest.raises(InputError, match=f"^{where}"):
+            parse_scenario({**base, "governor": bad})
+    sc = parse_scenario({**base, "governor": {"margin": "measured"}})
+    problem, cert, rmax, _ = sc.resolve()
+    with pytest.raises(InputError, match="governor.margin: 'measured' needs simulation.mode 'sampled'"):
+        simulate(problem, cert, sc.controller, Initial(*sc.initial_state()[:2]), SimOptions(mode="continuous"),
+                 rmax, governor=sc.governor)

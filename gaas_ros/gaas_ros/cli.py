@@ -146,7 +146,8 @@ def _run(sc: Any, args: argparse.Namespace, with_baseline: bool) -> tuple[Any, l
 
 
 def _sim_payload(results: list[Any]) -> list[dict[str, Any]]:
-    return [{"summary": r.summary(), "jumps": [j.to_dict() for j in r.jumps]} for r in results]
+    return [{"summary": r.summary(), "jumps": [j.to_dict() for j in r.jumps],
+             "governor_limits": [dataclasses.asdict(g) for g in r.limits]} for r in results]
 
 
 def _plots(args: argparse.Namespace, sc: Any, results: list[Any], with_input: bool = False) -> list[str]:
@@ -164,14 +165,15 @@ def _sim_ok(summary: dict[str, Any]) -> bool:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    from .report import jumps_text, simulation_text
+    from .report import jumps_text, limits_text, simulation_text
 
     sc = _load(args)
     (problem, cert, v), results, _ = _run(sc, args, with_baseline=False)
     plots = _plots(args, sc, results)
     s = results[0].summary()
     text = "\n".join([f"scenario {sc.name}: certificate verdict {'PASS' if v.passed else 'FAIL'}",
-                      simulation_text(results), "", jumps_text(results[0])] + [f"wrote {p}" for p in plots])
+                      simulation_text(results), "", jumps_text(results[0])]
+                     + (["", limits_text(results[0])] if results[0].governor else []) + [f"wrote {p}" for p in plots])
     _emit(args, {"scenario": sc.name, "verification": v.to_dict(), "simulation": _sim_payload(results)[0],
                  "plots": plots}, text)
     return _verdict(args, v, v.passed and _sim_ok(s))
@@ -211,7 +213,7 @@ def _compare_governors(args: argparse.Namespace) -> int:
     chosen policy's (--governor, else the scenario's)."""
     from .core.governor import POLICIES, GovernorOptions
     from .core.simulation import Initial, simulate
-    from .report import jumps_text, simulation_text
+    from .report import jumps_text, limits_text, simulation_text
 
     sc = _load(args)
     problem, cert, rmax, v, _ = _verified(sc, args)
@@ -221,7 +223,8 @@ def _compare_governors(args: argparse.Namespace) -> int:
                         GovernorOptions(p, chosen.margin)) for p in POLICIES]
     plots = _plots(args, sc, results, with_input=True)
     text = "\n".join([f"scenario {sc.name}: the abstract planner's jump governor, off / clip / spread "
-                      f"(margin {chosen.margin})", simulation_text(results), "", jumps_text(results[0])]
+                      f"(margin {chosen.margin})", simulation_text(results), "", jumps_text(results[0]), "",
+                      limits_text(results[-1])]
                      + [f"wrote {p}" for p in plots])
     _emit(args, {"scenario": sc.name, "verification": v.to_dict(), "plots": plots,
                  "simulations": dict(zip(POLICIES, _sim_payload(results)))}, text)
@@ -460,6 +463,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"gaas {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:            # `gaas … | head`: the reader left; say nothing more
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_OK
 
 
 if __name__ == "__main__":

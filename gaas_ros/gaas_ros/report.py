@@ -117,3 +117,15 @@ def jumps_text(result: SimulationResult, limit: int = 12) -> str:
     more = f"\n… {len(result.jumps) - limit} more" if len(result.jumps) > limit else ""
     return f"jumps of û ({result.label}):\n" + table(
         rows, ["τ", "δ", "‖M^½Sδ‖", "ω literal", "ω propagated", "V_g(τ⁻)", "V_g(τ⁺)", "a-priori", "literal"]) + more
+
+
+def limits_text(result: SimulationResult, limit: int = 12) -> str:
+    """Every jump the governor limited (sizes ‖M^{1/2} S δ‖)."""
+    if result.governor is None:
+        return f"{result.label}: no governor"
+    rows = [[g.t, g.wanted, g.applied, g.allowance, g.withheld] for g in result.limits[:limit]]
+    if not rows:
+        return f"{result.label}: the governor limited no jump"
+    more = f"\n… {len(result.limits) - limit} more" if len(result.limits) > limit else ""
+    return f"jumps limited by the governor ({result.label}):\n" + table(
+        rows, ["τ", "wanted", "applied", "ε − ω(τ⁻)", "‖d‖ withheld"]) + more

@@ -68,6 +68,12 @@ class GaasNode(Node):
             self.governor = GovernorOptions(policy or g.policy, margin or g.margin)
         except InputError as exc:
             raise GaasError(f"parameter {exc}") from None
+        if self.mode == "realtime" and self.governor.margin == "measured":
+            # The measured margin leaves no slack, and in realtime u follows û a sample late: measured
+            # 48 of 192 jumps failed and V_g reached 0.60 > ε on config/step_commands.yaml. Lockstep only.
+            self.get_logger().warning("governor margin measured needs lockstep (û applied at its stamp); "
+                                      "realtime uses the a-priori margin")
+            self.governor = GovernorOptions(self.governor.policy, "apriori")
         self.step = self.step or self.scenario.simulation.step
         self.duration = self.duration or self.scenario.simulation.duration
         self.t0 = self.scenario.initial.t0

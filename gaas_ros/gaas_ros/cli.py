@@ -68,13 +68,15 @@ def cmd_synthesize(args: argparse.Namespace) -> int:
     res = synthesize(sc.problem, opts, _progress(not args.json))
     v = res.verification
     label = "admissible ‖dû/dt‖" if opts.objective == "max_rate" else "ε"
+    eps = "" if opts.objective == "min_epsilon" else f"ε = {res.problem.epsilon:.6g}, "
     text = "\n".join([f"scenario {sc.name}: synthesized ({opts.objective}, {label} = {res.objective_value:.6g}, "
-                      f"ε = {res.problem.epsilon:.6g}, b = {res.problem.input_bound:g})",
+                      f"{eps}b = {res.problem.input_bound:g})",
                       certificate_text(res.certificate), "", verification_text(v, res.problem.epsilon)])
     if args.output:
         from .core.scenario import write_certified
 
-        write_certified(sc.source, res.problem, res.certificate, args.output)
+        write_certified(sc.source, res.problem, res.certificate, args.output,
+                        v.bounds.rbar_max if opts.drift_fraction < 1 else None)
         text += f"\nwrote {args.output}"
     _emit(args, {"scenario": sc.name, "objective": opts.objective, "objective_value": res.objective_value,
                  "epsilon": res.problem.epsilon, "certificate": res.certificate.to_dict(),

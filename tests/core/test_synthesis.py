@@ -110,3 +110,36 @@ def test_scs_fallback_solver_also_certifies(paper_problem):
     res = synthesize(paper_problem, SynthesisOptions(solver="scs", a1_grid=6, a1_refine=2))
     assert res.verification.passed and res.objective_value > 0.0608
     assert any(s.startswith("SCS:") for _, _, s in res.trace)
+
+
+def _two_mass_problem() -> Problem:
+    # Two masses (1 kg), spring 4, damper 0.4, force on mass 1, y = position of mass 2; abstract: rigid body.
+    A = [[0, 1, 0, 0], [-4, -0.4, 4, 0.4], [0, 0, 0, 1], [4, 0.4, -4, -0.4]]
+    concrete = LTI(A, [[0], [1], [0], [0]], [[0, 0, 1, 0]], "concrete")
+    abstract = LTI([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], "abstract")
+    return Problem(concrete, abstract, 0.2, 5.0, xhat_max=None, uhat_max=1.0)
+
+
+def test_exact_selection_leaves_no_rounding_noise_that_would_demand_xhat_max():
+    # lstsq gave Q ~ 4e-16 and AP − PÂ + BQ ~ 4e-16: counted as ≠ 0, synthesis asked for xhat_max
+    # (InputError) and, with it, put a spurious r̄1‖x̂‖ into the budget.
+    problem = _two_mass_problem()
+    sel = select(problem)
+    assert sel.pq_exact and sel.sr_exact
+    assert not np.any(sel.Q.base)
+    np.testing.assert_allclose(sel.P, [[1, 0], [0, 1], [1, 0], [0, 1]], atol=1e-14)
+    res = synthesize(problem, SynthesisOptions(a1_grid=6, a1_refine=3))
+    b = res.verification.bounds
+    assert res.verification.passed and b.rbar1 == 0 and b.rbar2 == 0 and b.rate_bound > 0.5
+
+
+def test_min_epsilon_is_tight_when_rbar2_is_positive():
+    # The SDP bounds r̄2‖û‖ + r̄3ρ by Cauchy–Schwarz; without the exact re-evaluation at the solution the
+    # reported ε was larger than the same (M, K, a1) certifies (its admissible rate came out ≈ 3 instead of 0.5).
+    problem = _zero_at_zero_problem(uhat_max=1.0)
+    res = synthesize(problem, SynthesisOptions(objective="min_epsilon", rate=0.5, a1_grid=6, a1_refine=4))
+    b = res.verification.bounds
+    assert res.verification.passed and b.rbar2 > 0
+    assert b.rate_bound == pytest.approx(0.5, rel=1e-6)
+    # Sound: û ≡ 1 is admissible and drives ŷ → 1, which y (a velocity against a spring) cannot hold with bounded u.
+    assert res.objective_value >= 1.0

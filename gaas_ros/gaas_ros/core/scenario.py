@@ -185,11 +185,14 @@ class Scenario:
         return self.rbar_max if self.rbar_max is not None else cert.a1 * self.problem.epsilon / 2
 
 
-def write_certified(source: str | Path, problem: Problem, cert: Certificate, output: str | Path) -> None:
-    """Copy the scenario file with `cert` (and its ε) in place of the synthesis options."""
+def write_certified(source: str | Path, problem: Problem, cert: Certificate, output: str | Path,
+                    rbar_max: float | None = None) -> None:
+    """Copy the scenario file with `cert` (and its ε, and r̄max if given) in place of the synthesis options."""
     data = yaml.safe_load(Path(source).read_text())
     data.pop("synthesis", None)
     data["epsilon"] = float(problem.epsilon)
+    if rbar_max is not None:        # synthesis.drift_fraction < 1: keep the room it left for jumps
+        data["budget"] = {"rbar_max": float(rbar_max)}
     data["certificate"] = cert.to_dict()
     Path(output).write_text(yaml.safe_dump(data, sort_keys=False, allow_unicode=True))
 

@@ -45,7 +45,20 @@ def _kron_solve(blocks: list[np.ndarray], rhs: np.ndarray) -> tuple[np.ndarray, 
     scale = max(1.0, np.abs(L).max(), np.abs(rhs).max())
     exact = bool(np.linalg.norm(L @ z - rhs) <= _RTOL * scale * max(1, L.shape[1]))
     null = sla.null_space(L, rcond=1e-10) if L.size else np.zeros((0, 0))
-    return z, exact, null
+    return _cleaned(z), exact, _cleaned(null)
+
+
+def _cleaned(X: np.ndarray) -> np.ndarray:
+    """X with rounding noise (|x| ≤ 1e-12 max|X|) set to exactly 0.
+
+    A least-squares solution carries ~1e-16 where the exact one has zeros; left in, a Q or an
+    AP − PÂ + BQ of 1e-16 counts as ≠ 0, so xhat_max would be demanded and r̄1 would enter the budget.
+    """
+    if not X.size:
+        return X
+    out = X.copy()
+    out[np.abs(out) <= 1e-12 * np.abs(out).max()] = 0.0
+    return out
 
 
 def _unvec(z: np.ndarray, shape: tuple[int, int]) -> np.ndarray:

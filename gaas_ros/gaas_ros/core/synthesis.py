@@ -297,6 +297,8 @@ def _solve_in_box(problem: Problem, sel: Selection, a1: float, opt: SynthesisOpt
     if a1 <= 0:
         return _Point(a1, float("nan"), None, eps, f"{status} but (M, K) is not a Lyapunov pair")
     cert = Certificate(M, K, a1, sel.P, np.asarray(value(Q)), np.asarray(value(R)), np.asarray(value(S)))
+    if opt.objective == "min_epsilon":
+        eps = min(eps, _tight_epsilon(problem, cert, float(opt.rate), opt.drift_fraction))
     prob = _with_epsilon(problem, eps)
     rmax = opt.drift_fraction * a1 * eps / 2
     rep = verify(prob, cert, rbar_max=rmax)
@@ -305,6 +307,17 @@ def _solve_in_box(problem: Problem, sel: Selection, a1: float, opt: SynthesisOpt
         return _Point(a1, float("nan"), cert, eps, f"{status} but re-verification failed ({failed})")
     val = rep.bounds.rate_bound if opt.objective == "max_rate" else eps
     return _Point(a1, float(val), cert, eps, status)
+
+
+def _tight_epsilon(problem: Problem, cert: Certificate, rate: float, fraction: float) -> float:
+    """The least ε whose budget f·a1 ε / 2 covers r̄1‖x̂‖max + r̄2‖û‖max + r̄3 ρ at this (M, K, a1) (Thm 4.2 (i)).
+
+    The SDP bounds that sum by Cauchy–Schwarz, which over-estimates ε whenever r̄1 or r̄2 > 0; M, K and
+    the other conditions do not depend on ε, and ‖u‖ ≤ b only gets easier as ε shrinks.
+    """
+    r1, r2, r3 = cf.rbar1(problem, cert), cf.rbar2(problem, cert), cf.rbar3(cert)
+    drift = cf.domain_drift(r1, r2, problem.xhat_max, problem.uhat_max) + r3 * rate
+    return 2 * drift / (fraction * cert.a1) * (1 + 1e-9)
 
 
 def _input_gain(Yn: np.ndarray, Wn: np.ndarray) -> float:

@@ -21,6 +21,7 @@ def test_colcon_build_installs_executables_index_and_data(tmp_path):
     assert (pkg / "share" / "ament_index" / "resource_index" / "packages" / "gaas_ros").is_file()
     assert (pkg / "share" / "gaas_ros" / "package.xml").is_file()
     assert (pkg / "share" / "gaas_ros" / "config" / "case_study_1.yaml").is_file()
+    assert (pkg / "share" / "gaas_ros" / "config" / "examples" / "two_mass.yaml").is_file()
     assert (pkg / "share" / "gaas_ros" / "launch" / "gaas.launch.py").is_file()
     # the installed executable runs from the install tree (what `ros2 run gaas_ros gaas` does)
     site = next((pkg / "lib").glob("python3*/site-packages"))

@@ -159,21 +159,22 @@ def plot(path: str, outdir: str, scenario: str | None = None) -> list[Path]:
     eps, b = sc.problem.epsilon, sc.problem.input_bound
     method = r["meta"].get("method", "gaas")
     fig, ax = plt.subplots(4, 1, figsize=(8, 10), sharex=True)
+    idx = lambda k, i: "" if r[k].shape[1] == 1 else str(i + 1)  # noqa: E731  (components, as plotting.py labels them)
     for i in range(r["y"].shape[1]):
-        ax[0].plot(t, r["y"][:, i], label="y", lw=1.6)
-        ax[0].plot(t, r["yhat"][:, i], "--", label="ŷ", lw=1.2)
+        ax[0].plot(t, r["y"][:, i], label=f"y{idx('y', i)}", lw=1.6)
+        ax[0].plot(t, r["yhat"][:, i], "--", label=f"ŷ{idx('y', i)}", lw=1.2)
     ax[0].set_ylabel("output")
     ax[1].plot(t, r["output_error"], label="‖y − ŷ‖")
     ax[1].plot(t[:r["V"].size], r["V"], ":", label="V_g")
     ax[1].axhline(eps, color="r", ls="--", label=f"ε = {eps:g}")
     ax[1].set_ylabel("‖y − ŷ‖")
     for i in range(r["u"].shape[1]):
-        ax[2].step(t, r["u"][:, i], where="post", label=f"u{i + 1 if r['u'].shape[1] > 1 else ''}")
+        ax[2].step(t, r["u"][:, i], where="post", label=f"u{idx('u', i)}")
     for s in (b, -b):
         ax[2].axhline(s, color="r", ls="--", lw=0.8)
     ax[2].set_ylabel("u (±b dashed)")
     for i in range(r["uhat"].shape[1]):
-        ax[3].plot(t, r["uhat"][:, i], label="û")
+        ax[3].plot(t, r["uhat"][:, i], label=f"û{idx('uhat', i)}")
     ax[3].set_ylabel("û")
     ax[3].set_xlabel("t [s]")
     for a in ax:

@@ -128,7 +128,7 @@ def synthesize(problem: Problem, options: SynthesisOptions = SynthesisOptions(),
         """The objective at a1, None when no certificate verifies there."""
         if a1 not in points:
             pt = _solve_at(problem, sel, a1, options, search)
-            points[a1] = pt if np.isfinite(pt.value) else None
+            points[a1] = None if np.isnan(pt.value) else pt     # +inf: r̄3 = 0, every rate is admissible
             trace.append((a1, None if points[a1] is None else pt.value, pt.status))
             if progress:
                 progress(len(trace), total, f"a1 = {a1:.4g}: " + (
@@ -147,7 +147,7 @@ def synthesize(problem: Problem, options: SynthesisOptions = SynthesisOptions(),
     # verifies, a penalty worse than every value seen (finite, so the parabolic steps stay defined).
     penalty = 0.0 if maximise else 2 * max(feasible)
     i = max(range(len(grid)), key=lambda j: -np.inf if values[j] is None else sign * values[j])
-    if options.a1_refine > 0:
+    if options.a1_refine > 0 and np.isfinite(values[i]):       # nothing beats an unbounded rate
         cost = lambda z: -sign * (v if (v := evaluate(math.exp(z))) is not None else penalty)  # noqa: E731
         minimize_scalar(cost, bounds=(math.log(grid[max(i - 1, 0)]), math.log(grid[min(i + 1, len(grid) - 1)])),
                         method="bounded", options={"xatol": A1_XATOL, "maxiter": options.a1_refine})
@@ -213,7 +213,7 @@ def _solve_at(problem: Problem, sel: Selection, a1: float, opt: SynthesisOptions
             search.solves += 1
             pt = _solve_in_box(problem, sel, a1, opt, box, solver, True)
         assert pt is not None
-        if np.isfinite(pt.value):
+        if not np.isnan(pt.value):
             return pt
         tried.append(pt.status)
     return _Point(a1, float("nan"), None, problem.epsilon, "; ".join(dict.fromkeys(tried)))

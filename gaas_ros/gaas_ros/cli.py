@@ -109,6 +109,31 @@ def cmd_verify(args: argparse.Namespace) -> int:
     return _verdict(args, v)
 
 
+def cmd_max_step(args: argparse.Namespace) -> int:
+    from .core.sampled import max_step, sampled_certificate
+    from .report import max_step_text, sampled_text
+
+    sc = _load(args)
+    problem, cert, rmax, v, _ = _verified(sc, args)
+    if not v.passed:
+        return _verdict(args, v)
+    v0 = v.bounds.initial_value
+    m = max_step(problem, cert, rmax, v0, args.jump_fraction, lo=args.lo, hi=args.hi, tol=args.tol)
+    configured = sampled_certificate(problem, cert, rmax, sc.simulation.step, v0, args.jump_fraction)
+    trade = [(f, max_step(problem, cert, rmax, v0, f, lo=args.lo, hi=args.hi, tol=1e-2, scan=16).h_star)
+             for f in (0.0, 0.25, 0.5, 0.75)]
+    text = "\n".join([f"scenario {sc.name}: sampled-data certificate (ε = {problem.epsilon:g}, r̄max = {rmax:g})",
+                      max_step_text(m, problem.epsilon), "",
+                      "h* against the jump fraction f: " + ", ".join(
+                          f"f = {f:g}: {'none' if h is None else f'{h:.4g}'}" for f, h in trade), "",
+                      f"at the scenario's simulation.step = {sc.simulation.step:g}:", sampled_text(configured)])
+    _emit(args, {"scenario": sc.name, "epsilon": problem.epsilon, "rbar_max": rmax, "v0": v0,
+                 "jump_fraction": args.jump_fraction, "max_step": m.to_dict(),
+                 "h_star": m.h_star, "configured_step": configured.to_dict(),
+                 "trade_off": [{"jump_fraction": f, "h_star": h} for f, h in trade]}, text)
+    return EXIT_OK if m.h_star is not None else EXIT_FAIL
+
+
 def _sim_options(sc: Any, args: argparse.Namespace) -> Any:
     changes = {k: v for k, v in (("mode", args.mode), ("step", args.step), ("duration", args.duration))
                if v is not None}
@@ -304,6 +329,16 @@ def build_parser() -> argparse.ArgumentParser:
     common(s)
     cert_opts(s)
     s.set_defaults(func=cmd_verify)
+
+    s = sub.add_parser("max-step", help="largest zero-order-hold step h at which the sampled loop keeps V_g ≤ ε")
+    common(s)
+    cert_opts(s)
+    s.add_argument("--jump-fraction", type=float, default=0.5, metavar="F",
+                   help="jumps admitted with ‖M^½Sδ‖ ≤ F (ε − ω(τ⁻)) (default 0.5; 0: rate only)")
+    s.add_argument("--lo", type=float, default=1e-4, help="smallest step scanned [s] (default 1e-4)")
+    s.add_argument("--hi", type=float, default=10.0, help="largest step scanned [s] (default 10)")
+    s.add_argument("--tol", type=float, default=1e-3, help="relative bisection tolerance on h* (default 1e-3)")
+    s.set_defaults(func=cmd_max_step)
 
     for name, func, text in (("simulate", cmd_simulate, "simulate the hierarchical loop offline"),
                              ("compare", cmd_compare, "simulate gAAS and the Girard & Pappas 2009 baseline")):

@@ -174,6 +174,7 @@ class Launch:
         if not v.passed:
             raise GaasError(f"{self.scenario_path}: the certificate fails {v.failures()} "
                             f"(`gaas verify {self.scenario_path}` shows every check); no node started")
+        self.step_check = (problem, cert, rmax, v.bounds.initial_value)    # for warn_step, before nodes start
         if sc.certificate is not None:
             return str(Path(self.scenario_path).resolve())
         path = Path(directory) / "certified.yaml"
@@ -196,6 +197,7 @@ class Launch:
                 sc = load_scenario(scenario)
                 step = self.step or sc.simulation.step
                 duration = self.duration or sc.simulation.duration
+                self.warn_step(float(step))
                 common = {"scenario": scenario, "mode": self.mode, "step": float(step), "duration": float(duration),
                           "use_sim_time": str(self.mode == "lockstep").lower(), "executor": self.executor}
                 if self.record:
@@ -239,6 +241,14 @@ class Launch:
             code = 130
         self.print_summary(wall, duration if "duration" in locals() else None, code)
         return code
+
+    def warn_step(self, step: float) -> None:
+        """Warn (stderr, not refuse) when the step is larger than the sampled-data certificate admits."""
+        from .core.sampled import step_warning
+
+        text = step_warning(*self.step_check, step)
+        if text:
+            print(f"gaas launch: warning: {text}", file=sys.stderr, flush=True)
 
     def supervise(self, plant: Proc) -> int:
         """Until the plant completes: any process that ends before is named, and the run stops (exit 1)."""

@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 
 from .core.certificate import Certificate
+from .core.sampled import MaxStep, SampledCertificate
 from .core.simulation import SimulationResult
 from .core.verification import Verification
 
@@ -112,3 +113,36 @@ def jumps_text(result: SimulationResult, limit: int = 12) -> str:
     more = f"\n… {len(result.jumps) - limit} more" if len(result.jumps) > limit else ""
     return f"jumps of û ({result.label}):\n" + table(
         rows, ["τ", "δ", "‖M^½Sδ‖", "ω literal", "ω propagated", "V_g(τ⁻)", "V_g(τ⁺)", "a-priori", "literal"]) + more
+
+
+def sampled_text(s: SampledCertificate) -> str:
+    """The sampled-data certificate at one step (docs/sampled_data.md)."""
+    rows = [["step h", s.h],
+            ["contraction ρ = ‖Φ + ΓK‖_M (S3)", s.contraction],
+            ["intersample gain G = sup_s ‖Φ(s) + Γ(s)K‖_M (S6)", s.intersample_gain],
+            ["drift over one step c(h) (S7)", s.intersample_drift],
+            ["sampled drift level at samples c/(1 − ρ) (S4)", s.sampled_drift_level],
+            ["sampled drift level between samples G c/(1 − ρ) + c (S8)", s.drift_level],
+            ["continuous drift level 2 r̄max / a1", s.continuous_drift_level],
+            ["jump gain J (S9) / envelope κ (S10)", f"{fmt(s.jump_gain)} / {fmt(s.jump_envelope)}"],
+            ["admissible ‖dû/dt‖", s.rate_bound],
+            ["jumps admitted: ‖M^½Sδ‖ ≤ f (ε − ω(τ⁻)), f =", s.jump_fraction],
+            ["largest f certified at this h (S14)", s.jump_fraction_certified],
+            ["worst bound on V_g, all t (S13)", s.worst_bound],
+            ["reached at t − t0", s.worst_time],
+            ["dominant term", s.dominant + " (" + ", ".join(f"{k} {v:.4g}" for k, v in s.terms.items()) + ")"]]
+    out = [table(rows, ["sampled-data certificate", "value"]),
+           f"sampled check at h = {s.h:g}: {'HOLDS' if s.holds else 'FAILS'} (ε = {s.epsilon:g})"]
+    return "\n".join(out + [f"note: {n}" for n in s.notes])
+
+
+def max_step_text(m: MaxStep, epsilon: float) -> str:
+    if m.h_star is None:
+        return f"no certified step in [{m.lo:g}, {m.hi:g}]: the sampled check fails already at h = {m.lo:g}"
+    head = f"largest certified step h* = {m.h_star:.6g} s" + (f" (the check holds on all of [{m.lo:g}, {m.hi:g}]; "
+                                                              "h* ≥ --hi)" if m.capped else "")
+    out = [head, sampled_text(m.at_h_star)]
+    if m.holds_again_above:
+        out.append("note: not monotone: the check holds again at scanned steps "
+                   + ", ".join(f"{h:.4g}" for h in m.holds_again_above) + " (not used for h*)")
+    return "\n".join(out)

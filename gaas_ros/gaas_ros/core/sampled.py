@@ -17,7 +17,8 @@ from .errors import InputError
 from .simulation import zoh
 from .systems import Problem
 
-GRID = 64            # subintervals per step for the rigorous sup / integral bounds (S5)
+GRID = 64                    # subintervals per step for the rigorous sup / integral bounds (S5)
+DEFAULT_JUMP_FRACTION = 0.5  # jumps may use half of the Corollary's allowance ε − ω(τ⁻) (docs/sampled_data.md §6)
 
 
 @dataclass(frozen=True)
@@ -227,12 +228,12 @@ def largest_fraction(T: _Terms, eps: float) -> float:
 
 
 def sampled_certificate(problem: Problem, cert: Certificate, rbar_max: float, h: float, v0: float,
-                        jump_fraction: float = 0.0, n_grid: int = GRID) -> SampledCertificate:
+                        jump_fraction: float = DEFAULT_JUMP_FRACTION, n_grid: int = GRID) -> SampledCertificate:
     """The sampled-data check at step h for V_g(t0) = v0, jumps admitted with ‖M^{1/2}Sδ‖ ≤ f (ε − ω(τ⁻))."""
     if not np.isfinite(h) or h <= 0:
         raise InputError(f"step: expected a positive number of seconds, got {h}")
     if not np.isfinite(jump_fraction) or jump_fraction < 0:
-        raise InputError(f"jump fraction: expected a finite number ≥ 0, got {jump_fraction}")
+        raise InputError(f"--jump-fraction: expected a finite number ≥ 0, got {jump_fraction}")
     eps, a = problem.epsilon, cert.a1 / 2.0
     r1, r2, r3 = cf.rbar1(problem, cert), cf.rbar2(problem, cert), cf.rbar3(cert)
     rate = cf.rate_bound(r1, r2, r3, rbar_max, problem.xhat_max, problem.uhat_max)
@@ -293,7 +294,8 @@ class MaxStep:
         return d
 
 
-def max_step(problem: Problem, cert: Certificate, rbar_max: float, v0: float, jump_fraction: float = 0.0,
+def max_step(problem: Problem, cert: Certificate, rbar_max: float, v0: float,
+             jump_fraction: float = DEFAULT_JUMP_FRACTION,
              lo: float = 1e-4, hi: float = 10.0, tol: float = 1e-3, scan: int = 40) -> MaxStep:
     """Largest h with the check holding on all of [lo, h]: a log-spaced scan, then bisection on the first failure.
 
@@ -320,3 +322,18 @@ def max_step(problem: Problem, cert: Certificate, rbar_max: float, v0: float, ju
         a, b = (mid, b) if check(mid).holds else (a, mid)
     again = [h for h, ok in verdicts[first_fail:] if ok]
     return MaxStep(a, check(a), lo, hi, verdicts, again, False)
+
+
+def step_warning(problem: Problem, cert: Certificate, rbar_max: float, v0: float, step: float,
+                 jump_fraction: float = DEFAULT_JUMP_FRACTION) -> str | None:
+    """One line for `gaas launch` when the sampled check fails at `step` (None when it holds); fast: one check,
+    and a coarse max_step only when it fails."""
+    at = sampled_certificate(problem, cert, rbar_max, step, v0, jump_fraction)
+    if at.holds:
+        return None
+    m = max_step(problem, cert, rbar_max, v0, jump_fraction, lo=min(1e-4, step / 2), hi=max(10.0, 2 * step),
+                 tol=1e-2, scan=16)
+    cert_h = "no step is certified" if m.h_star is None else f"the certified step is h* = {m.h_star:.4g} s"
+    return (f"the step h = {step:g} s is larger than the sampled-data certificate admits ({cert_h}, jumps using "
+            f"up to {jump_fraction:g} of the Corollary's allowance): ε is not guaranteed between or at samples "
+            f"(bound {at.worst_bound:.4g} > ε = {problem.epsilon:g}; `gaas max-step` shows the figures)")

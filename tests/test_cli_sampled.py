@@ -52,3 +52,10 @@ def test_launcher_warns_when_the_step_exceeds_h_star(tmp_path, capsys):
     launch.warn_step(0.5)
     err = capsys.readouterr().err
     assert err.startswith("gaas launch: warning: the step h = 0.5 s") and "h* = " in err
+
+
+def test_verify_reports_the_sampled_check_at_the_scenario_step():
+    r = gaas("verify", CASE1, "--json")
+    assert r.returncode == 0, r.stderr
+    s = json.loads(r.stdout)["sampled"]
+    assert s["h"] == load_scenario(CASE1).simulation.step and s["holds"] and s["worst_bound"] <= 0.5

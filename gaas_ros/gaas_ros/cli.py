@@ -102,10 +102,19 @@ def _verified(sc: Any, args: argparse.Namespace) -> tuple[Any, Any, float, Any, 
 def cmd_verify(args: argparse.Namespace) -> int:
     from .report import certificate_text, verification_text
 
+    from .core.sampled import sampled_certificate
+
     sc = _load(args)
-    problem, cert, _, v, _ = _verified(sc, args)
+    problem, cert, rmax, v, _ = _verified(sc, args)
     text = f"scenario {sc.name}\n" + certificate_text(cert) + "\n\n" + verification_text(v, problem.epsilon)
-    _emit(args, {"scenario": sc.name, "certificate": cert.to_dict(), "verification": v.to_dict()}, text)
+    sampled = None
+    if v.passed:      # info only; it presumes the continuous certificate
+        sampled = sampled_certificate(problem, cert, rmax, sc.simulation.step, v.bounds.initial_value)
+        text += (f"\nsampled-data check at simulation.step = {sampled.h:g} (info, docs/sampled_data.md): "
+                 f"{'holds' if sampled.holds else 'FAILS'}, bound {sampled.worst_bound:.6g} against ε, jumps may "
+                 f"use {sampled.jump_fraction:g} of the Corollary's allowance (`gaas max-step` for h*)")
+    _emit(args, {"scenario": sc.name, "certificate": cert.to_dict(), "verification": v.to_dict(),
+                 "sampled": sampled.to_dict() if sampled else None}, text)
     return _verdict(args, v)
 
 

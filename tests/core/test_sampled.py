@@ -9,6 +9,7 @@ from gaas_ros.core.baseline import baseline_certificate
 from gaas_ros.core.certificate import Certificate
 from gaas_ros.core.controllers import Profile
 from gaas_ros.core.errors import InputError
+from gaas_ros.core.jumps import JumpMonitor
 from gaas_ros.core.sampled import DEFAULT_JUMP_FRACTION, max_step, sampled_certificate
 from gaas_ros.core.scenario import load_scenario
 from gaas_ros.core.simulation import Initial, SimOptions, simulate, zoh
@@ -54,6 +55,14 @@ def bad_case(problem, cert, rmax, h, fraction, t_jump=30.0, duration=40.0, sign=
     u1 = sign * rate * tj
     knots = [(0.0, [0.0]), (tj, [u1]), (tj, [u1 + d]), (duration, [u1 + d + sign * rate * (duration - tj)])]
     return Profile(1, 1, knots), np.zeros(2), np.zeros(1)
+
+
+def in_sampled_class(cert, eps, rmax, v0, jumps, f) -> bool:
+    """The admission rule of docs/sampled_data.md §1: the propagated check with every size scaled by 1/f
+    (a JumpMonitor on S/f), replayed on the jumps of a run."""
+    scaled = Certificate(cert.M, cert.K, cert.a1, cert.P, cert.Q, cert.R, cert.S / f)
+    monitor = JumpMonitor(scaled, eps, rmax, 0.0, v0)
+    return all(monitor.check(j.t, np.array(j.delta)).apriori_ok for j in jumps)
 
 
 # --- limits and rigour ----------------------------------------------------------------------------
@@ -138,8 +147,9 @@ def test_case_study_1_at_h_star_keeps_epsilon_between_samples():
     eps = problem.epsilon
     assert V.size > 8 * s.t.size * 0.9                        # really sampled between the samples
     assert V.max() <= m.at_h_star.worst_bound <= eps and err.max() <= eps
-    assert len(s.jumps) == 3                                  # and each within the certified jump class
-    assert all(j.size <= DEFAULT_JUMP_FRACTION * (eps - j.omega) for j in s.jumps)
+    assert len(s.jumps) == 3                                  # and all within the certified jump class
+    assert in_sampled_class(cert, eps, rmax, v0, s.jumps, DEFAULT_JUMP_FRACTION)
+    assert not in_sampled_class(cert, eps, rmax, v0, s.jumps, 0.3)   # (the rule can fail: the last uses 0.41)
 
 
 def test_bad_case_at_h_star_stays_within_the_bound(paper_problem, paper_cert):
@@ -148,7 +158,8 @@ def test_bad_case_at_h_star_stays_within_the_bound(paper_problem, paper_cert):
     ctl, x0, xh0 = bad_case(paper_problem, paper_cert, RMAX, m.h_star, f)
     s, V, err = dense_run(paper_problem, paper_cert, ctl, x0, xh0, m.h_star, 40.0, RMAX, per_step=16)
     (j,) = s.jumps
-    assert j.apriori_ok and j.size <= f * (paper_problem.epsilon - j.omega) * (1 + 1e-6)
+    assert j.size == pytest.approx(f * (paper_problem.epsilon - j.omega), rel=1e-2)     # (almost) all of its room
+    assert in_sampled_class(paper_cert, paper_problem.epsilon, RMAX, 0.0, s.jumps, f)
     assert s.summary()["rbar_violations"] == 0 and s.summary()["max_rbar"] == pytest.approx(RMAX, rel=1e-9)
     assert V.max() <= m.at_h_star.worst_bound <= paper_problem.epsilon and err.max() <= paper_problem.epsilon
 

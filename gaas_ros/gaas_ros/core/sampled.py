@@ -238,6 +238,10 @@ def sampled_certificate(problem: Problem, cert: Certificate, rbar_max: float, h:
     r1, r2, r3 = cf.rbar1(problem, cert), cf.rbar2(problem, cert), cf.rbar3(cert)
     rate = cf.rate_bound(r1, r2, r3, rbar_max, problem.xhat_max, problem.uhat_max)
     L = cf.drift_level(rbar_max, cert.a1)
+    if not np.linalg.eigvalsh((cert.M + cert.M.T) / 2).min() > 0:
+        base = dict(h=float(h), epsilon=eps, contraction=np.inf, intersample_gain=np.inf, intersample_drift=np.inf,
+                    jump_gain=np.inf, continuous_drift_level=L, rate_bound=rate, jump_fraction=float(jump_fraction))
+        return _failed(base, "contraction", ["M is not positive definite: V_g is not a norm of e (`gaas verify`)"])
     st = _step(problem, cert, rbar_max, rate, h, n_grid)
     notes = list(st.notes)
     base = dict(h=float(h), epsilon=eps, contraction=st.rho, intersample_gain=st.G, intersample_drift=st.c,
@@ -246,8 +250,8 @@ def sampled_certificate(problem: Problem, cert: Certificate, rbar_max: float, h:
         notes.append("the continuous certificate's own conditions fail (2 r̄max/a1 ≤ ε, r̄ ≤ r̄max on the domain, "
                      "V_g(t0) ≤ ε): `gaas verify` names them")
         return _failed(base, "drift", notes)
-    if st.rho >= 1.0 or not np.isfinite(st.c):
-        if st.rho >= 1.0:
+    if not st.rho < 1.0 or not np.isfinite(st.c):          # (also a non-finite ρ from an overflowing e^{Ah})
+        if not st.rho < 1.0:
             notes.append(f"ρ = ‖Φ + ΓK‖_M = {st.rho:.6g} ≥ 1: the held loop does not contract in the M-norm at this h")
         return _failed(base, "contraction" if st.rho >= 1.0 else "intersample", notes)
     lam = envelope_rate(st.rho, h, a)

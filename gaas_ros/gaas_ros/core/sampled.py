@@ -231,7 +231,7 @@ def sampled_certificate(problem: Problem, cert: Certificate, rbar_max: float, h:
                         jump_fraction: float = DEFAULT_JUMP_FRACTION, n_grid: int = GRID) -> SampledCertificate:
     """The sampled-data check at step h for V_g(t0) = v0, jumps admitted with ‖M^{1/2}Sδ‖ ≤ f (ε − ω(τ⁻))."""
     if not np.isfinite(h) or h <= 0:
-        raise InputError(f"step: expected a positive number of seconds, got {h}")
+        raise InputError(f"step h: expected a positive number of seconds, got {h}")
     if not np.isfinite(jump_fraction) or jump_fraction < 0:
         raise InputError(f"--jump-fraction: expected a finite number ≥ 0, got {jump_fraction}")
     eps, a = problem.epsilon, cert.a1 / 2.0

@@ -156,12 +156,6 @@ def envelope_rate(rho: float, h: float, a: float) -> float:
     return min(-np.log(rho) / h, a, 1.0 / (2.0 * h))
 
 
-def jump_budget(t: np.ndarray, beta: float, gamma: float, a: float, lam: float) -> np.ndarray:
-    """H(t) = β(1 + (a/λ − 1)(1 − e^{−λt})) − γ e^{−λt}, the envelope-weighted jump budget (S12)."""
-    decay = np.exp(-lam * t)
-    return beta * (1.0 + (a / lam - 1.0) * (1.0 - decay)) - gamma * decay
-
-
 def sup_two_exponentials(A0: float, A1: float, x: float, A2: float, y: float) -> tuple[float, float]:
     """(sup, argmax) over integers k ≥ 0 of A0 + A1 x^k + A2 y^k, 0 < x, y < 1, with k = inf for the limit A0.
 
@@ -202,8 +196,8 @@ class _Terms:
 
 def _terms(st: _Step, h: float, v0: float, eps: float, L: float, a: float, lam: float, kappa: float,
            v_inf: float) -> _Terms:
-    """ω^s_k = V∞ + ρ^k (V0 − V∞) (S4); H(t) = H∞ − D e^{−λt}, monotone, so its max on [t_k, t_{k+1}]
-    is at t_{k+1} when D ≥ 0 and at t_k otherwise (S12)."""
+    """ω^s_k = V∞ + ρ^k (V0 − V∞) (S4); H(t) = β(1 + (a/λ − 1)(1 − e^{−λt})) − γ e^{−λt} = H∞ − D e^{−λt}
+    (S12) is monotone, so its max on [t_k, t_{k+1}] is at t_{k+1} when D ≥ 0 and at t_k otherwise."""
     beta, gamma = eps - L, v0 - L
     H_inf = beta * a / lam
     D = beta * (a / lam - 1.0) + gamma

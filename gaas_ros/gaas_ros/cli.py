@@ -154,11 +154,8 @@ def _sim_options(sc: Any, args: argparse.Namespace) -> Any:
 
 
 def _governor(sc: Any, args: argparse.Namespace) -> Any:
-    """The scenario's governor with --governor / --governor-margin applied."""
-    from .core.governor import GovernorOptions
-
-    g = sc.governor
-    return GovernorOptions(args.governor or g.policy, args.governor_margin or g.margin)
+    """The scenario's governor with --governor / --governor-margin / --governor-fraction applied."""
+    return sc.governor.overridden(args.governor, args.governor_margin, args.governor_fraction)
 
 
 def _run(sc: Any, args: argparse.Namespace, with_baseline: bool) -> tuple[Any, list[Any], Any]:
@@ -277,7 +274,8 @@ def cmd_launch(args: argparse.Namespace) -> int:
     code = Launch(args.scenario, mode=args.mode, duration=args.duration, step=args.step, record=args.record,
                   namespace=args.namespace, method=args.method, quiet=args.quiet, executor=args.executor,
                   lookahead=args.lookahead, stale_policy=args.stale_policy, stale_timeout=args.stale_timeout,
-                  governor=args.governor, governor_margin=args.governor_margin).run()
+                  governor=args.governor, governor_margin=args.governor_margin,
+                  governor_fraction=args.governor_fraction).run()
     if args.plot and code == 0:
         from .bag.tools import plot
 
@@ -355,6 +353,9 @@ def _governor_args(s: argparse.ArgumentParser) -> None:
                    help="jump and rate governor of the abstract planner (default: the scenario's, else spread)")
     s.add_argument("--governor-margin", choices=("apriori", "measured"),
                    help="the governor's margin: the a-priori ω, or ω restarted from measured V_g (sampled/live)")
+    s.add_argument("--governor-fraction", metavar="F|auto",
+                   help="jumps use at most F of the Corollary's allowance; auto: the largest the sampled-data "
+                        "certificate admits at the step (default: the scenario's, else auto)")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -62,12 +62,14 @@ class Launch:
                  step: float | None = None, record: str | None = None, namespace: str | None = None,
                  method: str = "gaas", ready_timeout: float = 60.0, quiet: bool = False,
                  executor: str = "lean", lookahead: int = 1, stale_policy: str = "hold",
-                 stale_timeout: float = 0.5, governor: str | None = None, governor_margin: str | None = None) -> None:
+                 stale_timeout: float = 0.5, governor: str | None = None, governor_margin: str | None = None,
+                 governor_fraction: str | None = None) -> None:
         self.scenario_path, self.mode, self.duration, self.step = scenario, mode, duration, step
         self.record, self.namespace, self.method = record, namespace, method
         self.ready_timeout, self.quiet, self.executor, self.lookahead = ready_timeout, quiet, executor, lookahead
         self.stale = {"stale_policy": stale_policy, "stale_timeout": float(stale_timeout)}
-        self.governor = {k: v for k, v in (("governor", governor), ("governor_margin", governor_margin)) if v}
+        self.governor = {k: v for k, v in (("governor", governor), ("governor_margin", governor_margin),
+                                           ("governor_fraction", governor_fraction)) if v}
         self.governor_summary: dict[str, object] | None = None
         self.procs: list[Proc] = []
         self.summary: dict[str, object] | None = None
@@ -180,6 +182,9 @@ class Launch:
             raise GaasError(f"{self.scenario_path}: the certificate fails {v.failures()} "
                             f"(`gaas verify {self.scenario_path}` shows every check); no node started")
         self.step_check = (problem, cert, rmax, v.bounds.initial_value)    # for warn_step, before nodes start
+        o = self.governor
+        self.governor_options = sc.governor.overridden(o.get("governor"), o.get("governor_margin"),
+                                                       o.get("governor_fraction"))
         if sc.certificate is not None:
             return str(Path(self.scenario_path).resolve())
         path = Path(directory) / "certified.yaml"
@@ -252,7 +257,7 @@ class Launch:
         """Warn (stderr, not refuse) when the step is larger than the sampled-data certificate admits."""
         from .core.sampled import step_warning
 
-        text = step_warning(*self.step_check, step)
+        text = step_warning(*self.step_check, step, self.governor_options.fraction_to_certify())
         if text:
             print(f"gaas launch: warning: {text}", file=sys.stderr, flush=True)
 

@@ -126,3 +126,27 @@ def test_the_scenario_key_governor():
     with pytest.raises(InputError, match="governor.margin: 'measured' needs simulation.mode 'sampled'"):
         simulate(problem, cert, sc.controller, Initial(*sc.initial_state()[:2]), SimOptions(mode="continuous"),
                  rmax, governor=sc.governor)
+
+
+@pytest.mark.parametrize("h", [0.1, 0.2, 0.5])
+def test_auto_fraction_keeps_epsilon_between_samples(h):
+    """`auto` takes the largest jump fraction the sampled-data certificate admits at h: the governed ZOH loop
+    keeps V_g ≤ ε at and between samples, and every jump it makes is in the certificate's class."""
+    from test_sampled import dense_run, in_sampled_class
+    from gaas_ros.core.sampled import sampled_certificate
+
+    sc = load_scenario(CONFIG / "step_commands.yaml")
+    problem, cert, rmax, _ = sc.resolve()
+    x0, xh0, uh0 = sc.initial_state()
+    v0 = cf.simulation_function(cert, x0, xh0, uh0)
+    gov = GovernorOptions("spread", "apriori", "auto")
+    s, V, err = dense_run(problem, cert, sc.controller, x0, xh0, h, 60.0, rmax, governor=gov)
+    f = s.governor["jump_fraction"]
+    best = sampled_certificate(problem, cert, rmax, h, v0).jump_fraction_certified
+    if best >= 0:
+        assert f == pytest.approx(min(best, 1.0)) and sampled_certificate(problem, cert, rmax, h, v0, f).holds
+        assert V.max() <= 0.5 and err.max() <= 0.5
+        assert in_sampled_class(cert, problem.epsilon, rmax, v0, s.jumps, f)
+    else:                              # h is beyond every certified step: the Corollary's f = 1, and a note
+        assert f == 1.0 and "admits no jumps" in s.governor["jump_fraction_note"]
+    assert s.summary()["jumps_limited"] == 2 and s.summary()["jumps_apriori_failed"] == 0

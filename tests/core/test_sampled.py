@@ -25,12 +25,15 @@ def _case1():
     return sc, problem, cert, rmax
 
 
-def dense_run(problem, cert, ctl, x0, xh0, h, duration, rmax, per_step=8):
+def dense_run(problem, cert, ctl, x0, xh0, h, duration, rmax, per_step=8, governor=None):
     """The ZOH loop at step h, with V_g and ‖y − ŷ‖ also between samples: x(t_k + s) = Φ(s) x_k + Γ(s) u_k
-    exactly; x̂, û at the same instants from the (exact, plant-independent) abstract side of a continuous run."""
-    s = simulate(problem, cert, ctl, Initial(x0, xh0), SimOptions(duration=duration, mode="sampled", step=h), rmax)
+    exactly; x̂, û at the same instants from the (exact, plant-independent) abstract side of a continuous run
+    (an a-priori governor with step h governs both alike)."""
+    s = simulate(problem, cert, ctl, Initial(x0, xh0), SimOptions(duration=duration, mode="sampled", step=h), rmax,
+                 governor=governor)
     ab = simulate(problem, cert, ctl, Initial(x0, xh0),
-                  SimOptions(duration=duration, mode="continuous", output_step=h / per_step), rmax)
+                  SimOptions(duration=duration, mode="continuous", output_step=h / per_step, step=h), rmax,
+                  governor=governor)
     k = np.clip(np.floor(ab.t / h + 1e-9).astype(int), 0, s.t.size - 1)
     off = np.round(ab.t - s.t[k], 12)
     x = np.empty((ab.t.size, problem.concrete.n))

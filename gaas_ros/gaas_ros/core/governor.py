@@ -15,11 +15,20 @@ the withheld d); the governor applies the largest admissible part α δ, α = mi
 
 With margin `measured`, a measured V_g(t_k) that is below ω(t_k) restarts ω from it
 (`JumpMonitor.observe`): the same bound, tighter; the interface's monitor observes the same samples.
+
+Jump fraction f (docs/sampled_data.md §6): jumps are admitted with ‖M^{1/2}Sδ‖ ≤ f (ε − ω_f(τ⁻)), ω_f
+propagated with S/f (the propagated Corollary with S/f). f = 1 is Cor. 4.3 for the continuous
+interface; the nodes hold u over each step, and the sampled-data certificate (core/sampled.py)
+keeps V_g ≤ ε between samples too for f up to the largest it certifies at h. `auto` (default) takes
+that f at the planner's step, or f = 1 with a note when h certifies none (or with margin `measured`,
+which the sampled certificate does not cover).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+
+import dataclasses
 
 import numpy as np
 
@@ -28,6 +37,7 @@ from .certificate import Certificate
 from .controllers import Mode
 from .errors import InputError
 from .jumps import JumpMonitor
+from .sampled import sampled_certificate
 from .systems import Problem
 
 POLICIES = ("off", "clip", "spread")
@@ -40,16 +50,37 @@ SAFETY = 1e-9         # × ε: an applied jump stays this far inside the allowan
 class GovernorOptions:
     policy: str = "spread"
     margin: str = "apriori"
+    jump_fraction: float | str = "auto"     # f in [0, 1], or "auto" (the sampled certificate's at the step)
 
     def __post_init__(self) -> None:
         if self.policy not in POLICIES:
             raise InputError(f"governor.policy: expected one of {POLICIES}, got {self.policy!r}")
         if self.margin not in MARGINS:
             raise InputError(f"governor.margin: expected one of {MARGINS}, got {self.margin!r}")
+        f = self.jump_fraction
+        if f != "auto" and not (isinstance(f, (int, float)) and not isinstance(f, bool) and 0 <= f <= 1):
+            raise InputError(f"governor.jump_fraction: expected 'auto' or a number in [0, 1], got {f!r}")
+        if self.margin == "measured" and f not in ("auto", 1, 1.0):
+            raise InputError(f"governor.jump_fraction: {f} < 1 needs margin 'apriori' (the sampled-data "
+                             "certificate does not cover ω restarted from measurements)")
 
     @property
     def active(self) -> bool:
         return self.policy != "off"
+
+    def overridden(self, policy: str | None, margin: str | None, fraction: str | None,
+                   where: str = "--governor-fraction") -> "GovernorOptions":
+        """These options with the non-empty overrides of a command line or node parameters."""
+        f = self.jump_fraction if not fraction else fraction_from_text(fraction, where)
+        return GovernorOptions(policy or self.policy, margin or self.margin, f)
+
+    def fraction_to_certify(self) -> float:
+        """The jump fraction the sampled-data check at the step must hold for: 0 with `auto` (the governor then
+        takes whatever is certified), the number given, 1 (the whole allowance the interface admits) with the
+        governor off or the measured margin."""
+        if not self.active or self.margin == "measured":
+            return 1.0
+        return 0.0 if self.jump_fraction == "auto" else float(self.jump_fraction)
 
 
 @dataclass(frozen=True)
@@ -59,7 +90,7 @@ class Limit:
     t: float
     wanted: float        # the jump the controller asked for (with what was still withheld)
     applied: float       # the admissible part applied at t
-    allowance: float     # ε − ω(t⁻)
+    allowance: float     # f (ε − ω_f(t⁻))
     withheld: float      # ‖d‖ after it
 
     def describe(self, policy: str) -> str:
@@ -82,6 +113,31 @@ def intent_rate_bound(problem: Problem, mode: Mode) -> float:
     return out
 
 
+def fraction_from_text(text: str, where: str) -> float | str:
+    """A jump fraction from a command line or a node parameter: `auto` or a number."""
+    if text == "auto":
+        return text
+    try:
+        return float(text)
+    except ValueError:
+        raise InputError(f"{where}: expected 'auto' or a number in [0, 1], got {text!r}") from None
+
+
+def jump_fraction(problem: Problem, cert: Certificate, rbar_max: float, step: float, options: GovernorOptions,
+                  v0: float) -> tuple[float, str]:
+    """(f, how it was chosen): the option's number, or for `auto` the sampled certificate's largest f at h."""
+    f = options.jump_fraction
+    if f != "auto":
+        return float(f), "given"
+    if options.margin == "measured":
+        return 1.0, "1: the measured margin is outside the sampled-data certificate"
+    best = sampled_certificate(problem, cert, rbar_max, step, v0).jump_fraction_certified
+    if not best >= 0:
+        return 1.0, (f"1 (Cor. 4.3): the sampled-data certificate admits no jumps at h = {step:g} s "
+                     "(`gaas max-step`)")
+    return min(float(best), 1.0), f"the largest the sampled-data certificate admits at h = {step:g} s"
+
+
 class Governor:
     """State of the governor: the withheld part d(t) = d_ref − ḋ (t − t_ref) and the jump monitor."""
 
@@ -91,7 +147,9 @@ class Governor:
         self.eps = problem.epsilon
         r = (cf.rbar1(problem, cert), cf.rbar2(problem, cert), cf.rbar3(cert))
         self.rate_bound = cf.rate_bound(*r, rbar_max, problem.xhat_max, problem.uhat_max)
-        self.monitor = JumpMonitor(cert, problem.epsilon, rbar_max, t0, v0)
+        self.fraction, self.note = jump_fraction(problem, cert, rbar_max, step, options, v0)
+        scaled = dataclasses.replace(cert, S=cert.S / self.fraction) if self.fraction > 0 else cert
+        self.monitor = JumpMonitor(scaled, problem.epsilon, rbar_max, t0, v0)     # ω_f: the chain with S/f
         mr = problem.abstract.m
         self.d_ref, self.t_ref, self.ddot = np.zeros(mr), float(t0), np.zeros(mr)
         self.limits: list[Limit] = []
@@ -111,10 +169,10 @@ class Governor:
             self.monitor.observe(t, v)
 
     def _admit(self, t: float, wanted: np.ndarray) -> tuple[np.ndarray, float, float]:
-        """(the applied part of `wanted`, its wanted size, the allowance), and the monitor records the jump."""
+        """(the applied part of `wanted`, its wanted size, the allowance f (ε − ω_f)); the monitor records it."""
         size = cf.jump_size(self.cert, wanted)
-        allowance = self.eps - self.monitor.omega(t)
-        room = allowance - SAFETY * self.eps
+        allowance = self.fraction * (self.eps - self.monitor.omega(t))
+        room = allowance - self.fraction * SAFETY * self.eps
         scale = 1.0 if size <= room else max(room, 0.0) / size
         applied = wanted * scale
         if np.any(applied):
@@ -157,5 +215,6 @@ class Governor:
     def summary(self, t: float) -> dict[str, object]:
         """Counts for reports, with ‖d‖ still withheld at t."""
         return {"governor": self.options.policy, "governor_margin": self.options.margin,
+                "jump_fraction": self.fraction, "jump_fraction_note": self.note,
                 "jumps_limited": len(self.limits), "releases": self.released,
                 "withheld_at_end": float(np.linalg.norm(self.withheld(t)))}

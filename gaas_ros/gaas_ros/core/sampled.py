@@ -14,8 +14,7 @@ import scipy.linalg as sla
 from . import certificate as cf
 from .certificate import Certificate
 from .errors import InputError
-from .simulation import zoh
-from .systems import Problem
+from .systems import Problem, zoh
 
 GRID = 64                    # subintervals per step for the rigorous sup / integral bounds (S5)
 DEFAULT_JUMP_FRACTION = 0.5  # jumps may use half of the Corollary's allowance ε − ω(τ⁻) (docs/sampled_data.md §6)

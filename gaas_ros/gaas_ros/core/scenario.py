@@ -294,13 +294,24 @@ def _policy(v: Any, path: str) -> str:
     return "off" if v is False else _choice(POLICIES)(v, path)
 
 
+def _fraction(v: Any, path: str) -> float | str:
+    """`auto` or a number in [0, 1]."""
+    if v == "auto":
+        return v
+    f = _number(v, path)
+    if not 0 <= f <= 1:
+        raise InputError(f"{path}: expected 'auto' or a number in [0, 1], got {_show(v)}")
+    return f
+
+
 def _governor(v: Any, path: str) -> GovernorOptions:
     """`governor: spread` or `governor: {policy: spread, margin: measured}`."""
     if not isinstance(v, dict):
         return GovernorOptions(policy=_policy(v, path))
     m = _Map(v, path)
     out = GovernorOptions(policy=m.get("policy", _policy, "spread"),
-                          margin=m.get("margin", _choice(MARGINS), "apriori"))
+                          margin=m.get("margin", _choice(MARGINS), "apriori"),
+                          jump_fraction=m.get("jump_fraction", _fraction, "auto"))
     m.done()
     return out
 

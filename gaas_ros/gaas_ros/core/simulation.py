@@ -23,7 +23,7 @@ from .errors import InputError
 from .governor import Governor, GovernorOptions, Limit
 from .jumps import JumpCheck, JumpMonitor
 from .rollout import AbstractRollout, Event, Segment, mode_matrix
-from .systems import Problem, as_positive, as_vector
+from .systems import Problem, as_positive, as_vector, zoh
 
 MODES = ("continuous", "sampled")
 
@@ -48,15 +48,6 @@ class Initial:
     x: np.ndarray
     xhat: np.ndarray
     t0: float = 0.0
-
-
-def zoh(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
-    """Exact zero-order-hold discretization: x(t+h) = Φ x(t) + Γ u."""
-    n, m = B.shape
-    E = np.zeros((n + m, n + m))
-    E[:n, :n], E[:n, n:] = A, B
-    X = sla.expm(E * h)
-    return X[:n, :n], X[:n, n:]
 
 
 def interface_gains(cert: Certificate) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

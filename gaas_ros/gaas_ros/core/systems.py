@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg as sla
 
 from .errors import InputError
 
@@ -126,3 +127,12 @@ class Problem:
             value = getattr(self, key)
             if value is not None:
                 object.__setattr__(self, key, as_positive(value, f"abstract_bounds.{key}", allow_zero=True))
+
+
+def zoh(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact zero-order-hold discretization: x(t+h) = Φ x(t) + Γ u."""
+    n, m = B.shape
+    E = np.zeros((n + m, n + m))
+    E[:n, :n], E[:n, n:] = A, B
+    X = sla.expm(E * h)
+    return X[:n, :n], X[:n, n:]

@@ -63,9 +63,10 @@ class GaasNode(Node):
         policy = "off" if policy is False else str(policy)      # `governor:=off` arrives as YAML false
         margin = self._param("governor_margin", "", "apriori | measured (empty: the scenario's)",
                              ParameterType.PARAMETER_STRING)
+        fraction = self._param("governor_fraction", "", "auto | a number in [0, 1] (empty: the scenario's)",
+                               ParameterType.PARAMETER_STRING)
         try:
-            g = self.scenario.governor
-            self.governor = GovernorOptions(policy or g.policy, margin or g.margin)
+            self.governor = self.scenario.governor.overridden(policy, margin, fraction, "governor_fraction")
         except InputError as exc:
             raise GaasError(f"parameter {exc}") from None
         if self.mode == "realtime" and self.governor.margin == "measured":
@@ -73,7 +74,7 @@ class GaasNode(Node):
             # 48 of 192 jumps failed and V_g reached 0.60 > ε on config/step_commands.yaml. Lockstep only.
             self.get_logger().warning("governor margin measured needs lockstep (û applied at its stamp); "
                                       "realtime uses the a-priori margin")
-            self.governor = GovernorOptions(self.governor.policy, "apriori")
+            self.governor = GovernorOptions(self.governor.policy, "apriori", self.governor.jump_fraction)
         self.step = self.step or self.scenario.simulation.step
         self.duration = self.duration or self.scenario.simulation.duration
         self.t0 = self.scenario.initial.t0

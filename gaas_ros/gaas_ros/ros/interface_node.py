@@ -22,7 +22,7 @@ from ..core import certificate as cf
 from ..core.baseline import baseline_certificate, baseline_rbar_max
 from ..core.errors import GaasError
 from ..core.jumps import JumpCheck, JumpMonitor
-from ..core.simulation import zoh
+from ..core.systems import zoh
 from ..core.verification import verify
 from .common import (ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, OUTPUT_ERROR, PLANT_INPUT, PLANT_STATE,
                      SIM_FUNCTION, GaasNode, run)

@@ -15,7 +15,7 @@ from rclpy.clock import Clock as Clock_, ClockType
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from ..core.simulation import zoh
+from ..core.systems import zoh
 from .common import CLOCK, PLANT_INPUT, PLANT_STATE, GaasNode, run
 from .messages import ERROR, OK, WARN, MessageError, diagnostics, from_time, joint_state, labels, status, \
     to_time, vector

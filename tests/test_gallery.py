@@ -20,7 +20,8 @@ from paths import CONFIG
 from test_cli import gaas
 
 GALLERY = CONFIG / "examples"
-# name: number of jumps of û in the run (each must be admitted)
+# name: number of jumps of the abstract controller's û (each must be admitted; the governor may split one
+# into a limited jump and releases)
 EXAMPLES = {"triple_integrator": 2, "two_mass": 2, "zero_at_zero": 0, "hill_frame": 2}
 TOL = 0.02        # a re-run of the SDP may land 2 % off the committed optimum (solver, a1 search)
 
@@ -96,10 +97,11 @@ def test_offline_runs_keep_epsilon_the_input_bound_and_every_jump(name, mode):
     x0, xh0, _ = sc.initial_state()
     opts = dataclasses.replace(sc.simulation, mode=mode)
     res = simulate(sc.problem, sc.certificate, sc.controller, Initial(x0, xh0, sc.initial.t0), opts,
-                   v.bounds.rbar_max)
+                   v.bounds.rbar_max, governor=sc.governor)
     s = res.summary()
     assert s["max_output_error"] <= s["max_V"] <= sc.problem.epsilon
     assert s["input_within_bound"] and s["saturated_samples"] == 0 and s["rbar_violations"] == 0
-    assert s["jumps"] == EXAMPLES[name] == s["jumps_apriori_passed"] and s["jumps_measured_failed"] == 0
+    assert s["jumps"] == EXAMPLES[name] + s["releases"] == s["jumps_apriori_passed"]
+    assert s["jumps_measured_failed"] == 0
     assert s["max_rate"] <= v.bounds.rate_bound
     assert s["samples"] <= 1510           # a live run of it stays short

@@ -19,10 +19,10 @@ def test_gallery_example_live_keeps_epsilon_and_equals_offline(tmp_path, name):
     r, bag = launch(tmp_path, path)
     assert r.returncode == 0, r.stdout + r.stderr
     assert "(within ε)" in r.stdout and "(none lost)" in r.stdout
-    jumps = EXAMPLES[name]
-    assert f"jumps checked / passed / failed  {jumps} / {jumps} / 0 (measured failures: 0)" in r.stdout
     rec = loaded(str(bag))
     off = offline(path, sc.simulation.step, sc.simulation.duration)
+    jumps = EXAMPLES[name] + off.summary()["releases"]
+    assert f"jumps checked / passed / failed  {jumps} / {jumps} / 0 (measured failures: 0)" in r.stdout
     assert_equal_trajectories(rec, off)
     assert rec["output_error"].max() <= rec["V"].max() <= sc.problem.epsilon
     assert len(rec["jumps"]) == len(off.jumps) == jumps and not rec["failed_jumps"]

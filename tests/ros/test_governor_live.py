@@ -21,6 +21,7 @@ def governed_run(tmp_path, scenario, policy, margin):
     r, bag = launch(tmp_path, scenario, "--governor", policy, "--governor-margin", margin,
                     "--duration", str(DURATION))
     assert r.returncode == 0, r.stdout + r.stderr
+    assert "(none lost)" in r.stdout, r.stdout
     rec = loaded(str(bag))
     off = offline(scenario, 0.1, DURATION, governor=GovernorOptions(policy, margin))
     if policy == "off":            # the interface saturates u at b, which ungoverned jumps need

@@ -152,6 +152,7 @@ class Governor:
         self.monitor = JumpMonitor(scaled, problem.epsilon, rbar_max, t0, v0)     # ω_f: the chain with S/f
         mr = problem.abstract.m
         self.d_ref, self.t_ref, self.ddot = np.zeros(mr), float(t0), np.zeros(mr)
+        self.empty_at: float | None = None      # the step at which the current ramp empties d
         self.limits: list[Limit] = []
         self.released = 0            # release jumps made (spread)
 
@@ -172,8 +173,9 @@ class Governor:
         """(the applied part of `wanted`, its wanted size, the allowance f (ε − ω_f)); the monitor records it."""
         size = cf.jump_size(self.cert, wanted)
         allowance = self.fraction * (self.eps - self.monitor.omega(t))
-        room = allowance - self.fraction * SAFETY * self.eps
-        scale = 1.0 if size <= room else max(room, 0.0) / size
+        margin = self.fraction * SAFETY * self.eps
+        room = allowance - margin
+        scale = 1.0 if size <= room else (room / size if room > margin else 0.0)   # no jumps of rounding size
         applied = wanted * scale
         if np.any(applied):
             self.monitor.check(t, applied)
@@ -182,7 +184,7 @@ class Governor:
     def jump(self, t: float, wanted: np.ndarray) -> np.ndarray:
         """The controller's jump at t: the applied δ (the rest is withheld; the ramp stops until t_{k+1})."""
         applied, size, allowance = self._admit(t, wanted)
-        self.d_ref, self.t_ref, self.ddot = wanted - applied, float(t), np.zeros_like(wanted)
+        self.d_ref, self.t_ref, self.ddot, self.empty_at = wanted - applied, float(t), np.zeros_like(wanted), None
         if np.any(self.d_ref):
             self.limits.append(Limit(float(t), size, cf.jump_size(self.cert, applied), allowance,
                                      float(np.linalg.norm(self.d_ref))))
@@ -192,7 +194,10 @@ class Governor:
         """Spread, at a planner step t with the intent's `mode`: the admissible jump of the withheld rest,
         then the ramp for [t, t + h]. Returns the jump applied at t (zero if none)."""
         d = self.withheld(t)
+        if self.empty_at is not None and t >= self.empty_at - 1e-9 * self.step:
+            d = np.zeros_like(d)                 # the ramp was to empty d by now: drop its rounding residue
         if not self.spreading or not np.any(d):
+            self.d_ref, self.t_ref, self.ddot, self.empty_at = d, float(t), np.zeros_like(d), None
             return np.zeros_like(d)
         applied, _, _ = self._admit(t, d)
         if np.any(applied):
@@ -202,6 +207,7 @@ class Governor:
         room = (self.rate_bound - intent_rate_bound(self.problem, mode)) * (1 - SAFETY)
         rate = min(max(room, 0.0), norm / self.step) if norm > 0 else 0.0
         self.d_ref, self.t_ref, self.ddot = d, float(t), (d * (rate / norm) if rate > 0 else np.zeros_like(d))
+        self.empty_at = t + self.step if norm > 0 and rate == norm / self.step else None
         return applied
 
     def intent_mode(self, applied: Mode, t: float) -> Mode:

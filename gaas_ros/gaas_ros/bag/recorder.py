@@ -27,7 +27,7 @@ from rclpy.node import Node  # noqa: E402
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 
 from .definitions import full_definition, message_class  # noqa: E402
-from ..ros.exit_report import exit_line, rss_mb  # noqa: E402
+from ..ros.exit_report import bounded_shutdown, exit_line, rss_mb  # noqa: E402
 from ..ros.lean import EXECUTORS, spin_loop  # noqa: E402
 from ..ros.qos import control_qos  # noqa: E402
 from .reader import METADATA  # noqa: E402
@@ -204,8 +204,9 @@ def main(argv: list[str] | None = None) -> int:
             loop.close()
         executor.shutdown()
         node.close()
-        node.destroy_node()
-        rclpy.try_shutdown()
+        with bounded_shutdown("recorder", 0):
+            node.destroy_node()
+            rclpy.try_shutdown()
     return 0
 
 

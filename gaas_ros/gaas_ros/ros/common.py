@@ -22,7 +22,7 @@ from rclpy.node import Node  # noqa: E402
 from ..core.errors import GaasError, InputError  # noqa: E402
 from ..core.governor import GovernorOptions  # noqa: E402
 from ..core.scenario import Scenario, load_scenario  # noqa: E402
-from .exit_report import exit_line, rss_mb  # noqa: E402
+from .exit_report import bounded_shutdown, exit_line, rss_mb  # noqa: E402
 from .lean import EXECUTORS, spin_loop  # noqa: E402
 from .messages import ERROR, diagnostics, status  # noqa: E402
 from .qos import control_qos  # noqa: E402
@@ -202,7 +202,9 @@ def _run(factory: Callable[[], Node], argv: list[str] | None) -> int:
             close = getattr(node, "close", None)
             if close:
                 close()
-            node.destroy_node()
-        executor.shutdown()
-        rclpy.try_shutdown()
+        with bounded_shutdown(node.get_name() if node is not None else "gaas node", code):
+            if node is not None:
+                node.destroy_node()
+            executor.shutdown()
+            rclpy.try_shutdown()
     return code

@@ -4,8 +4,13 @@ from __future__ import annotations
 
 import json
 import os
+import sys
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 PREFIX = "gaas-exit "
+SHUTDOWN_GRACE = 2.0     # seconds the rclpy/DDS teardown may take after the exit report
 
 
 def rss_mb() -> float:
@@ -17,3 +22,22 @@ def rss_mb() -> float:
 def exit_line(counts: dict[str, int], rss_start: float | None) -> str:
     """Messages per topic (published by a node, or recorded by the recorder) and resident memory."""
     return PREFIX + json.dumps({"counts": counts, "rss_start_mb": rss_start, "rss_end_mb": rss_mb()})
+
+
+@contextmanager
+def bounded_shutdown(name: str, code: int) -> Iterator[None]:
+    """Around destroy_node / rclpy shutdown, after the exit report: if the teardown hangs (seen once in a
+    loaded CI run: the interface hung there 8 s and the launcher's SIGKILL made it a failure), say so and
+    exit with `code` anyway. Everything the process had to say was already said and flushed."""
+    def give_up() -> None:
+        print(f"{name}: rclpy shutdown hung for {SHUTDOWN_GRACE:g} s after the exit report; exiting",
+              file=sys.stderr, flush=True)
+        os._exit(code)
+
+    timer = threading.Timer(SHUTDOWN_GRACE, give_up)
+    timer.daemon = True
+    timer.start()
+    try:
+        yield
+    finally:
+        timer.cancel()

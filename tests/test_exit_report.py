@@ -1,0 +1,28 @@
+"""The exit report's bounded teardown: a hang in rclpy/DDS shutdown after the report does not hang the process."""
+
+import subprocess
+import sys
+import time
+
+HANG = """
+import time
+from gaas_ros.ros.exit_report import bounded_shutdown
+print("gaas-exit {}", flush=True)
+with bounded_shutdown("hanging_node", 3):
+    time.sleep(60)            # stands in for a destroy_node() that never returns
+"""
+
+
+def test_a_hanging_teardown_exits_with_the_nodes_code_and_says_why():
+    start = time.monotonic()
+    r = subprocess.run([sys.executable, "-c", HANG], capture_output=True, text=True, timeout=30)
+    assert r.returncode == 3
+    assert time.monotonic() - start < 20
+    assert "hanging_node: rclpy shutdown hung for 2 s after the exit report; exiting" in r.stderr
+    assert r.stdout.startswith("gaas-exit")
+
+
+def test_a_prompt_teardown_is_left_alone():
+    r = subprocess.run([sys.executable, "-c", HANG.replace("time.sleep(60)", "pass") + "\nraise SystemExit(0)"],
+                       capture_output=True, text=True, timeout=30)
+    assert r.returncode == 0 and not r.stderr

@@ -49,7 +49,7 @@ def test_spread_keeps_epsilon_live_and_reports_every_limited_jump(tmp_path, marg
     warnings = planner_warnings(bag)
     assert len(warnings) == s["jumps_limited"] == 2 and all(st.level[0] == 1 for st in warnings)
     assert all("limited by the governor (spread)" in st.message for st in warnings)
-    assert f"spread ({margin} margin): 2 jumps limited, {s['releases']} releases" in r.stdout
+    assert f"spread ({margin} margin, f = {s['jump_fraction']:.3g}): 2 jumps limited, {s['releases']} releases" in r.stdout
 
 
 def test_governor_off_breaks_epsilon_live(tmp_path):

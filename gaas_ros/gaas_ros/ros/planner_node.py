@@ -46,6 +46,8 @@ class AbstractPlanner(GaasNode):
             self.cert = cert
             self.gov = Governor(problem, cert, rmax, self.step, self.governor, self.t0,
                                 cf.simulation_function(cert, x0, xh0, uh0))
+            self.get_logger().info(f"governor {self.governor.policy} ({self.governor.margin} margin), jump fraction "
+                                   f"f = {self.gov.fraction:.6g}: {self.gov.note}")
         self.rollout = AbstractRollout(a, sc.controller, self.t0, sc.initial.xhat, self.gov)
         self.k = -1
         self.plant_k = -1                     # the last plant step seen

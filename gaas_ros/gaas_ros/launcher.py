@@ -316,6 +316,7 @@ class Launch:
         rows += [("governor", "off" if g is None else
                   f"{g['governor']} ({g['governor_margin']} margin, f = {g['jump_fraction']:.3g}): "
                   f"{g['jumps_limited']} jumps limited, "
+                  + (f"{g['rates_limited']} ramps limited, " if g.get("rates_limited") else "") +
                   f"{g['releases']} releases, ‖d‖ withheld at the end {g['withheld_at_end']:.6g}")]
         memory = [f"{p.name} {p.exit['rss_start_mb']:.0f} → {p.exit['rss_end_mb']:.0f}" for p in self.procs
                   if p.exit and p.exit.get("rss_start_mb") is not None]

@@ -99,6 +99,7 @@ def simulation_text(results: list[SimulationResult]) -> str:
             ("jumps passed by the literal Corollary", "jumps_literal_passed"),
             ("jumps with V_g(τ⁻) + ‖M^½Sδ‖ > ε", "jumps_measured_failed"), ("samples", "samples"),
             ("governor (margin)", "governor"), ("jumps limited by the governor", "jumps_limited"),
+            ("ramps limited by the governor", "rates_limited"),
             ("governor releases", "releases"), ("‖d‖ still withheld at the end", "withheld_at_end")]
     sums = [r.summary() for r in results]
     for s in sums:
@@ -121,15 +122,16 @@ def jumps_text(result: SimulationResult, limit: int = 12) -> str:
 
 
 def limits_text(result: SimulationResult, limit: int = 12) -> str:
-    """Every jump the governor limited (sizes ‖M^{1/2} S δ‖)."""
+    """Every jump (sizes ‖M^{1/2} S δ‖, allowance f (ε − ω_f)) and ramp (rates, allowance the rate bound)
+    the governor limited."""
     if result.governor is None:
         return f"{result.label}: no governor"
-    rows = [[g.t, g.wanted, g.applied, g.allowance, g.withheld] for g in result.limits[:limit]]
+    rows = [[g.kind, g.t, g.wanted, g.applied, g.allowance, g.withheld] for g in result.limits[:limit]]
     if not rows:
         return f"{result.label}: the governor limited no jump"
     more = f"\n… {len(result.limits) - limit} more" if len(result.limits) > limit else ""
     return f"jumps limited by the governor ({result.label}):\n" + table(
-        rows, ["τ", "wanted", "applied", "ε − ω(τ⁻)", "‖d‖ withheld"]) + more
+        rows, ["", "τ", "wanted", "applied", "allowance", "‖d‖ withheld"]) + more
 
 
 def sampled_text(s: SampledCertificate) -> str:

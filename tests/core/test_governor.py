@@ -14,6 +14,7 @@ from gaas_ros.core.jumps import JumpMonitor
 from gaas_ros.core.scenario import load_scenario, parse_scenario
 from gaas_ros.core.simulation import Initial, SimOptions, simulate
 
+from governed import slope_change_scenario
 from paths import CONFIG
 
 
@@ -150,3 +151,29 @@ def test_auto_fraction_keeps_epsilon_between_samples(h):
     else:                              # h is beyond every certified step: the Corollary's f = 1, and a note
         assert f == 1.0 and "admits no jumps" in s.governor["jump_fraction_note"]
     assert s.summary()["jumps_limited"] == 2 and s.summary()["jumps_apriori_failed"] == 0
+
+
+def undeclared(res, rate_bound, h):
+    """The interface's test: a change of û between samples that no announced jump and no admissible rate explain."""
+    out = []
+    for k in range(1, res.t.size):
+        inside = sum((np.array(j.delta) for j in res.jumps if res.t[k - 1] < j.t <= res.t[k]), np.zeros(1))
+        if np.linalg.norm(res.uhat[k] - res.uhat[k - 1] - inside) > rate_bound * h:
+            out.append(res.t[k])
+    return out
+
+
+@pytest.mark.parametrize("slope", [-0.04, -0.1])
+def test_the_rate_bound_holds_through_mode_changes_and_fast_ramps(tmp_path, slope):
+    sc = load_scenario(slope_change_scenario(tmp_path, slope))
+    problem, cert, rmax, _ = sc.resolve()
+    rate_bound = cf.rate_bound(cf.rbar1(problem, cert), cf.rbar2(problem, cert), cf.rbar3(cert), rmax,
+                               problem.xhat_max, problem.uhat_max)
+    res = simulate(problem, cert, sc.controller, Initial(*sc.initial_state()[:2]), sc.simulation, rmax,
+                   governor=sc.governor)
+    s = res.summary()
+    assert s["max_rate"] <= rate_bound and s["rbar_violations"] == 0 and s["jumps_apriori_failed"] == 0
+    assert not undeclared(res, rate_bound, 0.1)
+    # a ramp faster than the bound (0.1 > 0.0486) is held back, reported once, and caught up with afterwards
+    assert s["rates_limited"] == (1 if -slope > rate_bound else 0)
+    assert s["withheld_at_end"] == 0 and res.uhat[-1, 0] == pytest.approx(-1.0 + slope * 10, abs=1e-9)

@@ -5,6 +5,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from gaas_ros.core import certificate as cf
 from gaas_ros.core.controllers import Profile
 from gaas_ros.core.errors import InfeasibleError, InputError
 from gaas_ros.core.selection import invariant_zero_at_zero, select
@@ -143,3 +144,22 @@ def test_min_epsilon_is_tight_when_rbar2_is_positive():
     assert b.rate_bound == pytest.approx(0.5, rel=1e-6)
     # Sound: û ≡ 1 is admissible and drives ŷ → 1, which y (a velocity against a spring) cannot hold with bounded u.
     assert res.objective_value >= 1.0
+
+
+def test_min_epsilon_on_an_exact_relation_keeps_a_positive_epsilon():
+    """r̄1 = r̄2 = r̄3 = 0 (the abstraction is the plant): the tight ε of the drift is 0, which is no ε."""
+    c = LTI([[0]], [[1]], [[1]], "c")
+    res = synthesize(Problem(c, c, 0.5, 2.0, 1.0, 1.0), SynthesisOptions("min_epsilon", rate=1.0, a1_grid=3,
+                                                                         a1_refine=0))
+    assert res.verification.passed and res.problem.epsilon > 0
+
+
+def test_a_small_real_residual_is_not_taken_for_rounding():
+    """Rounding is judged per entry against that entry's own products: a residual of 1e-7 in a row where no
+    term is large stays (r̄1 > 0), although another row has terms of 1e6."""
+    from gaas_ros.core.certificate import Certificate
+
+    p = Problem(LTI([[1e6, 0], [0, 0]], [[1], [0]], [[1, 0]], "c"), LTI([[1e-7]], [[1]], [[1]], "a"), 1.0, 10.0,
+                1.0, 1.0)
+    cert = Certificate.build(p, np.eye(2), [[0, 0]], 0.1, [[1], [1]], [[-1e6]], [[0]], [[0], [0]])
+    assert cf.rbar1(p, cert) == pytest.approx(np.sqrt(2) * 1e-7, rel=1e-6)

@@ -57,3 +57,19 @@ def test_governor_off_breaks_epsilon_live(tmp_path):
     assert rec["output_error"].max() > 0.5 and "EXCEEDS ε" in r.stdout and off.summary()["saturated_samples"] > 0
     assert len(rec["failed_jumps"]) == 2 and "jumps checked / passed / failed  2 / 0 / 2" in r.stdout
     assert not planner_warnings(bag) and "governor                         off" in r.stdout
+
+
+def test_a_numeric_fraction_and_a_mode_change_inside_a_step_live(tmp_path):
+    """`--governor-fraction 1` reaches the nodes as a number (`:=1` is an integer to ROS), and a ramp that
+    starts inside a step (t = 10.05) keeps the rate bound: the interface sees no undeclared change of û and
+    no failed jump, and the run equals offline."""
+    from governed import slope_change_scenario
+
+    path = slope_change_scenario(tmp_path, -0.1, fraction="auto")
+    r, bag = launch(tmp_path, path, "--governor-fraction", "1", "--duration", str(DURATION))
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "f = 1): 1 jumps limited, 1 ramps limited" in r.stdout and "/ 0 (measured failures: 0)" in r.stdout
+    rec = loaded(str(bag))
+    assert_equal_trajectories(rec, offline(path, 0.1, DURATION, governor=GovernorOptions("spread", "apriori", 1.0)))
+    texts = [st.message for m in records(bag, ["/diagnostics"]) for st in m.message().status]
+    assert not [t for t in texts if "undeclared" in t] and any("rate of û from t = 10.05" in t for t in texts)

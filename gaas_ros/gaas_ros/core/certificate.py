@@ -121,28 +121,30 @@ def weighted_norm(M: np.ndarray, Z: np.ndarray) -> float:
 def rbar1(problem: Problem, cert: Certificate) -> float:
     """r̄1 = ‖M^{1/2}(AP − PÂ + BQ)‖ at the certificate's Q (eq. linear bounded var1)."""
     c, a = problem.concrete, problem.abstract
-    Z = _rounding_zero(drift_residual_state(problem, cert.P, cert.Q), c.A @ cert.P, cert.P @ a.A, c.B @ cert.Q)
+    Z = _rounding_zero(drift_residual_state(problem, cert.P, cert.Q), (c.A, cert.P), (cert.P, a.A), (c.B, cert.Q))
     return weighted_norm(cert.M, Z)
 
 
 def rbar2(problem: Problem, cert: Certificate) -> float:
     """r̄2 = ‖M^{1/2}(AS + BR − PB̂)‖ at the certificate's R, S (eq. linear bounded var2)."""
     c, a = problem.concrete, problem.abstract
-    Z = _rounding_zero(drift_residual_input(problem, cert.P, cert.R, cert.S), c.A @ cert.S, c.B @ cert.R,
-                       cert.P @ a.B)
+    Z = _rounding_zero(drift_residual_input(problem, cert.P, cert.R, cert.S), (c.A, cert.S), (c.B, cert.R),
+                       (cert.P, a.B))
     return weighted_norm(cert.M, Z)
 
 
-def _rounding_zero(Z: np.ndarray, *terms: np.ndarray) -> np.ndarray:
-    """Z, or 0 when it is rounding noise of its terms (max|Z| ≤ 1e-12 Σ max|term|).
+def _rounding_zero(Z: np.ndarray, *products: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    """Z = Σ ±X Y, or 0 when every entry is within the rounding error of its own products,
+    |Z_ij| ≤ 64 k u Σ (|X||Y|)_ij (k the inner dimension, u the unit roundoff).
 
     An exact solution of AP − PÂ + BQ = 0 (or the Remark's system) in floating point leaves ~1e-16;
-    counted as r̄ > 0 it would demand an abstract_bounds entry and put r̄‖·‖ into the budget.
+    counted as r̄ > 0 it would demand an abstract_bounds entry and put r̄‖·‖ into the budget. The bound is
+    per entry, so a small but real residual next to large terms elsewhere is kept.
     """
     if not Z.size:
         return Z
-    scale = sum(float(np.abs(T).max()) for T in terms if T.size)
-    return np.zeros_like(Z) if float(np.abs(Z).max()) <= 1e-12 * scale else Z
+    bound = sum(64 * max(1, X.shape[1]) * np.finfo(float).eps * (np.abs(X) @ np.abs(Y)) for X, Y in products)
+    return np.zeros_like(Z) if bool(np.all(np.abs(Z) <= bound)) else Z
 
 
 def rbar3(cert: Certificate) -> float:

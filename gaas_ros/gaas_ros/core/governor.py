@@ -85,17 +85,21 @@ class GovernorOptions:
 
 @dataclass(frozen=True)
 class Limit:
-    """A jump of the controller the governor limited: sizes are ‖M^{1/2} S δ‖."""
+    """Something the governor held back: a jump (sizes ‖M^{1/2} S δ‖) or a ramp (rates ‖dû/dt‖)."""
 
     t: float
-    wanted: float        # the jump the controller asked for (with what was still withheld)
-    applied: float       # the admissible part applied at t
-    allowance: float     # f (ε − ω_f(t⁻))
-    withheld: float      # ‖d‖ after it
+    wanted: float        # the jump (with what was still withheld) or the rate the controller asked for
+    applied: float       # the admissible part applied from t
+    allowance: float     # jump: f (ε − ω_f(t⁻)); rate: the rate bound
+    withheld: float      # ‖d‖ at t
+    kind: str = "jump"   # "jump" | "rate"
 
     def describe(self, policy: str) -> str:
-        share = 100.0 * self.applied / self.wanted if self.wanted > 0 else 100.0
         then = "released as the margin allows" if policy == "spread" else "withheld until the next jump"
+        if self.kind == "rate":
+            return (f"rate of û from t = {self.t:.9g} limited by the governor ({policy}): ‖dû/dt‖ {self.applied:.6g} "
+                    f"of {self.wanted:.6g} (rate bound {self.allowance:.6g}); the excess is withheld, {then}")
+        share = 100.0 * self.applied / self.wanted if self.wanted > 0 else 100.0
         return (f"jump of û at τ = {self.t:.9g} limited by the governor ({policy}): applied {share:.3g} % "
                 f"(‖M^½Sδ‖ {self.applied:.6g} of {self.wanted:.6g}, allowance {self.allowance:.6g}); "
                 f"‖d‖ = {self.withheld:.6g} {then}")
@@ -118,9 +122,12 @@ def fraction_from_text(text: str, where: str) -> float | str:
     if text == "auto":
         return text
     try:
-        return float(text)
+        f = float(text)
     except ValueError:
-        raise InputError(f"{where}: expected 'auto' or a number in [0, 1], got {text!r}") from None
+        f = float("nan")
+    if not 0 <= f <= 1:
+        raise InputError(f"{where}: expected 'auto' or a number in [0, 1], got {text!r}")
+    return f
 
 
 def jump_fraction(problem: Problem, cert: Certificate, rbar_max: float, step: float, options: GovernorOptions,
@@ -153,6 +160,7 @@ class Governor:
         mr = problem.abstract.m
         self.d_ref, self.t_ref, self.ddot = np.zeros(mr), float(t0), np.zeros(mr)
         self.empty_at: float | None = None      # the step at which the current ramp empties d
+        self.holding_rate = False               # the intent's mode ramps faster than the bound: excess held
         self.limits: list[Limit] = []
         self.released = 0            # release jumps made (spread)
 
@@ -181,34 +189,58 @@ class Governor:
             self.monitor.check(t, applied)
         return applied, size, allowance
 
-    def jump(self, t: float, wanted: np.ndarray) -> np.ndarray:
-        """The controller's jump at t: the applied δ (the rest is withheld; the ramp stops until t_{k+1})."""
+    def jump(self, t: float, wanted: np.ndarray, intent: Mode) -> np.ndarray:
+        """The controller's jump at t into the mode `intent`: the applied δ (the rest is withheld)."""
         applied, size, allowance = self._admit(t, wanted)
         self.d_ref, self.t_ref, self.ddot, self.empty_at = wanted - applied, float(t), np.zeros_like(wanted), None
         if np.any(self.d_ref):
             self.limits.append(Limit(float(t), size, cf.jump_size(self.cert, applied), allowance,
                                      float(np.linalg.norm(self.d_ref))))
+        self.retune(t, intent)
         return applied
 
-    def release(self, t: float, mode: Mode) -> np.ndarray:
-        """Spread, at a planner step t with the intent's `mode`: the admissible jump of the withheld rest,
-        then the ramp for [t, t + h]. Returns the jump applied at t (zero if none)."""
+    def release(self, t: float, intent: Mode) -> np.ndarray:
+        """Spread, at a planner step t: the admissible jump of the withheld rest, then the ramp for [t, t + h].
+        Returns the jump applied at t (zero if none)."""
         d = self.withheld(t)
         if self.empty_at is not None and t >= self.empty_at - 1e-9 * self.step:
             d = np.zeros_like(d)                 # the ramp was to empty d by now: drop its rounding residue
-        if not self.spreading or not np.any(d):
-            self.d_ref, self.t_ref, self.ddot, self.empty_at = d, float(t), np.zeros_like(d), None
-            return np.zeros_like(d)
-        applied, _, _ = self._admit(t, d)
-        if np.any(applied):
-            self.released += 1
-        d = d - applied
-        norm = float(np.linalg.norm(d))
-        room = (self.rate_bound - intent_rate_bound(self.problem, mode)) * (1 - SAFETY)
-        rate = min(max(room, 0.0), norm / self.step) if norm > 0 else 0.0
-        self.d_ref, self.t_ref, self.ddot = d, float(t), (d * (rate / norm) if rate > 0 else np.zeros_like(d))
-        self.empty_at = t + self.step if norm > 0 and rate == norm / self.step else None
+        applied = np.zeros_like(d)
+        if self.spreading and np.any(d):
+            applied, _, _ = self._admit(t, d)
+            if np.any(applied):
+                self.released += 1
+        self.d_ref, self.t_ref, self.ddot, self.empty_at = d - applied, float(t), np.zeros_like(d), None
+        self.retune(t, intent, at_step=True)
         return applied
+
+    def retune(self, t: float, intent: Mode, at_step: bool = False) -> None:
+        """The ramp of d from t on, in the intent's mode `intent` (at every switch and step, so that
+        ‖dû/dt‖ ≤ rate bound holds in each mode it covers, Thm 4.2 (i)).
+
+        A time-only mode (G = 0) whose rate ‖u1‖ exceeds the bound has the excess held back into d
+        (reported like a limited jump). Otherwise spread ramps d out at the room the intent leaves,
+        rate bound − sup ‖dû_int/dt‖, at most ‖d‖/h (d reaches 0 no earlier than the next step)."""
+        d = self.withheld(t)
+        self.d_ref, self.t_ref, self.ddot, self.empty_at = d, float(t), np.zeros_like(d), None
+        cap = self.rate_bound * (1 - SAFETY)
+        speed = float(np.linalg.norm(intent.u1))
+        if not np.any(intent.G) and speed > cap:
+            self.ddot = -intent.u1 * (1 - cap / speed)            # d grows by the excess: ‖dû/dt‖ = cap
+            if not self.holding_rate:
+                self.limits.append(Limit(float(t), speed, cap, self.rate_bound, float(np.linalg.norm(d)), "rate"))
+            self.holding_rate = True
+            return
+        self.holding_rate = False
+        norm = float(np.linalg.norm(d))
+        if not self.spreading or norm == 0:
+            return
+        room = cap - intent_rate_bound(self.problem, intent)
+        rate = min(max(room, 0.0), norm / self.step)
+        if rate > 0:
+            self.ddot = d * (rate / norm)
+            if at_step and rate == norm / self.step:
+                self.empty_at = t + self.step
 
     def intent_mode(self, applied: Mode, t: float) -> Mode:
         """û_int = û + d on the segment starting at t."""
@@ -222,5 +254,6 @@ class Governor:
         """Counts for reports, with ‖d‖ still withheld at t."""
         return {"governor": self.options.policy, "governor_margin": self.options.margin,
                 "jump_fraction": self.fraction, "jump_fraction_note": self.note,
-                "jumps_limited": len(self.limits), "releases": self.released,
+                "jumps_limited": sum(lim.kind == "jump" for lim in self.limits),
+                "rates_limited": sum(lim.kind == "rate" for lim in self.limits), "releases": self.released,
                 "withheld_at_end": float(np.linalg.norm(self.withheld(t)))}

@@ -76,6 +76,9 @@ class AbstractRollout:
         self.t0 = self.t
         self.key = controller.region(self.t, self.xhat)
         self.mode = controller.mode(self.key, self.t)      # the applied law (the intent's while d = 0)
+        if governor is not None:
+            governor.retune(self.t, self.mode)
+            self.mode = governor.applied_mode(self.mode, self.t)
         self.events_seen = 0
         self._cache: dict[tuple[bytes, float], np.ndarray] = {}
 
@@ -173,7 +176,9 @@ class AbstractRollout:
             intent = self.mode
             intent_minus = u_minus + g.withheld(self.t)
             if Event(self.t, self.xhat, intent_minus, intent.value(self.xhat), "").is_jump:
-                g.jump(self.t, intent.value(self.xhat) - u_minus)
+                g.jump(self.t, intent.value(self.xhat) - u_minus, intent)
+            else:                                           # a new mode without a jump: its own ramp room
+                g.retune(self.t, intent)
             self.mode = g.applied_mode(intent, self.t)
         if hit is None:
             return

@@ -225,8 +225,8 @@ def sampled_certificate(problem: Problem, cert: Certificate, rbar_max: float, h:
     """The sampled-data check at step h for V_g(t0) = v0, jumps admitted with ‖M^{1/2}Sδ‖ ≤ f (ε − ω(τ⁻))."""
     if not np.isfinite(h) or h <= 0:
         raise InputError(f"step h: expected a positive number of seconds, got {h}")
-    if not np.isfinite(jump_fraction) or jump_fraction < 0:
-        raise InputError(f"--jump-fraction: expected a finite number ≥ 0, got {jump_fraction}")
+    if not 0 <= jump_fraction <= 1:          # (also rejects nan)
+        raise InputError(f"--jump-fraction: expected a number in [0, 1], got {jump_fraction}")
     eps, a = problem.epsilon, cert.a1 / 2.0
     r1, r2, r3 = cf.rbar1(problem, cert), cf.rbar2(problem, cert), cf.rbar3(cert)
     rate = cf.rate_bound(r1, r2, r3, rbar_max, problem.xhat_max, problem.uhat_max)

@@ -297,8 +297,8 @@ def _solve_in_box(problem: Problem, sel: Selection, a1: float, opt: SynthesisOpt
     if a1 <= 0:
         return _Point(a1, float("nan"), None, eps, f"{status} but (M, K) is not a Lyapunov pair")
     cert = Certificate(M, K, a1, sel.P, np.asarray(value(Q)), np.asarray(value(R)), np.asarray(value(S)))
-    if opt.objective == "min_epsilon":
-        eps = min(eps, _tight_epsilon(problem, cert, float(opt.rate), opt.drift_fraction))
+    if opt.objective == "min_epsilon":     # (0 when r̄1 = r̄2 = r̄3 = 0: keep the SDP's ε, any ε > 0 would do)
+        eps = min(eps, _tight_epsilon(problem, cert, float(opt.rate), opt.drift_fraction)) or eps
     prob = _with_epsilon(problem, eps)
     rmax = opt.drift_fraction * a1 * eps / 2
     rep = verify(prob, cert, rbar_max=rmax)

@@ -64,7 +64,8 @@ class GaasNode(Node):
         margin = self._param("governor_margin", "", "apriori | measured (empty: the scenario's)",
                              ParameterType.PARAMETER_STRING)
         fraction = self._param("governor_fraction", "", "auto | a number in [0, 1] (empty: the scenario's)",
-                               ParameterType.PARAMETER_STRING)
+                               ParameterType.PARAMETER_STRING, dynamic=True)   # `:=0.5` arrives as a double
+        fraction = "" if fraction == "" else (repr(fraction) if isinstance(fraction, bool) else str(fraction))
         try:
             self.governor = self.scenario.governor.overridden(policy, margin, fraction, "governor_fraction")
         except InputError as exc:

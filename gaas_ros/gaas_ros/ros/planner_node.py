@@ -122,12 +122,13 @@ class AbstractPlanner(GaasNode):
                     self.measure()
 
     def report_limits(self, t: float) -> None:
-        """Each jump the governor limited since the last step: a WARN on /diagnostics."""
+        """Each jump or ramp the governor limited since the last step: a WARN on /diagnostics."""
         for lim in self.gov.limits[self.limits_reported:]:
             text = lim.describe(self.governor.policy)
             self.get_logger().warning(text)
             values = {"governor": self.governor.policy, "wanted": lim.wanted, "applied": lim.applied,
-                      "allowance": lim.allowance, "withheld": lim.withheld, "limited": len(self.gov.limits)}
+                      "allowance": lim.allowance, "withheld": lim.withheld, "kind": lim.kind,
+                      "limited": len(self.gov.limits)}
             self.pub_diag.publish(diagnostics(t, [status("gaas_ros: abstract_planner governor", WARN, text, values)]))
         self.limits_reported = len(self.gov.limits)
 

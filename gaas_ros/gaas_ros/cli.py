@@ -158,15 +158,21 @@ def _governor(sc: Any, args: argparse.Namespace) -> Any:
     return sc.governor.overridden(args.governor, args.governor_margin, args.governor_fraction)
 
 
-def _run(sc: Any, args: argparse.Namespace, with_baseline: bool) -> tuple[Any, list[Any], Any]:
-    from .core.baseline import baseline_certificate, baseline_rbar_max
-    from .core.simulation import Initial, simulate
-    from .core.verification import verify
+def _sim_inputs(sc: Any, args: argparse.Namespace) -> tuple[Any, ...]:
+    """(problem, certificate, r̄max, verification, initial state, options, governor) of a simulation command."""
+    from .core.simulation import Initial
 
     problem, cert, rmax, v, _ = _verified(sc, args)
     x0, xh0, _ = sc.initial_state()
-    init = Initial(x0, xh0, sc.initial.t0)
-    opts, gov = _sim_options(sc, args), _governor(sc, args)
+    return problem, cert, rmax, v, Initial(x0, xh0, sc.initial.t0), _sim_options(sc, args), _governor(sc, args)
+
+
+def _run(sc: Any, args: argparse.Namespace, with_baseline: bool) -> tuple[Any, list[Any], Any]:
+    from .core.baseline import baseline_certificate, baseline_rbar_max
+    from .core.simulation import simulate
+    from .core.verification import verify
+
+    problem, cert, rmax, v, init, opts, gov = _sim_inputs(sc, args)
     results = [simulate(problem, cert, sc.controller, init, opts, rmax, "gaas", _progress(not args.json), gov)]
     baseline = None
     if with_baseline:
@@ -245,13 +251,11 @@ def _compare_governors(args: argparse.Namespace) -> int:
     """The scenario under each governor policy (same certificate, margin and step); the verdict is the
     chosen policy's (--governor, else the scenario's)."""
     from .core.governor import POLICIES, GovernorOptions
-    from .core.simulation import Initial, simulate
+    from .core.simulation import simulate
     from .report import jumps_text, limits_text, simulation_text
 
     sc = _load(args)
-    problem, cert, rmax, v, _ = _verified(sc, args)
-    x0, xh0, _ = sc.initial_state()
-    init, opts, chosen = Initial(x0, xh0, sc.initial.t0), _sim_options(sc, args), _governor(sc, args)
+    problem, cert, rmax, v, init, opts, chosen = _sim_inputs(sc, args)
     results = [simulate(problem, cert, sc.controller, init, opts, rmax, f"governor {p}", _progress(not args.json),
                         GovernorOptions(p, chosen.margin)) for p in POLICIES]
     plots = _plots(args, sc, results, with_input=True)

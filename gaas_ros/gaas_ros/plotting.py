@@ -25,14 +25,19 @@ def _outputs(ax: plt.Axes, r: SimulationResult) -> None:
     ax.grid(alpha=0.3)
 
 
+def marked_jumps(times: list[float], failed: list[bool]) -> list[tuple[float, bool]]:
+    """(τ, failed) of the jumps to draw: all of them, or only the failed ones when there are more than
+    MARKED (a spreading governor jumps at many steps)."""
+    pairs = list(zip(times, failed))
+    return pairs if len(pairs) <= MARKED else [p for p in pairs if p[1]]
+
+
 def _error(ax: plt.Axes, r: SimulationResult) -> None:
     ax.plot(r.t, r.output_error, label="‖y − ŷ‖", lw=1.4)
     ax.plot(r.t, r.V, ":", label="V_g", lw=1.2)
     ax.axhline(r.epsilon, color="r", ls="--", lw=1.0, label=f"ε = {r.epsilon:g}")
-    many = len(r.jumps) > MARKED          # a spreading governor jumps at many steps: mark only failures then
-    for j in r.jumps:
-        if not (many and j.apriori_ok):
-            ax.axvline(j.t, color="0.6" if j.apriori_ok else "m", lw=0.6)
+    for tau, failed in marked_jumps([j.t for j in r.jumps], [not j.apriori_ok for j in r.jumps]):
+        ax.axvline(tau, color="m" if failed else "0.6", lw=0.6)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("‖y − ŷ‖")
     ax.legend(loc="best")

@@ -176,12 +176,12 @@ def plot(path: str, outdir: str, scenario: str | None = None) -> list[Path]:
         ax[3].plot(t, r["uhat"][:, i], label=f"û{idx('uhat', i)}")
     ax[3].set_ylabel("û")
     ax[3].set_xlabel("t [s]")
-    from ..plotting import MARKED
+    from ..plotting import marked_jumps
 
-    failed = [tau for tau in r["jumps"] if any(abs(tau - f) < 1e-6 for f in r["failed_jumps"])]
-    for a in ax:                     # a spreading governor jumps at many steps: then only failures are marked
-        for tau in (r["jumps"] if len(r["jumps"]) <= MARKED else failed):
-            a.axvline(tau, color="m" if tau in failed else "0.6", lw=0.7)
+    marks = marked_jumps(r["jumps"], [any(abs(tau - f) < 1e-6 for f in r["failed_jumps"]) for tau in r["jumps"]])
+    for a in ax:
+        for tau, failed in marks:
+            a.axvline(tau, color="m" if failed else "0.6", lw=0.7)
         a.grid(alpha=0.3)
         a.legend(loc="best")
     ax[0].set_title(f"{sc.name}: {method} ({r['meta'].get('mode', 'recorded')} run, {Path(path).name})")

@@ -26,9 +26,7 @@ which the sampled certificate does not cover).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
-import dataclasses
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -58,8 +56,8 @@ class GovernorOptions:
         if self.margin not in MARGINS:
             raise InputError(f"governor.margin: expected one of {MARGINS}, got {self.margin!r}")
         f = self.jump_fraction
-        if f != "auto" and not (isinstance(f, (int, float)) and not isinstance(f, bool) and 0 <= f <= 1):
-            raise InputError(f"governor.jump_fraction: expected 'auto' or a number in [0, 1], got {f!r}")
+        if f != "auto":
+            checked_fraction(f, "governor.jump_fraction")
         if self.margin == "measured" and f not in ("auto", 1, 1.0):
             raise InputError(f"governor.jump_fraction: {f} < 1 needs margin 'apriori' (the sampled-data "
                              "certificate does not cover ω restarted from measurements)")
@@ -67,6 +65,11 @@ class GovernorOptions:
     @property
     def active(self) -> bool:
         return self.policy != "off"
+
+    @property
+    def measures(self) -> bool:
+        """Active with margin `measured`: the planner, the interface and the simulator observe V_g(t_k)."""
+        return self.active and self.margin == "measured"
 
     def overridden(self, policy: str | None, margin: str | None, fraction: str | None,
                    where: str = "--governor-fraction") -> "GovernorOptions":
@@ -78,7 +81,7 @@ class GovernorOptions:
         """The jump fraction the sampled-data check at the step must hold for: 0 with `auto` (the governor then
         takes whatever is certified), the number given, 1 (the whole allowance the interface admits) with the
         governor off or the measured margin."""
-        if not self.active or self.margin == "measured":
+        if not self.active or self.measures:
             return 1.0
         return 0.0 if self.jump_fraction == "auto" else float(self.jump_fraction)
 
@@ -117,17 +120,21 @@ def intent_rate_bound(problem: Problem, mode: Mode) -> float:
     return out
 
 
+def checked_fraction(f: object, where: str) -> float:
+    """A jump fraction f in [0, 1] (not a bool, not nan), or an InputError naming `where`."""
+    if isinstance(f, bool) or not isinstance(f, (int, float)) or not 0 <= f <= 1:
+        raise InputError(f"{where}: expected 'auto' or a number in [0, 1], got {f!r}")
+    return float(f)
+
+
 def fraction_from_text(text: str, where: str) -> float | str:
     """A jump fraction from a command line or a node parameter: `auto` or a number."""
     if text == "auto":
         return text
     try:
-        f = float(text)
+        return checked_fraction(float(text), where)
     except ValueError:
-        f = float("nan")
-    if not 0 <= f <= 1:
-        raise InputError(f"{where}: expected 'auto' or a number in [0, 1], got {text!r}")
-    return f
+        raise InputError(f"{where}: expected 'auto' or a number in [0, 1], got {text!r}") from None
 
 
 def jump_fraction(problem: Problem, cert: Certificate, rbar_max: float, step: float, options: GovernorOptions,
@@ -155,7 +162,7 @@ class Governor:
         r = (cf.rbar1(problem, cert), cf.rbar2(problem, cert), cf.rbar3(cert))
         self.rate_bound = cf.rate_bound(*r, rbar_max, problem.xhat_max, problem.uhat_max)
         self.fraction, self.note = jump_fraction(problem, cert, rbar_max, step, options, v0)
-        scaled = dataclasses.replace(cert, S=cert.S / self.fraction) if self.fraction > 0 else cert
+        scaled = replace(cert, S=cert.S / self.fraction) if self.fraction > 0 else cert
         self.monitor = JumpMonitor(scaled, problem.epsilon, rbar_max, t0, v0)     # ω_f: the chain with S/f
         mr = problem.abstract.m
         self.d_ref, self.t_ref, self.ddot = np.zeros(mr), float(t0), np.zeros(mr)
@@ -192,7 +199,7 @@ class Governor:
     def jump(self, t: float, wanted: np.ndarray, intent: Mode) -> np.ndarray:
         """The controller's jump at t into the mode `intent`: the applied δ (the rest is withheld)."""
         applied, size, allowance = self._admit(t, wanted)
-        self.d_ref, self.t_ref, self.ddot, self.empty_at = wanted - applied, float(t), np.zeros_like(wanted), None
+        self.d_ref, self.t_ref = wanted - applied, float(t)          # (retune sets the ramp)
         if np.any(self.d_ref):
             self.limits.append(Limit(float(t), size, cf.jump_size(self.cert, applied), allowance,
                                      float(np.linalg.norm(self.d_ref))))
@@ -210,7 +217,7 @@ class Governor:
             applied, _, _ = self._admit(t, d)
             if np.any(applied):
                 self.released += 1
-        self.d_ref, self.t_ref, self.ddot, self.empty_at = d - applied, float(t), np.zeros_like(d), None
+        self.d_ref, self.t_ref = d - applied, float(t)
         self.retune(t, intent, at_step=True)
         return applied
 

@@ -51,9 +51,13 @@ class Event:
 
     @property
     def is_jump(self) -> bool:
-        """A discontinuity larger than the rounding of a profile's affine pieces."""
-        scale = max(1.0, float(np.abs(self.uhat_minus).max(initial=0.0)), float(np.abs(self.uhat_plus).max(initial=0.0)))
-        return bool(np.abs(self.delta).max(initial=0.0) > 64 * np.finfo(float).eps * scale)
+        return is_jump(self.uhat_minus, self.uhat_plus)
+
+
+def is_jump(u_minus: np.ndarray, u_plus: np.ndarray) -> bool:
+    """û(τ⁻) → û(τ⁺) is a discontinuity larger than the rounding of a profile's affine pieces."""
+    scale = max(1.0, float(np.abs(u_minus).max(initial=0.0)), float(np.abs(u_plus).max(initial=0.0)))
+    return bool(np.abs(u_plus - u_minus).max(initial=0.0) > 64 * np.finfo(float).eps * scale)
 
 
 def mode_matrix(abstract: LTI, mode: Mode) -> np.ndarray:
@@ -128,7 +132,7 @@ class AbstractRollout:
                 intent, u_minus = g.intent_mode(self.mode, self.t), self.uhat
                 g.release(self.t, intent)
                 self.mode = g.applied_mode(intent, self.t)
-                if Event(self.t, self.xhat, u_minus, self.uhat, "").is_jump:
+                if is_jump(u_minus, self.uhat):
                     events.append(Event(self.t, self.xhat.copy(), u_minus, self.uhat, "governor releases withheld input"))
         return segments, events
 
@@ -175,7 +179,7 @@ class AbstractRollout:
         if g is not None:                                   # the intent's jump goes through the governor
             intent = self.mode
             intent_minus = u_minus + g.withheld(self.t)
-            if Event(self.t, self.xhat, intent_minus, intent.value(self.xhat), "").is_jump:
+            if is_jump(intent_minus, intent.value(self.xhat)):
                 g.jump(self.t, intent.value(self.xhat) - u_minus, intent)
             else:                                           # a new mode without a jump: its own ramp room
                 g.retune(self.t, intent)

@@ -18,7 +18,7 @@ import yaml
 from .certificate import Certificate
 from .controllers import Controller, PiecewiseGain, Profile, constant, ramp_then_hold
 from .errors import InputError
-from .governor import MARGINS, POLICIES, GovernorOptions
+from .governor import MARGINS, POLICIES, GovernorOptions, checked_fraction
 from .selection import select
 from .simulation import Initial, SimOptions
 from .synthesis import SynthesisOptions, SynthesisResult, synthesize
@@ -296,12 +296,7 @@ def _policy(v: Any, path: str) -> str:
 
 def _fraction(v: Any, path: str) -> float | str:
     """`auto` or a number in [0, 1]."""
-    if v == "auto":
-        return v
-    f = _number(v, path)
-    if not 0 <= f <= 1:
-        raise InputError(f"{path}: expected 'auto' or a number in [0, 1], got {_show(v)}")
-    return f
+    return v if v == "auto" else checked_fraction(_number(v, path), path)
 
 
 def _governor(v: Any, path: str) -> GovernorOptions:

@@ -294,7 +294,7 @@ def _run_sampled(problem: Problem, cert: Certificate, rollout: AbstractRollout, 
     powers: dict[bytes, np.ndarray] = {}
     k = 0
     gov = rollout.governor
-    measured = gov is not None and gov.options.margin == "measured"
+    measured = gov is not None and gov.options.measures
     while k < steps:
         m, x = _sampled_block(problem, cert, rollout, rec, x, t0, k, steps, opt, Phi, Gam, powers)
         if m == 0:
@@ -328,7 +328,7 @@ def _sampled_block(problem: Problem, cert: Certificate, rollout: AbstractRollout
     a, ctl, gov = problem.abstract, rollout.ctl, rollout.governor
     n, nr, mr = problem.concrete.n, a.n, a.m
     mode = rollout.mode
-    if gov is not None and (gov.options.margin == "measured" or np.any(gov.withheld(rollout.t)) or np.any(gov.ddot)):
+    if gov is not None and (gov.options.measures or np.any(gov.withheld(rollout.t)) or np.any(gov.ddot)):
         return 0, x                                    # the governor acts at every step
     if rec.saturate and rec.applied_input(x, rollout.xhat, rollout.uhat)[1]:
         return 0, x                                    # u_k itself is clipped: the powers assume it is not

@@ -265,7 +265,7 @@ class Interface(GaasNode):
             faults.append((ERROR, f"r̄(x̂, û, dû/dt) = {rb:.6g} > r̄max = {self.rmax:.6g} (Thm 4.2 (i))"))
         if V > self.eps:
             faults.append((ERROR, f"V_g = {V:.6g} > ε = {self.eps:g}"))
-        if self.monitor is not None and self.governor.active and self.governor.margin == "measured":
+        if self.monitor is not None and self.governor.measures:
             self.monitor.observe(t, V)       # the planner's governor restarts ω from the same V_g(t_k)
         self.pub_v.publish(Float64(data=V))
         self.pub_err.publish(Float64(data=err))

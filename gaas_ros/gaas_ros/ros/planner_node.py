@@ -39,7 +39,7 @@ class AbstractPlanner(GaasNode):
         sc = self.scenario
         a = sc.problem.abstract
         self.gov: Governor | None = None
-        self.measured = self.governor.active and self.governor.margin == "measured"
+        self.measured = self.governor.measures
         if self.governor.active:       # the gAAS certificate, also when the interface runs the baseline
             problem, cert, rmax, _ = sc.resolve()
             x0, xh0, uh0 = sc.initial_state()

@@ -286,19 +286,25 @@ class Launch:
         recorded: dict[str, int] = rec.exit["counts"]
         published: dict[str, int] = {}
         unknown: set[str] = set()
+        unclean: list[str] = []
         for p in self.procs:
             if p is rec:
                 continue
-            if p.exit is None:            # died: its topics cannot be checked
+            if p.exit is None or p.popen.returncode not in (0, -signal.SIGINT):
+                # died, or crashed after its report (a segfault in the DDS teardown was seen once): what it
+                # sent last may not have left the process, so its topics cannot be checked
                 unknown |= {self._resolved(t) for t in PUBLISHES.get(p.name, ())}
+                unclean.append(p.name)
                 continue
             for topic, n in p.exit["counts"].items():
                 published[topic] = published.get(topic, 0) + n
         checked = {t: n for t, n in published.items() if t not in unknown and t in recorded}
         lost = {t: n - recorded[t] for t, n in checked.items() if recorded[t] != n}
         head = f"{sum(recorded[t] for t in checked)} / {sum(checked.values())} on {len(checked)} topics"
-        return head + (" (none lost)" if not lost else " (LOST " + ", ".join(f"{n} on {t}" for t, n in lost.items())
-                       + ")")
+        out = head + (" (none lost)" if not lost else " (LOST " + ", ".join(f"{n} on {t}" for t, n in lost.items())
+                      + ")")
+        return out + (f"; not checked: {', '.join(sorted(unknown))} ({', '.join(unclean)} did not exit cleanly)"
+                      if unknown else "")
 
     def print_summary(self, wall: float, duration: float | None, code: int) -> None:
         s = self.summary or {}

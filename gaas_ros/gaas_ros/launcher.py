@@ -20,6 +20,7 @@ from pathlib import Path
 from .core.errors import GaasError
 from .core.scenario import load_scenario, write_certified
 from .core.verification import verify
+from .ros.exit_report import DELIVER_TIMEOUT
 from .ros.exit_report import PREFIX as EXIT_PREFIX
 
 NODES = {"abstract_planner": "gaas_ros.ros.planner_node", "interface": "gaas_ros.ros.interface_node",
@@ -32,7 +33,8 @@ RECORDED = ["abstract/state:sensor_msgs/msg/JointState", "abstract/input:sensor_
 PUBLISHES = {"abstract_planner": ("abstract/state", "abstract/input", "abstract/jumps", "/diagnostics"),
              "interface": ("plant/input", "interface/simulation_function", "interface/output_error", "/diagnostics"),
              "plant_simulator": ("plant/state", "/clock", "/diagnostics")}
-GRACE = (5.0, 3.0)          # seconds after SIGINT, then after SIGTERM, before SIGKILL
+GRACE = (5.0, 3.0)          # seconds after the first signal, then after SIGTERM, before SIGKILL
+DELIVER_GRACE = DELIVER_TIMEOUT + GRACE[0]   # after SIGINT: the nodes may wait that long for a slow recorder
 STOP_ORDER = (("plant_simulator",), ("abstract_planner", "interface"), ("recorder",))
 SETTLE = 0.3                # seconds between stop stages: reliable writers repair what is still in flight
 DRAIN = 1.0                 # seconds the recorder keeps listening after the plant finished
@@ -74,6 +76,7 @@ class Launch:
         self.procs: list[Proc] = []
         self.summary: dict[str, object] | None = None
         self.stopping = False
+        self.hurry = False
         self.run_started: float | None = None
         self.lock = threading.Lock()
 
@@ -140,13 +143,16 @@ class Launch:
             time.sleep(0.02)
 
     def stop_all(self) -> None:
-        """SIGINT, then SIGTERM, then SIGKILL, to each process we started (by PID), in stages: the plant
-        first (the loop stops), then the planner and the interface once what they sent is delivered,
-        the recorder last, so that it has received everything the others published."""
+        """Signal each process we started (by PID), in stages: the plant first (the loop stops), then the
+        planner and the interface once what they sent is delivered, the recorder last, so that it has
+        received everything the others published. SIGINT lets the nodes wait for a slow reader (the
+        recorder's backlog); once a process died, or on a second Ctrl-C, SIGTERM (a dead reader never
+        acknowledges, so they wait only ACK_TIMEOUT). Then SIGTERM, then SIGKILL, if they do not end."""
+        deliver = not self.hurry and all(p.popen.poll() in (None, 0) for p in self.procs)
         for stage in STOP_ORDER:
             group = [p for p in self.procs if p.name in stage]
             if any(p.popen.poll() is None for p in group):
-                self._stop(group)
+                self._stop(group, deliver)
                 if stage is not STOP_ORDER[-1]:
                     time.sleep(SETTLE)
         for p in self.procs:
@@ -154,9 +160,10 @@ class Launch:
             if p.pump is not None:
                 p.pump.join(timeout=5)            # its last lines (counts, summary) are read
 
-    def _stop(self, procs: list[Proc]) -> None:
+    def _stop(self, procs: list[Proc], deliver: bool) -> None:
         alive = [p for p in procs if p.popen.poll() is None]
-        for sig, grace in ((signal.SIGINT, GRACE[0]), (signal.SIGTERM, GRACE[1]), (signal.SIGKILL, 0.0)):
+        first = (signal.SIGINT, DELIVER_GRACE) if deliver else (signal.SIGTERM, GRACE[0])
+        for sig, grace in (first, (signal.SIGTERM, GRACE[1]), (signal.SIGKILL, 0.0)):
             for p in alive:
                 try:
                     p.popen.send_signal(sig)
@@ -164,6 +171,8 @@ class Launch:
                     pass
             end = time.monotonic() + grace
             while time.monotonic() < end and any(p.popen.poll() is None for p in alive):
+                if sig == signal.SIGINT and self.hurry:        # a second Ctrl-C: stop waiting for readers
+                    break
                 time.sleep(0.02)
             alive = [p for p in alive if p.popen.poll() is None]
             if not alive:
@@ -195,6 +204,7 @@ class Launch:
         previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
 
         def on_signal(signum, frame):  # noqa: ARG001
+            self.hurry = self.stopping           # a second signal: do not wait for slow readers
             self.stopping = True
 
         for s in previous:
@@ -298,13 +308,15 @@ class Launch:
                 continue
             for topic, n in p.exit["counts"].items():
                 published[topic] = published.get(topic, 0) + n
+        late = sorted(f"{t} ({p.name})" for p in self.procs if p.exit for t in p.exit.get("unacknowledged", ()))
         checked = {t: n for t, n in published.items() if t not in unknown and t in recorded}
         lost = {t: n - recorded[t] for t, n in checked.items() if recorded[t] != n}
         head = f"{sum(recorded[t] for t in checked)} / {sum(checked.values())} on {len(checked)} topics"
         out = head + (" (none lost)" if not lost else " (LOST " + ", ".join(f"{n} on {t}" for t, n in lost.items())
                       + ")")
-        return out + (f"; not checked: {', '.join(sorted(unknown))} ({', '.join(unclean)} did not exit cleanly)"
-                      if unknown else "")
+        out += (f"; not checked: {', '.join(sorted(unknown))} ({', '.join(unclean)} did not exit cleanly)"
+                if unknown else "")
+        return out + (f"; a reader had not acknowledged at exit: {', '.join(late)}" if late else "")
 
     def print_summary(self, wall: float, duration: float | None, code: int) -> None:
         s = self.summary or {}

@@ -56,3 +56,35 @@ def test_kill_9_of_a_node(tmp_path, victim):
                   for r in records(bag, ["/plant/state"])])
     assert t.size > 10
     np.testing.assert_allclose(np.diff(t), 0.1, atol=1e-6)
+
+
+def test_a_paused_recorder_slows_the_loop_and_loses_nothing(tmp_path):
+    """SIGSTOP the recorder until the writers' keep-all histories are full (they wait for it: the WARN),
+    resume it, stop the run at once: every message of every node is recorded, no node failed."""
+    bag = tmp_path / "run.mcap"
+    run = Process(["-m", "gaas_ros.cli", "launch", str(CONFIG / "case_study_1.yaml"), "--duration", "100000",
+                   "--record", str(bag)], unique_domain(), cwd=ROOT)
+    try:
+        assert run.wait_for("started:", 90), run.output
+        pids = {name: int(pid) for name, pid in re.findall(r"\[launch\] started (\w+) \(pid (\d+)\)", run.output)}
+        time.sleep(0.5)
+        os.kill(pids["recorder"], signal.SIGSTOP)
+        try:
+            assert run.wait_for("has not acknowledged a full history; waiting for it", 120), run.output
+            time.sleep(0.5)
+        finally:
+            os.kill(pids["recorder"], signal.SIGCONT)
+        time.sleep(0.5)
+        run.popen.send_signal(signal.SIGINT)                   # the recorder still has a backlog of thousands
+        code = run.wait(90)
+    finally:
+        run.stop()
+    out = run.output
+    assert code == 130, out
+    assert "exited with code" not in out, out
+    m = re.search(r"recorded / published\s+(\d+) / (\d+) on (\d+) topics \(none lost\)", out)
+    assert m and m[1] == m[2] and int(m[3]) == 9, out
+    assert int(re.search(r"\n\s+steps\s+(\d+)", out)[1]) >= 5000, out      # past FastDDS's keep-all history
+    t = np.array([r.message().header.stamp.sec + r.message().header.stamp.nanosec * 1e-9
+                  for r in records(bag, ["/plant/state"])])
+    np.testing.assert_allclose(np.diff(t), 0.1, atol=1e-6)

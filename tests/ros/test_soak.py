@@ -14,7 +14,10 @@ from rosproc import gaas, unique_domain
 from test_lockstep import assert_equal_trajectories, offline
 
 HOUR = 3600.0
-GROWTH_MIB = 8.0        # allowed RSS growth per process over the hour (the recorder keeps its chunk index)
+# Allowed RSS growth per process over the hour: the recorder keeps its chunk index, and each lockstep
+# writer's keep-all history fills to FastDDS's 5000 samples in the first 5000 steps (measured: interface
+# 149 → 157 MiB keep-all, 149 → 151 keep-last(100)); a leak beyond that still shows.
+GROWTH_MIB = 16.0
 
 
 def test_one_hour_lockstep_soak(tmp_path):

@@ -10,6 +10,7 @@ file is finalized (summary, statistics, indexes).
 from __future__ import annotations
 
 import argparse
+import faulthandler
 import os
 import signal
 import sys
@@ -159,6 +160,7 @@ class Recorder(Node):
 
 
 def main(argv: list[str] | None = None) -> int:
+    faulthandler.enable()      # a crash inside rclpy/DDS prints the Python stack it happened under
     argv = list(sys.argv[1:] if argv is None else argv)
     ros_args = argv[argv.index("--ros-args"):] if "--ros-args" in argv else []
     own = argv[: len(argv) - len(ros_args)]

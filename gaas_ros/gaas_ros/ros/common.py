@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import faulthandler
 import os
 import signal
 import sys
+import threading
 import time
 from collections import Counter
 from pathlib import Path
@@ -17,12 +19,15 @@ from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType  # noqa: E402
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException  # noqa: E402
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor  # noqa: E402
+from rclpy.duration import Duration  # noqa: E402
+from rclpy.impl.implementation_singleton import rclpy_implementation  # noqa: E402
 from rclpy.node import Node  # noqa: E402
+from rclpy.qos import HistoryPolicy  # noqa: E402
 
 from ..core.errors import GaasError, InputError  # noqa: E402
 from ..core.governor import GovernorOptions  # noqa: E402
 from ..core.scenario import Scenario, load_scenario  # noqa: E402
-from .exit_report import bounded_shutdown, exit_line, rss_mb  # noqa: E402
+from .exit_report import ACK_TIMEOUT, DELIVER_TIMEOUT, bounded_shutdown, exit_line, rss_mb  # noqa: E402
 from .lean import EXECUTORS, spin_loop  # noqa: E402
 from .messages import ERROR, diagnostics, status  # noqa: E402
 from .qos import control_qos  # noqa: E402
@@ -33,6 +38,8 @@ PLANT_STATE, PLANT_INPUT = "plant/state", "plant/input"
 SIM_FUNCTION, OUTPUT_ERROR = "interface/simulation_function", "interface/output_error"
 DIAGNOSTICS, CLOCK = "/diagnostics", "/clock"
 LINGER = 0.5          # seconds a finished node keeps spinning before it exits
+STOP = threading.Event()    # SIGINT or SIGTERM: leave the spin loop
+HURRY = threading.Event()   # SIGTERM, or a second signal: do not wait long for readers at exit
 
 
 class GaasNode(Node):
@@ -40,6 +47,7 @@ class GaasNode(Node):
 
     def __init__(self, name: str) -> None:
         self.published: Counter[str] = Counter()      # per topic; printed at exit (the launcher checks the recording)
+        self.own_publishers: list = []
         super().__init__(name)
         self.scenario_path = self._param("scenario", "", "scenario YAML file", ParameterType.PARAMETER_STRING)
         self.mode = self._param("mode", "lockstep", "lockstep | realtime", ParameterType.PARAMETER_STRING)
@@ -47,7 +55,8 @@ class GaasNode(Node):
                                 ParameterType.PARAMETER_DOUBLE, floating=(0.0, 10.0))
         self.duration = self._param("duration", 0.0, "run length [s] (0: the scenario's simulation.duration)",
                                     ParameterType.PARAMETER_DOUBLE, floating=(0.0, 1e7))
-        self.depth = self._param("qos_depth", 100, "history depth of the control-loop topics",
+        self.depth = self._param("qos_depth", 100, "history depth of the control-loop topics in realtime "
+                                 "(lockstep keeps all: ros/qos.py)",
                                  ParameterType.PARAMETER_INTEGER, integer=(1, 100000))
         self.executor_kind = self._param("executor", "lean", "lean (ros/lean.py) | standard (rclpy's executor)",
                                          ParameterType.PARAMETER_STRING)
@@ -108,12 +117,33 @@ class GaasNode(Node):
         return k if abs(self.time_of(k) - stamp_ns * 1e-9) < 1e-6 else None
 
     def create_publisher(self, *args, **kwargs):
-        """rclpy's publisher, counting what it publishes."""
+        """rclpy's publisher, counting what it publishes, and waiting while a keep-all history is full."""
         pub = super().create_publisher(*args, **kwargs)
+        self.own_publishers.append(pub)
         send, topic, count = pub.publish, pub.topic_name, self.published
+        keeps_all = pub.qos_profile.history == HistoryPolicy.KEEP_ALL
 
         def publish(msg) -> None:
-            send(msg)
+            blocked = None
+            while True:
+                try:
+                    send(msg)
+                    break
+                except rclpy_implementation.RCLError:
+                    if not keeps_all:
+                        raise
+                    # Lockstep, keep-all (ros/qos.py): a reliable reader has not acknowledged a full history
+                    # (FastDDS blocks 100 ms per attempt, then fails). Wait for it, unless told to stop.
+                    if STOP.is_set() or not rclpy.ok():
+                        self.get_logger().error(f"{topic}: history still full at shutdown; message not sent")
+                        return
+                    if blocked is None:
+                        blocked = time.monotonic()
+                        self.get_logger().warning(f"{topic}: a reliable reader (the recorder?) has not acknowledged "
+                                                  "a full history; waiting for it (lockstep loses nothing)")
+                    time.sleep(0.01)
+            if blocked is not None:
+                self.get_logger().info(f"{topic}: the reader caught up after {time.monotonic() - blocked:.1f} s")
             count[topic] += 1
         pub.publish = publish
         return pub
@@ -143,8 +173,32 @@ class GaasNode(Node):
         self.rss_ready = rss_mb()
         self.get_logger().info("ready")
 
+    def unacknowledged(self) -> list[str]:
+        """Wait until every reliable reader acknowledged what this node published (at most DELIVER_TIMEOUT, or
+        ACK_TIMEOUT in a hurry); the topics still unacknowledged then. A writer destroyed with a sample in
+        repair loses it: the interface's last V_g and ‖y − ŷ‖ went unrecorded in 1 of 8 kill -9s of the plant
+        before this wait, in none of 48 since. A reader that died without leaving (kill -9) never
+        acknowledges: its topic is named, after the wait."""
+        start, late, said = time.monotonic(), [], False
+        for pub in self.own_publishers:
+            while True:
+                left = start + (ACK_TIMEOUT if HURRY.is_set() else DELIVER_TIMEOUT) - time.monotonic()
+                try:
+                    if pub.wait_for_all_acked(Duration(nanoseconds=int(min(max(left, 0.0), 0.25) * 1e9))):
+                        break
+                except rclpy_implementation.RCLError:    # the context is shut down: nothing more can be delivered
+                    left = 0.0
+                if left <= 0.0:
+                    late.append(pub.topic_name)
+                    break
+                if not said and time.monotonic() - start > 1.0:
+                    said = True
+                    self.get_logger().info(f"waiting for readers to acknowledge {pub.topic_name} "
+                                           "(SIGTERM or a second Ctrl-C: stop waiting)")
+        return late
+
     def close(self) -> None:
-        print(exit_line(dict(self.published), getattr(self, "rss_ready", None)), flush=True)
+        print(exit_line(dict(self.published), getattr(self, "rss_ready", None), self.unacknowledged()), flush=True)
 
 
 def run(factory: Callable[[], Node], argv: list[str] | None = None) -> int:
@@ -167,10 +221,12 @@ def run(factory: Callable[[], Node], argv: list[str] | None = None) -> int:
 def _run(factory: Callable[[], Node], argv: list[str] | None) -> int:
     # SIGINT/SIGTERM only set a flag, seen between spins: an exception raised inside a callback (say
     # right after a publish, before its count) would leave the exit report short of what was sent.
-    stop = {"now": False}
+    faulthandler.enable()      # a crash inside rclpy/DDS prints the Python stack it happened under
 
     def on_signal(signum, frame) -> None:  # noqa: ARG001
-        stop["now"] = True
+        if signum == signal.SIGTERM or STOP.is_set():
+            HURRY.set()
+        STOP.set()
 
     rclpy.init(args=argv if argv is not None else sys.argv,
                signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
@@ -185,11 +241,11 @@ def _run(factory: Callable[[], Node], argv: list[str] | None) -> int:
     try:
         node = factory()
         loop = spin_loop(node, executor, getattr(node, "executor_kind", "lean"))
-        while rclpy.ok() and not getattr(node, "finished", False) and not stop["now"]:
+        while rclpy.ok() and not getattr(node, "finished", False) and not STOP.is_set():
             loop.spin_once(timeout_sec=0.1)
         code = getattr(node, "exit_code", 0)
         end = time.monotonic() + LINGER
-        while rclpy.ok() and time.monotonic() < end and not stop["now"]:   # reliable DDS delivers the last
+        while rclpy.ok() and time.monotonic() < end and not STOP.is_set():   # reliable DDS delivers the last
             executor.spin_once(timeout_sec=0.05)
     except ExternalShutdownException:
         pass

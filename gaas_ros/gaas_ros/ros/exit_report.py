@@ -11,6 +11,10 @@ from contextlib import contextmanager
 
 PREFIX = "gaas-exit "
 SHUTDOWN_GRACE = 2.0     # seconds the rclpy/DDS teardown may take after the exit report
+DELIVER_TIMEOUT = 30.0   # seconds a stopping node waits at most for its readers' acknowledgements (the recorder
+                         # working off a backlog: after a 15 s pause it needed more than 3.5 s)
+ACK_TIMEOUT = 3.5        # the same after SIGTERM (the launcher's stop once a process died: a dead reader never
+                         # acknowledges): one FastDDS heartbeat period (3 s) to repair a lost sample
 
 
 def rss_mb() -> float:
@@ -19,9 +23,11 @@ def rss_mb() -> float:
         return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
 
 
-def exit_line(counts: dict[str, int], rss_start: float | None) -> str:
-    """Messages per topic (published by a node, or recorded by the recorder) and resident memory."""
-    return PREFIX + json.dumps({"counts": counts, "rss_start_mb": rss_start, "rss_end_mb": rss_mb()})
+def exit_line(counts: dict[str, int], rss_start: float | None, unacked: list[str] | None = None) -> str:
+    """Messages per topic (published by a node, or recorded by the recorder), resident memory, and the topics
+    some reader had not acknowledged when the node left."""
+    return PREFIX + json.dumps({"counts": counts, "rss_start_mb": rss_start, "rss_end_mb": rss_mb(),
+                                "unacknowledged": unacked or []})
 
 
 @contextmanager

@@ -103,10 +103,10 @@ def test_synthesize_writes_a_scenario_that_verifies(tmp_path):
 
 def test_infeasible_synthesis_exits_3(tmp_path):
     data = yaml.safe_load((CONFIG / "case_study_1_synthesis.yaml").read_text())
-    data["concrete"]["A"] = [[0, 1], [0, 3]]
-    data["input_bound"] = 3.0001
-    data["epsilon"] = 0.01
-    data["abstract_bounds"] = {"xhat_max": 10.0, "uhat_max": 1.0}
+    # an unstable mode no input reaches: no stabilising K exists (SDP and the LQR seed both fail)
+    data["concrete"].update(A=[[1, 0], [0, -1]], B=[[0], [1]], C=[[0, 1]])
+    data["abstract_bounds"] = {"xhat_max": 1.0, "uhat_max": 1.0}
+    data["input_bound"] = 100.0
     data["synthesis"].update(a1_range=[0.1, 1.0], a1_grid=3, a1_refine=0)
     path = tmp_path / "hard.yaml"
     path.write_text(yaml.safe_dump(data))

@@ -50,8 +50,10 @@ def _unstable_with_tiny_b(d: dict) -> None:
     d.update(input_bound=0.001, abstract_bounds={"xhat_max": 10.0, "uhat_max": 1.0})
 
 
-def _tiny_epsilon(d: dict) -> None:
-    d["epsilon"] = 1e-9
+def _unreachable_unstable_mode(d: dict) -> None:
+    # (ε = 1e-9 used to stand here, but it has a certificate, ‖dû/dt‖ ≤ 5e-8: the LQR seed finds it)
+    d["concrete"].update(A=[[1, 0], [0, -1]], B=[[0], [1]], C=[[0, 1]])
+    d.update(input_bound=100.0, abstract_bounds={"xhat_max": 1.0, "uhat_max": 1.0})
     d["synthesis"].update(a1_grid=3, a1_refine=0)
 
 
@@ -104,8 +106,8 @@ FAULTS = [
      ["(A+BK)ᵀM + M(A+BK) ≺ −a1 M", "holds for every a1 < 0.542"]),
     ("infeasible-tiny-input-bound", "synthesize", data(_unstable_with_tiny_b, SYN), 3, "infeasible",
      ["input_bound: b = 0.001 is used up by ‖Q x̂‖ + ‖R û‖ = 3 alone"]),
-    ("infeasible-tiny-epsilon", "synthesize", data(_tiny_epsilon, SYN), 3, "infeasible",
-     ["no certificate found for a1 in [0.01, 100] (3 log-spaced values", "a larger epsilon"]),
+    ("infeasible-unreachable-mode", "synthesize", data(_unreachable_unstable_mode, SYN), 3, "infeasible",
+     ["no certificate found for a1 in [0.01, 100] (3 log-spaced values", "no LQR-seeded certificate verifies"]),
     ("synthesis-bad-option", "synthesize", data(lambda d: d["synthesis"].update(a1_range=[[1], [2]]), SYN), 2,
      "error", ["synthesis.a1_range[0]: expected a number, got a list"]),
     # gaas launch: it must stop before the first node (no "[launch] started"); --duration keeps a regression short

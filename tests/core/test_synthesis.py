@@ -87,15 +87,14 @@ def test_invariant_zero_needs_an_input_bound():
 
 
 def test_infeasible_problem_says_what_was_tried():
-    # An unstable plant (eigenvalue 3) whose feedthrough R = −3 leaves almost nothing of b for K e.
-    concrete = LTI([[0.0, 1.0], [0.0, 3.0]], [[0], [1]], [[1, 0]], "concrete")
+    # An unstable mode (eigenvalue 1) that no input reaches: no K makes A + BK Hurwitz.
+    concrete = LTI([[1.0, 0.0], [0.0, -1.0]], [[0], [1]], [[0, 1]], "concrete")
     abstract = LTI([[0]], [[1]], [[1]], "abstract")
-    problem = Problem(concrete, abstract, 0.01, 3.0001, xhat_max=10.0, uhat_max=1.0)
-    np.testing.assert_allclose(select(problem).SR[1].base, [[-3.0]], atol=1e-12)
+    problem = Problem(concrete, abstract, 0.1, 100.0, xhat_max=1.0, uhat_max=1.0)
     with pytest.raises(InfeasibleError) as err:
         synthesize(problem, SynthesisOptions(a1_range=(0.1, 1.0), a1_grid=4, a1_refine=0))
     msg = str(err.value)
-    assert "a1 in [0.1, 1]" in msg and "solver status" in msg
+    assert "a1 in [0.1, 1]" in msg and "solver status" in msg and "no LQR-seeded certificate verifies" in msg
 
 
 def test_options_are_validated():

@@ -139,10 +139,13 @@ def synthesize(problem: Problem, options: SynthesisOptions = SynthesisOptions(),
     feasible = [v for v in values if v is not None]
     if not feasible:
         statuses = sorted({s for _, _, s in trace})
-        raise InfeasibleError(
-            f"no certificate found for a1 in [{lo:g}, {hi:g}] ({options.a1_grid} log-spaced values; solver "
-            f"status {', '.join(statuses)}); try a wider synthesis.a1_range, a larger input_bound or a larger "
-            "epsilon")
+        seeded = _lqr_fallback(problem, sel, options, beta, trace, search.solves)
+        if seeded is None:
+            raise InfeasibleError(
+                f"no certificate found for a1 in [{lo:g}, {hi:g}] ({options.a1_grid} log-spaced values; solver "
+                f"status {', '.join(statuses)}; no LQR-seeded certificate verifies either); try a wider "
+                "synthesis.a1_range, a larger input_bound or a larger epsilon")
+        return seeded
     # Brent's method on log a1 in the bracket around the best grid point; where no certificate
     # verifies, a penalty worse than every value seen (finite, so the parabolic steps stay defined).
     penalty = 0.0 if maximise else 2 * max(feasible)
@@ -162,6 +165,25 @@ def synthesize(problem: Problem, options: SynthesisOptions = SynthesisOptions(),
     report.notes.extend(sel.notes)
     value = report.bounds.rate_bound if maximise else winner.epsilon
     return SynthesisResult(winner.cert, final_problem, report, float(value), sel, trace, search.solves)
+
+
+def _lqr_fallback(problem: Problem, sel: Selection, options: SynthesisOptions, beta: float,
+                  trace: list, solves: int) -> SynthesisResult | None:
+    """The best verified LQR-seeded certificate (core/lqr.py), when no SDP of the search gave one."""
+    from .lqr import lqr_certificates
+
+    rate = options.rate if options.objective == "min_epsilon" else None
+    found = lqr_certificates(problem, sel, beta * (1 - SCHUR_MARGIN), options.drift_fraction, rate, options.a1_range)
+    if not found:
+        return None
+    value = (lambda f: f[3].bounds.rate_bound) if rate is None else (lambda f: -f[2].epsilon)  # noqa: E731
+    rho, cert, prob, report = max(found, key=value)
+    statuses = ", ".join(sorted({s for _, _, s in trace}))
+    report.notes.extend(sel.notes)
+    report.notes.append(f"the SDP failed at every a1 ({statuses}): this certificate is seeded by LQR (weights "
+                        f"CᵀC + δI and ρ = {rho:.3g}; M its Riccati solution, scaled), then verified; not an optimum")
+    return SynthesisResult(cert, prob, report, float(report.bounds.rate_bound if rate is None else prob.epsilon),
+                           sel, trace, solves)
 
 
 def _label(options: SynthesisOptions) -> str:
@@ -330,16 +352,17 @@ def _input_gain(Yn: np.ndarray, Wn: np.ndarray) -> float:
     return float(np.linalg.eigvalsh(Z.T @ Z).max()) if Z.size else 0.0
 
 
-def _rescale(M: np.ndarray, K: np.ndarray, C: np.ndarray, eps: float, beta: float) -> np.ndarray:
-    """Scale M up by the least s ≥ 1 that makes CᵀC ⪯ sM and ε√λmax(K (sM)⁻¹ Kᵀ) ≤ β hold exactly.
+def _rescale(M: np.ndarray, K: np.ndarray, C: np.ndarray, eps: float, beta: float,
+             at_least: float = 1.0) -> np.ndarray:
+    """Scale M by the least s ≥ at_least that makes CᵀC ⪯ sM and ε√λmax(K (sM)⁻¹ Kᵀ) ≤ β hold exactly.
 
     Solver tolerances leave these ~1e-8 off; scaling keeps the Lyapunov LMI (it is homogeneous in M)
-    and costs r̄3 a factor √s.
+    and costs r̄3 a factor √s. (at_least = 0: the tightest scale of an LQR seed, core/lqr.py.)
     """
     W = np.linalg.inv(M)
-    s = max(1.0, float(np.linalg.eigvalsh(C @ W @ C.T).max()) if C.size else 1.0,
+    s = max(at_least, float(np.linalg.eigvalsh(C @ W @ C.T).max()) if C.size else 0.0,
             eps ** 2 * float(np.linalg.eigvalsh(K @ W @ K.T).max()) / beta ** 2)
-    return M * (s * (1 + 1e-12)) if s > 1.0 else M
+    return M * (s * (1 + 1e-12)) if s != 1.0 else M
 
 
 def _bisect_rate(run: Callable[[list, cp.Expression], str], weights: list[float],

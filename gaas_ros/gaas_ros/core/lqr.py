@@ -3,11 +3,13 @@
 A weakly controllable mode (controllability matrix σmin/σmax ≈ 1 %) can make Clarabel stop with a
 numerical error and SCS report "inaccurate" at every a1, although the conditions are easily met. Here
 K is the LQR gain for the weights (CᵀC + δI, ρI) and M = s·X with X the Riccati solution, so that
-  (A+BK)ᵀX + X(A+BK) = −(CᵀC + δI + ρKᵀK) ≺ 0      a Lyapunov pair; a1 its largest decay rate (eq. (4))
-  s = the least scale with CᵀC ⪯ sX and ε√λmax(K (sX)⁻¹ Kᵀ) ≤ β        (eqs. (5), input constraint)
+  (A+BK)ᵀX + X(A+BK) = −(CᵀC + δI + ρKᵀK) ≺ 0   a Lyapunov pair; a1 its largest decay rate
+                                                 (eq. linear Lyapunov ineq)
+  s = the least scale with CᵀC ⪯ sX and ε√λmax(K (sX)⁻¹ Kᵀ) ≤ β     (CᵀC ⪯ M; eq. input constraint)
 over a log grid of ρ; P, Q, R, S are the selection's particular solutions. Every candidate goes through
 `verify`, like an SDP optimum; the best by the synthesis objective is returned. No optimality claim:
-the SDP's optimum is better whenever the SDP solves.
+where the SDP solves, its optimum is as good up to its a1 resolution (case study 1: 0.2842 against
+the best seed's 0.2845), and it also optimises over the free part of S.
 """
 
 from __future__ import annotations

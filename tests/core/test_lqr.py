@@ -1,11 +1,9 @@
-"""The LQR-seeded certificate: each verifies on its own, the SDP beats it, synthesis falls back to it."""
+"""The LQR-seeded certificate: each verifies on its own, the SDP is as good, synthesis falls back to it."""
 
 import numpy as np
-import pytest
 
 from gaas_ros.core import certificate as cf
 from gaas_ros.core import synthesis
-from gaas_ros.core.errors import InfeasibleError
 from gaas_ros.core.lqr import lqr_certificates
 from gaas_ros.core.selection import select
 from gaas_ros.core.synthesis import SynthesisOptions, synthesize

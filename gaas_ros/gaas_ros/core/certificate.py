@@ -181,6 +181,12 @@ def _domain_term(r: float, bound: float | None) -> float:
     return np.inf if bound is None else r * bound
 
 
+def drift_budget(a1: float, epsilon: float, fraction: float = 1.0) -> float:
+    """r̄max = f·a1 ε / 2: the largest drift with 2 r̄max / a1 ≤ ε (Thm 4.2 (i)), or its fraction f (the rest
+    of ε left for jumps)."""
+    return fraction * a1 * epsilon / 2
+
+
 def drift_level(rbar_max: float, a1: float) -> float:
     """2 r̄max / a1, the level V_g decays to (Thm 4.2 (i): must be ≤ ε)."""
     return 2.0 * rbar_max / a1

@@ -54,7 +54,7 @@ def lqr_certificates(problem: Problem, sel: Selection, beta: float, drift_fracti
         if rate is not None:
             eps = _tight_epsilon(problem, cert, rate, drift_fraction) or eps
         prob = _with_epsilon(problem, eps)
-        report = verify(prob, cert, rbar_max=drift_fraction * a1 * eps / 2)
+        report = verify(prob, cert, rbar_max=cf.drift_budget(a1, eps, drift_fraction))
         if report.passed:
             found.append((float(rho), cert, prob, report))
     return found

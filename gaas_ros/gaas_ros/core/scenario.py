@@ -15,6 +15,7 @@ from typing import Any, Callable
 import numpy as np
 import yaml
 
+from . import certificate as cf
 from .certificate import Certificate
 from .controllers import Controller, PiecewiseGain, Profile, constant, ramp_then_hold
 from .errors import InputError
@@ -184,7 +185,7 @@ class Scenario:
 
     def drift_budget(self, cert: Certificate) -> float:
         """r̄max: the scenario's, or the whole budget a1 ε / 2."""
-        return self.rbar_max if self.rbar_max is not None else cert.a1 * self.problem.epsilon / 2
+        return self.rbar_max if self.rbar_max is not None else cf.drift_budget(cert.a1, self.problem.epsilon)
 
 
 def write_certified(source: str | Path, problem: Problem, cert: Certificate, output: str | Path,

@@ -156,7 +156,7 @@ def synthesize(problem: Problem, options: SynthesisOptions = SynthesisOptions(),
                         method="bounded", options={"xatol": A1_XATOL, "maxiter": options.a1_refine})
     winner = max((pt for pt in points.values() if pt is not None), key=lambda pt: sign * pt.value)
     final_problem = _with_epsilon(problem, winner.epsilon)
-    rmax = options.drift_fraction * winner.a1 * winner.epsilon / 2
+    rmax = cf.drift_budget(winner.a1, winner.epsilon, options.drift_fraction)
     report = verify(final_problem, winner.cert, rbar_max=rmax)
     if not report.passed:
         failed = "; ".join(f"{c.name}: {c.detail}" for c in report.checks if c.in_verdict and not c.passed)
@@ -322,7 +322,7 @@ def _solve_in_box(problem: Problem, sel: Selection, a1: float, opt: SynthesisOpt
     if opt.objective == "min_epsilon":     # (0 when r̄1 = r̄2 = r̄3 = 0: keep the SDP's ε, any ε > 0 would do)
         eps = min(eps, _tight_epsilon(problem, cert, float(opt.rate), opt.drift_fraction)) or eps
     prob = _with_epsilon(problem, eps)
-    rmax = opt.drift_fraction * a1 * eps / 2
+    rmax = cf.drift_budget(a1, eps, opt.drift_fraction)
     rep = verify(prob, cert, rbar_max=rmax)
     if not rep.passed:
         failed = ", ".join(c.name for c in rep.checks if c.in_verdict and not c.passed)

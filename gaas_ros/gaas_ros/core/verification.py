@@ -118,7 +118,7 @@ def verify(problem: Problem, cert: Certificate, rbar_max: float | None = None, i
     r1, r2, r3 = cf.rbar1(problem, cert), cf.rbar2(problem, cert), cf.rbar3(cert)
     checks.extend(_argmin_checks(problem, cert, r1, r2, tol))
 
-    full = cert.a1 * eps / 2.0
+    full = cf.drift_budget(cert.a1, eps)
     source = "given" if rbar_max is not None else "full budget a1·ε/2"
     rmax = full if rbar_max is None else _nonneg(rbar_max)
     drift = cf.drift_level(rmax, cert.a1)

@@ -21,16 +21,32 @@ from rosproc import Process, pid_alive, unique_domain
 NODES = ("abstract_planner", "interface", "plant_simulator", "recorder")
 
 
+def _launch(bag) -> Process:
+    """Case study 1 in lockstep, recorded, for longer than any test waits."""
+    return Process(["-m", "gaas_ros.cli", "launch", str(CONFIG / "case_study_1.yaml"), "--duration", "100000",
+                    "--record", str(bag)], unique_domain(), cwd=ROOT)
+
+
+def _started(run: Process) -> dict[str, int]:
+    """Once the plant steps: the PID of every process the launcher started."""
+    assert run.wait_for("started:", 90), run.output
+    pids = {name: int(pid) for name, pid in re.findall(r"\[launch\] started (\w+) \(pid (\d+)\)", run.output)}
+    assert set(pids) == set(NODES), run.output
+    return pids
+
+
+def _plant_stamps(bag) -> np.ndarray:
+    return np.array([r.message().header.stamp.sec + r.message().header.stamp.nanosec * 1e-9
+                     for r in records(bag, ["/plant/state"])])
+
+
 @pytest.mark.parametrize("victim", NODES)
 def test_kill_9_of_a_node(tmp_path, victim):
     bag = tmp_path / "run.mcap"
-    run = Process(["-m", "gaas_ros.cli", "launch", str(CONFIG / "case_study_1.yaml"), "--duration", "100000",
-                   "--record", str(bag)], unique_domain(), cwd=ROOT)
+    run = _launch(bag)
     try:
-        assert run.wait_for("started:", 90), run.output
+        pids = _started(run)
         time.sleep(1.5)                                            # well into the run
-        pids = {name: int(pid) for name, pid in re.findall(r"\[launch\] started (\w+) \(pid (\d+)\)", run.output)}
-        assert set(pids) == set(NODES), run.output
         os.kill(pids[victim], signal.SIGKILL)
         killed = time.monotonic()
         code = run.wait(60)
@@ -52,8 +68,7 @@ def test_kill_9_of_a_node(tmp_path, victim):
         m = re.search(r"recorded / published\s+(\d+) / (\d+) on (\d+) topics \(none lost\)", out)
         assert m and m[1] == m[2] and int(m[3]) >= 2, out       # every message of every surviving publisher
     # what was recorded is a gap-free prefix of the run: plant/state stamps 0, h, 2h, …
-    t = np.array([r.message().header.stamp.sec + r.message().header.stamp.nanosec * 1e-9
-                  for r in records(bag, ["/plant/state"])])
+    t = _plant_stamps(bag)
     assert t.size > 10
     np.testing.assert_allclose(np.diff(t), 0.1, atol=1e-6)
 
@@ -62,11 +77,9 @@ def test_a_paused_recorder_slows_the_loop_and_loses_nothing(tmp_path):
     """SIGSTOP the recorder until the writers' keep-all histories are full (they wait for it: the WARN),
     resume it, stop the run at once: every message of every node is recorded, no node failed."""
     bag = tmp_path / "run.mcap"
-    run = Process(["-m", "gaas_ros.cli", "launch", str(CONFIG / "case_study_1.yaml"), "--duration", "100000",
-                   "--record", str(bag)], unique_domain(), cwd=ROOT)
+    run = _launch(bag)
     try:
-        assert run.wait_for("started:", 90), run.output
-        pids = {name: int(pid) for name, pid in re.findall(r"\[launch\] started (\w+) \(pid (\d+)\)", run.output)}
+        pids = _started(run)
         time.sleep(0.5)
         os.kill(pids["recorder"], signal.SIGSTOP)
         try:
@@ -85,6 +98,5 @@ def test_a_paused_recorder_slows_the_loop_and_loses_nothing(tmp_path):
     m = re.search(r"recorded / published\s+(\d+) / (\d+) on (\d+) topics \(none lost\)", out)
     assert m and m[1] == m[2] and int(m[3]) == 9, out
     assert int(re.search(r"\n\s+steps\s+(\d+)", out)[1]) >= 5000, out      # past FastDDS's keep-all history
-    t = np.array([r.message().header.stamp.sec + r.message().header.stamp.nanosec * 1e-9
-                  for r in records(bag, ["/plant/state"])])
+    t = _plant_stamps(bag)
     np.testing.assert_allclose(np.diff(t), 0.1, atol=1e-6)

@@ -110,7 +110,8 @@ class Recorder(Node):
             ref = control_qos(1, self.expect)
             durable = ref.durability == DurabilityPolicy.TRANSIENT_LOCAL
             reliable = ref.reliability == ReliabilityPolicy.RELIABLE
-        # KEEP_ALL: a reliable writer then waits for the recorder instead of a burst overwriting its history.
+        # KEEP_ALL, so nothing that arrived is dropped here. (A keep-last writer still overwrites what the
+        # recorder has not acknowledged; the nodes' lockstep writers are keep-all: ros/qos.py.)
         qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=DEFAULT_DEPTH,
                          reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL if durable else DurabilityPolicy.VOLATILE)

@@ -47,7 +47,6 @@ class GaasNode(Node):
 
     def __init__(self, name: str) -> None:
         self.published: Counter[str] = Counter()      # per topic; printed at exit (the launcher checks the recording)
-        self.own_publishers: list = []
         super().__init__(name)
         self.scenario_path = self._param("scenario", "", "scenario YAML file", ParameterType.PARAMETER_STRING)
         self.mode = self._param("mode", "lockstep", "lockstep | realtime", ParameterType.PARAMETER_STRING)
@@ -119,34 +118,39 @@ class GaasNode(Node):
     def create_publisher(self, *args, **kwargs):
         """rclpy's publisher, counting what it publishes, and waiting while a keep-all history is full."""
         pub = super().create_publisher(*args, **kwargs)
-        self.own_publishers.append(pub)
         send, topic, count = pub.publish, pub.topic_name, self.published
         keeps_all = pub.qos_profile.history == HistoryPolicy.KEEP_ALL
 
         def publish(msg) -> None:
-            blocked = None
-            while True:
-                try:
-                    send(msg)
-                    break
-                except rclpy_implementation.RCLError:
-                    if not keeps_all:
-                        raise
-                    # Lockstep, keep-all (ros/qos.py): a reliable reader has not acknowledged a full history
-                    # (FastDDS blocks 100 ms per attempt, then fails). Wait for it, unless told to stop.
-                    if STOP.is_set() or not rclpy.ok():
-                        self.get_logger().error(f"{topic}: history still full at shutdown; message not sent")
-                        return
-                    if blocked is None:
-                        blocked = time.monotonic()
-                        self.get_logger().warning(f"{topic}: a reliable reader (the recorder?) has not acknowledged "
-                                                  "a full history; waiting for it (lockstep loses nothing)")
-                    time.sleep(0.01)
-            if blocked is not None:
-                self.get_logger().info(f"{topic}: the reader caught up after {time.monotonic() - blocked:.1f} s")
+            try:
+                send(msg)
+            except rclpy_implementation.RCLError:
+                if not keeps_all:
+                    raise
+                if not self._send_when_acknowledged(send, topic, msg):
+                    return                                  # stopping: not sent, so not counted
             count[topic] += 1
         pub.publish = publish
         return pub
+
+    def _send_when_acknowledged(self, send: Callable[[object], None], topic: str, msg: object) -> bool:
+        """Lockstep, keep-all (ros/qos.py): a reliable reader has not acknowledged a full history (FastDDS
+        blocks 100 ms per attempt, then fails). Retry until it has; False if told to stop first."""
+        blocked = time.monotonic()
+        self.get_logger().warning(f"{topic}: a reliable reader (the recorder?) has not acknowledged a full "
+                                  "history; waiting for it (lockstep loses nothing)")
+        while True:
+            if STOP.is_set() or not rclpy.ok():
+                self.get_logger().error(f"{topic}: history still full at shutdown; message not sent")
+                return False
+            time.sleep(0.01)
+            try:
+                send(msg)
+                break
+            except rclpy_implementation.RCLError:
+                pass
+        self.get_logger().info(f"{topic}: the reader caught up after {time.monotonic() - blocked:.1f} s")
+        return True
 
     def next_index(self, topic: str, stamp_ns: int, last: int) -> tuple[int | None, str]:
         """(k, "") when the stamp may follow step `last` on a topic one sender steps along (lockstep:
@@ -180,7 +184,7 @@ class GaasNode(Node):
         before this wait, in none of 48 since. A reader that died without leaving (kill -9) never
         acknowledges: its topic is named, after the wait."""
         start, late, said = time.monotonic(), [], False
-        for pub in self.own_publishers:
+        for pub in self.publishers:
             while True:
                 left = start + (ACK_TIMEOUT if HURRY.is_set() else DELIVER_TIMEOUT) - time.monotonic()
                 try:

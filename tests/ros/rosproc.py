@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import itertools
+import fcntl
 import os
 import signal
 import subprocess
@@ -11,12 +11,30 @@ import threading
 import time
 from pathlib import Path
 
-_counter = itertools.count()
+DOMAINS = range(1, 101)       # valid ROS_DOMAIN_IDs with the default ports
+HELD = 4                      # domains a test process holds at once (the newest; a stopped test frees its own)
+_held: list[tuple[int, int]] = []   # (domain, fd of its lock file), oldest first
 
 
 def unique_domain() -> int:
-    """A ROS_DOMAIN_ID no parallel test run shares (0..101 are valid with default ports)."""
-    return 1 + (os.getpid() * 7 + next(_counter)) % 100
+    """A ROS_DOMAIN_ID that no concurrent test process holds: each ID is claimed by an exclusive flock on
+    /tmp/gaas_ros-domain-ID.lock, kept until this process claims HELD newer ones or exits."""
+    start = os.getpid() % len(DOMAINS)
+    for i in range(len(DOMAINS)):
+        domain = DOMAINS[(start + i) % len(DOMAINS)]
+        if any(d == domain for d, _ in _held):
+            continue
+        fd = os.open(f"/tmp/gaas_ros-domain-{domain}.lock", os.O_CREAT | os.O_RDWR, 0o666)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
+            continue
+        _held.append((domain, fd))
+        if len(_held) > HELD:
+            os.close(_held.pop(0)[1])        # closing the descriptor releases its lock
+        return domain
+    raise RuntimeError("every ROS_DOMAIN_ID 1..100 is held by another test process")
 
 
 def ros_env(domain: int) -> dict[str, str]:

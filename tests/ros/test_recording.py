@@ -73,7 +73,7 @@ def test_mcap_structure_is_rosbag2_like(recording):
     assert all(ch.message_encoding == "cdr" and "offered_qos_profiles" in ch.metadata for ch in s.channels.values())
     assert all(sc.encoding == "ros2msg" for sc in s.schemas.values())
     js = next(sc for sc in s.schemas.values() if sc.name == "sensor_msgs/msg/JointState").data.decode()
-    assert "=" * 80 + "\nMSG: std_msgs/msg/Header" in js and "MSG: builtin_interfaces/msg/Time" in js
+    assert "\n" + "=" * 80 + "\nMSG: std_msgs/Header\n" in js and "\nMSG: builtin_interfaces/Time\n" in js
     assert s.chunk_indexes and all(ci.compression == "zstd" for ci in s.chunk_indexes)
     assert all(ci.message_index_offsets for ci in s.chunk_indexes)
 

@@ -1,7 +1,11 @@
 """Message types by name, and their full `ros2msg` definition text for MCAP schemas.
 
-The text is the root .msg followed by every dependency after a line of 80 '=' and
-`MSG: pkg/msg/Type`, as rosbag2 writes it.
+The text is what rosbag2_cpp's LocalMessageDefinitionSource writes: the root .msg file, then each
+dependency (depth first, each once, a message's dependencies in sorted order) after a newline, a line
+of 80 '=' and `MSG: <type>`, where <type> is the field type as the .msg file writes it
+(`std_msgs/Header`, `builtin_interfaces/Time`; a type without a package gets the package of the file
+that names it). Foxglove's parser (@foxglove/rosmsg) finds a dependency only under that name, not
+under `std_msgs/msg/Header`.
 """
 
 from __future__ import annotations
@@ -16,6 +20,9 @@ from pathlib import Path
 PRIMITIVES = {"bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16", "int32", "uint32",
               "int64", "uint64", "string", "wstring"}
 SEPARATOR = "=" * 80
+# rosbag2_cpp's MSG_FIELD_TYPE_REGEX: the type word at the start of a line ("foo_msgs/Bar" in
+# "foo_msgs/Bar[] bar"); comment lines and bounded strings ("string<=8 s") do not match
+FIELD_TYPE = re.compile(r"(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+")
 
 
 class DefinitionError(LookupError):
@@ -38,7 +45,13 @@ def _share_dirs() -> list[Path]:
 
 @lru_cache(maxsize=None)
 def msg_text(type_name: str) -> str:
-    pkg, kind, name = type_name.split("/")
+    """The .msg file of `pkg/msg/Type` or `pkg/Type`, as it is on disk."""
+    parts = type_name.split("/")
+    if len(parts) == 2:
+        parts.insert(1, "msg")
+    if len(parts) != 3 or not all(parts):
+        raise DefinitionError(f"message type {type_name!r} is neither pkg/Type nor pkg/msg/Type")
+    pkg, kind, name = parts
     for share in _share_dirs():
         path = share / pkg / kind / f"{name}.msg"
         if path.is_file():
@@ -46,39 +59,31 @@ def msg_text(type_name: str) -> str:
     raise DefinitionError(f"no {pkg}/{kind}/{name}.msg under {[str(d) for d in _share_dirs()]}")
 
 
-def _dependencies(type_name: str, text: str) -> list[str]:
-    pkg = type_name.split("/")[0]
-    deps = []
-    for line in text.splitlines():
-        tokens = line.split("#", 1)[0].split()
-        if len(tokens) < 2:
+def dependencies(text: str, package: str) -> list[str]:
+    """The non-primitive field types of a .msg text, named as rosbag2 names them, sorted."""
+    deps = set()
+    for m in FIELD_TYPE.finditer(text):
+        base = m.group(1)
+        if base in PRIMITIVES:
             continue
-        base = re.sub(r"<=\d+$", "", re.sub(r"\[[^\]]*\]$", "", tokens[0]))
-        if base in PRIMITIVES:          # constants are always primitive
-            continue
-        if base == "Header":
-            deps.append("std_msgs/msg/Header")
-        elif "/" in base:
-            deps.append(f"{base.split('/')[0]}/msg/{base.split('/')[-1]}")
-        else:
-            deps.append(f"{pkg}/msg/{base}")
-    return deps
+        if base == "Header":                 # the ROS 1 shorthand still means std_msgs/Header
+            base = "std_msgs/Header"
+        deps.add(base if "/" in base else f"{package}/{base}")
+    return sorted(deps)
 
 
 @lru_cache(maxsize=None)
 def full_definition(type_name: str) -> str:
-    """Root definition, then every dependency (depth first, each once)."""
-    root = msg_text(type_name)
-    seen: list[str] = []
+    """Root definition, then every dependency (depth first, each once), byte for byte as rosbag2 writes it."""
+    seen: set[str] = set()
 
-    def visit(t: str) -> None:
-        for dep in _dependencies(t, msg_text(t)):
+    def expand(t: str) -> str:
+        text = msg_text(t)
+        out = text
+        for dep in dependencies(text, t.split("/")[0]):
             if dep not in seen:
-                seen.append(dep)
-                visit(dep)
+                seen.add(dep)
+                out += f"\n{SEPARATOR}\nMSG: {dep}\n" + expand(dep)
+        return out
 
-    visit(type_name)
-    parts = [root.rstrip("\n")]
-    for dep in seen:
-        parts.append(f"{SEPARATOR}\nMSG: {dep}\n{msg_text(dep).rstrip(chr(10))}")
-    return "\n".join(parts) + "\n"
+    return expand(type_name)

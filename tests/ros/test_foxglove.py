@@ -1,0 +1,279 @@
+"""Recordings open in Foxglove: a live run decoded with Foxglove's own libraries (tests/foxglove/decode.mjs
+under Node.js), compared with the Python readers; the shipped layout plots fields that the recording has."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import re
+import subprocess
+from collections import Counter
+from pathlib import Path
+
+import pytest
+import yaml
+
+from gaas_ros.bag.definitions import full_definition
+from paths import CONFIG, ROOT
+from rosproc import gaas, unique_domain
+
+FOXGLOVE = ROOT / "tests" / "foxglove"
+LAYOUT = CONFIG / "foxglove_layout.json"
+SCENARIO = CONFIG / "case_study_1.yaml"
+STEP_TOPICS = ["/abstract/state", "/abstract/input", "/abstract/jumps", "/plant/state", "/plant/input",
+               "/interface/simulation_function", "/interface/output_error", "/clock"]
+# the built-in panel types of Foxglove (foxglove/studio packages/studio-base/src/panels/index.ts)
+PANEL_TYPES = {"3D", "DiagnosticStatusPanel", "DiagnosticSummary", "ImageViewPanel", "Indicator", "Gauge", "Teleop",
+               "map", "Parameters", "Plot", "Publish", "RawMessages", "RosOut", "StateTransitions", "Table",
+               "URDFViewer", "TopicGraph", "SourceInfo", "GlobalVariableSliderPanel", "NodePlayground", "Tab",
+               "website"}
+
+
+def decode(bag: Path, messages: bool = False) -> subprocess.CompletedProcess:
+    """tests/foxglove/decode.mjs on a recording (Foxglove's MCAP reader and ROS 2 decoders)."""
+    assert (FOXGLOVE / "node_modules" / ".gaas-stamp").is_file(), (
+        f"Foxglove's decoders are not installed in {FOXGLOVE / 'node_modules'}: run the tests with ./run test, "
+        "which installs them with npm ci")
+    return subprocess.run(["node", str(FOXGLOVE / "decode.mjs"), str(bag), *(["--messages"] if messages else [])],
+                          capture_output=True, text=True, timeout=600, cwd=FOXGLOVE)
+
+
+# --- Foxglove message paths (FoxQL): the subset the layout uses -------------------------------------------------
+
+PATH_TOKEN = re.compile(r"""\.(?P<field>[A-Za-z_]\w*)
+                          |\[(?P<index>-?\d+)\]
+                          |\[(?P<start>-?\d*):(?P<stop>-?\d*)\]
+                          |\{(?P<key>[A-Za-z_]\w*)==(?P<literal>"(?:[^"\\]|\\.)*"|-?\d+(?:\.\d+)?)\}""", re.X)
+
+
+def parse_path(path: str) -> tuple[str, list[re.Match]]:
+    """`/topic.field[0]`, `[:]` slices and `{field=="value"}` filters → (topic, tokens)."""
+    m = re.match(r"/[^.\[{]*", path)
+    if not m:
+        raise ValueError(f"message path {path!r} does not start with a topic")
+    tokens, pos = [], m.end()
+    while pos < len(path):
+        t = PATH_TOKEN.match(path, pos)
+        if not t:
+            raise ValueError(f"message path {path!r}: cannot parse {path[pos:]!r}")
+        tokens.append(t)
+        pos = t.end()
+    return m.group(0), tokens
+
+
+def path_values(path: str, message: dict) -> list:
+    """The values a message path picks from one decoded message; a field the message lacks is an error."""
+    _, tokens = parse_path(path)
+    values = [message]
+    for t in tokens:
+        out = []
+        for v in values:
+            if t["field"]:
+                if not isinstance(v, dict) or t["field"] not in v:
+                    raise KeyError(f"{path!r}: no field {t['field']!r} in {json.dumps(v)[:200]}")
+                out.append(v[t["field"]])
+            elif t["index"]:
+                i = int(t["index"])
+                out += [v[i]] if -len(v) <= i < len(v) else []
+            elif t["key"]:
+                if t["key"] not in v:
+                    raise KeyError(f"{path!r}: no field {t['key']!r} to filter on in {json.dumps(v)[:200]}")
+                if v[t["key"]] == json.loads(t["literal"]):
+                    out.append(v)
+            else:
+                out += v[int(t["start"]) if t["start"] else None:int(t["stop"]) if t["stop"] else None]
+        values = out
+    return values
+
+
+def is_reference_line(value: str) -> bool:
+    """Foxglove's Plot draws a series whose path is a number as a horizontal line at that value."""
+    try:
+        float(value)
+        return True
+    except ValueError:
+        return False
+
+
+# --- a live run --------------------------------------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def recording(tmp_path_factory):
+    bag = tmp_path_factory.mktemp("foxglove") / "cs1.mcap"
+    r = gaas(["launch", str(SCENARIO), "--duration", "20", "--record", str(bag), "--quiet"], unique_domain())
+    assert r.returncode == 0, r.stdout + r.stderr
+    steps = int(re.search(r"^\s*steps\s+(\d+)$", r.stdout, re.M).group(1))
+    m = re.search(r"recorded / published\s+(\d+) / (\d+) on (\d+) topics \(none lost\)", r.stdout)
+    assert m, r.stdout
+    return bag, steps, int(m.group(2)), int(m.group(3))
+
+
+@pytest.fixture(scope="module")
+def foxglove(recording):
+    bag = recording[0]
+    r = decode(bag, messages=True)
+    assert r.returncode == 0, r.stderr
+    return json.loads(r.stdout)
+
+
+@pytest.fixture(scope="module")
+def rosbags_messages(recording):
+    from rosbags.highlevel import AnyReader
+
+    out: dict[str, list] = {}
+    with AnyReader([recording[0]]) as reader:
+        for conn, _, raw in reader.messages():
+            out.setdefault(conn.topic, []).append(reader.deserialize(raw, conn.msgtype))
+    return out
+
+
+def plain(msg):
+    """A rosbags message as the JSON decode.mjs prints (fields without the constants, arrays as lists,
+    non-finite floats as None)."""
+    if dataclasses.is_dataclass(msg):       # rosbags annotates constants and __msgtype__ as 'ClassVar[…]'
+        return {f.name: plain(getattr(msg, f.name)) for f in dataclasses.fields(msg)
+                if not str(f.type).startswith(("ClassVar", "typing.ClassVar"))}
+    if hasattr(msg, "tolist"):
+        msg = msg.tolist()
+    if isinstance(msg, list):
+        return [plain(v) for v in msg]
+    if isinstance(msg, float) and not math.isfinite(msg):
+        return None
+    return msg
+
+
+def test_foxglove_decodes_every_message_of_every_channel(recording, foxglove):
+    from mcap.reader import make_reader
+    from mcap_ros2.reader import read_ros2_messages
+
+    bag, steps, published, published_topics = recording
+    with open(bag, "rb") as f:
+        summary = make_reader(f).get_summary()
+    channels = {ch.topic: summary.schemas[ch.schema_id].name for ch in summary.channels.values()}
+    assert {t: v["schema"] for t, v in foxglove["topics"].items()} == channels
+    counts = {t: v["count"] for t, v in foxglove["topics"].items()}
+    assert counts == foxglove["statistics"]["channelMessageCounts"]
+    assert counts == Counter(m.channel.topic for m in read_ros2_messages(str(bag)))
+    assert sum(counts.values()) == published and len(counts) == published_topics == 9
+    assert all(counts[t] == steps for t in STEP_TOPICS)      # one message per step, 0..200
+    assert counts["/diagnostics"] >= 2                        # the interface's first and last at least
+
+
+def test_foxglove_values_equal_rosbags(foxglove, rosbags_messages):
+    fox = foxglove["messages"]
+    assert fox.keys() == rosbags_messages.keys()
+    for topic, msgs in rosbags_messages.items():
+        assert len(fox[topic]) == len(msgs), topic
+        for k, (a, b) in enumerate(zip(fox[topic], msgs)):
+            assert a == plain(b), f"{topic} message {k}"
+
+
+def test_foxglove_sees_the_scenario(foxglove):
+    scenario = yaml.safe_load(SCENARIO.read_text())
+    fox = foxglove["messages"]
+    assert fox["/plant/state"][0]["position"] == scenario["initial"]["x"]
+    assert fox["/abstract/state"][0]["position"] == scenario["initial"]["xhat"]
+    assert [m["header"]["stamp"] for m in fox["/plant/state"][:3]] == [
+        {"sec": 0, "nanosec": 0}, {"sec": 0, "nanosec": 100_000_000}, {"sec": 0, "nanosec": 200_000_000}]
+    assert max(abs(m["position"][0]) for m in fox["/plant/input"]) <= scenario["input_bound"]
+
+
+# --- negative check: the script fails on a schema Foxglove cannot parse ------------------------------------------
+
+def _one_message_bag(path: Path, definition: str) -> None:
+    from mcap.well_known import MessageEncoding, Profile, SchemaEncoding
+    from mcap.writer import CompressionType, Writer
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import JointState
+
+    msg = JointState()
+    msg.header.stamp.sec = 7
+    msg.position = [1.5, -2.25]
+    with open(path, "wb") as f:
+        w = Writer(f, compression=CompressionType.ZSTD)
+        w.start(profile=Profile.ROS2, library="test_foxglove")
+        sid = w.register_schema("sensor_msgs/msg/JointState", SchemaEncoding.ROS2, definition.encode())
+        cid = w.register_channel("/plant/state", MessageEncoding.CDR, sid)
+        w.add_message(cid, 1, serialize_message(msg), 1, 1)
+        w.finish()
+
+
+def test_decoder_rejects_the_old_dependency_heading(tmp_path):
+    good = full_definition("sensor_msgs/msg/JointState")
+    old = good.replace("MSG: std_msgs/Header", "MSG: std_msgs/msg/Header")   # as gaas_ros wrote it before
+    assert old != good
+    _one_message_bag(tmp_path / "old.mcap", old)
+    r = decode(tmp_path / "old.mcap")
+    assert r.returncode == 1 and not r.stdout
+    assert "channel /plant/state (schema sensor_msgs/msg/JointState): schema does not parse" in r.stderr
+    assert "Expected 1 top level type definition for 'std_msgs/Header' but found 0" in r.stderr
+    _one_message_bag(tmp_path / "good.mcap", good)
+    r = decode(tmp_path / "good.mcap", messages=True)
+    assert r.returncode == 0, r.stderr
+    (m,) = json.loads(r.stdout)["messages"]["/plant/state"]
+    assert m["header"]["stamp"] == {"sec": 7, "nanosec": 0} and m["position"] == [1.5, -2.25]
+
+
+def test_decoder_rejects_a_file_that_is_not_mcap(tmp_path):
+    (tmp_path / "x.mcap").write_bytes(b"not an mcap file")
+    r = decode(tmp_path / "x.mcap")
+    assert r.returncode == 1 and "not a readable indexed MCAP file" in r.stderr
+
+
+# --- the layout ----------------------------------------------------------------------------------------------------
+
+def _layout_leaves(node) -> list[str]:
+    if isinstance(node, str):
+        return [node]
+    assert set(node) >= {"first", "second", "direction"} and node["direction"] in ("row", "column"), node
+    return _layout_leaves(node["first"]) + _layout_leaves(node["second"])
+
+
+def test_layout_is_a_foxglove_layout():
+    layout = json.loads(LAYOUT.read_text())
+    assert set(layout) >= {"configById", "layout", "globalVariables", "userNodes", "playbackConfig"}
+    leaves = _layout_leaves(layout["layout"])
+    assert sorted(leaves) == sorted(layout["configById"])       # every panel placed once, none missing
+    types = Counter(pid.split("!")[0] for pid in leaves)
+    assert set(types) <= PANEL_TYPES, set(types) - PANEL_TYPES
+    assert types["Plot"] == 5 and types["DiagnosticSummary"] == 1 and types["DiagnosticStatusPanel"] == 1
+    for pid, cfg in layout["configById"].items():
+        if pid.startswith("Plot!"):
+            assert cfg["xAxisVal"] == "timestamp" and cfg["paths"], pid
+            for p in cfg["paths"]:
+                assert p["enabled"] is True and p["timestampMethod"] == "receiveTime" and p["label"], (pid, p)
+
+
+def test_layout_plots_fields_the_recording_has(foxglove):
+    layout = json.loads(LAYOUT.read_text())
+    scenario = yaml.safe_load(SCENARIO.read_text())
+    fox = foxglove["messages"]
+    plotted: dict[str, list[float]] = {}
+    references = []
+    for pid, cfg in layout["configById"].items():
+        for p in cfg.get("paths", []):
+            if is_reference_line(p["value"]):
+                references.append(float(p["value"]))
+                continue
+            topic, tokens = parse_path(p["value"])
+            assert topic in fox, f"{pid}: {p['value']!r}: no topic {topic} in the recording"
+            per_message = [path_values(p["value"], m) for m in fox[topic]]
+            if not any(t["key"] for t in tokens):                   # unfiltered: a value in every message
+                assert all(len(v) == 1 for v in per_message), (pid, p["value"])
+            values = [float(v) for vs in per_message for v in vs]  # Foxglove plots numeric strings as numbers
+            assert values and all(math.isfinite(v) for v in values), (pid, p["value"])
+            plotted[p["value"]] = values
+    # y and ŷ are x[0] and x̂[0] (C = [1 0], Ĉ = [1] in case study 1), as the plant and planner publish them
+    assert plotted["/plant/state.position[0]"] == [m["position"][0] for m in fox["/plant/state"]]
+    assert plotted["/abstract/state.position[0]"] == [m["position"][0] for m in fox["/abstract/state"]]
+    eps = [v for k, v in plotted.items() if k.startswith("/diagnostics")]
+    assert len(eps) == 1 and set(eps[0]) == {scenario["epsilon"]}            # ε as the interface reports it
+    assert sorted(references) == [-scenario["input_bound"], scenario["input_bound"]]   # ±b
+    for pid, cfg in layout["configById"].items():
+        topic = cfg.get("topicToRender") or cfg.get("topicPath")
+        if topic is not None:
+            assert foxglove["topics"][topic]["schema"] == "diagnostic_msgs/msg/DiagnosticArray", pid
+        if pid.startswith("DiagnosticStatusPanel!"):
+            assert any(s["name"] == cfg["selectedName"] and s["hardware_id"] == cfg["selectedHardwareId"]
+                       for m in fox[topic] for s in m["status"]), pid

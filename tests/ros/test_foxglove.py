@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from gaas_ros.bag.definitions import full_definition
+from gaas_ros.bag.definitions import SEPARATOR, full_definition, msg_text
 from paths import CONFIG, ROOT
 from rosproc import gaas, unique_domain
 
@@ -177,6 +177,26 @@ def test_foxglove_sees_the_scenario(foxglove):
     assert [m["header"]["stamp"] for m in fox["/plant/state"][:3]] == [
         {"sec": 0, "nanosec": 0}, {"sec": 0, "nanosec": 100_000_000}, {"sec": 0, "nanosec": 200_000_000}]
     assert max(abs(m["position"][0]) for m in fox["/plant/input"]) <= scenario["input_bound"]
+
+
+# --- the schema text --------------------------------------------------------------------------------------------
+
+def test_schema_text_is_what_rosbag2_writes():
+    """rosbag2_cpp LocalMessageDefinitionSource::get_full_text: the .msg files as they are, each dependency after
+    "\n", 80 '=' and "MSG: " + the field type as written; a message's dependencies in sorted order, depth first."""
+    def section(written: str, file_type: str) -> str:
+        return f"\n{SEPARATOR}\nMSG: {written}\n" + msg_text(file_type)
+
+    header = section("std_msgs/Header", "std_msgs/msg/Header") + section("builtin_interfaces/Time",
+                                                                          "builtin_interfaces/msg/Time")
+    assert full_definition("sensor_msgs/msg/JointState") == msg_text("sensor_msgs/msg/JointState") + header
+    assert full_definition("diagnostic_msgs/msg/DiagnosticArray") == (
+        msg_text("diagnostic_msgs/msg/DiagnosticArray")
+        + section("diagnostic_msgs/DiagnosticStatus", "diagnostic_msgs/msg/DiagnosticStatus")  # same package
+        + section("diagnostic_msgs/KeyValue", "diagnostic_msgs/msg/KeyValue") + header)
+    assert full_definition("std_msgs/msg/Float64") == msg_text("std_msgs/msg/Float64")
+    assert full_definition("rosgraph_msgs/msg/Clock") == msg_text("rosgraph_msgs/msg/Clock") + section(
+        "builtin_interfaces/Time", "builtin_interfaces/msg/Time")
 
 
 # --- negative check: the script fails on a schema Foxglove cannot parse ------------------------------------------

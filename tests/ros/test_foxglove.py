@@ -103,10 +103,10 @@ def recording(tmp_path_factory):
     bag = tmp_path_factory.mktemp("foxglove") / "cs1.mcap"
     r = gaas(["launch", str(SCENARIO), "--duration", "20", "--record", str(bag), "--quiet"], unique_domain())
     assert r.returncode == 0, r.stdout + r.stderr
-    steps = int(re.search(r"^\s*steps\s+(\d+)$", r.stdout, re.M).group(1))
+    steps = re.search(r"^\s*steps\s+(\d+)$", r.stdout, re.M)
     m = re.search(r"recorded / published\s+(\d+) / (\d+) on (\d+) topics \(none lost\)", r.stdout)
-    assert m, r.stdout
-    return bag, steps, int(m.group(2)), int(m.group(3))
+    assert steps and m, r.stdout
+    return bag, int(steps.group(1)), int(m.group(2)), int(m.group(3))
 
 
 @pytest.fixture(scope="module")

@@ -484,7 +484,7 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--timeout", type=float, help="give up after this many seconds")
     t = tsub.add_parser("hz")
     t.add_argument("topic")
-    t.add_argument("--window", type=float, default=1.0)
+    t.add_argument("--window", type=float, default=1.0, help="seconds per report")
     t.add_argument("--reports", type=int, help="stop after this many reports")
     t.add_argument("--wait", type=float, default=10.0)
     topic.set_defaults(func=cmd_topic)

@@ -10,7 +10,7 @@ from mcap.reader import make_reader
 from rclpy.serialization import deserialize_message
 
 from ..core.errors import InputError
-from .definitions import message_class
+from ..ros.message_types import message_class
 
 METADATA = "gaas_ros"
 

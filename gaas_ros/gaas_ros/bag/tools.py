@@ -52,7 +52,7 @@ def play(path: str, rate: float = 1.0, topics: list[str] | None = None, clock: b
     from rosgraph_msgs.msg import Clock
 
     from ..ros.messages import to_time
-    from .definitions import message_class
+    from ..ros.message_types import message_class
 
     if not rate > 0:
         raise InputError(f"--rate: expected a positive number, got {rate}")

@@ -11,12 +11,13 @@ import numpy as np
 
 from . import certificate as cf
 from .certificate import Certificate
-from .synthesis import minimal_baseline_R
 from .systems import Problem
 
 
 def baseline_certificate(problem: Problem, cert: Certificate) -> Certificate:
     """Same M, K, a1, P, Q as `cert`; S = 0 and R = argmin ‖M^{1/2}(BR − PB̂)‖."""
+    from .minimisers import minimal_baseline_R   # cvxpy, only for the baseline
+
     R, _ = minimal_baseline_R(problem, cert)
     if np.allclose(problem.concrete.B @ R, cert.P @ problem.abstract.B, atol=1e-9):
         R = np.linalg.lstsq(problem.concrete.B, cert.P @ problem.abstract.B, rcond=None)[0]

@@ -192,6 +192,30 @@ def drift_level(rbar_max: float, a1: float) -> float:
     return 2.0 * rbar_max / a1
 
 
+def least_epsilon(problem: Problem, cert: Certificate, rate: float, fraction: float) -> float:
+    """The least ε whose budget f·a1 ε / 2 covers r̄1‖x̂‖max + r̄2‖û‖max + r̄3 ρ at this (M, K, a1) (Thm 4.2 (i)).
+
+    M, K and the other conditions do not depend on ε, and ‖u‖ ≤ b only gets easier as ε shrinks;
+    0 when r̄1 = r̄2 = r̄3 = 0 (every ε > 0 would do).
+    """
+    drift = domain_drift(rbar1(problem, cert), rbar2(problem, cert), problem.xhat_max, problem.uhat_max)
+    return drift_level(drift + rbar3(cert) * rate, fraction * cert.a1) * (1 + 1e-9)
+
+
+def scaled_to_bounds(M: np.ndarray, K: np.ndarray, C: np.ndarray, epsilon: float, beta: float,
+                     at_least: float = 1.0) -> np.ndarray:
+    """s·M for the least s ≥ at_least with CᵀC ⪯ sM (Assumption 4.1) and ε√λmax(K (sM)⁻¹ Kᵀ) ≤ β
+    (eq. input constraint, exact form).
+
+    The Lyapunov inequality is homogeneous in M, so scaling keeps it; r̄3 grows by √s. Used on SDP
+    optima (tolerances leave both conditions ~1e-8 off) and on LQR seeds (at_least = 0: the tightest scale).
+    """
+    W = np.linalg.inv(M)
+    s = max(at_least, float(np.linalg.eigvalsh(C @ W @ C.T).max()) if C.size else 0.0,
+            epsilon ** 2 * float(np.linalg.eigvalsh(K @ W @ K.T).max()) / beta ** 2)
+    return M * (s * (1 + 1e-12)) if s != 1.0 else M
+
+
 # --- jumps (Cor. 4.3) -----------------------------------------------------------------------
 
 def decay_bound(t: float, t_ref: float, v_ref: float, a1: float, rbar_max: float) -> float:

@@ -20,7 +20,6 @@ import scipy.linalg as sla
 from . import certificate as cf
 from .certificate import Certificate
 from .selection import Selection
-from .synthesis import _rescale, _tight_epsilon, _with_epsilon
 from .systems import Problem
 from .verification import Verification, verify
 
@@ -49,11 +48,11 @@ def lqr_certificates(problem: Problem, sel: Selection, beta: float, drift_fracti
         if not a1 >= a1_range[0]:
             continue
         eps = problem.epsilon
-        M = _rescale(X, K, c.C, eps, beta, at_least=0.0)
+        M = cf.scaled_to_bounds(X, K, c.C, eps, beta, at_least=0.0)
         cert = Certificate(M, K, a1, sel.P, sel.Q.base, sel.SR[1].base, sel.SR[0].base)
         if rate is not None:
-            eps = _tight_epsilon(problem, cert, rate, drift_fraction) or eps
-        prob = _with_epsilon(problem, eps)
+            eps = cf.least_epsilon(problem, cert, rate, drift_fraction) or eps
+        prob = problem.with_epsilon(eps)
         report = verify(prob, cert, rbar_max=cf.drift_budget(a1, eps, drift_fraction))
         if report.passed:
             found.append((float(rho), cert, prob, report))

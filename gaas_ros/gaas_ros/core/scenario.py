@@ -1,16 +1,16 @@
 """Scenario files (YAML): systems, ε, b, a certificate or synthesis options, controller, simulation.
 
 Every key is checked: an unknown key or a wrong type is an InputError naming its path, e.g.
-`controller.gains[2]`.
+`controller.gains[2]` (core/fields.py). Parsing never loads cvxpy: only `Scenario.resolve()` of a
+`synthesis:` scenario does (core/resolve.py), so a node that runs on a given certificate starts
+without the solver stack.
 """
 
 from __future__ import annotations
 
-import math
-import reprlib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable
+from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
 import yaml
@@ -19,139 +19,17 @@ from . import certificate as cf
 from .certificate import Certificate
 from .controllers import Controller, PiecewiseGain, Profile, constant, ramp_then_hold
 from .errors import InputError
+from .fields import (SHORT, KeyMap, boolean, choice, floats_text, integer, a_list, number, numbers, positive,
+                     string)
 from .governor import MARGINS, POLICIES, GovernorOptions, checked_fraction
 from .selection import select
 from .simulation import Initial, SimOptions
-from .synthesis import SynthesisOptions, SynthesisResult, synthesize
+from .synthesis_options import OBJECTIVES, SynthesisOptions
 from .systems import LTI, Problem, as_vector
 from .verification import INPUT_FORMS
 
-
-class _Map:
-    """Reads a mapping key by key and rejects what is left over."""
-
-    def __init__(self, data: Any, path: str) -> None:
-        if not isinstance(data, dict):
-            raise InputError(f"{path or 'scenario'}: expected a mapping, got {type(data).__name__}")
-        self.data, self.path, self.used = data, path, set()
-
-    def key(self, k: str) -> str:
-        return f"{self.path}.{k}" if self.path else k
-
-    def get(self, k: str, conv: Callable[[Any, str], Any], default: Any = ..., ) -> Any:
-        self.used.add(k)
-        if k not in self.data:
-            if default is ...:
-                raise InputError(f"{self.key(k)}: required key is missing")
-            return default
-        return conv(self.data[k], self.key(k))
-
-    def has(self, k: str) -> bool:
-        return k in self.data
-
-    def done(self) -> None:
-        extra = sorted(set(map(str, self.data)) - self.used)
-        if extra:
-            name = extra[0] if extra[0].isprintable() and extra[0].strip() == extra[0] != "" else repr(extra[0])
-            raise InputError(f"{self.key(name)}: unknown key (allowed: {', '.join(sorted(self.used))})")
-
-
-_SHORT = reprlib.Repr()
-_SHORT.maxstring, _SHORT.maxother, _SHORT.maxlist, _SHORT.maxdict, _SHORT.maxlevel = 40, 40, 4, 4, 2
-
-
-def _show(v: Any) -> str:
-    """`type value`, shortened, for messages: one line even for long strings and big structures."""
-    return f"{type(v).__name__} {_SHORT.repr(v)}"
-
-
-def _complex_text(v: str) -> bool:
-    try:
-        complex(v.replace(" ", ""))
-    except ValueError:
-        return False
-    return "j" in v.lower()
-
-
-def _number(v: Any, path: str) -> float:
-    if isinstance(v, complex) or (isinstance(v, str) and _complex_text(v)):
-        raise InputError(f"{path}: expected a real number, got the complex value {_SHORT.repr(v)} "
-                         "(complex numbers are not allowed)")
-    if isinstance(v, str) and _float_text(v):
-        raise InputError(f"{path}: expected a number, got the string {_SHORT.repr(v)} (write it without quotes; "
-                         "YAML reads an exponent without a dot, like 1e-3, as text: write 1.0e-3)")
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise InputError(f"{path}: expected a number, got {_show(v)}")
-    try:
-        x = float(v)
-    except OverflowError:
-        raise InputError(f"{path}: expected a finite number, got an integer beyond the float range "
-                         f"({v.bit_length()} bits)") from None
-    if not math.isfinite(x):
-        raise InputError(f"{path}: expected a finite number, got {x}")
-    return x
-
-
-def _float_text(v: str) -> bool:
-    try:
-        float(v)
-    except ValueError:
-        return False
-    return True
-
-
-def _positive(v: Any, path: str) -> float:
-    x = _number(v, path)
-    if x <= 0:
-        raise InputError(f"{path}: expected a positive number, got {x}")
-    return x
-
-
-def _int(v: Any, path: str) -> int:
-    if isinstance(v, bool) or not isinstance(v, int):
-        raise InputError(f"{path}: expected an integer, got {_show(v)}")
-    return v
-
-
-def _str(v: Any, path: str) -> str:
-    if not isinstance(v, str):
-        raise InputError(f"{path}: expected a string, got {_show(v)}")
-    return v
-
-
-def _bool(v: Any, path: str) -> bool:
-    if not isinstance(v, bool):
-        raise InputError(f"{path}: expected true or false, got {_show(v)}")
-    return v
-
-
-def _choice(options: tuple[str, ...]) -> Callable[[Any, str], str]:
-    def conv(v: Any, path: str) -> str:
-        s = _str(v, path)
-        if s not in options:
-            raise InputError(f"{path}: expected one of {', '.join(options)}, got {_SHORT.repr(s)}")
-        return s
-    return conv
-
-
-def _numbers(v: Any, path: str, levels: int = 2) -> Any:
-    """A number or lists of numbers nested at most `levels` deep (2: a matrix); checked entry by entry."""
-    if isinstance(v, list):
-        if levels == 0:
-            raise InputError(f"{path}: expected a number, got a list (nested too deeply: a matrix is a list "
-                             "of rows, [[a, b], [c, d]])")
-        return [_numbers(x, f"{path}[{i}]", levels - 1) for i, x in enumerate(v)]
-    return _number(v, path)
-
-
-def _floats(a: np.ndarray) -> str:
-    return "[" + ", ".join(f"{x:.6g}" for x in a) + "]"
-
-
-def _list(v: Any, path: str) -> list:
-    if not isinstance(v, list):
-        raise InputError(f"{path}: expected a list, got {_show(v)}")
-    return v
+if TYPE_CHECKING:
+    from .synthesis import SynthesisResult
 
 
 @dataclass
@@ -180,8 +58,9 @@ class Scenario:
         if self.certificate is not None:
             return self.problem, self.certificate, self.drift_budget(self.certificate), None
         assert self.synthesis is not None
-        result = synthesize(self.problem, self.synthesis, progress)
-        return result.problem, result.certificate, result.verification.bounds.rbar_max, result
+        from .resolve import synthesized    # cvxpy: only a synthesis needs it
+
+        return synthesized(self.problem, self.synthesis, progress)
 
     def drift_budget(self, cert: Certificate) -> float:
         """r̄max: the scenario's, or the whole budget a1 ε / 2."""
@@ -236,53 +115,53 @@ def _yaml_reason(exc: yaml.YAMLError) -> str:
 
 
 def parse_scenario(data: Any, source: str = "<dict>") -> Scenario:
-    top = _Map(data, "")
-    name = top.get("name", _str, Path(source).stem)
-    description = top.get("description", _str, "")
-    concrete = _system(top.get("concrete", lambda v, k: _Map(v, k)), "concrete")
-    abstract = _system(top.get("abstract", lambda v, k: _Map(v, k)), "abstract")
-    epsilon = top.get("epsilon", _positive)
-    b = top.get("input_bound", _positive)
-    bounds = top.get("abstract_bounds", lambda v, k: _Map(v, k), None)
+    top = KeyMap(data, "")
+    name = top.get("name", string, Path(source).stem)
+    description = top.get("description", string, "")
+    concrete = _system(top.get("concrete", lambda v, k: KeyMap(v, k)), "concrete")
+    abstract = _system(top.get("abstract", lambda v, k: KeyMap(v, k)), "abstract")
+    epsilon = top.get("epsilon", positive)
+    b = top.get("input_bound", positive)
+    bounds = top.get("abstract_bounds", lambda v, k: KeyMap(v, k), None)
     xhat_max = uhat_max = None
     if bounds is not None:
-        xhat_max = bounds.get("xhat_max", _positive, None)
-        uhat_max = bounds.get("uhat_max", _positive, None)
+        xhat_max = bounds.get("xhat_max", positive, None)
+        uhat_max = bounds.get("uhat_max", positive, None)
         bounds.done()
     problem = Problem(concrete, abstract, epsilon, b, xhat_max, uhat_max)
-    budget = top.get("budget", lambda v, k: _Map(v, k), None)
+    budget = top.get("budget", lambda v, k: KeyMap(v, k), None)
     rbar_max = None
     if budget is not None:
-        rbar_max = budget.get("rbar_max", _positive, None)
+        rbar_max = budget.get("rbar_max", positive, None)
         budget.done()
-    input_form = top.get("input_form", _choice(INPUT_FORMS), "exact")
-    cert_map = top.get("certificate", lambda v, k: _Map(v, k), None)
-    syn_map = top.get("synthesis", lambda v, k: _Map(v, k), None)
+    input_form = top.get("input_form", choice(INPUT_FORMS), "exact")
+    cert_map = top.get("certificate", lambda v, k: KeyMap(v, k), None)
+    syn_map = top.get("synthesis", lambda v, k: KeyMap(v, k), None)
     if (cert_map is None) == (syn_map is None):
         raise InputError("certificate / synthesis: give exactly one of them (a certificate to verify, "
                          "or synthesis options)")
     cert = _certificate(cert_map, problem) if cert_map is not None else None
     syn = _synthesis(syn_map) if syn_map is not None else None
-    controller = _controller(top.get("controller", lambda v, k: _Map(v, k)), problem)
-    init = top.get("initial", lambda v, k: _Map(v, k))
-    initial = Initial(init.get("x", lambda v, k: as_vector(_numbers(v, k), k, concrete.n)),
-                      init.get("xhat", lambda v, k: as_vector(_numbers(v, k), k, abstract.n)),
-                      init.get("t0", _number, 0.0))
-    uhat0 = init.get("uhat", lambda v, k: as_vector(_numbers(v, k), k, abstract.m), None)
+    controller = _controller(top.get("controller", lambda v, k: KeyMap(v, k)), problem)
+    init = top.get("initial", lambda v, k: KeyMap(v, k))
+    initial = Initial(init.get("x", lambda v, k: as_vector(numbers(v, k), k, concrete.n)),
+                      init.get("xhat", lambda v, k: as_vector(numbers(v, k), k, abstract.n)),
+                      init.get("t0", number, 0.0))
+    uhat0 = init.get("uhat", lambda v, k: as_vector(numbers(v, k), k, abstract.m), None)
     init.done()
     if uhat0 is not None:
         u0 = controller.value(initial.t0, initial.xhat)
         if not np.allclose(uhat0, u0, rtol=1e-9, atol=1e-9):
-            raise InputError(f"initial.uhat: the controller gives û(t0) = {_floats(u0)}, "
-                             f"the scenario says {_floats(uhat0)}")
-    sim = top.get("simulation", lambda v, k: _Map(v, k), None)
+            raise InputError(f"initial.uhat: the controller gives û(t0) = {floats_text(u0)}, "
+                             f"the scenario says {floats_text(uhat0)}")
+    sim = top.get("simulation", lambda v, k: KeyMap(v, k), None)
     options = SimOptions()
     if sim is not None:
-        options = SimOptions(duration=sim.get("duration", _positive, options.duration),
-                             mode=sim.get("mode", _choice(("continuous", "sampled")), options.mode),
-                             step=sim.get("step", _positive, options.step),
-                             output_step=sim.get("output_step", _positive, options.output_step),
-                             saturate=sim.get("saturate", _bool, options.saturate))
+        options = SimOptions(duration=sim.get("duration", positive, options.duration),
+                             mode=sim.get("mode", choice(("continuous", "sampled")), options.mode),
+                             step=sim.get("step", positive, options.step),
+                             output_step=sim.get("output_step", positive, options.output_step),
+                             saturate=sim.get("saturate", boolean, options.saturate))
         sim.done()
     governor = top.get("governor", _governor, GovernorOptions())
     top.done()
@@ -292,35 +171,35 @@ def parse_scenario(data: Any, source: str = "<dict>") -> Scenario:
 
 def _policy(v: Any, path: str) -> str:
     """One of POLICIES; YAML 1.1 reads a bare `off` as false, which means "off" here."""
-    return "off" if v is False else _choice(POLICIES)(v, path)
+    return "off" if v is False else choice(POLICIES)(v, path)
 
 
 def _fraction(v: Any, path: str) -> float | str:
     """`auto` or a number in [0, 1]."""
-    return v if v == "auto" else checked_fraction(_number(v, path), path)
+    return v if v == "auto" else checked_fraction(number(v, path), path)
 
 
 def _governor(v: Any, path: str) -> GovernorOptions:
     """`governor: spread` or `governor: {policy: spread, margin: measured}`."""
     if not isinstance(v, dict):
         return GovernorOptions(policy=_policy(v, path))
-    m = _Map(v, path)
+    m = KeyMap(v, path)
     out = GovernorOptions(policy=m.get("policy", _policy, "spread"),
-                          margin=m.get("margin", _choice(MARGINS), "apriori"),
+                          margin=m.get("margin", choice(MARGINS), "apriori"),
                           jump_fraction=m.get("jump_fraction", _fraction, "auto"))
     m.done()
     return out
 
 
-def _system(m: _Map, name: str) -> LTI:
-    A, B, C = (m.get(k, _numbers) for k in ("A", "B", "C"))
+def _system(m: KeyMap, name: str) -> LTI:
+    A, B, C = (m.get(k, numbers) for k in ("A", "B", "C"))
     m.done()
     return LTI(A, B, C, name)
 
 
-def _certificate(m: _Map, problem: Problem) -> Certificate:
-    M, K, a1 = m.get("M", _numbers), m.get("K", _numbers), m.get("a1", _positive)
-    given = {k: m.get(k, _numbers, None) for k in ("P", "Q", "R", "S")}
+def _certificate(m: KeyMap, problem: Problem) -> Certificate:
+    M, K, a1 = m.get("M", numbers), m.get("K", numbers), m.get("a1", positive)
+    given = {k: m.get(k, numbers, None) for k in ("P", "Q", "R", "S")}
     m.done()
     if any(v is None for v in given.values()):
         sel = select(problem)     # the paper's P, Q, R, S where the scenario leaves them out
@@ -329,44 +208,44 @@ def _certificate(m: _Map, problem: Problem) -> Certificate:
     return Certificate.build(problem, M, K, a1, given["P"], given["Q"], given["R"], given["S"])
 
 
-def _synthesis(m: _Map) -> SynthesisOptions:
+def _synthesis(m: KeyMap) -> SynthesisOptions:
     d = SynthesisOptions()
-    a1_range = m.get("a1_range", lambda v, k: tuple(_numbers(_list(v, k), k, 1)), d.a1_range)
+    a1_range = m.get("a1_range", lambda v, k: tuple(numbers(a_list(v, k), k, 1)), d.a1_range)
     if len(a1_range) != 2:
         raise InputError(f"synthesis.a1_range: expected [low, high], got {list(a1_range)}")
     opts = SynthesisOptions(
-        objective=m.get("objective", _choice(("max_rate", "min_epsilon")), d.objective),
-        rate=m.get("rate", _positive, None),
-        drift_fraction=m.get("drift_fraction", _positive, d.drift_fraction),
+        objective=m.get("objective", choice(OBJECTIVES), d.objective),
+        rate=m.get("rate", positive, None),
+        drift_fraction=m.get("drift_fraction", positive, d.drift_fraction),
         a1_range=a1_range,
-        a1_grid=m.get("a1_grid", _int, d.a1_grid),
-        a1_refine=m.get("a1_refine", _int, d.a1_refine),
-        solver=m.get("solver", _choice(("clarabel", "scs")), None),
+        a1_grid=m.get("a1_grid", integer, d.a1_grid),
+        a1_refine=m.get("a1_refine", integer, d.a1_refine),
+        solver=m.get("solver", choice(("clarabel", "scs")), None),
     )
     m.done()
     return opts
 
 
-def _controller(m: _Map, problem: Problem) -> Controller:
+def _controller(m: KeyMap, problem: Problem) -> Controller:
     nr, mr = problem.abstract.n, problem.abstract.m
-    kind = m.get("type", _choice(("piecewise_gain", "profile", "ramp", "constant")))
+    kind = m.get("type", choice(("piecewise_gain", "profile", "ramp", "constant")))
     where = m.path
     if kind == "piecewise_gain":
-        ctl: Controller = PiecewiseGain(nr, mr, m.get("thresholds", lambda v, k: _numbers(_list(v, k), k, 1)),
-                                        m.get("gains", lambda v, k: _numbers(_list(v, k), k, 3)),
-                                        m.get("component", _int, 0), where)
+        ctl: Controller = PiecewiseGain(nr, mr, m.get("thresholds", lambda v, k: numbers(a_list(v, k), k, 1)),
+                                        m.get("gains", lambda v, k: numbers(a_list(v, k), k, 3)),
+                                        m.get("component", integer, 0), where)
     elif kind == "profile":
         knots = []
-        for i, knot in enumerate(m.get("knots", _list)):
-            km = _Map(knot, f"{where}.knots[{i}]")
-            knots.append((km.get("t", _number), km.get("u", _numbers)))
+        for i, knot in enumerate(m.get("knots", a_list)):
+            km = KeyMap(knot, f"{where}.knots[{i}]")
+            knots.append((km.get("t", number), km.get("u", numbers)))
             km.done()
         ctl = Profile(nr, mr, knots, where)
     elif kind == "ramp":
         if mr != 1:
             raise InputError(f"{where}.type: ramp needs m_r = 1, the abstract system has m_r = {mr}; use a profile")
-        ctl = ramp_then_hold(nr, m.get("slope", _number), m.get("until", _positive))
+        ctl = ramp_then_hold(nr, m.get("slope", number), m.get("until", positive))
     else:
-        ctl = constant(nr, m.get("u", lambda v, k: as_vector(_numbers(v, k), k, mr)))
+        ctl = constant(nr, m.get("u", lambda v, k: as_vector(numbers(v, k), k, mr)))
     m.done()
     return ctl

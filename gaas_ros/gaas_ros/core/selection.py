@@ -133,15 +133,15 @@ def select(problem: Problem) -> Selection:
 
 def _closest_pq(problem: Problem) -> tuple[np.ndarray, Affine]:
     """P with C P = Ĉ minimising min_Q ‖A P − P Â + B Q‖ (spectral norm); Q left free for the SDP."""
-    import cvxpy as cp
+    import cvxpy as cp          # only here: an exact P, Q needs none
+
+    from .sdp import solve_problem
 
     c, a = problem.concrete, problem.abstract
     P = cp.Variable((c.n, a.n))
     Q = cp.Variable((c.m, a.n))
     cons = [c.C @ P == a.C]
     prob = cp.Problem(cp.Minimize(cp.sigma_max(c.A @ P - P @ a.A + c.B @ Q)), cons)
-    from .sdp import solve_problem
-
     status = solve_problem(prob)
     if P.value is None or np.linalg.norm(c.C @ P.value - a.C) > 1e-6 * max(1.0, np.abs(a.C).max()):
         raise InputError(f"abstract.C: C P = Ĉ has no solution (solver status {status}): the rows of abstract.C "

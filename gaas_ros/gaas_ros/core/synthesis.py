@@ -30,12 +30,13 @@ from scipy.optimize import minimize_scalar
 from . import certificate as cf
 from .certificate import Certificate
 from .errors import InfeasibleError, InputError
+from .lqr import lqr_certificates
 from .sdp import solve_problem, solved
 from .selection import Affine, Selection, select
+from .synthesis_options import OBJECTIVES, SynthesisOptions  # noqa: F401  (public here too)
 from .systems import Problem
 from .verification import Verification, verify
 
-OBJECTIVES = ("max_rate", "min_epsilon")
 Progress = Callable[[int, int, str], None]
 
 # Strict inequalities become explicit margins.
@@ -50,32 +51,6 @@ TIGHT, WIDE = (1e-6, 1e3), (1e-9, 1e6)
 LADDER = ((WIDE, "CLARABEL"), (TIGHT, "CLARABEL"), (TIGHT, "SCS"))
 A1_XATOL = 0.03             # Brent stops when log a1 is known to ±0.03 (a1 to 3 %; a 40-point grid over
                             # three decades has steps of 19 %)
-
-
-@dataclass(frozen=True)
-class SynthesisOptions:
-    objective: str = "max_rate"
-    rate: float | None = None                # for min_epsilon: the ‖dû/dt‖ to admit
-    drift_fraction: float = 1.0              # r̄max = fraction · a1 ε / 2; the rest of ε is left for jumps
-    a1_range: tuple[float, float] = (1e-3, 1e2)
-    a1_grid: int = 9                         # coarse log grid over a1_range
-    a1_refine: int = 12                      # at most this many Brent steps on log a1 (0: grid only)
-    solver: str | None = None                # None: Clarabel, SCS fallback
-
-    def __post_init__(self) -> None:
-        if self.objective not in OBJECTIVES:
-            raise InputError(f"synthesis.objective: expected one of {OBJECTIVES}, got {self.objective!r}")
-        if self.objective == "min_epsilon" and (self.rate is None or not self.rate > 0):
-            raise InputError("synthesis.rate: min_epsilon needs a positive rate bound ‖dû/dt‖ to admit")
-        if not 0 < self.drift_fraction <= 1:
-            raise InputError(f"synthesis.drift_fraction: expected a number in (0, 1], got {self.drift_fraction}")
-        lo, hi = self.a1_range
-        if not 0 < lo < hi or not math.isfinite(hi):
-            raise InputError(f"synthesis.a1_range: expected 0 < low < high, got {list(self.a1_range)}")
-        if self.a1_grid < 2 or self.a1_refine < 0:
-            raise InputError("synthesis.a1_grid must be ≥ 2 and synthesis.a1_refine ≥ 0")
-        if self.solver is not None and self.solver.upper() not in ("CLARABEL", "SCS"):
-            raise InputError(f"synthesis.solver: expected clarabel or scs, got {self.solver!r}")
 
 
 @dataclass
@@ -155,7 +130,7 @@ def synthesize(problem: Problem, options: SynthesisOptions = SynthesisOptions(),
         minimize_scalar(cost, bounds=(math.log(grid[max(i - 1, 0)]), math.log(grid[min(i + 1, len(grid) - 1)])),
                         method="bounded", options={"xatol": A1_XATOL, "maxiter": options.a1_refine})
     winner = max((pt for pt in points.values() if pt is not None), key=lambda pt: sign * pt.value)
-    final_problem = _with_epsilon(problem, winner.epsilon)
+    final_problem = problem.with_epsilon(winner.epsilon)
     rmax = cf.drift_budget(winner.a1, winner.epsilon, options.drift_fraction)
     report = verify(final_problem, winner.cert, rbar_max=rmax)
     if not report.passed:
@@ -170,8 +145,6 @@ def synthesize(problem: Problem, options: SynthesisOptions = SynthesisOptions(),
 def _lqr_fallback(problem: Problem, sel: Selection, options: SynthesisOptions, beta: float,
                   trace: list, solves: int) -> SynthesisResult | None:
     """The best verified LQR-seeded certificate (core/lqr.py), when no SDP of the search gave one."""
-    from .lqr import lqr_certificates
-
     rate = options.rate if options.objective == "min_epsilon" else None
     found = lqr_certificates(problem, sel, beta * (1 - SCHUR_MARGIN), options.drift_fraction, rate, options.a1_range)
     if not found:
@@ -188,10 +161,6 @@ def _lqr_fallback(problem: Problem, sel: Selection, options: SynthesisOptions, b
 
 def _label(options: SynthesisOptions) -> str:
     return "‖dû/dt‖ bound" if options.objective == "max_rate" else "ε"
-
-
-def _with_epsilon(problem: Problem, eps: float) -> Problem:
-    return Problem(problem.concrete, problem.abstract, eps, problem.input_bound, problem.xhat_max, problem.uhat_max)
 
 
 def _check_domain_bounds(problem: Problem, sel: Selection) -> None:
@@ -309,7 +278,7 @@ def _solve_in_box(problem: Problem, sel: Selection, a1: float, opt: SynthesisOpt
     M = np.linalg.inv((W + W.T) / 2)
     M = (M + M.T) / 2
     K = Yn.value @ np.linalg.inv(Wn.value)
-    M = _rescale(M, K, c.C, eps, beta / (1 - SCHUR_MARGIN))
+    M = cf.scaled_to_bounds(M, K, c.C, eps, beta / (1 - SCHUR_MARGIN))
     value = lambda X: X.value if isinstance(X, cp.Expression) else X  # noqa: E731
     if np.linalg.eigvalsh(M).min() <= 0:
         return _Point(a1, float("nan"), None, eps, f"{status} but M = (Wn/ε²)⁻¹ is not positive definite")
@@ -320,8 +289,8 @@ def _solve_in_box(problem: Problem, sel: Selection, a1: float, opt: SynthesisOpt
         return _Point(a1, float("nan"), None, eps, f"{status} but (M, K) is not a Lyapunov pair")
     cert = Certificate(M, K, a1, sel.P, np.asarray(value(Q)), np.asarray(value(R)), np.asarray(value(S)))
     if opt.objective == "min_epsilon":     # (0 when r̄1 = r̄2 = r̄3 = 0: keep the SDP's ε, any ε > 0 would do)
-        eps = min(eps, _tight_epsilon(problem, cert, float(opt.rate), opt.drift_fraction)) or eps
-    prob = _with_epsilon(problem, eps)
+        eps = min(eps, cf.least_epsilon(problem, cert, float(opt.rate), opt.drift_fraction)) or eps
+    prob = problem.with_epsilon(eps)
     rmax = cf.drift_budget(a1, eps, opt.drift_fraction)
     rep = verify(prob, cert, rbar_max=rmax)
     if not rep.passed:
@@ -329,17 +298,6 @@ def _solve_in_box(problem: Problem, sel: Selection, a1: float, opt: SynthesisOpt
         return _Point(a1, float("nan"), cert, eps, f"{status} but re-verification failed ({failed})")
     val = rep.bounds.rate_bound if opt.objective == "max_rate" else eps
     return _Point(a1, float(val), cert, eps, status)
-
-
-def _tight_epsilon(problem: Problem, cert: Certificate, rate: float, fraction: float) -> float:
-    """The least ε whose budget f·a1 ε / 2 covers r̄1‖x̂‖max + r̄2‖û‖max + r̄3 ρ at this (M, K, a1) (Thm 4.2 (i)).
-
-    The SDP bounds that sum by Cauchy–Schwarz, which over-estimates ε whenever r̄1 or r̄2 > 0; M, K and
-    the other conditions do not depend on ε, and ‖u‖ ≤ b only gets easier as ε shrinks.
-    """
-    r1, r2, r3 = cf.rbar1(problem, cert), cf.rbar2(problem, cert), cf.rbar3(cert)
-    drift = cf.domain_drift(r1, r2, problem.xhat_max, problem.uhat_max) + r3 * rate
-    return 2 * drift / (fraction * cert.a1) * (1 + 1e-9)
 
 
 def _input_gain(Yn: np.ndarray, Wn: np.ndarray) -> float:
@@ -350,19 +308,6 @@ def _input_gain(Yn: np.ndarray, Wn: np.ndarray) -> float:
         return 0.0
     Z = np.linalg.solve(L, Yn.T)
     return float(np.linalg.eigvalsh(Z.T @ Z).max()) if Z.size else 0.0
-
-
-def _rescale(M: np.ndarray, K: np.ndarray, C: np.ndarray, eps: float, beta: float,
-             at_least: float = 1.0) -> np.ndarray:
-    """Scale M by the least s ≥ at_least that makes CᵀC ⪯ sM and ε√λmax(K (sM)⁻¹ Kᵀ) ≤ β hold exactly.
-
-    Solver tolerances leave these ~1e-8 off; scaling keeps the Lyapunov LMI (it is homogeneous in M)
-    and costs r̄3 a factor √s. (at_least = 0: the tightest scale of an LQR seed, core/lqr.py.)
-    """
-    W = np.linalg.inv(M)
-    s = max(at_least, float(np.linalg.eigvalsh(C @ W @ C.T).max()) if C.size else 0.0,
-            eps ** 2 * float(np.linalg.eigvalsh(K @ W @ K.T).max()) / beta ** 2)
-    return M * (s * (1 + 1e-12)) if s != 1.0 else M
 
 
 def _bisect_rate(run: Callable[[list, cp.Expression], str], weights: list[float],
@@ -386,38 +331,3 @@ def _bisect_rate(run: Callable[[list, cp.Expression], str], weights: list[float]
         else:
             hi = mid
     return run([(sum(weights) + lo) * (base + lo * g) <= half ** 2], base + lo * g)
-
-
-# --- the paper's minimisers, used by verify and by the baseline ------------------------------
-
-def minimal_rbar1(problem: Problem, cert: Certificate) -> float:
-    """min_Q ‖M^{1/2}(AP − PÂ + BQ)‖ (eq. linear bounded var1)."""
-    c, a = problem.concrete, problem.abstract
-    Q = cp.Variable((c.m, a.n))
-    Mh = cf.sqrtm_psd(cert.M)
-    prob = cp.Problem(cp.Minimize(cp.sigma_max(Mh @ (c.A @ cert.P - cert.P @ a.A + c.B @ Q))))
-    solve_problem(prob)
-    return float(prob.value)
-
-
-def minimal_rbar2(problem: Problem, cert: Certificate) -> float:
-    """min_{R, S: CS = 0} ‖M^{1/2}(AS + BR − PB̂)‖ (eq. linear bounded var2 with Assumption 4.1's CS = 0)."""
-    c, a = problem.concrete, problem.abstract
-    R = cp.Variable((c.m, a.m))
-    S = cp.Variable((c.n, a.m))
-    Mh = cf.sqrtm_psd(cert.M)
-    prob = cp.Problem(cp.Minimize(cp.sigma_max(Mh @ (c.A @ S + c.B @ R - cert.P @ a.B))), [c.C @ S == 0])
-    solve_problem(prob)
-    return float(prob.value)
-
-
-def minimal_baseline_R(problem: Problem, cert: Certificate) -> tuple[np.ndarray, float]:
-    """Girard & Pappas 2009 with S = 0: R = argmin ‖M^{1/2}(BR − PB̂)‖; returns (R, the minimum)."""
-    c, a = problem.concrete, problem.abstract
-    R = cp.Variable((c.m, a.m))
-    Mh = cf.sqrtm_psd(cert.M)
-    prob = cp.Problem(cp.Minimize(cp.sigma_max(Mh @ (c.B @ R - cert.P @ a.B))))
-    status = solve_problem(prob)
-    if R.value is None:
-        raise InfeasibleError(f"baseline R: the minimisation of ‖M^{{1/2}}(BR − PB̂)‖ failed ({status})")
-    return np.asarray(R.value), float(prob.value)

@@ -128,6 +128,10 @@ class Problem:
             if value is not None:
                 object.__setattr__(self, key, as_positive(value, f"abstract_bounds.{key}", allow_zero=True))
 
+    def with_epsilon(self, epsilon: float) -> Problem:
+        """The same problem with precision ε (synthesis may certify a smaller ε than asked)."""
+        return Problem(self.concrete, self.abstract, epsilon, self.input_bound, self.xhat_max, self.uhat_max)
+
 
 def zoh(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
     """Exact zero-order-hold discretization: x(t+h) = Φ x(t) + Γ u."""

@@ -6,13 +6,14 @@ import csv
 import io
 import sys
 import time
+from collections import deque
 
 import rclpy
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
-from ..bag.definitions import message_class
 from ..core.errors import InputError
 from .introspection import flatten, to_plain, to_yaml
+from .message_types import message_class
 
 # At least, quiet for, at most (s): FastDDS re-announces participants every ~3 s, so a graph that has
 # been quiet for less than that may still be missing a participant whose first announcement was lost.
@@ -121,24 +122,45 @@ def echo(topic: str, once: bool = False, as_csv: bool = False, count: int | None
     return seen["n"]
 
 
-def hz(topic: str, window: float = 1.0, reports: int | None = None, wait: float = 10.0, out=sys.stdout) -> None:
-    """Average rate over successive windows, like `ros2 topic hz`."""
-    stamps: list[float] = []
+class RateWindow:
+    """The arrival times of one reporting window, at most `capacity` of them (the newest).
+
+    Memory stays bounded however long `gaas topic hz` runs and however fast the topic is; above
+    `capacity` messages per window the statistics cover the newest `capacity` arrivals.
+    """
+
+    def __init__(self, capacity: int = 10_000) -> None:
+        if capacity < 2:
+            raise ValueError(f"a rate needs at least two arrivals per window, capacity {capacity}")
+        self.stamps: deque[float] = deque(maxlen=capacity)
+
+    def add(self, stamp: float) -> None:
+        self.stamps.append(stamp)
+
+    def report(self) -> str:
+        """The rate line for the window so far, then start a new window."""
+        recent = list(self.stamps)
+        self.stamps.clear()
+        if len(recent) < 2:
+            return "no new messages\n"
+        gaps = [b - a for a, b in zip(recent, recent[1:])]
+        mean = sum(gaps) / len(gaps)
+        return (f"average rate: {1 / mean:.3f}\n\tmin: {min(gaps):.6f}s max: {max(gaps):.6f}s "
+                f"window: {len(recent)}\n")
+
+
+def hz(topic: str, window: float = 1.0, reports: int | None = None, wait: float = 10.0, out=sys.stdout,
+       capacity: int = 10_000) -> None:
+    """Average rate over successive windows of `window` seconds, like `ros2 topic hz`."""
+    rates = RateWindow(capacity)
     with _Session() as node:
-        _subscribe(node, topic, lambda _m: stamps.append(time.monotonic()), wait)
+        _subscribe(node, topic, lambda _m: rates.add(time.monotonic()), wait)
         done = 0
         start = time.monotonic()
         while reports is None or done < reports:
             rclpy.spin_once(node, timeout_sec=0.05)
             if time.monotonic() - start >= window:
-                recent = [s for s in stamps if s >= start]
-                if len(recent) > 1:
-                    gaps = [b - a for a, b in zip(recent, recent[1:])]
-                    mean = sum(gaps) / len(gaps)
-                    out.write(f"average rate: {1 / mean:.3f}\n\tmin: {min(gaps):.6f}s max: {max(gaps):.6f}s "
-                              f"window: {len(recent)}\n")
-                else:
-                    out.write("no new messages\n")
+                out.write(rates.report())
                 out.flush()
                 start = time.monotonic()
                 done += 1

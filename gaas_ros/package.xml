@@ -8,15 +8,24 @@
   <maintainer email="gaas_ros@example.invalid">gaas_ros developers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- ROS 2 (from /opt/ros on a real install) -->
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>lifecycle_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <!-- Python: keys of rosdistro's rosdep/python.yaml -->
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-cvxpy-pip</exec_depend>  <!-- pip: cvxpy, with its solvers clarabel and scs -->
+  <!-- Python: no rosdistro key; defined in rosdep.yaml next to this file (see README) -->
+  <exec_depend>python3-mcap-pip</exec_depend>
+  <exec_depend>python3-zstandard</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -17,7 +17,9 @@ setup(
     ],
     # rclpy and the message packages come from ROS (a real install) or the pinned wheels
     # (requirements.txt); they are deliberately not pip requirements of the package.
-    install_requires=["setuptools", "numpy", "scipy", "cvxpy", "clarabel", "scs", "pyyaml", "matplotlib"],
+    # clarabel and scs are the SDP solvers cvxpy is asked for by name; zstandard compresses the MCAP chunks.
+    install_requires=["setuptools", "numpy", "scipy", "cvxpy", "clarabel", "scs", "pyyaml", "matplotlib",
+                      "mcap", "zstandard"],
     zip_safe=True,
     maintainer="gaas_ros developers",
     maintainer_email="gaas_ros@example.invalid",

@@ -19,7 +19,7 @@ from . import certificate as cf
 from .certificate import Certificate
 from .controllers import Controller, PiecewiseGain, Profile, constant, ramp_then_hold
 from .errors import InputError
-from .fields import (SHORT, KeyMap, boolean, choice, floats_text, integer, a_list, number, numbers, positive,
+from .fields import (KeyMap, boolean, choice, floats_text, integer, a_list, number, numbers, positive,
                      string)
 from .governor import MARGINS, POLICIES, GovernorOptions, checked_fraction
 from .selection import select

@@ -1,5 +1,6 @@
 """cvxpy (0.8 s to import) is loaded only to synthesize: a process that runs on a given certificate,
-as every node does, never loads it, nor core/synthesis.py or core/sdp.py.
+as every node does, never loads it, nor core/synthesis.py or core/sdp.py; nor do `gaas verify`,
+`gaas simulate` and `gaas max-step` of such a scenario.
 
 Each check runs in a fresh interpreter, so nothing imported by the test process counts.
 """
@@ -33,6 +34,13 @@ scenario = load_scenario({str(CONFIG / "case_study_1.yaml")!r})
 problem, cert, rbar_max, synthesis = scenario.resolve()
 report = verify(problem, cert, rbar_max=rbar_max)
 x0, xhat0, uhat0 = scenario.initial_state()
+import contextlib, io
+from gaas_ros.cli import main
+with contextlib.redirect_stdout(io.StringIO()):
+    for command in ("verify", "simulate", "max-step"):
+        extra = ["--duration", "20"] if command == "simulate" else []
+        code = main([command, {str(CONFIG / "case_study_1.yaml")!r}] + extra)
+        assert code == 0, (command, code)
 print(json.dumps({{"passed": report.passed, "synthesized": synthesis is not None, "uhat0": list(uhat0),
                    "loaded": [m for m in {SOLVER_MODULES!r} if m in sys.modules]}}))
 """)

@@ -50,7 +50,7 @@ def _load(args: argparse.Namespace):
 
 
 def _synthesis_options(args: argparse.Namespace, base: Any) -> Any:
-    from .core.synthesis import SynthesisOptions
+    from .core.synthesis_options import SynthesisOptions
 
     opts = base or SynthesisOptions()
     changes = {k: v for k, v in (("objective", args.objective), ("rate", args.rate),

@@ -161,21 +161,19 @@ def _argmin_checks(problem: Problem, cert: Certificate, r1: float, r2: float, to
 
     Informational: the proof of Thm 4.2 needs only r̄1, r̄2 evaluated at the chosen Q, R, S.
     """
+    if r1 > tol or r2 > tol:       # cvxpy: loaded only where a minimisation is needed
+        from .minimisers import minimal_rbar1, minimal_rbar2
+
     out = []
-    for name, source, value, which in (
-        ("Q minimises ‖M^{1/2}(AP − PÂ + BQ)‖", "eq. (linear QRS select 1)", r1, "rbar1"),
-        ("R, S minimise ‖M^{1/2}(AS + BR − PB̂)‖", "eq. (linear QRS select 2)", r2, "rbar2"),
+    for name, source, value, best in (
+        ("Q minimises ‖M^{1/2}(AP − PÂ + BQ)‖", "eq. (linear QRS select 1)", r1,
+         (lambda: minimal_rbar1(problem, cert)) if r1 > tol else (lambda: 0.0)),
+        ("R, S minimise ‖M^{1/2}(AS + BR − PB̂)‖", "eq. (linear QRS select 2)", r2,
+         (lambda: minimal_rbar2(problem, cert)) if r2 > tol else (lambda: 0.0)),
     ):
-        m = _least(which, problem, cert) if value > tol else 0.0
+        m = best()
         gap = value - m
         t = tol * max(1.0, value)
         out.append(Check(name, source, gap <= max(t, 1e-6 * max(1.0, value)), gap, t,
                          f"value {value:.6g}, minimum {m:.6g}", in_verdict=False))
     return out
-
-
-def _least(which: str, problem: Problem, cert: Certificate) -> float:
-    """min over Q (rbar1) or over R, S (rbar2) of r̄1 or r̄2 at this M."""
-    from . import minimisers    # cvxpy: needed only where r̄1 or r̄2 > 0
-
-    return minimisers.minimal_rbar1(problem, cert) if which == "rbar1" else minimisers.minimal_rbar2(problem, cert)

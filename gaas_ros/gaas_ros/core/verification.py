@@ -161,7 +161,8 @@ def _argmin_checks(problem: Problem, cert: Certificate, r1: float, r2: float, to
 
     Informational: the proof of Thm 4.2 needs only r̄1, r̄2 evaluated at the chosen Q, R, S.
     """
-    from .synthesis import minimal_rbar1, minimal_rbar2
+    if r1 > tol or r2 > tol:       # cvxpy: loaded only where a minimisation is needed
+        from .minimisers import minimal_rbar1, minimal_rbar2
 
     out = []
     for name, source, value, best in (

@@ -10,7 +10,6 @@ under `std_msgs/msg/Header`.
 
 from __future__ import annotations
 
-import importlib
 import os
 import re
 import sys
@@ -27,15 +26,6 @@ FIELD_TYPE = re.compile(r"(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+")
 
 class DefinitionError(LookupError):
     pass
-
-
-def message_class(type_name: str) -> type:
-    """`sensor_msgs/msg/JointState` → the Python class."""
-    try:
-        pkg, kind, name = type_name.split("/")
-        return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
-    except (ValueError, ImportError, AttributeError) as exc:
-        raise DefinitionError(f"unknown message type {type_name!r}") from exc
 
 
 def _share_dirs() -> list[Path]:

@@ -27,7 +27,8 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 
-from .definitions import full_definition, message_class  # noqa: E402
+from ..ros.message_types import message_class  # noqa: E402
+from .definitions import full_definition  # noqa: E402
 from ..ros.exit_report import bounded_shutdown, exit_line, rss_mb  # noqa: E402
 from ..ros.lean import EXECUTORS, spin_loop  # noqa: E402
 from ..ros.qos import control_qos  # noqa: E402

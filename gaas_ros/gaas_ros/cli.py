@@ -279,7 +279,7 @@ def cmd_launch(args: argparse.Namespace) -> int:
                   namespace=args.namespace, method=args.method, quiet=args.quiet, executor=args.executor,
                   lookahead=args.lookahead, stale_policy=args.stale_policy, stale_timeout=args.stale_timeout,
                   governor=args.governor, governor_margin=args.governor_margin,
-                  governor_fraction=args.governor_fraction).run()
+                  governor_fraction=args.governor_fraction, fail_on_violation=args.fail_on_violation).run()
     if args.plot and code == 0:
         from .bag.tools import plot
 
@@ -434,6 +434,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="realtime: age [s] after which a sample is stale (default 0.5)")
     s.add_argument("--stale-policy", choices=("hold", "zero"), default="hold",
                    help="realtime, stale abstract samples: hold the last valid u (default) or apply u = 0")
+    s.add_argument("--fail-on-violation", action="store_true",
+                   help="exit 1 when the interface reports ε exceeded, a failed jump or r̄ > r̄max (as `gaas simulate`)")
     _governor_args(s)
     s.set_defaults(func=cmd_launch)
 

@@ -65,7 +65,7 @@ class Launch:
                  method: str = "gaas", ready_timeout: float = 60.0, quiet: bool = False,
                  executor: str = "lean", lookahead: int = 1, stale_policy: str = "hold",
                  stale_timeout: float = 0.5, governor: str | None = None, governor_margin: str | None = None,
-                 governor_fraction: str | None = None) -> None:
+                 governor_fraction: str | None = None, fail_on_violation: bool = False) -> None:
         self.scenario_path, self.mode, self.duration, self.step = scenario, mode, duration, step
         self.record, self.namespace, self.method = record, namespace, method
         self.ready_timeout, self.quiet, self.executor, self.lookahead = ready_timeout, quiet, executor, lookahead
@@ -73,6 +73,7 @@ class Launch:
         self.governor = {k: v for k, v in (("governor", governor), ("governor_margin", governor_margin),
                                            ("governor_fraction", governor_fraction)) if v}
         self.governor_summary: dict[str, object] | None = None
+        self.fail_on_violation = fail_on_violation
         self.procs: list[Proc] = []
         self.summary: dict[str, object] | None = None
         self.stopping = False
@@ -261,7 +262,26 @@ class Launch:
         if self.stopping and code == 0:
             code = 130
         self.print_summary(wall, duration if "duration" in locals() else None, code)
+        if self.fail_on_violation and code == 0 and (why := self.violations()):
+            print(f"gaas launch: --fail-on-violation: {why}; exit status 1", file=sys.stderr, flush=True)
+            code = 1
         return code
+
+    def violations(self) -> str:
+        """What the interface's summary reports against the guarantee (empty: nothing), as `gaas simulate` judges
+        it: ε exceeded, a jump failed Cor. 4.3, r̄ > r̄max; no summary at all is one too."""
+        s = self.summary
+        if not s:
+            return "the interface reported no summary"
+        out = []
+        if s["max_V"] > s["epsilon"] or s["max_output_error"] > s["epsilon"]:
+            out.append(f"ε = {s['epsilon']:g} exceeded (max V_g {s['max_V']:.6g}, max ‖y − ŷ‖ "
+                       f"{s['max_output_error']:.6g})")
+        if s["jumps_failed"]:
+            out.append(f"{s['jumps_failed']} jumps failed Cor. 4.3")
+        if s["rbar_violations"]:
+            out.append(f"r̄ > r̄max at {s['rbar_violations']} steps")
+        return "; ".join(out)
 
     def warn_step(self, step: float) -> None:
         """Warn (stderr, not refuse) when the step is larger than the sampled-data certificate admits."""
@@ -327,6 +347,7 @@ class Launch:
                      ("min margin ε − V_g", f"{s['min_margin']:.6g}" if s.get("min_margin") is not None else "-"),
                      ("jumps checked / passed / failed", f"{s['jumps']} / {s['jumps'] - s['jumps_failed']} / "
                       f"{s['jumps_failed']} (measured failures: {s['jumps_measured_failed']})"),
+                     ("undeclared jumps", s.get("undeclared_jumps", 0)),
                      ("r̄ > r̄max at steps", s["rbar_violations"]), ("saturated steps", s["saturated"]),
                      ("rejected messages", s["rejected"]), ("steps", s["steps"]),
                      ("diagnostics published", s["statuses"])]

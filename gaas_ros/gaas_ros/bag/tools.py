@@ -95,17 +95,54 @@ def play(path: str, rate: float = 1.0, topics: list[str] | None = None, clock: b
     return 0
 
 
+def _short(topic: str) -> str:
+    """'/ns/plant/state' → 'plant/state', '/diagnostics' → 'diagnostics'."""
+    return "/".join(topic.strip("/").split("/")[-2:]) if topic.count("/") >= 2 else topic.strip("/")
+
+
 def _series(path: str) -> dict[str, list]:
-    """Messages by topic without its namespace: '/ns/plant/state' → 'plant/state', '/diagnostics' → 'diagnostics'."""
+    """(publish_time, message) by topic without its namespace."""
     data: dict[str, list] = defaultdict(list)
     for rec in records(path):
-        data["/".join(rec.topic.strip("/").split("/")[-2:]) if rec.topic.count("/") >= 2
-             else rec.topic.strip("/")].append(rec.message())
+        data[_short(rec.topic)].append((rec.publish_time, rec.message()))
     return data
 
 
+def _stamp(m) -> float:
+    return round(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, 9)
+
+
+def by_stamp(msgs: list, prefix: str, size: int) -> dict[float, np.ndarray]:
+    """The nodes' samples by stamp: the first `size` entries of `position`, from messages labelled as the nodes
+    label them (prefix[0] … prefix[size−1] first; abstract/input has labelled entries after them), first per
+    stamp. Anything else on the topic (injected, rejected live) is left out."""
+    want, out = labels(prefix, size), {}
+    for _, m in msgs:
+        if list(m.name[:size]) == want and len(m.position) >= size:
+            out.setdefault(_stamp(m), np.array(m.position[:size], dtype=float))
+    return out
+
+
+def interface_values(inputs: list, values: list) -> dict[float, float]:
+    """The interface's V_g or ‖y − ŷ‖ (std_msgs/Float64, no stamp) by the stamp of its step.
+
+    The interface publishes, per step, plant/input (stamped t_k) and then V_g and ‖y − ŷ‖; a stale realtime step
+    publishes plant/input only. So a value belongs to the last plant/input the interface published before it:
+    paired by the recording's publish_time (the writer's source time, the same process clock for both).
+    Pairing by position would shift every value after a step without one."""
+    sent = sorted((p, _stamp(m)) for p, m in inputs)
+    times = np.array([p for p, _ in sent], dtype=np.int64)
+    out: dict[float, float] = {}
+    for p, m in sorted(values, key=lambda pm: pm[0]):
+        i = int(np.searchsorted(times, p, side="right")) - 1
+        if i >= 0:
+            out.setdefault(sent[i][1], float(m.data))
+    return out
+
+
 def loaded(path: str, scenario: str | None = None) -> dict[str, object]:
-    """Arrays of a recorded run: t, x, x̂, û, u, V, ‖y − ŷ‖, y, ŷ, jump times, failed jump times."""
+    """Arrays of a recorded run: t, x, x̂, û, u, V, ‖y − ŷ‖ (nan at a step without one), y, ŷ, jump times,
+    failed jump times."""
     meta = metadata(path)
     if scenario:
         text = Path(scenario).read_text()
@@ -119,27 +156,19 @@ def loaded(path: str, scenario: str | None = None) -> dict[str, object]:
         if not d.get(need):
             raise InputError(f"{path}: topic {need} has no messages")
     c, a = sc.problem.concrete, sc.problem.abstract
-
-    def by_t(msgs: list, prefix: str, size: int) -> dict[float, np.ndarray]:
-        """The nodes' samples by stamp: labelled as the nodes label them (prefix[i]), first per stamp.
-        Anything else on the topic (injected, rejected live) is left out."""
-        want, out = labels(prefix, size), {}
-        for m in msgs:
-            if list(m.name) == want:
-                out.setdefault(round(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, 9),
-                               np.array(m.position, dtype=float))
-        return out
-
-    xs, xh, uh, us = (by_t(d[k], prefix, size) for k, prefix, size in (
+    xs, xh, uh, us = (by_stamp(d[k], prefix, size) for k, prefix, size in (
         ("plant/state", "x", c.n), ("abstract/state", "xhat", a.n), ("abstract/input", "uhat", a.m),
         ("plant/input", "u", c.m)))
     t = np.array(sorted(set(xs) & set(xh) & set(uh) & set(us)))
     pick = lambda table: np.array([table[round(tt, 9)] for tt in t])  # noqa: E731
     x, xhat, uhat, u = pick(xs), pick(xh), pick(uh), pick(us)
-    V = np.array([m.data for m in d.get("interface/simulation_function", [])])[:t.size]
-    err = np.array([m.data for m in d.get("interface/output_error", [])])[:t.size]
-    jumps = [float(m.position[i]) for m in d.get("abstract/jumps", []) for i, n in enumerate(m.name) if n.endswith(".tau")]
-    failed = sorted({float(tau) for arr in d.get("diagnostics", []) for st in arr.status if st.level[0] >= 2
+    mine = [pm for pm in d["plant/input"] if list(pm[1].name) == labels("u", c.m)]
+    V, err = (interface_values(mine, d.get(topic, [])) for topic in ("interface/simulation_function",
+                                                                        "interface/output_error"))
+    V, err = (np.array([table.get(round(tt, 9), np.nan) for tt in t]) for table in (V, err))
+    jumps = [float(m.position[i]) for _, m in d.get("abstract/jumps", []) for i, n in enumerate(m.name)
+             if n.endswith(".tau")]
+    failed = sorted({float(tau) for _, arr in d.get("diagnostics", []) for st in arr.status if st.level[0] >= 2
                      for tau in FAILED_JUMP.findall(st.message)})      # one per jump (a-priori and measured)
     return {"scenario": sc, "meta": meta, "t": t, "x": x, "xhat": xhat, "uhat": uhat, "u": u, "V": V,
             "output_error": err, "y": x @ sc.problem.concrete.C.T, "yhat": xhat @ sc.problem.abstract.C.T,
@@ -164,7 +193,7 @@ def plot(path: str, outdir: str, scenario: str | None = None) -> list[Path]:
         ax[0].plot(t, r["yhat"][:, i], "--", label=f"ŷ{idx('y', i)}", lw=1.2)
     ax[0].set_ylabel("output")
     ax[1].plot(t, r["output_error"], label="‖y − ŷ‖")
-    ax[1].plot(t[:r["V"].size], r["V"], ":", label="V_g")
+    ax[1].plot(t, r["V"], ":", label="V_g")
     ax[1].axhline(eps, color="r", ls="--", label=f"ε = {eps:g}")
     ax[1].set_ylabel("‖y − ŷ‖")
     for i in range(r["u"].shape[1]):

@@ -13,8 +13,11 @@ the withheld d); the governor applies the largest admissible part α δ, α = mi
   ‖ḋ‖ ≤ rate_bound − that keeps ‖dû/dt‖ within the rate bound of Thm 4.2 (i) (a ramp uses the r̄
   budget, which ω already assumes is spent, so it does not raise ω).
 
-With margin `measured`, a measured V_g(t_k) that is below ω(t_k) restarts ω from it
-(`JumpMonitor.observe`): the same bound, tighter; the interface's monitor observes the same samples.
+With margin `measured` the room is also bounded by what the measured V_g(t_k) leaves: the allowance
+is ε minus the LARGER of the a-priori ω(τ⁻) and the bound propagated from the last measurement through
+the held loop (sampled.StepBounds: within the step G V + c + J Σσ ≤ ε, and the next step's start
+ρ V + c + J Σσ (+ σ at a step) within (ε − c)/G). So a jump is never released that the measurement cannot
+afford, between samples too; a step at which even no jumps keep that bound within ε is refused up front.
 
 Jump fraction f (docs/sampled_data.md §6): jumps are admitted with ‖M^{1/2}Sδ‖ ≤ f (ε − ω_f(τ⁻)), ω_f
 propagated with S/f (the propagated Corollary with S/f). f = 1 is Cor. 4.3 for the continuous
@@ -35,7 +38,7 @@ from .certificate import Certificate
 from .controllers import Mode
 from .errors import InputError
 from .jumps import JumpMonitor
-from .sampled import sampled_certificate
+from .sampled import sampled_certificate, step_bounds
 from .systems import Problem
 
 POLICIES = ("off", "clip", "spread")
@@ -164,6 +167,16 @@ class Governor:
         self.fraction, self.note = jump_fraction(problem, cert, rbar_max, step, options, v0)
         scaled = replace(cert, S=cert.S / self.fraction) if self.fraction > 0 else cert
         self.monitor = JumpMonitor(scaled, problem.epsilon, rbar_max, t0, v0)     # ω_f: the chain with S/f
+        self.t0 = float(t0)
+        self.held = None
+        if options.measures:
+            self.held = step_bounds(problem, cert, rbar_max, self.step)
+            why = self.held.governable(problem.epsilon)
+            if why is not None:
+                raise InputError(f"governor.margin: 'measured' cannot be governed soundly at the step h = {step:g} s: "
+                                 f"{why}; use margin 'apriori' with the sampled-data jump fraction, or a smaller step")
+        self.measured: tuple[float, float] = (float(t0), float(v0))    # the last (t_k, V_g(t_k⁺)) measured
+        self.since: list[tuple[float, float]] = []                      # (τ, ‖M^{1/2}Sδ‖) applied after it
         mr = problem.abstract.m
         self.d_ref, self.t_ref, self.ddot = np.zeros(mr), float(t0), np.zeros(mr)
         self.empty_at: float | None = None      # the step at which the current ramp empties d
@@ -180,20 +193,52 @@ class Governor:
         return self.d_ref - self.ddot * (t - self.t_ref)
 
     def observe(self, t: float, v: float) -> None:
-        """A measured V_g(t) (margin `measured`); ignored with margin `apriori`."""
-        if self.options.margin == "measured":
-            self.monitor.observe(t, v)
+        """A measured V_g(t_k⁺) (after the jumps at t_k; margin `measured`); ignored with margin `apriori`."""
+        if self.held is not None and t >= self.measured[0]:
+            self.measured = (float(t), float(v))
+            self.since = [(tau, s) for tau, s in self.since if tau > t]
+
+    def measured_allowance(self, t: float) -> float:
+        """The largest ‖M^{1/2}Sδ‖ of a jump at t that the bound propagated from the last measurement affords
+        (inf with margin `apriori`). Steps are t0 + i h; a jump exactly at a step starts that step."""
+        if self.held is None:
+            return np.inf
+        hb, eps = self.held, self.eps
+        t_m, V = self.measured
+        on = lambda s: abs(s - round(s)) < 1e-9  # noqa: E731
+        pos = (t - self.t0) / self.step
+        i = int(round((t_m - self.t0) / self.step))
+        at_step = on(pos)
+        last = int(round(pos)) - 1 if at_step else int(np.floor(pos))     # the step whose interval holds t
+        grid = lambda j: self.t0 + j * self.step  # noqa: E731
+        if at_step and last < i:                                  # at the measured step itself, after it
+            return (eps - hb.c) / hb.G - V - sum(s for tau, s in self.since if tau <= t)
+        while i < last:                                           # whole steps since the measurement
+            inside = sum(s for tau, s in self.since if grid(i) < tau and not on((tau - self.t0) / self.step)
+                         and tau < grid(i + 1))
+            at_end = sum(s for tau, s in self.since if on((tau - self.t0) / self.step)
+                         and int(round((tau - self.t0) / self.step)) == i + 1)
+            V = hb.rho * V + hb.c + hb.J * inside + at_end
+            i += 1
+        inside = sum(s for tau, s in self.since if grid(i) < tau < t and not on((tau - self.t0) / self.step))
+        if at_step:
+            already = sum(s for tau, s in self.since if tau == t)
+            return (eps - hb.c) / hb.G - (hb.rho * V + hb.c + hb.J * inside) - already
+        return min(eps - hb.c - hb.G * V, (eps - hb.c) / hb.G - hb.rho * V - hb.c) / hb.J - inside
 
     def _admit(self, t: float, wanted: np.ndarray) -> tuple[np.ndarray, float, float]:
         """(the applied part of `wanted`, its wanted size, the allowance f (ε − ω_f)); the monitor records it."""
         size = cf.jump_size(self.cert, wanted)
-        allowance = self.fraction * (self.eps - self.monitor.omega(t))
+        # ε − max(ω_f(τ⁻), the bound propagated from the measurement): the smaller allowance
+        allowance = min(self.fraction * (self.eps - self.monitor.omega(t)), self.measured_allowance(t))
         margin = self.fraction * SAFETY * self.eps
         room = allowance - margin
         scale = 1.0 if size <= room else (room / size if room > margin else 0.0)   # no jumps of rounding size
         applied = wanted * scale
         if np.any(applied):
             self.monitor.check(t, applied)
+            if self.held is not None:
+                self.since.append((float(t), cf.jump_size(self.cert, applied)))
         return applied, size, allowance
 
     def jump(self, t: float, wanted: np.ndarray, intent: Mode) -> np.ndarray:

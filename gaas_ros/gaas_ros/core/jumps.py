@@ -3,8 +3,8 @@
 Read literally, Cor. 4.3 computes ω(τ) from t0 and V_g(t0) for every jump. Its proof bounds
 V_g(τ⁻) by ω(τ), which ignores earlier jumps, so a burst of jumps that each pass can still break
 ε (docs/several_jumps.md has the counterexample). The sound a-priori bound restarts the comparison
-lemma at each jump τ_j from V̄(τ_j⁺) = ω(τ_j⁻) + ‖M^{1/2} S δ_j‖. A measured V_g(t) below the bound
-may restart it too (`observe`, used by the governor's margin `measured`).
+lemma at each jump τ_j from V̄(τ_j⁺) = ω(τ_j⁻) + ‖M^{1/2} S δ_j‖. (The governor's margin `measured` adds
+a bound from measurements on top of this one, core/governor.py; it never lowers ω.)
 """
 
 from __future__ import annotations
@@ -43,22 +43,6 @@ class JumpMonitor:
         self.t0, self.v0 = float(t0), float(v0)
         self.t_ref, self.v_ref = self.t0, self.v0
         self.checks: list[JumpCheck] = []
-
-    def observe(self, t: float, v: float) -> None:
-        """V_g(t) = v was measured (after every jump at τ ≤ t): restart ω from it where that is lower.
-
-        Jumps checked after t are propagated from (t, v) the same way as from a jump, so the result is
-        the smaller of two sound bounds on V_g(t_ref⁺) and stays sound."""
-        i = len(self.checks)
-        while i and self.checks[i - 1].t > t:
-            i -= 1
-        t_new, w = float(t), float(v)
-        for c in self.checks[i:]:
-            t_new, w = c.t, cf.decay_bound(c.t, t_new, w, self.cert.a1, self.rmax) + c.size
-        at = max(t_new, self.t_ref)
-        w = cf.decay_bound(at, t_new, w, self.cert.a1, self.rmax)
-        if w < self.omega(at):
-            self.t_ref, self.v_ref = at, w
 
     def omega(self, t: float) -> float:
         """The propagated a-priori bound on V_g(t⁻)."""

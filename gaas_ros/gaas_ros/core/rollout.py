@@ -54,10 +54,92 @@ class Event:
         return is_jump(self.uhat_minus, self.uhat_plus)
 
 
+Jump = tuple[float, np.ndarray, np.ndarray, np.ndarray]     # (τ, û(τ⁻), û(τ⁺), x̂(τ)) as abstract/jumps declares it
+
+
+def step_jumps(events: list[Event]) -> list[Jump]:
+    """The jumps among a step's events, as the planner declares them."""
+    return [(e.t, e.uhat_minus, e.uhat_plus, e.xhat) for e in events if e.is_jump]
+
+
 def is_jump(u_minus: np.ndarray, u_plus: np.ndarray) -> bool:
     """û(τ⁻) → û(τ⁺) is a discontinuity larger than the rounding of a profile's affine pieces."""
     scale = max(1.0, float(np.abs(u_minus).max(initial=0.0)), float(np.abs(u_plus).max(initial=0.0)))
     return bool(np.abs(u_plus - u_minus).max(initial=0.0) > 64 * np.finfo(float).eps * scale)
+
+
+@dataclass(frozen=True)
+class IntervalBound:
+    """Upper bounds on sup ‖dû/dt‖, sup ‖x̂‖, sup ‖û‖ over an interval (t_{k−1}, t_k] of the abstract loop;
+    inf where the planner cannot bound them. r̄ is judged on these (Thm 4.2 (i) holds for all t)."""
+
+    rate: float
+    xhat: float
+    uhat: float
+
+    @classmethod
+    def at(cls, xhat: np.ndarray, uhat: np.ndarray, rate: np.ndarray) -> "IntervalBound":
+        """The degenerate interval of one instant (the first sample)."""
+        return cls(float(np.linalg.norm(rate)), float(np.linalg.norm(xhat)), float(np.linalg.norm(uhat)))
+
+    def join(self, other: "IntervalBound") -> "IntervalBound":
+        return IntervalBound(max(self.rate, other.rate), max(self.xhat, other.xhat), max(self.uhat, other.uhat))
+
+
+SUP_GRID = 1e-3        # ‖F‖·δ on the sub-grid of the interval sups: their rigorous slack is ~(‖F‖δ)²/8 relative
+SUP_POINTS = 256       # at most this many sub-intervals per segment
+
+
+def _readouts(abstract: LTI, mode: Mode) -> list[np.ndarray]:
+    """H with (dû/dt, x̂, û) = H ξ for ξ = (x̂, w0, w1) in one mode: dû/dt = G(Â x̂ + B̂ û) + w1, û = G x̂ + w0."""
+    nr, mr = abstract.n, abstract.m
+    G = mode.G
+    rate = np.hstack([G @ (abstract.A + abstract.B @ G), G @ abstract.B, np.eye(mr)])
+    xhat = np.hstack([np.eye(nr), np.zeros((nr, 2 * mr))])
+    uhat = np.hstack([G, np.eye(mr), np.zeros((mr, mr))])
+    return [rate, xhat, uhat]
+
+
+_SUP_CACHE: dict[tuple[bytes, float], tuple[np.ndarray, float]] = {}
+
+
+def segment_sups(abstract: LTI, mode: Mode, xi0: np.ndarray, length: float) -> np.ndarray:
+    """Rigorous upper bounds on sup over [0, length] of ‖H ξ(s)‖ for the readouts (dû/dt, x̂, û), ξ(s) =
+    e^{Fs} ξ0; xi0 may be one state or rows of states (one per segment of the same mode and length).
+
+    On a grid of N sub-intervals of width δ the curve r(s) = H ξ(s) is within δ²/8 sup‖r''‖ of its chords and
+    ‖·‖ is convex, so sup ‖r‖ ≤ max_j ‖r(s_j)‖ + δ²/8 ‖H F²‖ e^{‖F‖δ} max_j ‖ξ(s_j)‖ (exact when H F² = 0, as
+    for every time profile: there N = 1)."""
+    F = mode_matrix(abstract, mode)
+    H = _readouts(abstract, mode)
+    xi = np.atleast_2d(xi0)
+    norm_F = float(np.linalg.norm(F, 2))
+    curv = [float(np.linalg.norm(h @ F @ F, 2)) for h in H]
+    N = 1 if not any(curv) or length <= 0 else int(min(SUP_POINTS, max(1, np.ceil(length * norm_F / SUP_GRID))))
+    key = (F.tobytes() + np.float64(length).tobytes(), float(N))
+    hit = _SUP_CACHE.get(key)
+    if hit is None:
+        E = sla.expm(F * (length / N))
+        stack = [np.eye(F.shape[0])]
+        for _ in range(N):
+            stack.append(E @ stack[-1])
+        if len(_SUP_CACHE) > 64:
+            _SUP_CACHE.clear()
+        hit = _SUP_CACHE[key] = (np.array(stack), length / N)
+    stack, delta = hit
+    pts = np.einsum("jab,kb->kja", stack, xi)                    # (rows, N+1, dim)
+    slack = delta ** 2 / 8 * np.exp(norm_F * delta) * np.linalg.norm(pts, axis=2).max(axis=1)
+    return np.column_stack([np.linalg.norm(pts @ h.T, axis=2).max(axis=1) + c * slack for h, c in zip(H, curv)])
+
+
+def interval_bound(abstract: LTI, segments: list[Segment]) -> IntervalBound | None:
+    """The IntervalBound over the segments (t_{k−1}, t_k] of one step; None if there are none."""
+    out = None
+    for seg in segments:
+        s = segment_sups(abstract, seg.mode, np.concatenate([seg.xhat0, seg.mode.u0, seg.mode.u1]), seg.t1 - seg.t0)[0]
+        b = IntervalBound(float(s[0]), float(s[1]), float(s[2]))
+        out = b if out is None else out.join(b)
+    return out
 
 
 def mode_matrix(abstract: LTI, mode: Mode) -> np.ndarray:

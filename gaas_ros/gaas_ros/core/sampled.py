@@ -148,6 +148,40 @@ def _step(problem: Problem, cert: Certificate, rbar_max: float, rate: float, h: 
     return _Step(float(rho), float(G), float(c_drift + c_hold), float(J), tuple(notes))
 
 
+@dataclass(frozen=True)
+class StepBounds:
+    """The held loop over one step h, for a bound propagated from a measured V_g(t_k) (core/governor.py):
+    sup_{s ≤ h} V_g(t_k + s) ≤ G V_g(t_k⁺) + c + J Σσ and V_g(t_{k+1}⁻) ≤ ρ V_g(t_k⁺) + c + J Σσ, Σσ the sizes
+    ‖M^{1/2}Sδ‖ of the jumps inside the step (S3, S6, S7, S9)."""
+
+    h: float
+    rho: float
+    G: float
+    c: float
+    J: float
+    notes: tuple[str, ...]
+
+    def governable(self, epsilon: float) -> str | None:
+        """None when a bound propagated from measurements keeps V_g ≤ ε with no jumps at all, else the reason:
+        ρ < 1, finite c and J, and the level the held loop settles to between samples, G c/(1 − ρ) + c ≤ ε (S8)."""
+        if not self.rho < 1:
+            return f"ρ = ‖Φ + ΓK‖_M = {self.rho:.6g} ≥ 1: the held loop does not contract at h = {self.h:g} s"
+        if not (np.isfinite(self.c) and np.isfinite(self.J)):
+            return "; ".join(self.notes) or "the intersample drift or the jump gain is not bounded"
+        level = self.G * self.c / (1 - self.rho) + self.c
+        if level > epsilon:
+            return (f"the held loop settles to {level:.6g} > ε = {epsilon:g} between samples at h = {self.h:g} s "
+                    "(G c/(1 − ρ) + c, docs/sampled_data.md (S8))")
+        return None
+
+
+def step_bounds(problem: Problem, cert: Certificate, rbar_max: float, h: float, n_grid: int = GRID) -> StepBounds:
+    """ρ, G, c(h), J of the held loop at step h (S3, S6, S7, S9)."""
+    r = (cf.rbar1(problem, cert), cf.rbar2(problem, cert), cf.rbar3(cert))
+    st = _step(problem, cert, rbar_max, cf.rate_bound(*r, rbar_max, problem.xhat_max, problem.uhat_max), h, n_grid)
+    return StepBounds(float(h), st.rho, st.G, st.c, st.J, st.notes)
+
+
 # --- the bound over time --------------------------------------------------------------------------
 
 def envelope_rate(rho: float, h: float, a: float) -> float:

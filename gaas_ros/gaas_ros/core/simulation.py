@@ -21,8 +21,10 @@ from .certificate import Certificate
 from .controllers import Controller, Mode
 from .errors import InputError
 from .governor import Governor, GovernorOptions, Limit
-from .jumps import JumpCheck, JumpMonitor
-from .rollout import AbstractRollout, Event, Segment, mode_matrix
+from .jumps import JumpCheck
+from .monitor import RelationMonitor, StepReport
+from .rollout import (AbstractRollout, Event, IntervalBound, Segment, interval_bound, mode_matrix, segment_sups,
+                      step_jumps)
 from .systems import Problem, as_positive, as_vector, zoh
 
 MODES = ("continuous", "sampled")
@@ -76,16 +78,18 @@ class SimulationResult:
     yhat: np.ndarray
     V: np.ndarray
     output_error: np.ndarray
-    rbar: np.ndarray               # r̄(x̂, û, dû/dt) at each sample (right limits)
-    rate: np.ndarray               # ‖dû/dt‖ at each sample
+    rbar: np.ndarray               # r̄ as judged at each sample: sampled, on the interval's sups; continuous, pointwise
+    rate: np.ndarray               # ‖dû/dt(t⁺)‖ at each sample
+    rate_sup: np.ndarray           # sampled: sup ‖dû/dt‖ over (t_{k−1}, t_k]; continuous: = rate
     saturated: np.ndarray
     jumps: list[JumpCheck] = field(default_factory=list)
     events: list[Event] = field(default_factory=list)
     governor: dict[str, object] | None = None      # Governor.summary() when one was active
     limits: list[Limit] = field(default_factory=list)
+    monitor: dict[str, object] = field(default_factory=dict)   # RelationMonitor.summary(): the counters
 
     def summary(self) -> dict[str, object]:
-        j = self.jumps
+        j, m = self.jumps, self.monitor
         return {
             "label": self.label, "mode": self.mode, "samples": int(self.t.size),
             "duration": float(self.t[-1] - self.t[0]),
@@ -98,14 +102,15 @@ class SimulationResult:
             "input_bound": self.input_bound,
             "input_within_bound": bool(np.linalg.norm(self.u, axis=1).max() <= self.input_bound * (1 + 1e-12)),
             "saturated_samples": int(self.saturated.sum()),
-            "max_rate": float(self.rate.max()),
+            "max_rate": float(max(self.rate.max(), self.rate_sup.max())),
             "max_rbar": float(self.rbar.max()), "rbar_max": self.rbar_max,
-            "rbar_violations": int((self.rbar > self.rbar_max * (1 + 1e-9) + 1e-15).sum()),
+            "rbar_violations": m["rbar_violations"], "rbar_unbounded": m["rbar_unbounded"],
             "jumps": len(j),
             "jumps_apriori_passed": sum(c.apriori_ok for c in j),
             "jumps_apriori_failed": sum(not c.apriori_ok for c in j),
             "jumps_literal_passed": sum(c.literal_ok for c in j),
             "jumps_measured_failed": sum(c.measured_ok is False for c in j),
+            "undeclared_jumps": m["undeclared_jumps"],
             **(self.governor or {"governor": "off"}),
         }
 
@@ -129,26 +134,27 @@ def simulate(problem: Problem, cert: Certificate, controller: Controller, initia
                              "planner's steps)")
         gov = Governor(problem, cert, rbar_max, options.step, governor, initial.t0, v0)
     rollout = AbstractRollout(a, controller, initial.t0, xh0, gov)
-    r = (cf.rbar1(problem, cert), cf.rbar2(problem, cert), cf.rbar3(cert))
-    monitor = JumpMonitor(cert, problem.epsilon, rbar_max, initial.t0, v0)
+    monitor = RelationMonitor(problem, cert, rbar_max, options.step, saturate=options.saturate)
+    monitor.start(initial.t0, v0)
     t_end = initial.t0 + options.duration
-    rec = _Recorder(problem, cert, r, options.saturate, progress, initial.t0, t_end, label)
+    rec = _Recorder(problem, monitor, progress, initial.t0, t_end, label)
     if options.mode == "continuous":
         _run_continuous(problem, cert, rollout, monitor, rec, x0, t_end, options)
     else:
-        _run_sampled(problem, cert, rollout, monitor, rec, x0, t_end, options)
+        _run_sampled(problem, rollout, monitor, rec, x0, t_end, options)
     out = rec.result(label, options.mode, problem, rbar_max, monitor.checks)
+    out.monitor = monitor.summary()
     if gov is not None:
         out.governor, out.limits = gov.summary(rollout.t), gov.limits
     return out
 
 
 class _Recorder:
-    """Collects samples; every per-sample quantity comes from certificate.py."""
+    """Collects samples; V_g, ‖y − ŷ‖, r̄ and the counters come from the RelationMonitor."""
 
-    def __init__(self, problem: Problem, cert: Certificate, r: tuple[float, float, float], saturate: bool,
+    def __init__(self, problem: Problem, monitor: RelationMonitor,
                  progress: Callable[[int, int, str], None] | None, t0: float, t_end: float, label: str) -> None:
-        self.p, self.cert, self.r, self.saturate = problem, cert, r, saturate
+        self.p, self.monitor = problem, monitor
         self.blocks: list[tuple] = []
         self.events: list[Event] = []
         self.progress, self.t0, self.t_end, self.label, self.shown = progress, t0, t_end, label, -1
@@ -161,48 +167,39 @@ class _Recorder:
             self.shown = done
             self.progress(done, 100, f"simulating {self.label}: t = {t:.6g} of {self.t_end:g}")
 
-    def applied_input(self, x: np.ndarray, xhat: np.ndarray, uhat: np.ndarray) -> tuple[np.ndarray, bool]:
-        u = cf.interface_input(self.cert, x, xhat, uhat)
-        if self.saturate:
-            return cf.saturate(u, self.p.input_bound)
-        return u, False
+    def add_step(self, r: StepReport, x: np.ndarray, xhat: np.ndarray, uhat: np.ndarray, rate: np.ndarray,
+                 rate_sup: float) -> None:
+        """One sampled step as the monitor judged it."""
+        self.blocks.append((np.array([r.t]), x[None], xhat[None], uhat[None], r.u[None],
+                            (x @ self.p.concrete.C.T)[None], (xhat @ self.p.abstract.C.T)[None], np.array([r.V]),
+                            np.array([r.output_error]), np.array([r.rbar]), np.array([np.linalg.norm(rate)]),
+                            np.array([rate_sup]), np.array([r.clipped])))
 
-    def add(self, t: float, x: np.ndarray, xhat: np.ndarray, uhat: np.ndarray, rate: np.ndarray,
-            u: np.ndarray | None = None, clipped: bool = False) -> None:
-        if u is None:
-            u, clipped = self.applied_input(x, xhat, uhat)
-        self.add_block(np.array([t]), x[None], xhat[None], uhat[None], rate[None], u[None], np.array([clipped]))
+    def add_block(self, t: np.ndarray, x: np.ndarray, xhat: np.ndarray, uhat: np.ndarray, rate: np.ndarray) -> None:
+        """Continuous mode: samples as rows, u = u_g applied continuously, r̄ judged pointwise."""
+        m = self.monitor
+        u, clipped = zip(*(m.input(xx, xh, uh) for xx, xh, uh in zip(x, xhat, uhat)))
+        u, clipped = np.array(u), np.array(clipped)
+        rn = np.linalg.norm(rate, axis=1)
+        rb = cf.rbar(*m.r, np.linalg.norm(xhat, axis=1), np.linalg.norm(uhat, axis=1), rn)
+        V, err, _ = m.samples(x, xhat, uhat, rb, clipped)
+        self.blocks.append((t, x, xhat, uhat, u, x @ self.p.concrete.C.T, xhat @ self.p.abstract.C.T, V, err, rb,
+                            rn, rn, clipped))
 
-    def add_block(self, t: np.ndarray, x: np.ndarray, xhat: np.ndarray, uhat: np.ndarray, rate: np.ndarray,
-                  u: np.ndarray, clipped: np.ndarray | None = None) -> None:
-        """Samples as rows; V_g, ‖y − ŷ‖ and r̄ computed for all of them at once."""
-        y, yhat = x @ self.p.concrete.C.T, xhat @ self.p.abstract.C.T
-        V = np.atleast_1d(cf.simulation_function(self.cert, x, xhat, uhat))
-        rb = cf.rbar(*self.r, np.linalg.norm(xhat, axis=1), np.linalg.norm(uhat, axis=1), np.linalg.norm(rate, axis=1))
-        self.blocks.append((t, x, xhat, uhat, u, y, yhat, V, np.linalg.norm(y - yhat, axis=1), rb,
-                            np.linalg.norm(rate, axis=1), np.zeros(t.size, dtype=bool) if clipped is None else clipped))
+    def add(self, t: float, x: np.ndarray, xhat: np.ndarray, uhat: np.ndarray, rate: np.ndarray) -> None:
+        self.add_block(np.array([t]), x[None], xhat[None], uhat[None], rate[None])
 
     def result(self, label: str, mode: str, problem: Problem, rbar_max: float,
                jumps: list[JumpCheck]) -> SimulationResult:
         cols = [np.concatenate(col) for col in zip(*self.blocks)]
-        return SimulationResult(label, mode, problem.epsilon, problem.input_bound, rbar_max, *cols[:11],
-                                saturated=cols[11].astype(bool), jumps=jumps, events=self.events)
+        return SimulationResult(label, mode, problem.epsilon, problem.input_bound, rbar_max, *cols[:12],
+                                saturated=cols[12].astype(bool), jumps=list(jumps), events=self.events)
 
 
 def _mode_rate(problem: Problem, mode: Mode, xhat: np.ndarray, uhat: np.ndarray) -> np.ndarray:
     """dû/dt = G (Â x̂ + B̂ û) + u1 inside a mode."""
     a = problem.abstract
     return mode.G @ (a.A @ xhat + a.B @ uhat) + mode.u1
-
-
-def _check_jumps(problem: Problem, cert: Certificate, monitor: JumpMonitor, rec: _Recorder,
-                 events: list[Event], x_at: Callable[[float], np.ndarray]) -> None:
-    for ev in events:
-        rec.events.append(ev)
-        if ev.is_jump:
-            x = x_at(ev.t)
-            monitor.check(ev.t, ev.delta, cf.simulation_function(cert, x, ev.xhat, ev.uhat_minus),
-                          cf.simulation_function(cert, x, ev.xhat, ev.uhat_plus))
 
 
 def _coupled_matrix(problem: Problem, cert: Certificate, mode: Mode) -> np.ndarray:
@@ -220,7 +217,7 @@ def _coupled_matrix(problem: Problem, cert: Certificate, mode: Mode) -> np.ndarr
     return F
 
 
-def _run_continuous(problem: Problem, cert: Certificate, rollout: AbstractRollout, monitor: JumpMonitor,
+def _run_continuous(problem: Problem, cert: Certificate, rollout: AbstractRollout, monitor: RelationMonitor,
                     rec: _Recorder, x0: np.ndarray, t_end: float, opt: SimOptions) -> None:
     x = x0.copy()
     rec.add(rollout.t, x, rollout.xhat, rollout.uhat, rollout.rate())
@@ -232,7 +229,9 @@ def _run_continuous(problem: Problem, cert: Certificate, rollout: AbstractRollou
         rec.report(seg.t1)
         if ev is not None and ev.t == seg.t1:
             xe = x
-            _check_jumps(problem, cert, monitor, rec, [ev], lambda _t: xe)
+            rec.events.append(ev)
+            if ev.is_jump:                      # x(τ) exact: u_g is applied continuously
+                monitor.check_jumps(step_jumps([ev]), lambda _t: xe)
             mode = segments[i + 1].mode if i + 1 < len(segments) else rollout.mode
             rec.add(ev.t, x, ev.xhat, ev.uhat_plus, _mode_rate(problem, mode, ev.xhat, ev.uhat_plus))
             ev = next(pending, None)
@@ -249,13 +248,13 @@ def _integrate_segment(problem: Problem, cert: Certificate, rec: _Recorder, seg:
     def unpack(z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         return z[:n], z[n:n + nr], z[n + nr:n + nr + mr], z[n + nr + mr:]
 
-    if opt.saturate:
+    if rec.monitor.saturate:
         a = problem.abstract
 
         def rhs(_t: float, z: np.ndarray) -> np.ndarray:
             xx, xh, w0, w1 = unpack(z)
             uh = seg.mode.G @ xh + w0
-            u, _ = rec.applied_input(xx, xh, uh)
+            u, _ = rec.monitor.input(xx, xh, uh)
             return np.concatenate([problem.concrete.A @ xx + problem.concrete.B @ u,
                                    a.A @ xh + a.B @ uh, w1, np.zeros(mr)])
 
@@ -280,65 +279,60 @@ def _integrate_segment(problem: Problem, cert: Certificate, rec: _Recorder, seg:
 BLOCK = 1024  # sampled mode: steps propagated at once between events (powers of the one-step map)
 
 
-def _run_sampled(problem: Problem, cert: Certificate, rollout: AbstractRollout, monitor: JumpMonitor,
-                 rec: _Recorder, x0: np.ndarray, t_end: float, opt: SimOptions) -> None:
-    """Exact ZOH stepping. Between events, where the loop is linear and u is not clipped, whole blocks of
-    steps come from precomputed powers of the one-step map; each event step is taken exactly."""
+def _run_sampled(problem: Problem, rollout: AbstractRollout, monitor: RelationMonitor, rec: _Recorder,
+                 x0: np.ndarray, t_end: float, opt: SimOptions) -> None:
+    """Exact ZOH stepping, each step judged by the monitor as the interface judges it (the planner's interval
+    bound and declared jumps, u from the monitor). Between events, where the loop is linear and u is not
+    clipped, whole blocks of steps come from precomputed powers of the one-step map."""
     c = problem.concrete
     Phi, Gam = zoh(c.A, c.B, opt.step)
     steps = int(round((t_end - rollout.t) / opt.step))
     t0 = rollout.t
     x = x0.copy()
-    u, clipped = rec.applied_input(x, rollout.xhat, rollout.uhat)
-    rec.add(rollout.t, x, rollout.xhat, rollout.uhat, rollout.rate(), u, clipped)
+    r = monitor.step(rollout.t, x, rollout.xhat, rollout.uhat, rollout.rate(), None, [])
+    rec.add_step(r, x, rollout.xhat, rollout.uhat, rollout.rate(), float(np.linalg.norm(rollout.rate())))
+    u = r.u
     powers: dict[bytes, np.ndarray] = {}
     k = 0
     gov = rollout.governor
     measured = gov is not None and gov.options.measures
     while k < steps:
-        m, x = _sampled_block(problem, cert, rollout, rec, x, t0, k, steps, opt, Phi, Gam, powers)
+        m, x, u = _sampled_block(problem, rollout, monitor, rec, x, u, t0, k, steps, opt, Phi, Gam, powers)
         if m == 0:
-            tk, xk, uk = rollout.t, x, u
             if measured:             # the planner sees V_g(t_k) on plant/state t_k before it computes step k+1
-                gov.observe(tk, cf.simulation_function(cert, xk, rollout.xhat, rollout.uhat))
-            _, events = rollout.advance(t0 + (k + 1) * opt.step)
-
-            def x_at(tau: float) -> np.ndarray:
-                P, G = zoh(c.A, c.B, tau - tk)
-                return P @ xk + G @ uk
-
-            _check_jumps(problem, cert, monitor, rec, events, x_at)
+                gov.observe(rollout.t, cf.simulation_function(monitor.cert, x, rollout.xhat, rollout.uhat))
+            segments, events = rollout.advance(t0 + (k + 1) * opt.step)
+            rec.events += events
+            bound = interval_bound(problem.abstract, segments)
             x = Phi @ x + Gam @ u
+            r = monitor.step(rollout.t, x, rollout.xhat, rollout.uhat, rollout.rate(), bound, step_jumps(events))
+            rec.add_step(r, x, rollout.xhat, rollout.uhat, rollout.rate(), bound.rate)
+            u = r.u
             m = 1
-            if measured:             # the interface's monitor, as in interface_node: after the step's jumps
-                monitor.observe(rollout.t, cf.simulation_function(cert, x, rollout.xhat, rollout.uhat))
-            u, clipped = rec.applied_input(x, rollout.xhat, rollout.uhat)
-            rec.add(rollout.t, x, rollout.xhat, rollout.uhat, rollout.rate(), u, clipped)
-        else:
-            u, clipped = rec.applied_input(x, rollout.xhat, rollout.uhat)
         k += m
         rec.report(rollout.t)
 
 
-def _sampled_block(problem: Problem, cert: Certificate, rollout: AbstractRollout, rec: _Recorder, x: np.ndarray,
-                   t0: float, k: int, steps: int, opt: SimOptions, Phi: np.ndarray, Gam: np.ndarray,
-                   powers: dict[bytes, np.ndarray]) -> tuple[int, np.ndarray]:
-    """Propagate up to BLOCK steps with z_{k+i} = Gᵢ z_k; returns (steps taken, x). 0 when an event,
+def _sampled_block(problem: Problem, rollout: AbstractRollout, monitor: RelationMonitor, rec: _Recorder,
+                   x: np.ndarray, u: np.ndarray, t0: float, k: int, steps: int, opt: SimOptions, Phi: np.ndarray,
+                   Gam: np.ndarray, powers: dict[bytes, np.ndarray]) -> tuple[int, np.ndarray, np.ndarray]:
+    """Propagate up to BLOCK steps with z_{k+i} = Gᵢ z_k; returns (steps taken, x, u). 0 when an event,
     a knot, clipping, or a fast abstract mode (scan step < h) needs the exact single step."""
     a, ctl, gov = problem.abstract, rollout.ctl, rollout.governor
     n, nr, mr = problem.concrete.n, a.n, a.m
     mode = rollout.mode
+    cert = monitor.cert
     if gov is not None and (gov.options.measures or np.any(gov.withheld(rollout.t)) or np.any(gov.ddot)):
-        return 0, x                                    # the governor acts at every step
-    if rec.saturate and rec.applied_input(x, rollout.xhat, rollout.uhat)[1]:
-        return 0, x                                    # u_k itself is clipped: the powers assume it is not
+        return 0, x, u                                 # the governor acts at every step
+    if monitor.saturate and monitor.input(x, rollout.xhat, rollout.uhat)[1]:
+        return 0, x, u                                 # u_k itself is clipped: the powers assume it is not
     F = mode_matrix(a, mode)
     if float(np.abs(F[:nr, :nr]).sum(axis=1).max()) * opt.step > 0.05:
-        return 0, x                                    # the rollout would scan inside a step: stay exact
+        return 0, x, u                                 # the rollout would scan inside a step: stay exact
     knot = ctl.next_time_event(rollout.t)
     room = min(BLOCK, steps - k, int(np.floor((knot - t0) / opt.step - 1e-9)) - k if np.isfinite(knot) else BLOCK)
     if room < 2:
-        return 0, x
+        return 0, x, u
     key = F.tobytes() + opt.step.hex().encode()
     if key not in powers:
         Lx, Lxh, Lu = interface_gains(cert)
@@ -352,21 +346,27 @@ def _sampled_block(problem: Problem, cert: Certificate, rollout: AbstractRollout
         for _ in range(BLOCK - 1):
             stack.append(G @ stack[-1])
         powers[key] = np.array(stack)
-    Z = powers[key][:room] @ np.concatenate([x, rollout.xhat, mode.u0, mode.u1])
+    z0 = np.concatenate([x, rollout.xhat, mode.u0, mode.u1])
+    Z = powers[key][:room] @ z0
     xs, xh, w0, w1 = Z[:, :n], Z[:, n:n + nr], Z[:, n + nr:n + nr + mr], Z[:, n + nr + mr:]
     uh = xh @ mode.G.T + w0
     ok = np.ones(room, dtype=bool)
     for surf in ctl.surfaces(rollout.key):            # stop before any sample past a switching surface
         g0 = rollout.xhat[surf.component] - surf.threshold
         ok &= (xh[:, surf.component] - surf.threshold) * g0 > 0
-    us = cf.interface_input(cert, xs, xh, uh)
-    if rec.saturate:
-        ok &= np.linalg.norm(us, axis=1) <= problem.input_bound
+    if monitor.saturate:
+        ok &= np.linalg.norm(cf.interface_input(cert, xs, xh, uh), axis=1) <= problem.input_bound
     m = int(np.argmin(ok)) if not ok.all() else room
     if m < 1:
-        return 0, x
+        return 0, x, u
     t = t0 + (k + 1 + np.arange(m)) * opt.step
     rate = (xh[:m] @ a.A.T + uh[:m] @ a.B.T) @ mode.G.T + w1[:m]
-    rec.add_block(t, xs[:m], xh[:m], uh[:m], rate, us[:m])
+    starts = np.vstack([z0[n:], Z[:m - 1, n:]])        # ξ at the start of each step: the interval's sups
+    sups = segment_sups(a, mode, starts, opt.step)
+    for i in range(m):
+        bound = IntervalBound(float(sups[i, 0]), float(sups[i, 1]), float(sups[i, 2]))
+        r = monitor.step(float(t[i]), xs[i], xh[i], uh[i], rate[i], bound, [])
+        rec.add_step(r, xs[i], xh[i], uh[i], rate[i], bound.rate)
+        u = r.u
     rollout.resume(t[-1], Z[m - 1, n:])
-    return m, xs[m - 1].copy()
+    return m, xs[m - 1].copy(), u

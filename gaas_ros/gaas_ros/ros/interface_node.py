@@ -1,10 +1,12 @@
 """interface: applies u_g and checks the relation at every step (all formulas from core/).
 
-Lockstep step k waits for plant/state, abstract/state, abstract/input and abstract/jumps stamped
-t_k, then: checks every jump of û in (t_{k-1}, t_k] (a-priori with ω propagated from the last jump,
-and measured: V_g(τ⁻) + ‖M^{1/2} S δ‖ ≤ ε), checks r̄(x̂, û, dû/dt) ≤ r̄max, computes u_k = u_g
-(saturated at b if ever needed) and publishes plant/input, V_g, ‖y − ŷ‖ and /diagnostics.
-Realtime: the same on every plant/state, with the latest abstract samples and a staleness check.
+Lockstep step k waits for plant/state, abstract/state and abstract/input stamped t_k, and for
+abstract/jumps of t_k when abstract/input says the step has jumps; then core/monitor.RelationMonitor
+judges the step (jumps a-priori and measured, undeclared jumps, r̄ on the interval's sups, V_g, ‖y − ŷ‖,
+saturation, the counters) exactly as `gaas simulate` does, and this node publishes u_k (saturated at
+b), V_g, ‖y − ŷ‖ and /diagnostics. Realtime: the same on every plant/state with the latest abstract
+samples and a staleness check; jumps are checked as they arrive (a-priori from the scenario's V_g(t0)
+when no plant/state has come yet).
 """
 
 from __future__ import annotations
@@ -21,13 +23,12 @@ from std_msgs.msg import Float64
 from ..core import certificate as cf
 from ..core.baseline import baseline_certificate, baseline_rbar_max
 from ..core.errors import GaasError
-from ..core.jumps import JumpCheck, JumpMonitor
-from ..core.systems import zoh
-from ..core.verification import verify
+from ..core.monitor import ERROR as FOUND_ERROR
+from ..core.monitor import Finding, RelationMonitor
 from .common import (ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, OUTPUT_ERROR, PLANT_INPUT, PLANT_STATE,
                      SIM_FUNCTION, GaasNode, run)
-from .messages import (ERROR, OK, WARN, MessageError, diagnostics, from_time, joint_state, labels, optional_vector,
-                       parse_jumps, status, vector)
+from .messages import (ERROR, OK, WARN, AbstractInput, MessageError, diagnostics, from_time, joint_state, labels,
+                       parse_input, parse_jumps, status, vector)
 
 METHODS = ("gaas", "baseline")
 NAME = "gaas_ros: interface"
@@ -55,29 +56,23 @@ class Interface(GaasNode):
             cert = baseline_certificate(problem, cert)
             rmax = baseline_rbar_max(problem, cert)
         self.problem, self.cert, self.rmax = problem, cert, rmax
-        bounds = verify(problem, cert, rbar_max=rmax, input_form=sc.input_form).bounds
-        self.r = (bounds.rbar1, bounds.rbar2, bounds.rbar3)
-        self.rate_bound = bounds.rate_bound
         self.eps, self.b = problem.epsilon, problem.input_bound
         c, a = problem.concrete, problem.abstract
         self.n, self.m, self.nr, self.mr = c.n, c.m, a.n, a.m
-        self.monitor: JumpMonitor | None = None
+        self.monitor = RelationMonitor(problem, cert, rmax, self.step, saturate=True)   # every per-step check
+        if self.mode == "realtime":      # jumps may come before the first plant/state: ω from the scenario's V_g(t0)
+            self.monitor.start(self.t0, cf.simulation_function(cert, *sc.initial_state()))
         self.pending: dict[int, dict[str, object]] = {}
-        self.prev: tuple[float, np.ndarray, np.ndarray, np.ndarray] | None = None   # t, x, u, û
         self.latest: dict[str, tuple[float, object]] = {}
         self.last_stamp: dict[str, int] = {}              # realtime: newest stamp per topic
         self.last_state_wall: float | None = None         # wall time of the last plant/state
         self.last_u: np.ndarray | None = None
         self.done = False
         self.rt_faults: list[tuple[int, str]] = []
-        self.count = dict(steps=0, jumps=0, jumps_failed=0, jumps_measured_failed=0, jumps_literal_passed=0,
-                          rbar_violations=0, saturated=0, rejected=0, stale=0, undeclared_jumps=0)
-        self.max_err = self.max_v = 0.0
-        self.min_margin = np.inf
+        self.count = dict(rejected=0, stale=0)          # the node's own; the relation's are the monitor's
         self.summary_printed = False
         self.statuses = 0                                # /diagnostics messages published
         self.status_due, self.last_level = 0.0, None
-        self.finished = False
         self.ulabels = labels("u", self.m)
         self.pub_u = self.create_publisher(JointState, PLANT_INPUT, self.qos)
         self.pub_v = self.create_publisher(Float64, SIM_FUNCTION, self.qos)
@@ -115,11 +110,12 @@ class Interface(GaasNode):
             self.last_stamp[topic] = stamp
             self.latest[topic] = (time.monotonic(), value)
             if topic == ABSTRACT_JUMPS and value:
-                self.rt_faults += self.check_jumps(value, self.latest_x())
+                x = self.latest.get(PLANT_STATE, (0.0, None))[1]      # measured with the latest x, if any
+                self.rt_faults += self.levels(self.monitor.check_jumps(value, None if x is None else lambda _t: x))
             if topic == PLANT_STATE:
                 self.realtime_step(stamp, value)
             return
-        k, done = self.index_of(stamp), self.count["steps"]
+        k, done = self.index_of(stamp), self.monitor.count["steps"]
         t = stamp * 1e-9
         if k is None:
             self.reject(f"{topic}: stamp t = {t:.9g} s is not on the step grid t0 + k·h (h = {self.step:g} s)")
@@ -130,8 +126,22 @@ class Interface(GaasNode):
                         f"step awaited (t = {self.time_of(done):.9g} s)")
         else:
             self.pending.setdefault(k, {})[topic] = value
-        while self.count["steps"] in self.pending and len(self.pending[self.count["steps"]]) == 4:
-            self.lockstep_step(self.count["steps"], self.pending.pop(self.count["steps"]))
+        while (k := self.monitor.count["steps"]) in self.pending and self.complete(k, self.pending[k]):
+            self.lockstep_step(k, self.pending.pop(k))
+
+    def complete(self, k: int, parts: dict[str, object]) -> bool:
+        """Step k has its samples, and its jumps if abstract/input declares any (a jumps message that
+        contradicts the count is rejected and awaited again)."""
+        if not all(t in parts for t in (PLANT_STATE, ABSTRACT_STATE, ABSTRACT_INPUT)):
+            return False
+        declared = parts[ABSTRACT_INPUT].jumps
+        jumps = parts.get(ABSTRACT_JUMPS)
+        if jumps is not None and len(jumps) != declared:
+            del parts[ABSTRACT_JUMPS]
+            self.reject(f"{ABSTRACT_JUMPS}: t = {self.time_of(k):.9g} s holds {len(jumps)} jumps, {ABSTRACT_INPUT} "
+                        f"declares {declared}")
+            return False
+        return declared == 0 or jumps is not None
 
     def parse(self, topic: str, msg: JointState) -> object:
         if topic == PLANT_STATE:
@@ -139,25 +149,14 @@ class Interface(GaasNode):
         if topic == ABSTRACT_STATE:
             return vector(msg, self.nr, topic)
         if topic == ABSTRACT_INPUT:
-            return vector(msg, self.mr, topic), optional_vector(msg.velocity, self.mr, topic, "velocity")
+            return parse_input(msg, self.mr, topic)
         return parse_jumps(msg, self.mr, self.nr, topic)
 
     # --- one step ----------------------------------------------------------------------------
     def lockstep_step(self, k: int, parts: dict[str, object]) -> None:
-        t = self.time_of(k)
-        x, xhat = parts[PLANT_STATE], parts[ABSTRACT_STATE]
-        uhat, rate = parts[ABSTRACT_INPUT]
-        faults = []
-        if self.monitor is None:
-            self.monitor = JumpMonitor(self.cert, self.eps, self.rmax, t, cf.simulation_function(self.cert, x, xhat, uhat))
-        else:
-            t_prev, x_prev, u_prev, uhat_prev = self.prev
-            x_at = lambda tau: self._x_between(t_prev, x_prev, u_prev, tau)  # noqa: E731
-            jumps = parts[ABSTRACT_JUMPS]
-            faults += self.check_jumps(jumps, x_at)
-            residual = uhat - uhat_prev - sum((up - um for _, um, up, _ in jumps), np.zeros(self.mr))
-            faults += self.check_undeclared(t, residual, x, xhat, uhat)
-        self.apply(t, x, xhat, uhat, rate, faults, final=k >= self.steps)
+        inp: AbstractInput = parts[ABSTRACT_INPUT]
+        self.apply(self.time_of(k), parts[PLANT_STATE], parts[ABSTRACT_STATE], inp, parts.get(ABSTRACT_JUMPS, []),
+                   [], final=k >= self.steps)
         if k >= self.steps:
             self.done = True
             self.print_summary()
@@ -180,11 +179,7 @@ class Interface(GaasNode):
                     + ("holding the last valid u" if hold else "applying u = 0"))
             self.publish_status(t, float("nan"), float("nan"), faults + [(ERROR, text)], True)
             return
-        xhat = self.latest[ABSTRACT_STATE][1]
-        uhat, rate = self.latest[ABSTRACT_INPUT][1]
-        if self.monitor is None:
-            self.monitor = JumpMonitor(self.cert, self.eps, self.rmax, t, cf.simulation_function(self.cert, x, xhat, uhat))
-        self.apply(t, x, xhat, uhat, rate, faults)
+        self.apply(t, x, self.latest[ABSTRACT_STATE][1], self.latest[ABSTRACT_INPUT][1], None, faults)
 
     def check_plant_alive(self) -> None:
         """plant/state silent for longer than stale_timeout once the run has begun: say so."""
@@ -194,88 +189,32 @@ class Interface(GaasNode):
         if age > self.stale_timeout:
             self.count["stale"] += 1
             level = ERROR if self.mode == "realtime" else WARN
+            done = self.monitor.count["steps"]
             text = (f"plant/state is stale: no sample for {age:.3f} s > stale_timeout {self.stale_timeout:g} s"
-                    + ("" if self.mode == "realtime" else f" (lockstep: waiting for t = "
-                                                          f"{self.time_of(self.count['steps']):.9g} s)"))
-            self.publish_status(self.time_of(self.count["steps"]), float("nan"), float("nan"), [(level, text)], True)
+                    + ("" if self.mode == "realtime" else f" (lockstep: waiting for t = {self.time_of(done):.9g} s)"))
+            self.publish_status(self.time_of(done), float("nan"), float("nan"), [(level, text)], True)
 
-    def latest_x(self):
-        x = self.latest.get(PLANT_STATE, (0.0, None))[1]
-        return (lambda tau: x) if x is not None else None
+    @staticmethod
+    def levels(findings: list[Finding]) -> list[tuple[int, str]]:
+        """The monitor's findings as diagnostic levels."""
+        return [(ERROR if lvl == FOUND_ERROR else WARN, text) for lvl, text in findings]
 
-    def _x_between(self, t_prev: float, x_prev: np.ndarray, u_prev: np.ndarray, tau: float) -> np.ndarray:
-        """x(τ) for τ in (t_{k-1}, t_k] under the held u_{k-1} (exact ZOH, as the plant integrates)."""
-        Phi, Gam = zoh(self.problem.concrete.A, self.problem.concrete.B, tau - t_prev)
-        return Phi @ x_prev + Gam @ u_prev
-
-    def check_jumps(self, jumps, x_at) -> list[tuple[int, str]]:
-        faults = []
-        if self.monitor is None:
-            return faults
-        for tau, um, up, xh in jumps:
-            vm = vp = None
-            if x_at is not None:
-                x = x_at(tau)
-                vm = cf.simulation_function(self.cert, x, xh, um)
-                vp = cf.simulation_function(self.cert, x, xh, up)
-            faults += self._judge(self.monitor.check(tau, up - um, vm, vp))
-        return faults
-
-    def check_undeclared(self, t: float, residual: np.ndarray, x, xhat, uhat) -> list[tuple[int, str]]:
-        """A change of û that no announced jump and no admissible rate explains is checked as a jump at t_k."""
-        allowed = self.rate_bound * self.step if np.isfinite(self.rate_bound) else np.inf
-        size = float(np.linalg.norm(residual))
-        if not size > max(allowed, 0.0) * (1 + 1e-6) + 1e-12 * max(1.0, float(np.linalg.norm(uhat))):
-            return []
-        self.count["undeclared_jumps"] += 1
-        vm = cf.simulation_function(self.cert, x, xhat, uhat - residual)
-        vp = cf.simulation_function(self.cert, x, xhat, uhat)
-        return [(WARN, f"undeclared jump of û at t = {t:.9g}: ‖Δû‖ = {size:.6g} exceeds rate·h = {allowed:.6g}")] + \
-            self._judge(self.monitor.check(t, residual, vm, vp))
-
-    def _judge(self, j: JumpCheck) -> list[tuple[int, str]]:
-        self.count["jumps"] += 1
-        self.count["jumps_literal_passed"] += j.literal_ok
-        faults = []
-        if not j.apriori_ok:
-            self.count["jumps_failed"] += 1
-            faults.append((ERROR, f"jump at τ = {j.t:.9g} violates Cor. 4.3 (ω propagated): ‖M^½Sδ‖ = {j.size:.6g} "
-                                  f"> ε − ω(τ⁻) = {j.allowance:.6g}"))
-        if j.measured_ok is False:
-            self.count["jumps_measured_failed"] += 1
-            faults.append((ERROR, f"jump at τ = {j.t:.9g}: V_g(τ⁻) + ‖M^½Sδ‖ = {j.v_minus + j.size:.6g} > ε = {self.eps:g}"))
-        return faults
-
-    def apply(self, t: float, x, xhat, uhat, rate, faults: list[tuple[int, str]], final: bool = False) -> None:
-        u = cf.interface_input(self.cert, x, xhat, uhat)
-        u, clipped = cf.saturate(u, self.b)
+    def apply(self, t: float, x, xhat, inp: AbstractInput, jumps, faults: list[tuple[int, str]],
+              final: bool = False) -> None:
+        """u_k first (the plant waits for it), then the monitor's judgement of the step, V_g, ‖y − ŷ‖, status.
+        `jumps` None: realtime (jumps were checked as they came)."""
+        u, clipped = self.monitor.input(x, xhat, inp.uhat)
         finite = bool(np.all(np.isfinite(u)))
         if finite:                    # first: the plant waits for u; the checks below are off its critical path
             self.pub_u.publish(joint_state(t, u, self.ulabels))
         else:                                                # never publish a non-finite input
             faults.append((ERROR, "u_g is not finite; input withheld"))
-        if clipped:
-            self.count["saturated"] += 1
-            faults.append((WARN, f"u_g saturated at b = {self.b:g}"))
-        V = cf.simulation_function(self.cert, x, xhat, uhat)
-        err = float(np.linalg.norm(self.problem.concrete.C @ x - self.problem.abstract.C @ xhat))
-        rb = cf.rbar(*self.r, float(np.linalg.norm(xhat)), float(np.linalg.norm(uhat)), float(np.linalg.norm(rate)))
-        if rb > self.rmax * (1 + 1e-9) + 1e-15:
-            self.count["rbar_violations"] += 1
-            faults.append((ERROR, f"r̄(x̂, û, dû/dt) = {rb:.6g} > r̄max = {self.rmax:.6g} (Thm 4.2 (i))"))
-        if V > self.eps:
-            faults.append((ERROR, f"V_g = {V:.6g} > ε = {self.eps:g}"))
-        if self.monitor is not None and self.governor.measures:
-            self.monitor.observe(t, V)       # the planner's governor restarts ω from the same V_g(t_k)
-        self.pub_v.publish(Float64(data=V))
-        self.pub_err.publish(Float64(data=err))
-        self.count["steps"] += 1
-        self.max_err, self.max_v = max(self.max_err, err), max(self.max_v, V)
-        self.min_margin = min(self.min_margin, self.eps - V)
-        self.prev = (t, x, u, uhat)
+        r = self.monitor.step(t, x, xhat, inp.uhat, inp.rate, inp.bound, jumps, (u, clipped))
+        self.pub_v.publish(Float64(data=r.V))
+        self.pub_err.publish(Float64(data=r.output_error))
         if finite:
             self.last_u = u
-        self.publish_status(t, V, err, faults, final)
+        self.publish_status(t, r.V, r.output_error, faults + self.levels(r.findings), final)
 
     def publish_status(self, t: float, V: float, err: float, faults: list[tuple[int, str]], force: bool) -> None:
         """A status on every fault, on every change of level, at the last step and every STATUS_PERIOD."""
@@ -292,18 +231,17 @@ class Interface(GaasNode):
         self.statuses += 1
         message = "; ".join(f[1] for f in faults) or f"relation holds: margin ε − V_g = {self.eps - V:.6g}"
         values = {"method": self.method, "t": t, "V_g": V, "output_error": err, "epsilon": self.eps,
-                  "margin": self.eps - V, **self.count}
+                  "margin": self.eps - V, **self.monitor.count, **self.count}
         self.pub_diag.publish(diagnostics(t, [status(f"{NAME} relation", level, message, values)]))
 
     def reject(self, reason: str) -> None:
         self.statuses += 1
-        super().reject(reason, self.time_of(self.count["steps"]), " input")
+        super().reject(reason, self.time_of(self.monitor.count["steps"]), " input")
         self.count["rejected"] = self.rejected
 
     def summary(self) -> dict[str, object]:
-        return {"method": self.method, "epsilon": self.eps, "input_bound": self.b,
-                "max_output_error": self.max_err, "max_V": self.max_v, "statuses": self.statuses,
-                "min_margin": None if not np.isfinite(self.min_margin) else self.min_margin, **self.count}
+        return {"method": self.method, "epsilon": self.eps, "input_bound": self.b, "statuses": self.statuses,
+                **self.monitor.summary(), **self.count}
 
     def print_summary(self) -> None:
         if not self.summary_printed:

@@ -1,13 +1,27 @@
-"""Message <-> numpy conversion with validation; stamps <-> seconds."""
+"""Message <-> numpy conversion with validation; stamps <-> seconds.
+
+abstract/input (sensor_msgs/JointState) carries labelled entries; `name[i]` labels `position[i]` and
+`velocity[i]` (JointState's rule: the arrays are as long as `name`):
+
+    name      uhat[0] … uhat[m−1]  sup_rate              sup_xhat         sup_uhat         jumps
+    position  û(t_k⁺)              sup ‖dû/dt‖           sup ‖x̂‖          sup ‖û‖          number of jumps
+    velocity  dû/dt(t_k⁺)          0                     0                0                0
+
+The sups are over the step's interval (t_{k−1}, t_k] (the instant t_0 for the first step); +inf says the
+planner cannot bound that quantity. abstract/jumps is published only for a step whose `jumps` > 0.
+"""
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from sensor_msgs.msg import JointState
+
+from ..core.rollout import IntervalBound
 
 NS = 1_000_000_000
 
@@ -63,8 +77,52 @@ def labels(prefix: str, n: int) -> list[str]:
     return [f"{prefix}[{i}]" for i in range(n)]
 
 
-# Jumps of û are announced on abstract/jumps, one message per step (stamp t_k), holding every jump in
-# (t_{k-1}, t_k]: for each, [τ, û(τ⁻)…, û(τ⁺)…, x̂(τ)…] in `position`, labelled in `name`.
+INPUT_EXTRAS = ("sup_rate", "sup_xhat", "sup_uhat", "jumps")
+MAX_JUMPS = 100_000          # per step: more is a defect, not a plan
+
+
+def input_labels(mr: int) -> list[str]:
+    return labels("uhat", mr) + list(INPUT_EXTRAS)
+
+
+def input_message(t: float, uhat: np.ndarray, rate: np.ndarray, bound: IntervalBound, jumps: int) -> JointState:
+    """abstract/input of step k (layout in the module docstring)."""
+    extras = [bound.rate, bound.xhat, bound.uhat, float(jumps)]
+    return joint_state(t, np.concatenate([uhat, extras]), input_labels(uhat.size),
+                       np.concatenate([rate, np.zeros(len(INPUT_EXTRAS))]))
+
+
+@dataclass(frozen=True)
+class AbstractInput:
+    uhat: np.ndarray
+    rate: np.ndarray
+    bound: IntervalBound
+    jumps: int
+
+
+def parse_input(msg: JointState, mr: int, topic: str) -> AbstractInput:
+    """abstract/input as the planner publishes it, else a MessageError naming the defect."""
+    want = input_labels(mr)
+    if list(msg.name) != want:
+        raise MessageError(f"{topic}: expected the labels {want}, got {list(msg.name)}")
+    pos, vel = np.asarray(msg.position, dtype=float), np.asarray(msg.velocity, dtype=float)
+    if pos.size != len(want) or vel.size != len(want):
+        raise MessageError(f"{topic}: position and velocity must have {len(want)} entries (one per label), got "
+                           f"{pos.size} and {vel.size}")
+    if not (np.all(np.isfinite(pos[:mr])) and np.all(np.isfinite(vel[:mr]))):
+        raise MessageError(f"{topic}: û or dû/dt has non-finite entries: {pos[:mr].tolist()}, {vel[:mr].tolist()}")
+    sups = pos[mr:mr + 3]
+    if np.any(np.isnan(sups)) or np.any(sups < 0):
+        raise MessageError(f"{topic}: {', '.join(INPUT_EXTRAS[:3])} must be ≥ 0 (or +inf: not bounded), got "
+                           f"{sups.tolist()}")
+    n = pos[mr + 3]
+    if not (np.isfinite(n) and n == int(n) and 0 <= n <= MAX_JUMPS):
+        raise MessageError(f"{topic}: jumps must be a whole number in [0, {MAX_JUMPS}], got {n!r}")
+    return AbstractInput(pos[:mr], vel[:mr], IntervalBound(float(sups[0]), float(sups[1]), float(sups[2])), int(n))
+
+
+# Jumps of û are announced on abstract/jumps, one message per step that has jumps (stamp t_k), holding
+# every jump in (t_{k-1}, t_k]: for each, [τ, û(τ⁻)…, û(τ⁺)…, x̂(τ)…] in `position`, labelled in `name`.
 
 def jumps_message(t: float, jumps: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]]) -> JointState:
     values: list[float] = []

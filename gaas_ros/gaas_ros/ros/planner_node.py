@@ -1,8 +1,9 @@
 """abstract_planner: the abstract closed loop x̂' = Â x̂ + B̂ û, integrated exactly (core/rollout.py).
 
 Lockstep: on plant/state stamped t_k it advances to t_{k+L} (L = parameter lookahead, default 1),
-publishing for each new step j abstract/jumps (every jump of û in (t_{j-1}, t_j]), abstract/state
-= x̂_j and abstract/input = û(t_j⁺) with velocity dû/dt. The abstract loop is autonomous (it never
+publishing for each new step j abstract/jumps (every jump of û in (t_{j-1}, t_j], only when there is
+one), abstract/state = x̂_j and abstract/input = û(t_j⁺) with dû/dt, the interval's sup ‖dû/dt‖, sup ‖x̂‖,
+sup ‖û‖ (core/rollout.interval_bound) and the number of jumps (layout: ros/messages.py). The abstract loop is autonomous (it never
 reads the plant), so step k+1's samples can be computed while the plant and the interface are
 still at step k: with L = 1 the planner is off the loop's critical path (plant → interface → plant)
 and the run is the same to the last bit. L = 0 is strict step-by-step lockstep.
@@ -26,9 +27,10 @@ from sensor_msgs.msg import JointState
 
 from ..core import certificate as cf
 from ..core.governor import Governor
-from ..core.rollout import AbstractRollout
+from ..core.rollout import AbstractRollout, IntervalBound, interval_bound, step_jumps
 from .common import ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, PLANT_STATE, GaasNode, run
-from .messages import WARN, MessageError, diagnostics, from_time, joint_state, jumps_message, labels, status, vector
+from .messages import (WARN, MessageError, diagnostics, from_time, input_message, joint_state, jumps_message, labels,
+                       status, vector)
 
 KEEP = 64             # published steps kept for measuring V_g (realtime samples may arrive late)
 
@@ -107,13 +109,16 @@ class AbstractPlanner(GaasNode):
         while self.k < k:                                   # every step in order, none skipped
             self.k += 1
             t = self.time_of(self.k)
-            _, events = self.rollout.advance(t)
-            jumps = [(e.t, e.uhat_minus, e.uhat_plus, e.xhat) for e in events if e.is_jump]
+            segments, events = self.rollout.advance(t)
+            jumps = step_jumps(events)
+            ro = self.rollout
+            bound = interval_bound(ro.sys, segments) or IntervalBound.at(ro.xhat, ro.uhat, ro.rate())  # t0: the instant
             for e in jumps:
                 self.get_logger().info(f"jump of û at τ = {e[0]:.9g}: δ = {(e[2] - e[1]).tolist()}")
-            self.pub_jumps.publish(jumps_message(t, jumps))
-            self.pub_state.publish(joint_state(t, self.rollout.xhat, self.xlabels))
-            self.pub_input.publish(joint_state(t, self.rollout.uhat, self.ulabels, self.rollout.rate()))
+            if jumps:                                       # only for a step with jumps (abstract/input counts them)
+                self.pub_jumps.publish(jumps_message(t, jumps))
+            self.pub_state.publish(joint_state(t, ro.xhat, self.xlabels))
+            self.pub_input.publish(input_message(t, ro.uhat, ro.rate(), bound, len(jumps)))
             if self.gov is not None:
                 self.report_limits(t)
                 if self.measured:

@@ -1,0 +1,184 @@
+"""The per-step relation check: one class for the interface node and for the offline simulation.
+
+At each step t_k the monitor gets the samples x_k, x̂_k, û_k = û(t_k⁺), the interval's worst case
+(rollout.IntervalBound: sup ‖dû/dt‖, sup ‖x̂‖, sup ‖û‖ over (t_{k−1}, t_k]) and the declared jumps of
+û in (t_{k−1}, t_k]. It computes u_k = u_g (saturated at b if asked), V_g, ‖y − ŷ‖ and r̄, checks
+every jump a-priori (Cor. 4.3 with ω propagated from the last jump, core/jumps.py) and measured
+(V_g(τ⁻) + ‖M^{1/2}Sδ‖ ≤ ε, x(τ) from the exact ZOH solution under the held u_{k−1}), detects a change
+of û that the declared jumps and the interval's rate cannot explain (an undeclared jump, checked as a
+jump at t_k), and keeps the counters. Because `gaas simulate` and the interface node both call it,
+live and offline report the same counts by construction (docs/monitor.md).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from . import certificate as cf
+from .certificate import Certificate
+from .jumps import JumpCheck, JumpMonitor
+from .rollout import IntervalBound, Jump
+from .systems import Problem, zoh
+
+WARN, ERROR = "warn", "error"
+Finding = tuple[str, str]                                   # (WARN | ERROR, text)
+COUNTERS = ("steps", "jumps", "jumps_failed", "jumps_measured_failed", "jumps_literal_passed", "rbar_violations",
+            "rbar_unbounded", "saturated", "undeclared_jumps")
+RBAR_TOL = 1e-9          # relative: r̄ > r̄max (1 + RBAR_TOL) + 1e-15 is a violation (rounding of the norms)
+UNDECLARED_TOL = 1e-6    # relative: ‖Δû − Σδ‖ > h sup‖dû/dt‖ (1 + UNDECLARED_TOL) + rounding is an undeclared jump
+
+
+@dataclass
+class StepReport:
+    """What one step found: the input to apply and the values to publish, with the findings."""
+
+    t: float
+    u: np.ndarray
+    clipped: bool
+    V: float
+    output_error: float
+    rbar: float
+    findings: list[Finding] = field(default_factory=list)
+
+
+class RelationMonitor:
+    """Stateful per-step check of the relation; `step` once per sample, in time order."""
+
+    def __init__(self, problem: Problem, cert: Certificate, rbar_max: float, step: float, saturate: bool = True
+                 ) -> None:
+        self.problem, self.cert, self.rmax, self.h, self.saturate = problem, cert, float(rbar_max), float(step), saturate
+        self.eps, self.b = problem.epsilon, problem.input_bound
+        self.r = (cf.rbar1(problem, cert), cf.rbar2(problem, cert), cf.rbar3(cert))
+        self.jumps: JumpMonitor | None = None
+        self.prev: tuple[float, np.ndarray, np.ndarray, np.ndarray] | None = None     # t, x, u, û of the last step
+        self.count = dict.fromkeys(COUNTERS, 0)
+        self.max_V = self.max_output_error = 0.0
+        self.min_margin = np.inf
+
+    # --- state ----------------------------------------------------------------------------------
+    @property
+    def started(self) -> bool:
+        return self.jumps is not None
+
+    def start(self, t0: float, v0: float) -> None:
+        """ω starts from V_g(t0) = v0 (Cor. 4.3)."""
+        self.jumps = JumpMonitor(self.cert, self.eps, self.rmax, t0, v0)
+
+    @property
+    def checks(self) -> list[JumpCheck]:
+        return self.jumps.checks if self.jumps is not None else []
+
+    def x_at(self, tau: float) -> np.ndarray:
+        """x(τ) for τ in (t_{k−1}, t_k] under the held u_{k−1}: the exact ZOH solution, as the plant integrates."""
+        t, x, u, _ = self.prev
+        Phi, Gam = zoh(self.problem.concrete.A, self.problem.concrete.B, tau - t)
+        return Phi @ x + Gam @ u
+
+    # --- the parts of a step ----------------------------------------------------------------------
+    def input(self, x: np.ndarray, xhat: np.ndarray, uhat: np.ndarray) -> tuple[np.ndarray, bool]:
+        """u_g (eq. linear explicit interface function), radially saturated at b if the monitor saturates."""
+        u = cf.interface_input(self.cert, x, xhat, uhat)
+        return cf.saturate(u, self.b) if self.saturate else (u, False)
+
+    def check_jumps(self, jumps: list[Jump], x_at: Callable[[float], np.ndarray] | None) -> list[Finding]:
+        """Every jump a-priori and, when x(τ) is known (`x_at`), measured."""
+        out: list[Finding] = []
+        for tau, um, up, xh in jumps:
+            vm = vp = None
+            if x_at is not None:
+                x = x_at(tau)
+                vm = cf.simulation_function(self.cert, x, xh, um)
+                vp = cf.simulation_function(self.cert, x, xh, up)
+            out += self._judge(self.jumps.check(tau, up - um, vm, vp))
+        return out
+
+    def rbar(self, bound: IntervalBound) -> float:
+        """r̄ = r̄1 sup‖x̂‖ + r̄2 sup‖û‖ + r̄3 sup‖dû/dt‖ ≥ sup r̄(x̂, û, dû/dt) over the interval (Thm 4.2 (i));
+        a term whose coefficient is 0 is 0 even when its sup is not bounded."""
+        return float(sum(r * s for r, s in zip(self.r, (bound.xhat, bound.uhat, bound.rate)) if r))
+
+    def samples(self, x: np.ndarray, xhat: np.ndarray, uhat: np.ndarray, rbar: np.ndarray, clipped: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray, list[Finding]]:
+        """V_g, ‖y − ŷ‖ for samples as rows, and the counters and findings of r̄, saturation and ε."""
+        V = np.atleast_1d(cf.simulation_function(self.cert, x, xhat, uhat))
+        err = np.linalg.norm(x @ self.problem.concrete.C.T - xhat @ self.problem.abstract.C.T, axis=1)
+        out: list[Finding] = []
+        unbounded = ~np.isfinite(rbar)
+        over = np.isfinite(rbar) & (rbar > self.rmax * (1 + RBAR_TOL) + 1e-15)
+        self.count["steps"] += int(V.size)
+        self.count["rbar_unbounded"] += int(unbounded.sum())
+        self.count["rbar_violations"] += int(over.sum())
+        self.count["saturated"] += int(np.sum(clipped))
+        if unbounded.any():
+            out.append((WARN, "the planner cannot bound ‖dû/dt‖ (or ‖x̂‖, ‖û‖) over the interval: r̄ ≤ r̄max is "
+                              "not checked between samples"))
+        if over.any():
+            out.append((ERROR, f"r̄(x̂, û, dû/dt) = {float(rbar[over].max()):.6g} > r̄max = {self.rmax:.6g} over the "
+                               "interval (Thm 4.2 (i))"))
+        if np.any(clipped):
+            out.append((WARN, f"u_g saturated at b = {self.b:g}"))
+        if V.max() > self.eps:
+            out.append((ERROR, f"V_g = {float(V.max()):.6g} > ε = {self.eps:g}"))
+        self.max_V = max(self.max_V, float(V.max()))
+        self.max_output_error = max(self.max_output_error, float(err.max()))
+        self.min_margin = min(self.min_margin, self.eps - float(V.max()))
+        return V, err, out
+
+    # --- one step -------------------------------------------------------------------------------
+    def step(self, t: float, x: np.ndarray, xhat: np.ndarray, uhat: np.ndarray, rate: np.ndarray,
+             bound: IntervalBound | None, jumps: list[Jump] | None,
+             u: tuple[np.ndarray, bool] | None = None) -> StepReport:
+        """Step k. `bound` None: the degenerate interval of t_k⁺ (the first step). `jumps` None: the jumps were
+        checked as they came (realtime) and consecutive samples are not compared. `u`: (u_k, clipped) if the
+        caller computed it already with `input`."""
+        findings: list[Finding] = []
+        if not self.started:
+            self.start(t, cf.simulation_function(self.cert, x, xhat, uhat))
+        if bound is None:
+            bound = IntervalBound.at(xhat, uhat, rate)
+        if jumps is not None and self.prev is not None:
+            findings += self.check_jumps(jumps, self.x_at)
+            findings += self._undeclared(t, x, xhat, uhat, bound, jumps)
+        u_k, clipped = self.input(x, xhat, uhat) if u is None else u
+        rb = self.rbar(bound)
+        V, err, found = self.samples(x[None], xhat[None], uhat[None], np.array([rb]), np.array([clipped]))
+        self.prev = (float(t), np.asarray(x, dtype=float), u_k, np.asarray(uhat, dtype=float))
+        return StepReport(float(t), u_k, bool(clipped), float(V[0]), float(err[0]), rb, findings + found)
+
+    def _undeclared(self, t: float, x: np.ndarray, xhat: np.ndarray, uhat: np.ndarray, bound: IntervalBound,
+                    jumps: list[Jump]) -> list[Finding]:
+        """û_k − û_{k−1} − Σδ = ∫ dû/dt over the interval, so its norm is at most (t_k − t_{k−1}) sup‖dû/dt‖;
+        anything more is a jump nobody declared, checked as a jump at t_k."""
+        t_prev, _, _, uhat_prev = self.prev
+        residual = uhat - uhat_prev - sum((up - um for _, um, up, _ in jumps), np.zeros_like(uhat))
+        allowed = (t - t_prev) * bound.rate
+        size = float(np.linalg.norm(residual))
+        if not size > allowed * (1 + UNDECLARED_TOL) + 1e-12 * max(1.0, float(np.linalg.norm(uhat))):
+            return []
+        self.count["undeclared_jumps"] += 1
+        vm = cf.simulation_function(self.cert, x, xhat, uhat - residual)
+        vp = cf.simulation_function(self.cert, x, xhat, uhat)
+        return [(WARN, f"undeclared jump of û at t = {t:.9g}: ‖Δû − Σδ‖ = {size:.6g} exceeds h·sup‖dû/dt‖ = "
+                       f"{allowed:.6g}")] + self._judge(self.jumps.check(t, residual, vm, vp))
+
+    def _judge(self, j: JumpCheck) -> list[Finding]:
+        self.count["jumps"] += 1
+        self.count["jumps_literal_passed"] += j.literal_ok
+        out: list[Finding] = []
+        if not j.apriori_ok:
+            self.count["jumps_failed"] += 1
+            out.append((ERROR, f"jump at τ = {j.t:.9g} violates Cor. 4.3 (ω propagated): ‖M^½Sδ‖ = {j.size:.6g} "
+                               f"> ε − ω(τ⁻) = {j.allowance:.6g}"))
+        if j.measured_ok is False:
+            self.count["jumps_measured_failed"] += 1
+            out.append((ERROR, f"jump at τ = {j.t:.9g}: V_g(τ⁻) + ‖M^½Sδ‖ = {j.v_minus + j.size:.6g} > "
+                               f"ε = {self.eps:g}"))
+        return out
+
+    def summary(self) -> dict[str, object]:
+        """The counters, max V_g, max ‖y − ŷ‖ and min ε − V_g (None before the first step)."""
+        return {**self.count, "max_V": self.max_V, "max_output_error": self.max_output_error,
+                "min_margin": float(self.min_margin) if np.isfinite(self.min_margin) else None}

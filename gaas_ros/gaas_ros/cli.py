@@ -106,8 +106,15 @@ def cmd_verify(args: argparse.Namespace) -> int:
 
     from .core.sampled import sampled_certificate
 
+    from .core.selection import invariant_zero_at_zero
+
     sc = _load(args)
     problem, cert, rmax, v, _ = _verified(sc, args)
+    zero = invariant_zero_at_zero(problem.concrete)
+    if zero:
+        v.notes.append("the concrete system has an invariant zero at zero ([A B; C 0] loses rank at s = 0): the "
+                       "Remark's system [A B; C 0][S; R] = [P B̂; 0] may have no exact solution, then r̄2 > 0 "
+                       "and the drift budget must cover r̄2‖û‖ (config/examples/zero_at_zero.yaml)")
     text = f"scenario {sc.name}\n" + certificate_text(cert) + "\n\n" + verification_text(v, problem.epsilon)
     sampled = None
     if v.passed:      # info only; it presumes the continuous certificate
@@ -116,7 +123,7 @@ def cmd_verify(args: argparse.Namespace) -> int:
                  f"{'holds' if sampled.holds else 'FAILS'}, bound {sampled.worst_bound:.6g} against ε, jumps may "
                  f"use {sampled.jump_fraction:g} of the Corollary's allowance (`gaas max-step` for h*)")
     _emit(args, {"scenario": sc.name, "certificate": cert.to_dict(), "verification": v.to_dict(),
-                 "sampled": sampled.to_dict() if sampled else None}, text)
+                 "invariant_zero_at_zero": zero, "sampled": sampled.to_dict() if sampled else None}, text)
     return _verdict(args, v)
 
 
@@ -131,7 +138,9 @@ def cmd_max_step(args: argparse.Namespace) -> int:
     v0 = v.bounds.initial_value
     m = max_step(problem, cert, rmax, v0, args.jump_fraction, lo=args.lo, hi=args.hi, tol=args.tol)
     configured = sampled_certificate(problem, cert, rmax, sc.simulation.step, v0, args.jump_fraction)
-    trade = [(f, max_step(problem, cert, rmax, v0, f, lo=args.lo, hi=args.hi, tol=1e-2, scan=16).h_star)
+    # the same computation (tolerance, scan) for every f, so the entry for --jump-fraction is h_star itself
+    trade = [(f, m.h_star if f == args.jump_fraction else
+              max_step(problem, cert, rmax, v0, f, lo=args.lo, hi=args.hi, tol=args.tol).h_star)
              for f in (0.0, 0.25, 0.5, 0.75)]
     text = "\n".join([f"scenario {sc.name}: sampled-data certificate (ε = {problem.epsilon:g}, r̄max = {rmax:g})",
                       max_step_text(m, problem.epsilon), "",

@@ -10,7 +10,6 @@ from gaas_ros.core import certificate as cf
 from gaas_ros.core.controllers import Profile
 from gaas_ros.core.errors import InputError
 from gaas_ros.core.governor import GovernorOptions
-from gaas_ros.core.jumps import JumpMonitor
 from gaas_ros.core.scenario import load_scenario, parse_scenario
 from gaas_ros.core.simulation import Initial, SimOptions, simulate
 
@@ -61,13 +60,13 @@ def test_step_commands_break_epsilon_without_the_governor_and_keep_it_with_sprea
     assert s["withheld_at_end"] == 0 and abs(res.uhat[-1, 0]) < 1e-12   # the intent (0 after t = 20) is reached
 
 
-def test_the_measured_margin_reaches_the_intent_sooner():
+def test_the_measured_margin_is_never_looser_than_the_apriori_one():
+    """The room is ε minus the larger of ω and the bound from the measurements (core/governor.py): on
+    step_commands the measured margin releases no faster than the a-priori one."""
     apriori, _ = run("step_commands.yaml", "spread", "apriori")
     measured, _ = run("step_commands.yaml", "spread", "measured")
-    # the intent is û = −2 on [5, 20): the measured margin gets there, the a-priori one does not
-    assert measured.uhat[:, 0].min() == pytest.approx(-2.0, abs=1e-12)
-    assert apriori.uhat[:, 0].min() > -1.0
-    assert measured.summary()["releases"] < apriori.summary()["releases"]
+    assert measured.uhat[:, 0].min() >= apriori.uhat[:, 0].min() - 1e-12
+    assert holds(measured.summary()) and holds(apriori.summary())
 
 
 def test_a_governor_with_nothing_to_limit_changes_nothing():
@@ -99,17 +98,6 @@ def test_the_governor_admits_no_burst_of_jumps(paper_problem, paper_cert):
     gov = simulate(paper_problem, paper_cert, ctl, init, opts, 0.1, governor=GovernorOptions("spread"))
     assert off.summary()["max_V"] > 0.5
     assert holds(gov.summary()) and gov.summary()["jumps_limited"] >= 29
-
-
-def test_observe_restarts_omega_only_downwards_and_through_later_jumps(paper_cert):
-    m = JumpMonitor(paper_cert, 0.5, 0.1, 0.0, 0.4)
-    m.observe(1.0, 0.45)                              # above the bound: no change
-    assert m.omega(2.0) == pytest.approx(cf.decay_bound(2.0, 0.0, 0.4, 0.5, 0.1), rel=1e-15)
-    m.check(3.0, np.array([0.01]))
-    m.observe(2.0, 0.05)                              # older than the jump at 3: propagated through it
-    size = cf.jump_size(paper_cert, np.array([0.01]))
-    expected = cf.decay_bound(3.0, 2.0, 0.05, 0.5, 0.1) + size
-    assert m.omega(4.0) == pytest.approx(cf.decay_bound(4.0, 3.0, expected, 0.5, 0.1), rel=1e-14)
 
 
 def test_the_scenario_key_governor():

@@ -61,12 +61,15 @@ def test_step_commands_break_epsilon_without_the_governor_and_keep_it_with_sprea
 
 
 def test_the_measured_margin_is_never_looser_than_the_apriori_one():
-    """The room is ε minus the larger of ω and the bound from the measurements (core/governor.py): on
-    step_commands the measured margin releases no faster than the a-priori one."""
+    """The room is ε minus the larger of ω and the bound from the measurements (core/governor.py): every
+    allowance the measured governor used is within the a-priori one the interface checks the same jump with."""
     apriori, _ = run("step_commands.yaml", "spread", "apriori")
     measured, _ = run("step_commands.yaml", "spread", "measured")
-    assert measured.uhat[:, 0].min() >= apriori.uhat[:, 0].min() - 1e-12
     assert holds(measured.summary()) and holds(apriori.summary())
+    checks = {round(j.t, 9): j for j in measured.jumps}
+    limits = [lim for lim in measured.limits if lim.kind == "jump"]
+    assert limits and all(lim.allowance <= checks[round(lim.t, 9)].allowance + 1e-12 for lim in limits
+                          if round(lim.t, 9) in checks)
 
 
 def test_a_governor_with_nothing_to_limit_changes_nothing():

@@ -14,7 +14,7 @@ from paths import CONFIG
 from rosproc import gaas, unique_domain
 
 
-def offline(path, step, duration, method="gaas", governor=None):
+def offline(path, step, duration, method="gaas", governor=None, saturate=False):
     """The offline sampled simulation a live lockstep run must equal (the scenario's governor unless given)."""
     sc = load_scenario(path)
     problem, cert, rmax, _ = sc.resolve()
@@ -23,14 +23,34 @@ def offline(path, step, duration, method="gaas", governor=None):
         rmax = baseline_rbar_max(problem, cert)
     x0, xh0, _ = sc.initial_state()
     return simulate(problem, cert, sc.controller, Initial(x0, xh0), SimOptions(duration=duration, mode="sampled",
-                                                                             step=step), rmax, method,
-                    governor=governor or sc.governor)
+                                                                             step=step, saturate=saturate),
+                    rmax, method, governor=governor or sc.governor)
 
 
 def launch(tmp_path, scenario, *extra):
     bag = tmp_path / "run.mcap"
     r = gaas(["launch", str(scenario), "--record", str(bag), "--quiet", *extra], unique_domain())
     return r, bag
+
+
+SUMMARY_ROWS = {"steps": r"(?m)^\s+steps\s+(\d+)", "rbar_violations": r"r̄ > r̄max at steps\s+(\d+)",
+                "saturated": r"saturated steps\s+(\d+)", "undeclared_jumps": r"undeclared jumps\s+(\d+)"}
+
+
+def live_counts(stdout):
+    """The interface's counters as `gaas launch` prints them in its summary."""
+    import re
+
+    out = {k: int(re.search(rx, stdout).group(1)) for k, rx in SUMMARY_ROWS.items()}
+    m = re.search(r"jumps checked / passed / failed\s+(\d+) / (\d+) / (\d+) \(measured failures: (\d+)\)", stdout)
+    out.update(jumps=int(m.group(1)), jumps_failed=int(m.group(3)), jumps_measured_failed=int(m.group(4)))
+    return out
+
+
+def assert_same_counts(stdout, off):
+    """Live = offline counts: both come from core/monitor.RelationMonitor."""
+    assert live_counts(stdout) == {k: off.monitor[k] for k in (*SUMMARY_ROWS, "jumps", "jumps_failed",
+                                                                 "jumps_measured_failed")}, stdout
 
 
 def assert_equal_trajectories(rec, off, tol=1e-9):
@@ -53,6 +73,7 @@ def test_case_study_1_live_equals_offline_and_every_jump_passes(tmp_path):
     rec = loaded(str(bag))
     off = offline(path, sc.simulation.step, sc.simulation.duration)
     assert_equal_trajectories(rec, off)
+    assert_same_counts(r.stdout, off)
     assert rec["output_error"].max() <= 0.5
     assert len(rec["jumps"]) == 3 and not rec["failed_jumps"]
     np.testing.assert_allclose(rec["jumps"], [j.t for j in off.jumps], atol=1e-9)
@@ -69,7 +90,9 @@ def test_case_study_2_gaas_and_baseline_live(tmp_path):
         assert r.returncode == 0, r.stdout + r.stderr
         rec = loaded(str(bag))
         assert rec["meta"]["method"] == method
-        assert_equal_trajectories(rec, offline(path, sc.simulation.step, sc.simulation.duration, method))
+        off = offline(path, sc.simulation.step, sc.simulation.duration, method)
+        assert_equal_trajectories(rec, off)
+        assert_same_counts(r.stdout, off)
         results[method] = (r, bag, rec)
     assert results["gaas"][2]["output_error"].max() <= 0.5
     assert results["baseline"][2]["output_error"].max() > 0.5

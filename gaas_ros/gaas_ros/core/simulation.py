@@ -4,7 +4,8 @@
   controller's events, which rollout.py locates to machine precision.
 * sampled: u_k = u_g(x_k, x̂_k, û_k) held over [t_k, t_k + h) (zero-order hold), the concrete system
   integrated exactly; the abstract side is exact in continuous time. This is what the ROS lockstep
-  run computes.
+  run computes, and every step is judged by the same core/monitor.RelationMonitor as the interface
+  node judges it (r̄ on the interval's sups, the declared jumps, undeclared jumps, the counters).
 """
 
 from __future__ import annotations

@@ -11,9 +11,9 @@ from gaas_ros.core import certificate as cf
 from gaas_ros.core.errors import InputError
 from gaas_ros.core.governor import Governor, GovernorOptions
 from gaas_ros.core.monitor import RelationMonitor
-from gaas_ros.core.rollout import AbstractRollout, interval_bound, mode_matrix
+from gaas_ros.core.rollout import AbstractRollout, IntervalBound, interval_bound, mode_matrix
 from gaas_ros.core.scenario import load_scenario, parse_scenario
-from gaas_ros.core.simulation import Initial, SimOptions, simulate
+from gaas_ros.core.simulation import Initial, simulate
 from gaas_ros.core.systems import zoh
 
 from paths import CONFIG, ROOT
@@ -88,15 +88,10 @@ def test_an_undeclared_jump_is_caught_and_checked(paper_problem, paper_cert):
         x, xh, zero = np.zeros(2), np.zeros(1), np.zeros(1)
         mon.step(0.0, x, xh, zero, zero, None, [])
         jumps = [(0.05, zero, zero + 0.5, xh)] if declared else []
-        r = mon.step(0.1, mon.x_at(0.1), xh, zero + 0.5, zero, interval_bound_zero(), jumps)
+        r = mon.step(0.1, mon.x_at(0.1), xh, zero + 0.5, zero, IntervalBound(0.0, 0.0, 0.5), jumps)
         assert mon.count["undeclared_jumps"] == (0 if declared else 1)
         assert mon.count["jumps"] == 1 and mon.count["jumps_failed"] == 1
         assert any("violates Cor. 4.3" in text for _, text in r.findings)
-
-
-def interval_bound_zero():
-    from gaas_ros.core.rollout import IntervalBound
-    return IntervalBound(0.0, 0.0, 0.5)
 
 
 def dense_governed(sc, per_step=12):

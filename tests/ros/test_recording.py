@@ -17,6 +17,17 @@ TOPICS = {"/abstract/state": "sensor_msgs/msg/JointState", "/abstract/input": "s
           "/plant/input": "sensor_msgs/msg/JointState", "/interface/simulation_function": "std_msgs/msg/Float64",
           "/interface/output_error": "std_msgs/msg/Float64", "/diagnostics": "diagnostic_msgs/msg/DiagnosticArray",
           "/clock": "rosgraph_msgs/msg/Clock"}
+JUMPS = "/abstract/jumps"      # published only for a step with jumps (docs/monitor.md)
+
+
+def jump_steps(duration, h=0.1):
+    """The number of steps of case study 1 with jumps in [0, duration], from the offline simulation."""
+    import math
+
+    from test_lockstep import offline
+
+    off = offline(CONFIG / "case_study_1.yaml", h, duration)
+    return len({math.ceil(j.t / h - 1e-9) for j in off.jumps})
 
 
 @pytest.fixture(scope="module")
@@ -27,27 +38,27 @@ def recording(tmp_path_factory):
     assert r.returncode == 0, r.stdout + r.stderr
     statuses = int(re.search(r"diagnostics published\s+(\d+)", r.stdout).group(1))
     assert 2 <= statuses <= 201                  # first and last step at least, at most one per step
-    return bag, 201, statuses + 1                # 20 s at h = 0.1: steps 0..200; + the plant's final status
+    return bag, 201, statuses + 1, jump_steps(20.0)   # 20 s at h = 0.1: steps 0..200; + the plant's final status
 
 
 def test_mcap_ros2_support_reads_every_topic(recording):
     from mcap_ros2.reader import read_ros2_messages
 
-    bag, n, diagnostics = recording
+    bag, n, diagnostics, jumps = recording
     counts, types = Counter(), {}
     for m in read_ros2_messages(str(bag)):
         counts[m.channel.topic] += 1
         types[m.channel.topic] = m.schema.name
-    assert types == TOPICS
+    assert types == {t: v for t, v in TOPICS.items() if t != JUMPS or jumps}    # (a reader of messages)
     for topic in TOPICS:
-        want = diagnostics if topic == "/diagnostics" else n
+        want = {"/diagnostics": diagnostics, JUMPS: jumps}.get(topic, n)
         assert counts[topic] == want, topic
 
 
 def test_rosbags_reads_and_deserializes_everything(recording):
     from rosbags.highlevel import AnyReader
 
-    bag, n, diagnostics = recording
+    bag, n, diagnostics, jumps = recording
     with AnyReader([Path(bag)]) as reader:
         conns = {c.topic: c for c in reader.connections}
         assert {t: c.msgtype for t, c in conns.items()} == TOPICS
@@ -55,7 +66,7 @@ def test_rosbags_reads_and_deserializes_everything(recording):
         for conn, _, raw in reader.messages():
             assert reader.deserialize(raw, conn.msgtype) is not None
             total += 1
-        assert total == n * (len(TOPICS) - 1) + diagnostics
+        assert total == n * (len(TOPICS) - 2) + jumps + diagnostics
         assert "offered_qos_profiles" in conns["/plant/state"].ext.offered_qos_profiles or \
             conns["/plant/state"].ext.offered_qos_profiles is not None
 
@@ -63,13 +74,13 @@ def test_rosbags_reads_and_deserializes_everything(recording):
 def test_mcap_structure_is_rosbag2_like(recording):
     from mcap.reader import make_reader
 
-    bag, n, diagnostics = recording
+    bag, n, diagnostics, jumps = recording
     with open(bag, "rb") as f:
         reader = make_reader(f)
         header = reader.get_header()
         s = reader.get_summary()
     assert header.profile == "ros2"
-    assert s.statistics.message_count == n * (len(TOPICS) - 1) + diagnostics
+    assert s.statistics.message_count == n * (len(TOPICS) - 2) + jumps + diagnostics
     assert all(ch.message_encoding == "cdr" and "offered_qos_profiles" in ch.metadata for ch in s.channels.values())
     assert all(sc.encoding == "ros2msg" for sc in s.schemas.values())
     js = next(sc for sc in s.schemas.values() if sc.name == "sensor_msgs/msg/JointState").data.decode()
@@ -79,7 +90,7 @@ def test_mcap_structure_is_rosbag2_like(recording):
 
 
 def test_bag_info_and_export(recording, tmp_path):
-    bag, n, _ = recording
+    bag, n, _, _ = recording
     r = gaas(["bag", "info", str(bag)], unique_domain())
     assert r.returncode == 0
     assert f"Topic: /plant/state | Type: sensor_msgs/msg/JointState | Count: {n}" in r.stdout
@@ -90,7 +101,7 @@ def test_bag_info_and_export(recording, tmp_path):
 
 
 def test_bag_plot_writes_the_figure(recording, tmp_path):
-    bag, _, _ = recording
+    bag, _, _, _ = recording
     r = gaas(["bag", "plot", str(bag), "-o", str(tmp_path)], unique_domain())
     assert r.returncode == 0, r.stderr
     png = tmp_path / "case_study_1_gaas_recorded.png"
@@ -104,7 +115,7 @@ def test_bag_play_recreates_topics_with_recorded_timing(recording):
 
     from gaas_ros.bag.reader import records
 
-    bag, n, _ = recording
+    bag, n, _, _ = recording
     recorded = list(records(bag, ["/plant/state"]))
     logged = [r.log_time for r in recorded]
     recorded_span = (logged[-1] - logged[0]) / 1e9
@@ -150,7 +161,8 @@ def test_sigint_mid_run_leaves_a_valid_mcap_and_no_process(tmp_path):
     pids = [int(p) for p in re.findall(r"\[launch\] started \w+ \(pid (\d+)\)", run.output)]
     assert len(pids) == 4
     # stopped in stages (plant, then planner and interface, recorder last): nothing published is lost
-    assert re.search(r"recorded / published\s+(\d+) / \1 on 9 topics \(none lost\)", run.output), run.output
+    # (abstract/jumps has messages only once a step has jumps: 8 or 9 topics)
+    assert re.search(r"recorded / published\s+(\d+) / \1 on [89] topics \(none lost\)", run.output), run.output
     time.sleep(0.5)
     assert not [p for p in pids if pid_alive(p)]
     s = summary(bag)                         # finalized: summary and statistics present

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -44,4 +46,20 @@ def ros_env(domain: int) -> dict[str, str]:
 
 
 def domain() -> int:
-    return 1 + (os.getpid() * 13 + int(time.time())) % 100
+    """A ROS_DOMAIN_ID no concurrent benchmark or test process holds: tests/ros/rosproc.py's unique_domain()
+    (an exclusive flock per ID on the same lock files), so a benchmark beside the tests never shares a domain."""
+    return _rosproc().unique_domain()
+
+
+def _rosproc():
+    """tests/ros/rosproc.py (standard library only), loaded once by path: one implementation of the claim."""
+    global _ROSPROC
+    if _ROSPROC is None:
+        path = Path(__file__).resolve().parent.parent / "tests" / "ros" / "rosproc.py"
+        spec = importlib.util.spec_from_file_location("gaas_bench_rosproc", path)
+        _ROSPROC = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(_ROSPROC)
+    return _ROSPROC
+
+
+_ROSPROC = None

@@ -106,3 +106,74 @@ def pid_alive(pid: int) -> bool:
 def gaas(args: list[str], domain: int, timeout: float = 600.0) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "gaas_ros.cli", *args], capture_output=True, text=True,
                           env=ros_env(domain), timeout=timeout)
+
+
+class Watch:
+    """A probe node on a run's domain, spun in a background thread: the newest plant/state stamp (a
+    best-effort reader, so it never holds a lockstep writer back), every /diagnostics status, and the graph.
+    Tests wait on these events instead of sleeping for a wall-clock time that load can stretch."""
+
+    def __init__(self, domain: int, plant_state: str = "/plant/state") -> None:
+        import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+        from sensor_msgs.msg import JointState
+
+        self.t = -1.0                                    # newest plant/state stamp seen, s
+        self.statuses: list = []                          # every DiagnosticStatus seen
+        self._ctx = rclpy.Context()
+        rclpy.init(context=self._ctx, domain_id=domain)
+        self.node = rclpy.create_node("test_watch", context=self._ctx)
+        def best_effort(depth: int) -> QoSProfile:    # compatible with every writer; for waiting only
+            return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=ReliabilityPolicy.BEST_EFFORT,
+                              durability=DurabilityPolicy.VOLATILE)
+
+        self.node.create_subscription(JointState, plant_state, self._on_state, best_effort(10))
+        self.diagnostics = self.node.create_subscription(DiagnosticArray, "/diagnostics",
+                                                         lambda m: self.statuses.extend(m.status), best_effort(1000))
+        self._executor = SingleThreadedExecutor(context=self._ctx)
+        self._executor.add_node(self.node)
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._thread.start()
+
+    def _spin(self) -> None:
+        from rclpy.executors import ExternalShutdownException
+
+        try:
+            self._executor.spin()
+        except ExternalShutdownException:
+            pass
+
+    def _on_state(self, msg) -> None:
+        self.t = max(self.t, msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
+
+    def until(self, condition, timeout: float, poll: float = 0.05) -> bool:
+        """True once condition() holds; False after `timeout` s (a hang guard, not a timing claim)."""
+        end = time.monotonic() + timeout
+        while not condition():
+            if time.monotonic() > end:
+                return False
+            time.sleep(poll)
+        return True
+
+    def wait_sim_time(self, t: float, timeout: float) -> bool:
+        """True once the plant has published its state at simulated time t or later."""
+        return self.until(lambda: self.t >= t - 1e-9, timeout)
+
+    def node_names(self) -> set[str]:
+        return {name for name, _ in self.node.get_node_names_and_namespaces()}
+
+    def close(self) -> None:
+        import rclpy
+
+        self._executor.shutdown(timeout_sec=5)
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self._ctx)
+        self._thread.join(timeout=5)
+
+    def __enter__(self) -> "Watch":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import math
+import os
+import re
+import signal
 import time
 
 import numpy as np
@@ -11,7 +14,11 @@ import pytest
 from gaas_ros.bag.reader import records
 
 from paths import CONFIG, ROOT
-from rosproc import Process, gaas, unique_domain
+from rosproc import Process, Watch, gaas, unique_domain
+
+# who reads each input topic: a rejection names the reader (`gaas_ros: <node>`) and the topic
+READERS = {"/plant/state": ("interface", "abstract_planner"), "/plant/input": ("plant_simulator",),
+           "/abstract/state": ("interface",), "/abstract/input": ("interface",), "/abstract/jumps": ("interface",)}
 
 
 def _injector(domain):
@@ -28,6 +35,34 @@ def _injector(domain):
     return ctx, node, pubs
 
 
+def rejections(statuses, but: str = "") -> list:
+    """The "rejected message" ERRORs among the statuses, except those of the node `but`."""
+    return [st for st in statuses if st.level[0] == 2 and "rejected message" in st.message
+            and not (but and st.name.startswith(f"gaas_ros: {but}"))]
+
+
+def inject_while_held(run: Process, domain: int, pubs: dict, messages: list[tuple[str, object]]) -> None:
+    """Publish `messages` [(topic, JointState)] into a lockstep run held still: the planner is stopped
+    (SIGSTOP, by PID) so the loop cannot end before every injected message has arrived, whatever the
+    machine's speed. Each publisher first matches every reader (and the recorder); the planner resumes
+    once the other readers have reported their rejections (it reports its own after that), or after 5 s,
+    well inside the plant's lockstep step_timeout (10 s)."""
+    pids = {n: int(p) for n, p in re.findall(r"\[launch\] started (\w+) \(pid (\d+)\)", run.output)}
+    with Watch(domain) as watch:
+        for topic, pub in pubs.items():          # the readers of the topic, and the recorder if there is one
+            want = len(READERS[topic]) + ("recorder" in pids)
+            assert watch.until(lambda: pub.get_subscription_count() >= want, 60), (topic, pub.get_subscription_count())
+        assert watch.until(lambda: watch.diagnostics.get_publisher_count() >= 3, 60), "/diagnostics not matched"
+        os.kill(pids["abstract_planner"], signal.SIGSTOP)
+        try:
+            for topic, msg in messages:
+                pubs[topic].publish(msg)
+            others = sum(len([r for r in READERS[t] if r != "abstract_planner"]) for t, _ in messages)
+            watch.until(lambda: len(rejections(watch.statuses, but="abstract_planner")) >= others, 5.0)
+        finally:                                 # (a hang guard only: the recording is what the test checks)
+            os.kill(pids["abstract_planner"], signal.SIGCONT)
+
+
 def test_bad_messages_are_rejected_and_the_run_goes_on(tmp_path):
     from sensor_msgs.msg import JointState
 
@@ -38,17 +73,16 @@ def test_bad_messages_are_rejected_and_the_run_goes_on(tmp_path):
     ctx, node, pubs = _injector(domain)
     try:
         assert run.wait_for("started:", 90), run.output
-        time.sleep(1.0)
         bad = []
-        for topic, pub in pubs.items():
+        for topic in pubs:
             for position in ([1.0, 2.0, 3.0, 4.0, 5.0], [math.nan] * (2 if "plant" in topic else 1),
                              [math.inf, 0.0]):
                 msg = JointState()
                 msg.header.stamp.sec, msg.header.stamp.nanosec = 1, 12345     # off the 0.1 s step grid
                 msg.position = position
-                pub.publish(msg)
-                bad.append(topic)
-        code = run.wait(240)
+                bad.append((topic, msg))
+        inject_while_held(run, domain, pubs, bad)
+        code = run.wait(600)
     finally:
         node.destroy_node()
         import rclpy
@@ -135,23 +169,23 @@ def test_parameters_are_read_only():
 @pytest.mark.parametrize("policy", ["hold", "zero"])
 def test_realtime_staleness_is_reported_and_the_safe_input_applied(tmp_path, policy):
     """Planner paused (SIGSTOP) 1.5 s, later the plant: ERROR on /diagnostics naming what is stale; while
-    the abstract samples are stale the interface applies the configured safe input, never an extrapolation."""
-    import os
-    import re
-    import signal
-
+    the abstract samples are stale the interface applies the configured safe input, never an extrapolation.
+    Each pause starts at a simulated time the plant has reached (t = 1 s, then 4 s of 8), so both fall inside
+    the run however slowly it starts; the pauses themselves are wall-clock, as realtime staleness is."""
     bag = tmp_path / "stale.mcap"
+    domain = unique_domain()
     run = Process(["-m", "gaas_ros.cli", "launch", str(CONFIG / "case_study_2.yaml"), "--mode", "realtime",
                    "--step", "0.01", "--duration", "8", "--stale-timeout", "0.3", "--stale-policy", policy,
-                   "--record", str(bag)], unique_domain(), cwd=ROOT)
+                   "--record", str(bag)], domain, cwd=ROOT)
     try:
         assert run.wait_for("started:", 90), run.output
         pids = {n: int(p) for n, p in re.findall(r"\[launch\] started (\w+) \(pid (\d+)\)", run.output)}
-        for victim in ("abstract_planner", "plant_simulator"):
-            time.sleep(1.0)
-            os.kill(pids[victim], signal.SIGSTOP)        # a process we started, by PID
-            time.sleep(1.5)
-            os.kill(pids[victim], signal.SIGCONT)
+        with Watch(domain) as watch:
+            for victim, at in (("abstract_planner", 1.0), ("plant_simulator", 4.0)):
+                assert watch.wait_sim_time(at, 60), (victim, watch.t, run.output)
+                os.kill(pids[victim], signal.SIGSTOP)        # a process we started, by PID
+                time.sleep(1.5)
+                os.kill(pids[victim], signal.SIGCONT)
         code = run.wait(120)
     finally:
         run.stop()

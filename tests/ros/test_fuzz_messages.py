@@ -4,7 +4,6 @@ each is rejected with an ERROR naming the topic, and the run is the same, to the
 from __future__ import annotations
 
 import math
-import time
 
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -14,7 +13,7 @@ from gaas_ros.bag.tools import loaded
 
 from paths import CONFIG, ROOT
 from rosproc import Process, unique_domain
-from test_faults import _injector
+from test_faults import _injector, inject_while_held
 from test_lockstep import assert_equal_trajectories, offline
 
 SIZES = {"/plant/state": 2, "/plant/input": 1, "/abstract/state": 1, "/abstract/input": 1, "/abstract/jumps": 4}
@@ -57,14 +56,14 @@ def test_fuzzed_bad_messages_change_nothing(tmp_path_factory, batch):
     ctx, node, pubs = _injector(domain)
     try:
         assert run.wait_for("started:", 90), run.output
-        time.sleep(0.5)
+        messages = []
         for topic, position, sec, nanosec, names, _ in batch:
             msg = JointState()
             msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
             msg.position, msg.name = position, names
-            pubs[topic].publish(msg)
-            time.sleep(0.002)
-        code = run.wait(240)
+            messages.append((topic, msg))
+        inject_while_held(run, domain, pubs, messages)
+        code = run.wait(600)
     finally:
         node.destroy_node()
         import rclpy

@@ -16,15 +16,15 @@ from gaas_ros.bag.reader import records
 from gaas_ros.bag.recover import recover
 
 from paths import CONFIG, ROOT
-from rosproc import Process, pid_alive, unique_domain
+from rosproc import Process, Watch, pid_alive, unique_domain
 
 NODES = ("abstract_planner", "interface", "plant_simulator", "recorder")
 
 
-def _launch(bag) -> Process:
+def _launch(bag, domain: int) -> Process:
     """Case study 1 in lockstep, recorded, for longer than any test waits."""
     return Process(["-m", "gaas_ros.cli", "launch", str(CONFIG / "case_study_1.yaml"), "--duration", "100000",
-                    "--record", str(bag)], unique_domain(), cwd=ROOT)
+                    "--record", str(bag)], domain, cwd=ROOT)
 
 
 def _started(run: Process) -> dict[str, int]:
@@ -43,10 +43,12 @@ def _plant_stamps(bag) -> np.ndarray:
 @pytest.mark.parametrize("victim", NODES)
 def test_kill_9_of_a_node(tmp_path, victim):
     bag = tmp_path / "run.mcap"
-    run = _launch(bag)
+    domain = unique_domain()
+    run = _launch(bag, domain)
     try:
         pids = _started(run)
-        time.sleep(1.5)                                            # well into the run
+        with Watch(domain) as watch:                               # well into the run: 20 steps taken
+            assert watch.wait_sim_time(2.0, 120), run.output
         os.kill(pids[victim], signal.SIGKILL)
         killed = time.monotonic()
         code = run.wait(60)
@@ -73,26 +75,49 @@ def test_kill_9_of_a_node(tmp_path, victim):
     np.testing.assert_allclose(np.diff(t), 0.1, atol=1e-6)
 
 
+FULL = "has not acknowledged a full history; waiting for it"
+
+
 def test_a_paused_recorder_slows_the_loop_and_loses_nothing(tmp_path):
     """SIGSTOP the recorder until the writers' keep-all histories are full (they wait for it: the WARN),
-    resume it, stop the run at once: every message of every node is recorded, no node failed."""
+    resume it, stop the run at once: every message of every node is recorded, no node failed.
+
+    The pause ends on an event, never after a time: the WARN, or the recorder's readers leaving the ROS
+    graph. FastDDS drops a participant it has not heard from for its lease duration (20 s by default); a
+    loop slower than 250 steps/s fills no 5000-sample history within that, the recorder is unmatched and
+    the loop goes on without it, losing what it publishes meanwhile (issue 13: lockstep must wait however
+    long a reader stalls). The test then fails, naming that."""
     bag = tmp_path / "run.mcap"
-    run = _launch(bag)
+    domain = unique_domain()
+    run = _launch(bag, domain)
     try:
         pids = _started(run)
-        time.sleep(0.5)
-        os.kill(pids["recorder"], signal.SIGSTOP)
-        try:
-            assert run.wait_for("has not acknowledged a full history; waiting for it", 120), run.output
-            time.sleep(0.5)
-        finally:
-            os.kill(pids["recorder"], signal.SIGCONT)
+        with Watch(domain) as watch:
+            recorder_reads = lambda: any(i.node_name == "recorder"  # noqa: E731
+                                         for i in watch.node.get_subscriptions_info_by_topic("/plant/state"))
+            assert watch.until(recorder_reads, 120) and watch.wait_sim_time(0.5, 120), run.output
+            os.kill(pids["recorder"], signal.SIGSTOP)
+            stopped, t_stopped = time.monotonic(), watch.t
+            try:
+                full = lambda: any(FULL in line for line in run.lines)  # noqa: E731
+                assert watch.until(lambda: full() or not recorder_reads(), 1800), run.output     # a hang guard
+                dropped = None if full() else (time.monotonic() - stopped, watch.t)
+                time.sleep(0.5)
+            finally:
+                os.kill(pids["recorder"], signal.SIGCONT)
         time.sleep(0.5)
         run.popen.send_signal(signal.SIGINT)                   # the recorder still has a backlog of thousands
         code = run.wait(90)
     finally:
         run.stop()
     out = run.output
+    if dropped is not None:
+        summary = re.search(r"recorded / published.*", out)
+        raise AssertionError(
+            f"the stopped recorder was dropped from the graph {dropped[0]:.0f} s after SIGSTOP, before any keep-all "
+            f"history was full (simulated t = {t_stopped:g} s → {dropped[1]:g} s, "
+            f"{(dropped[1] - t_stopped) / 0.1:.0f} steps): FastDDS's participant lease expired, the writers "
+            f"unmatched it and the loop went on without it; {summary[0] if summary else out}")
     assert code == 130, out
     assert "exited with code" not in out, out
     m = re.search(r"recorded / published\s+(\d+) / (\d+) on (\d+) topics \(none lost\)", out)

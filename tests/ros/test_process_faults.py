@@ -117,7 +117,8 @@ def test_a_paused_recorder_slows_the_loop_and_loses_nothing(tmp_path):
             f"the stopped recorder was dropped from the graph {dropped[0]:.0f} s after SIGSTOP, before any keep-all "
             f"history was full (simulated t = {t_stopped:g} s → {dropped[1]:g} s, "
             f"{(dropped[1] - t_stopped) / 0.1:.0f} steps): FastDDS's participant lease expired, the writers "
-            f"unmatched it and the loop went on without it; {summary[0] if summary else out}")
+            "unmatched it and the loop went on without waiting for it (what it misses is lost once the writers' "
+            f"histories roll over, 5000 samples); {summary[0] if summary else out}")
     assert code == 130, out
     assert "exited with code" not in out, out
     m = re.search(r"recorded / published\s+(\d+) / (\d+) on (\d+) topics \(none lost\)", out)

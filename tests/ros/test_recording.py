@@ -114,7 +114,9 @@ def test_bag_play_recreates_topics_with_recorded_timing(recording):
     node = rclpy.create_node("timing_probe", context=ctx)
     arrivals = []
     qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
-    node.create_subscription(JointState, "/plant/state", lambda m: arrivals.append((time.monotonic(), m)), qos)
+    # the writer's source timestamp: when the player published, whatever this process's executor lags
+    node.create_subscription(JointState, "/plant/state", lambda m, info: arrivals.append((info["source_timestamp"], m)),
+                             qos)
     executor = rclpy.executors.SingleThreadedExecutor(context=ctx)
     executor.add_node(node)
     play = Process(["-m", "gaas_ros.cli", "bag", "play", str(bag), "--topics", "/plant/state", "--delay", "0.5",
@@ -131,12 +133,15 @@ def test_bag_play_recreates_topics_with_recorded_timing(recording):
         rclpy.try_shutdown(context=ctx)
     assert play.popen.returncode == 0, play.output
     assert len(arrivals) == n
-    played_span = arrivals[-1][0] - arrivals[0][0]
-    # The player schedules each message at start + its recorded offset: never early, so the span is at
-    # least the recorded one (less the first message's delivery time). It is late only by what the machine
-    # lags; the upper bound is a guard against a gross slow-down (a rate applied twice), not a timing claim.
-    print(f"recorded span {recorded_span:.3f} s, played span {played_span:.3f} s")
-    assert recorded_span - 0.05 <= played_span <= 2 * recorded_span + 1.0
+    # The player publishes each message at its start + the recorded offset: never early, whatever the
+    # machine's speed; late only by what the machine lags, so the upper bound is a guard against a gross
+    # slow-down (say a rate applied twice), not a timing claim.
+    played = [(a[0] - arrivals[0][0]) / 1e9 for a in arrivals]
+    offsets = [(t - logged[0]) / 1e9 for t in logged]
+    print(f"recorded span {recorded_span:.3f} s, played span {played[-1]:.3f} s")
+    early = [(k, p, o) for k, (p, o) in enumerate(zip(played, offsets)) if p < o - 0.002]
+    assert not early, early[:5]
+    assert played[-1] <= 2 * recorded_span + 1.0
     assert [list(a[1].position) for a in arrivals] == [list(r.message().position) for r in recorded]
 
 

@@ -69,7 +69,7 @@ class Process:
             if any(text in line for line in self.lines):
                 return True
             if self.popen.poll() is not None:
-                time.sleep(0.2)
+                self._thread.join(timeout=30)           # its last lines, however slowly they are read
                 return any(text in line for line in self.lines)
             time.sleep(0.05)
         return False

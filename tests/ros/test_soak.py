@@ -24,7 +24,7 @@ def test_one_hour_lockstep_soak(tmp_path):
     path = CONFIG / "case_study_1.yaml"
     bag = tmp_path / "soak.mcap"
     r = gaas(["launch", str(path), "--duration", str(HOUR), "--record", str(bag), "--quiet"], unique_domain(),
-             timeout=1200)
+             timeout=3600)                   # a hang guard: 36 001 steps at 10 steps/s on a loaded machine
     assert r.returncode == 0, r.stdout + r.stderr
     print(r.stdout)
     m = re.search(r"recorded / published\s+(\d+) / (\d+) on (\d+) topics \(none lost\)", r.stdout)

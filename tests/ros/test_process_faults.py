@@ -85,8 +85,8 @@ def test_a_paused_recorder_slows_the_loop_and_loses_nothing(tmp_path):
     The pause ends on an event, never after a time: the WARN, or the recorder's readers leaving the ROS
     graph. FastDDS drops a participant it has not heard from for its lease duration (20 s by default); a
     loop slower than 250 steps/s fills no 5000-sample history within that, the recorder is unmatched and
-    the loop goes on without it, losing what it publishes meanwhile (issue 13: lockstep must wait however
-    long a reader stalls). The test then fails, naming that."""
+    the loop goes on without it; what it misses is lost once the histories roll over (issue 13: lockstep
+    must wait however long a reader stalls). The test then fails, naming that."""
     bag = tmp_path / "run.mcap"
     domain = unique_domain()
     run = _launch(bag, domain)

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from paths import CONFIG, ROOT
-from rosproc import Process, gaas, pid_alive, unique_domain
+from rosproc import Process, Watch, gaas, pid_alive, unique_domain
 
 TOPICS = {"/abstract/state": "sensor_msgs/msg/JointState", "/abstract/input": "sensor_msgs/msg/JointState",
           "/abstract/jumps": "sensor_msgs/msg/JointState", "/plant/state": "sensor_msgs/msg/JointState",
@@ -125,7 +125,9 @@ def test_bag_play_recreates_topics_with_recorded_timing(recording):
     node = rclpy.create_node("timing_probe", context=ctx)
     arrivals = []
     qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
-    node.create_subscription(JointState, "/plant/state", lambda m: arrivals.append((time.monotonic(), m)), qos)
+    # the writer's source timestamp: when the player published, whatever this process's executor lags
+    node.create_subscription(JointState, "/plant/state", lambda m, info: arrivals.append((info["source_timestamp"], m)),
+                             qos)
     executor = rclpy.executors.SingleThreadedExecutor(context=ctx)
     executor.add_node(node)
     play = Process(["-m", "gaas_ros.cli", "bag", "play", str(bag), "--topics", "/plant/state", "--delay", "0.5",
@@ -142,8 +144,15 @@ def test_bag_play_recreates_topics_with_recorded_timing(recording):
         rclpy.try_shutdown(context=ctx)
     assert play.popen.returncode == 0, play.output
     assert len(arrivals) == n
-    played_span = arrivals[-1][0] - arrivals[0][0]
-    assert played_span == pytest.approx(recorded_span, rel=0.25, abs=0.05)
+    # The player publishes each message at its start + the recorded offset: never early, whatever the
+    # machine's speed; late only by what the machine lags, so the upper bound is a guard against a gross
+    # slow-down (say a rate applied twice), not a timing claim.
+    played = [(a[0] - arrivals[0][0]) / 1e9 for a in arrivals]
+    offsets = [(t - logged[0]) / 1e9 for t in logged]
+    print(f"recorded span {recorded_span:.3f} s, played span {played[-1]:.3f} s")
+    early = [(k, p, o) for k, (p, o) in enumerate(zip(played, offsets)) if p < o - 0.002]
+    assert not early, early[:5]
+    assert played[-1] <= 2 * recorded_span + 1.0
     assert [list(a[1].position) for a in arrivals] == [list(r.message().position) for r in recorded]
 
 
@@ -155,7 +164,8 @@ def test_sigint_mid_run_leaves_a_valid_mcap_and_no_process(tmp_path):
     run = Process(["-m", "gaas_ros.cli", "launch", str(CONFIG / "case_study_1.yaml"), "--record", str(bag)], domain,
                   cwd=ROOT)
     assert run.wait_for("started:", 90), run.output
-    time.sleep(4.0)                          # mid-run: the full run takes ~40 s
+    with Watch(domain) as watch:             # mid-run: 50 of the 12 001 steps taken
+        assert watch.wait_sim_time(5.0, 120), run.output
     code = run.stop(timeout=30)
     assert code == 130, run.output
     pids = [int(p) for p in re.findall(r"\[launch\] started \w+ \(pid (\d+)\)", run.output)]

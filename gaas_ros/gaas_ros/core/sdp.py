@@ -8,6 +8,13 @@ import cvxpy as cp
 
 SOLVERS = ("CLARABEL", "SCS")
 _OK = (cp.OPTIMAL, cp.OPTIMAL_INACCURATE)
+# Settings tried in turn until one reports a solution. Clarabel's default static regularisation (1e-8)
+# perturbs the KKT system of the synthesis SDP, whose optima span W-eigenvalues from 1 to 1e6: it then
+# stops "almost solved" 20–40 % short of the optimum, a different amount at each a1 (bench/synthesis.py,
+# n = 2: rate 6.4 instead of 9.07 at a1 = 0.3). At 1e-12 the same SDPs solve to "optimal"; the default
+# stays as the fallback for a KKT system that needs it.
+SETTINGS = {"CLARABEL": ({"static_regularization_constant": 1e-12}, {}),
+            "SCS": ({"eps": 1e-9, "max_iters": 20000},)}
 
 
 def solve_problem(prob: cp.Problem, solver: str | None = None) -> str:
@@ -18,17 +25,17 @@ def solve_problem(prob: cp.Problem, solver: str | None = None) -> str:
         if name not in cp.installed_solvers():
             status = f"{name}:not installed"
             continue
-        try:
-            kwargs = {"eps": 1e-9, "max_iters": 20000} if name == "SCS" else {}
-            with warnings.catch_warnings():   # inaccurate solutions are caught by `verify`
-                warnings.simplefilter("ignore", UserWarning)
-                prob.solve(solver=name, **kwargs)
-            status = f"{name}:{prob.status}"
-        except cp.error.SolverError as exc:
-            status = f"{name}:error ({exc})"
-            continue
-        if prob.status in _OK:
-            return status
+        for kwargs in SETTINGS[name]:
+            try:
+                with warnings.catch_warnings():   # inaccurate solutions are caught by `verify`
+                    warnings.simplefilter("ignore", UserWarning)
+                    prob.solve(solver=name, **kwargs)
+                status = f"{name}:{prob.status}"
+            except cp.error.SolverError as exc:
+                status = f"{name}:error ({exc})"
+                continue
+            if prob.status in _OK:
+                return status
     return status
 
 

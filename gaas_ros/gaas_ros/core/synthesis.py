@@ -7,8 +7,12 @@ With W = M⁻¹ and Y = K W, for a fixed a1 every condition is an LMI (Schur com
   [[γ I, Sᵀ], [S, W]] ⪰ 0                               r̄3² = ‖M^{1/2} S‖² ≤ γ  (eq. linear bounded var3)
 It is solved in the scaled variables Wn = ε² W, Yn = ε² Y, so that ε itself can be a variable
 (t = ε²) for the objective "minimise ε for a given rate". The a1-dependence is bilinear, hence the
-outer search over a1: a coarse log grid, then Brent's method on log a1 (scipy, bounded) in the
-bracket around the best grid point.
+outer search over a1: a coarse log grid over the whole a1_range, then bisection on log a1 in the bracket
+of every local maximum of the grid within A1_NEAR of the best (`_refine`). The objective is not
+unimodal: it rises with a1 while the W bound holds the optimum, collapses at a cliff, and solver
+tolerances add a few percent of scatter; a solve whose status is not "optimal" or whose verified value
+differs from the SDP's own by more than TRUST_RTOL is marked untrusted in the trace (its certificate
+still verified, so still eligible).
 
 Cost: Clarabel's KKT system holds a dense block of size k(k+1)/2 for every k×k PSD cone, so the
 (n + m) and (n + m_r) Schur cones dominate. The input-bound cone is therefore added lazily: solved
@@ -25,7 +29,6 @@ from typing import Callable
 
 import cvxpy as cp
 import numpy as np
-from scipy.optimize import minimize_scalar
 
 from . import certificate as cf
 from .certificate import Certificate
@@ -49,8 +52,10 @@ SCHUR_MARGIN = 1e-6         # relative slack in CᵀC ⪯ M and in the input bou
 # conditioned, when Clarabel fails on it or its solution does not re-verify; SCS, much slower, last.
 TIGHT, WIDE = (1e-6, 1e3), (1e-9, 1e6)
 LADDER = ((WIDE, "CLARABEL"), (TIGHT, "CLARABEL"), (TIGHT, "SCS"))
-A1_XATOL = 0.03             # Brent stops when log a1 is known to ±0.03 (a1 to 3 %; a 40-point grid over
-                            # three decades has steps of 19 %)
+A1_XATOL = 0.01             # refinement stops when log a1 is known to ±0.01 (a1 to 1 %; a 40-point grid
+                            # over three decades has steps of 19 %)
+TRUST_RTOL = 0.01           # a verified value more than 1 % off the SDP's marks the solve untrusted
+A1_NEAR = 0.05              # refine every local maximum of the grid within 5 % of the best value
 
 
 @dataclass
@@ -77,6 +82,7 @@ class _Point:
     cert: Certificate | None
     epsilon: float
     status: str
+    trusted: bool = True                     # solver status optimal and the verified value agrees with the SDP's
 
 
 def synthesize(problem: Problem, options: SynthesisOptions = SynthesisOptions(),
@@ -121,14 +127,8 @@ def synthesize(problem: Problem, options: SynthesisOptions = SynthesisOptions(),
                 f"status {', '.join(statuses)}; no LQR-seeded certificate verifies either); try a wider "
                 "synthesis.a1_range, a larger input_bound or a larger epsilon")
         return seeded
-    # Brent's method on log a1 in the bracket around the best grid point; where no certificate
-    # verifies, a penalty worse than every value seen (finite, so the parabolic steps stay defined).
-    penalty = 0.0 if maximise else 2 * max(feasible)
-    i = max(range(len(grid)), key=lambda j: -np.inf if values[j] is None else sign * values[j])
-    if options.a1_refine > 0 and np.isfinite(values[i]):       # nothing beats an unbounded rate
-        cost = lambda z: -sign * (v if (v := evaluate(math.exp(z))) is not None else penalty)  # noqa: E731
-        minimize_scalar(cost, bounds=(math.log(grid[max(i - 1, 0)]), math.log(grid[min(i + 1, len(grid) - 1)])),
-                        method="bounded", options={"xatol": A1_XATOL, "maxiter": options.a1_refine})
+    score = lambda a1: -np.inf if (v := evaluate(a1)) is None else sign * v  # noqa: E731
+    _refine(score, [float(a1) for a1 in grid], options.a1_refine)
     winner = max((pt for pt in points.values() if pt is not None), key=lambda pt: sign * pt.value)
     final_problem = problem.with_epsilon(winner.epsilon)
     rmax = cf.drift_budget(winner.a1, winner.epsilon, options.drift_fraction)
@@ -268,12 +268,12 @@ def _solve_in_box(problem: Problem, sel: Selection, a1: float, opt: SynthesisOpt
     elif not squares:
         status = run([], g)
     else:
-        status = _bisect_rate(run, weights, squares, g, half)
+        status, rho_sdp = _bisect_rate(run, weights, squares, g, half)
     if not solved(status):
         return _Point(a1, float("nan"), None, problem.epsilon, status)
     if not input_cone and _input_gain(Yn.value, Wn.value) > beta ** 2:
         return None
-    eps = float(np.sqrt(t.value)) if isinstance(t, cp.Variable) else problem.epsilon
+    eps = eps_sdp = float(np.sqrt(t.value)) if isinstance(t, cp.Variable) else problem.epsilon
     W = Wn.value / eps ** 2
     M = np.linalg.inv((W + W.T) / 2)
     M = (M + M.T) / 2
@@ -297,7 +297,20 @@ def _solve_in_box(problem: Problem, sel: Selection, a1: float, opt: SynthesisOpt
         failed = ", ".join(c.name for c in rep.checks if c.in_verdict and not c.passed)
         return _Point(a1, float("nan"), cert, eps, f"{status} but re-verification failed ({failed})")
     val = rep.bounds.rate_bound if opt.objective == "max_rate" else eps
-    return _Point(a1, float(val), cert, eps, status)
+    # The SDP's own value of the objective: the verified one must agree with it (up to the exact
+    # r̄1, r̄2 where the SDP bounds them by Cauchy–Schwarz, which can only be better).
+    if opt.objective == "min_epsilon":
+        claim, worse, better = float(np.sqrt(t.value)), val > eps_sdp * (1 + TRUST_RTOL), False
+    elif squares:
+        claim = rho_sdp
+        worse, better = val < claim * (1 - TRUST_RTOL), False
+    else:
+        claim = half / math.sqrt(g.value) if g.value > 0 else math.inf
+        worse, better = val < claim * (1 - TRUST_RTOL), val > claim * (1 + TRUST_RTOL)
+    if status.endswith(":" + cp.OPTIMAL) and not (worse or better):
+        return _Point(a1, float(val), cert, eps, status)
+    why = "solver inaccurate" if not status.endswith(":" + cp.OPTIMAL) else f"verified {val:.5g}, SDP {claim:.5g}"
+    return _Point(a1, float(val), cert, eps, f"{status} (untrusted: {why})", trusted=False)
 
 
 def _input_gain(Yn: np.ndarray, Wn: np.ndarray) -> float:
@@ -311,12 +324,12 @@ def _input_gain(Yn: np.ndarray, Wn: np.ndarray) -> float:
 
 
 def _bisect_rate(run: Callable[[list, cp.Expression], str], weights: list[float],
-                 squares: list[cp.Variable], g: cp.Variable, half: float, iters: int = 24) -> str:
-    """Largest ρ with (Σw + ρ)(Σ w_i s_i + ρ g) ≤ half² feasible (max_rate when r̄1 or r̄2 > 0)."""
+                 squares: list[cp.Variable], g: cp.Variable, half: float, iters: int = 24) -> tuple[str, float]:
+    """Largest ρ with (Σw + ρ)(Σ w_i s_i + ρ g) ≤ half² feasible (max_rate when r̄1 or r̄2 > 0): (status, ρ)."""
     base = sum(w * s for w, s in zip(weights, squares))
     status = run([], base)
     if not solved(status) or (sum(weights)) * base.value > half ** 2:
-        return "infeasible:r̄1‖x̂‖ + r̄2‖û‖ alone exceed the budget"
+        return "infeasible:r̄1‖x̂‖ + r̄2‖û‖ alone exceed the budget", 0.0
     lo, hi = 0.0, 1.0
     while hi < 1e9:
         st = run([], base + hi * g)
@@ -330,4 +343,37 @@ def _bisect_rate(run: Callable[[list, cp.Expression], str], weights: list[float]
             lo = mid
         else:
             hi = mid
-    return run([(sum(weights) + lo) * (base + lo * g) <= half ** 2], base + lo * g)
+    return run([(sum(weights) + lo) * (base + lo * g) <= half ** 2], base + lo * g), lo
+
+
+def _refine(score: Callable[[float], float], grid: list[float], budget: int) -> None:
+    """Bracket search on log a1 around every local maximum of the grid within A1_NEAR of the best.
+
+    Each bracket (l, c, r) keeps score(c) ≥ score(l), score(r); every step bisects the larger half of the
+    widest bracket whose centre is still near the best value seen, so that a second peak of the grid is
+    refined too and one that falls behind is dropped. Bisection, not golden sections or parabolic steps:
+    the objective has cliffs (where the optimum stops being held by the W bound it collapses within a
+    few percent of a1), and the best a1 sits at the cliff's edge, which bisection halves the distance to
+    at every step. `score` is cached by the caller; −inf marks an a1 without certificate.
+    """
+    z = [math.log(a) for a in grid]
+    f = [score(a) for a in grid]
+    best = max(f)
+    if budget <= 0 or not np.isfinite(best):        # +inf: nothing beats an unbounded rate
+        return
+    brackets = [[z[max(i - 1, 0)], z[i], z[min(i + 1, len(z) - 1)], f[i]] for i in range(len(z))
+                if f[i] > -np.inf and (i == 0 or f[i] >= f[i - 1]) and (i == len(z) - 1 or f[i] >= f[i + 1])]
+    for _ in range(budget):
+        near = [b for b in brackets if b[3] >= best - A1_NEAR * abs(best)]
+        b = max(near, key=lambda b: max(b[1] - b[0], b[2] - b[1]))
+        zl, zc, zr, fc = b
+        if max(zc - zl, zr - zc) < A1_XATOL:
+            return
+        right = zr - zc >= zc - zl
+        x = (zc + zr) / 2 if right else (zl + zc) / 2
+        fx = score(math.exp(x))
+        best = max(best, fx)
+        if fx > fc:
+            b[:] = [zc, x, zr, fx] if right else [zl, x, zc, fx]
+        else:
+            b[:] = [zl, zc, x, fc] if right else [x, zc, zr, fc]

@@ -349,31 +349,58 @@ def _bisect_rate(run: Callable[[list, cp.Expression], str], weights: list[float]
 def _refine(score: Callable[[float], float], grid: list[float], budget: int) -> None:
     """Bracket search on log a1 around every local maximum of the grid within A1_NEAR of the best.
 
-    Each bracket (l, c, r) keeps score(c) ≥ score(l), score(r); every step bisects the larger half of the
-    widest bracket whose centre is still near the best value seen, so that a second peak of the grid is
-    refined too and one that falls behind is dropped. Bisection, not golden sections or parabolic steps:
-    the objective has cliffs (where the optimum stops being held by the W bound it collapses within a
-    few percent of a1), and the best a1 sits at the cliff's edge, which bisection halves the distance to
-    at every step. `score` is cached by the caller; −inf marks an a1 without certificate.
+    Each bracket (l, c, r) keeps score(c) ≥ score(l), score(r); every step refines the widest bracket
+    whose centre is still near the best value seen, so that a second peak of the grid is refined too
+    and one that falls behind is dropped. A step is a parabolic one (`_vertex`) where the three values
+    lie within a factor 2 of each other, alternating with bisection of the larger half; otherwise a
+    bisection (toward the lower end on a tie). The objective has cliffs: where the W bound stops holding
+    the optimum it collapses by orders of magnitude within a few percent of a1, with the best a1 at the
+    cliff's edge; bisection halves the distance to it at every step, a parabola would not.
+    `score` is cached by the caller; −inf marks an a1 without certificate.
     """
     z = [math.log(a) for a in grid]
     f = [score(a) for a in grid]
     best = max(f)
     if budget <= 0 or not np.isfinite(best):        # +inf: nothing beats an unbounded rate
         return
-    brackets = [[z[max(i - 1, 0)], z[i], z[min(i + 1, len(z) - 1)], f[i]] for i in range(len(z))
+    # [l, c, r, f(l), f(c), f(r), last step parabolic]
+    brackets = [[z[max(i - 1, 0)], z[i], z[min(i + 1, len(z) - 1)], f[max(i - 1, 0)], f[i], f[min(i + 1, len(z) - 1)],
+                 False] for i in range(len(z))
                 if f[i] > -np.inf and (i == 0 or f[i] >= f[i - 1]) and (i == len(z) - 1 or f[i] >= f[i + 1])]
     for _ in range(budget):
-        near = [b for b in brackets if b[3] >= best - A1_NEAR * abs(best)]
+        near = [b for b in brackets if b[4] >= best - A1_NEAR * abs(best)]
         b = max(near, key=lambda b: max(b[1] - b[0], b[2] - b[1]))
-        zl, zc, zr, fc = b
+        zl, zc, zr, fl, fc, fr, was_parabolic = b
         if max(zc - zl, zr - zc) < A1_XATOL:
             return
-        right = zr - zc >= zc - zl
-        x = (zc + zr) / 2 if right else (zl + zc) / 2
+        x = None if was_parabolic else _vertex(zl, zc, zr, fl, fc, fr)
+        parabolic = x is not None
+        if x is None:
+            right = zr - zc > zc - zl or (zr - zc == zc - zl and fr <= fl)
+            x = (zc + zr) / 2 if right else (zl + zc) / 2
         fx = score(math.exp(x))
         best = max(best, fx)
-        if fx > fc:
-            b[:] = [zc, x, zr, fx] if right else [zl, x, zc, fx]
+        if x > zc:
+            b[:] = [zc, x, zr, fc, fx, fr] if fx > fc else [zl, zc, x, fl, fc, fx]
         else:
-            b[:] = [zl, zc, x, fc] if right else [x, zc, zr, fc]
+            b[:] = [zl, x, zc, fl, fx, fc] if fx > fc else [x, zc, zr, fx, fc, fr]
+        b.append(parabolic)
+
+
+def _vertex(zl: float, zc: float, zr: float, fl: float, fc: float, fr: float) -> float | None:
+    """The vertex of the parabola through the bracket's three points, kept ≥ 5 % of the bracket (and
+    A1_XATOL) from them; None where the values are not within a factor 2 (a cliff or an infeasible end)."""
+    vals = [abs(v) for v in (fl, fc, fr)]
+    if not all(np.isfinite(vals)) or max(vals) > 2 * min(vals) or zl == zc or zc == zr:
+        return None
+    num = (zc - zl) ** 2 * (fc - fr) - (zc - zr) ** 2 * (fc - fl)
+    den = (zc - zl) * (fc - fr) - (zc - zr) * (fc - fl)
+    if den == 0:
+        return None
+    x = zc - 0.5 * num / den
+    gap = max(A1_XATOL, 0.05 * (zr - zl))
+    if not zl + gap <= x <= zr - gap:
+        return None
+    if abs(x - zc) < gap:
+        x = zc + gap if zr - zc > zc - zl else zc - gap
+    return x

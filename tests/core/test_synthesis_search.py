@@ -1,0 +1,86 @@
+"""The a1 search (`_refine` in core/synthesis.py) against a fine grid: never worse than the grid by more
+than 1 %, on objectives that are not unimodal, with the real SDP and on pure functions of a1."""
+
+import math
+
+import numpy as np
+import pytest
+
+from gaas_ros.core.synthesis import SynthesisOptions, _refine, synthesize
+from gaas_ros.core.systems import LTI, Problem
+
+
+def random_problem(n: int, seed: int) -> Problem:
+    """bench/synthesis.py's family: stabilizable, mildly unstable plant; stable abstraction, n_r = m_r = n/2."""
+    rng = np.random.default_rng(seed)
+    m = nr = max(1, n // 2)
+    A = rng.normal(size=(n, n)) / np.sqrt(n)
+    A -= max(0.0, np.linalg.eigvals(A).real.max() - 0.3) * np.eye(n)
+    L = rng.normal(size=(nr, nr)) / np.sqrt(nr)
+    return Problem(LTI(A, rng.normal(size=(n, m)), rng.normal(size=(1, n)), "concrete"),
+                   LTI(-L @ L.T - 0.1 * np.eye(nr), rng.normal(size=(nr, min(m, nr))), rng.normal(size=(1, nr)),
+                       "abstract"), 1.0, 1e3, xhat_max=1.0, uhat_max=1.0)
+
+
+def _search(f, lo=0.01, hi=10.0, grid=5, refine=7):
+    """_refine on a pure function of a1: (best value, number of evaluations)."""
+    seen: dict[float, float] = {}
+
+    def score(a1: float) -> float:
+        if a1 not in seen:
+            seen[a1] = f(a1)
+        return seen[a1]
+
+    _refine(score, [float(a) for a in np.geomspace(lo, hi, grid)], refine)
+    return max(seen.values()), len(seen)
+
+
+def _grid(f, lo=0.01, hi=10.0, k=40):
+    return max(f(float(a)) for a in np.geomspace(lo, hi, k))
+
+
+def cliff(a1: float) -> float:
+    """Rises with a1 up to 0.61, then collapses: the shape of the bench's n = 2 objective."""
+    return 30 * a1 if a1 < 0.61 else 0.1 / a1
+
+
+def two_peaks(a1: float) -> float:
+    """A peak at a1 = 0.05 (value 1) and a 3 % higher one at a1 = 2.4, each about a decade wide."""
+    z = math.log(a1)
+    return max(math.exp(-(z - math.log(0.05)) ** 2 / 2), 1.03 * math.exp(-(z - math.log(2.4)) ** 2 / 2))
+
+
+@pytest.mark.parametrize("f", [cliff, two_peaks], ids=["cliff", "two peaks"])
+def test_the_search_reaches_the_fine_grid_on_a_non_unimodal_objective(f):
+    best, evaluations = _search(f)
+    assert evaluations <= 12                        # 40/12: the grid solves more than 3× as many SDPs
+    assert best >= 0.99 * _grid(f)
+
+
+def test_every_near_best_local_maximum_is_refined():
+    # The coarse grid sees the higher peak lower than the other one (0.985 against 0.993, within 5 %):
+    # refining only the grid's best would stop at 1.0.
+    values = [two_peaks(float(a)) for a in np.geomspace(0.01, 10.0, 5)]
+    assert values.index(max(values)) != 3
+    best, _ = _search(two_peaks)
+    assert best > 1.02
+
+
+def test_the_search_stops_at_an_unbounded_value():
+    best, evaluations = _search(lambda a1: math.inf if a1 > 1 else a1)
+    assert best == math.inf and evaluations == 5
+
+
+def test_with_the_sdp_the_search_matches_the_40_point_grid_at_the_cliff():
+    """Bench family n = 2 (seed 0): the rate rises with a1 until the W bound stops holding the optimum
+    near a1 = 0.61, then collapses by two orders of magnitude. Every solve must be trusted."""
+    problem = random_problem(2, 0)
+    ours = synthesize(problem, SynthesisOptions(a1_range=(0.01, 10.0), a1_grid=5, a1_refine=7, solver="clarabel"))
+    grid = synthesize(problem, SynthesisOptions(a1_range=(0.01, 10.0), a1_grid=40, a1_refine=0, solver="clarabel"))
+    values = [v for _, v, _ in grid.trace]
+    drop = max(range(len(values) - 1), key=lambda i: values[i] / values[i + 1])
+    assert values[drop] > 10 * values[drop + 1]      # the grid sees the cliff
+    assert len(ours.trace) <= 12
+    assert ours.objective_value >= 0.99 * grid.objective_value
+    assert ours.verification.passed
+    assert not any("untrusted" in s for _, _, s in ours.trace + grid.trace)

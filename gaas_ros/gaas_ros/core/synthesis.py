@@ -353,7 +353,7 @@ def _refine(score: Callable[[float], float], grid: list[float], budget: int) -> 
     whose centre is still near the best value seen, so that a second peak of the grid is refined too
     and one that falls behind is dropped. A step is a parabolic one (`_vertex`) where the three values
     lie within a factor 2 of each other, alternating with bisection of the larger half; otherwise a
-    bisection (toward the lower end on a tie). The objective has cliffs: where the W bound stops holding
+    bisection (toward the higher end on a tie). The objective has cliffs: where the W bound stops holding
     the optimum it collapses by orders of magnitude within a few percent of a1, with the best a1 at the
     cliff's edge; bisection halves the distance to it at every step, a parabola would not.
     `score` is cached by the caller; −inf marks an a1 without certificate.
@@ -376,7 +376,7 @@ def _refine(score: Callable[[float], float], grid: list[float], budget: int) -> 
         x = None if was_parabolic else _vertex(zl, zc, zr, fl, fc, fr)
         parabolic = x is not None
         if x is None:
-            right = zr - zc > zc - zl or (zr - zc == zc - zl and fr <= fl)
+            right = zr - zc > zc - zl or (zr - zc == zc - zl and fr >= fl)
             x = (zc + zr) / 2 if right else (zl + zc) / 2
         fx = score(math.exp(x))
         best = max(best, fx)

@@ -7,8 +7,8 @@ With W = M⁻¹ and Y = K W, for a fixed a1 every condition is an LMI (Schur com
   [[γ I, Sᵀ], [S, W]] ⪰ 0                               r̄3² = ‖M^{1/2} S‖² ≤ γ  (eq. linear bounded var3)
 It is solved in the scaled variables Wn = ε² W, Yn = ε² Y, so that ε itself can be a variable
 (t = ε²) for the objective "minimise ε for a given rate". The a1-dependence is bilinear, hence the
-outer search over a1: a coarse log grid over the whole a1_range, then bisection on log a1 in the bracket
-of every local maximum of the grid within A1_NEAR of the best (`_refine`). The objective is not
+outer search over a1: a coarse log grid over the whole a1_range, then a bracket search on log a1
+around every local maximum of the grid within A1_NEAR of the best (`_refine`). The objective is not
 unimodal: it rises with a1 while the W bound holds the optimum, collapses at a cliff, and solver
 tolerances add a few percent of scatter; a solve whose status is not "optimal" or whose verified value
 differs from the SDP's own by more than TRUST_RTOL is marked untrusted in the trace (its certificate
@@ -306,10 +306,11 @@ def _solve_in_box(problem: Problem, sel: Selection, a1: float, opt: SynthesisOpt
         worse, better = val < claim * (1 - TRUST_RTOL), False
     else:
         claim = half / math.sqrt(g.value) if g.value > 0 else math.inf
-        worse, better = val < claim * (1 - TRUST_RTOL), val > claim * (1 + TRUST_RTOL)
+        worse, better = val < claim * (1 - TRUST_RTOL), val > claim * (1 + TRUST_RTOL) and math.isfinite(val)
     if status.endswith(":" + cp.OPTIMAL) and not (worse or better):
         return _Point(a1, float(val), cert, eps, status)
-    why = "solver inaccurate" if not status.endswith(":" + cp.OPTIMAL) else f"verified {val:.5g}, SDP {claim:.5g}"
+    why = ("solver inaccurate" if not status.endswith(":" + cp.OPTIMAL)
+           else f"verified {val:.5g}, SDP {claim:.5g}")
     return _Point(a1, float(val), cert, eps, f"{status} (untrusted: {why})", trusted=False)
 
 
@@ -323,8 +324,8 @@ def _input_gain(Yn: np.ndarray, Wn: np.ndarray) -> float:
     return float(np.linalg.eigvalsh(Z.T @ Z).max()) if Z.size else 0.0
 
 
-def _bisect_rate(run: Callable[[list, cp.Expression], str], weights: list[float],
-                 squares: list[cp.Variable], g: cp.Variable, half: float, iters: int = 24) -> tuple[str, float]:
+def _bisect_rate(run: Callable[[list, cp.Expression], str], weights: list[float], squares: list[cp.Variable],
+                 g: cp.Variable, half: float, iters: int = 24) -> tuple[str, float]:
     """Largest ρ with (Σw + ρ)(Σ w_i s_i + ρ g) ≤ half² feasible (max_rate when r̄1 or r̄2 > 0): (status, ρ)."""
     base = sum(w * s for w, s in zip(weights, squares))
     status = run([], base)
@@ -364,9 +365,11 @@ def _refine(score: Callable[[float], float], grid: list[float], budget: int) -> 
     if budget <= 0 or not np.isfinite(best):        # +inf: nothing beats an unbounded rate
         return
     # [l, c, r, f(l), f(c), f(r), last step parabolic]
-    brackets = [[z[max(i - 1, 0)], z[i], z[min(i + 1, len(z) - 1)], f[max(i - 1, 0)], f[i], f[min(i + 1, len(z) - 1)],
-                 False] for i in range(len(z))
-                if f[i] > -np.inf and (i == 0 or f[i] >= f[i - 1]) and (i == len(z) - 1 or f[i] >= f[i + 1])]
+    brackets = []
+    for i in range(len(z)):
+        lo, hi = max(i - 1, 0), min(i + 1, len(z) - 1)
+        if f[i] > -np.inf and f[i] >= f[lo] and f[i] >= f[hi]:
+            brackets.append([z[lo], z[i], z[hi], f[lo], f[i], f[hi], False])
     for _ in range(budget):
         near = [b for b in brackets if b[4] >= best - A1_NEAR * abs(best)]
         b = max(near, key=lambda b: max(b[1] - b[0], b[2] - b[1]))

@@ -26,10 +26,10 @@ setup(
     entry_points={
         "console_scripts": [
             "gaas = gaas_ros.cli:main",
-            "abstract_planner = gaas_ros.ros.planner_node:main",
-            "interface = gaas_ros.ros.interface_node:main",
-            "plant_simulator = gaas_ros.ros.plant_node:main",
-            "recorder = gaas_ros.bag.recorder:main",
+            "abstract_planner = gaas_ros.ros.entry:abstract_planner",
+            "interface = gaas_ros.ros.entry:interface",
+            "plant_simulator = gaas_ros.ros.entry:plant_simulator",
+            "recorder = gaas_ros.ros.entry:recorder",
         ],
     },
 )

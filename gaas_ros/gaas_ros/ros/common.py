@@ -1,12 +1,22 @@
-"""What the three nodes share: typed read-only parameters, the scenario, topic names, `main`."""
+"""What the three nodes share: managed (lifecycle) node, typed read-only parameters, the certificate, `main`.
+
+Lifecycle (rclpy.lifecycle, the standard services: `ros2 lifecycle get /interface`):
+  unconfigured --configure--> inactive: load the scenario, resolve its certificate (core/certified.py: one
+      synthesis per scenario content, cached) and verify it; a failing certificate leaves the node
+      unconfigured with an ERROR naming the failed checks. The certificate's id is then the read-only
+      parameter `certificate_id` and is on /diagnostics.
+  inactive --activate--> active: the run (subscriptions and timers are created here).
+  any --shutdown--> finalized: the node ends.
+Parameter `autostart` (default true): configure and activate at once, so that a plain `ros2 run` works
+alone; a configure that fails then ends the process with exit code 2. A node whose run completed (its
+own step count reached) exits 0 by itself.
+"""
 
 from __future__ import annotations
 
 import faulthandler
 import os
-import signal
 import sys
-import threading
 import time
 from collections import Counter
 from pathlib import Path
@@ -21,33 +31,42 @@ from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValu
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor  # noqa: E402
 from rclpy.duration import Duration  # noqa: E402
 from rclpy.impl.implementation_singleton import rclpy_implementation  # noqa: E402
-from rclpy.node import Node  # noqa: E402
+from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn  # noqa: E402
 from rclpy.qos import HistoryPolicy  # noqa: E402
 
+from ..core.certified import Certified, Stopped, certify  # noqa: E402
 from ..core.errors import GaasError, InputError  # noqa: E402
 from ..core.governor import GovernorOptions  # noqa: E402
-from ..core.scenario import Scenario, load_scenario  # noqa: E402
-from .exit_report import ACK_TIMEOUT, DELIVER_TIMEOUT, bounded_shutdown, exit_line, rss_mb  # noqa: E402
+from ..core.scenario import Scenario  # noqa: E402
+from .exit_report import bounded_shutdown, exit_line, rss_mb  # noqa: E402
 from .lean import EXECUTORS, spin_loop  # noqa: E402
-from .messages import ERROR, diagnostics, status  # noqa: E402
+from .messages import ERROR, OK, diagnostics, status  # noqa: E402
+from .names import (ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, CLOCK, DIAGNOSTICS, OUTPUT_ERROR,  # noqa: E402,F401
+                    PLANT_INPUT, PLANT_STATE, SIM_FUNCTION)
 from .qos import control_qos  # noqa: E402
+from .stopping import HURRY, STOP  # noqa: E402
+from .timeouts import ACK_TIMEOUT, DELIVER_TIMEOUT, LINGER  # noqa: E402
 
 MODES = ("lockstep", "realtime")
-ABSTRACT_STATE, ABSTRACT_INPUT, ABSTRACT_JUMPS = "abstract/state", "abstract/input", "abstract/jumps"
-PLANT_STATE, PLANT_INPUT = "plant/state", "plant/input"
-SIM_FUNCTION, OUTPUT_ERROR = "interface/simulation_function", "interface/output_error"
-DIAGNOSTICS, CLOCK = "/diagnostics", "/clock"
-LINGER = 0.5          # seconds a finished node keeps spinning before it exits
-STOP = threading.Event()    # SIGINT or SIGTERM: leave the spin loop
-HURRY = threading.Event()   # SIGTERM, or a second signal: do not wait long for readers at exit
+SUCCESS, FAILURE = TransitionCallbackReturn.SUCCESS, TransitionCallbackReturn.FAILURE
 
 
-class GaasNode(Node):
-    """A node of the hierarchical loop; its parameters are fixed for the whole run (read-only)."""
+class GaasNode(LifecycleNode):
+    """A node of the hierarchical loop; its parameters are fixed for the whole run (read-only).
+
+    Subclasses declare their own parameters in __init__, extend `configure` (checks first, then
+    publishers) and `activate` (subscriptions, timers), and say when their run is complete.
+    """
 
     def __init__(self, name: str) -> None:
         self.published: Counter[str] = Counter()      # per topic; printed at exit (the launcher checks the recording)
         super().__init__(name)
+        self.finished = False                          # the run is over (complete, aborted or shut down)
+        self.exit_code = 0
+        self.configured_error = ""                     # why the last configure failed
+        self.activated = False
+        self.autostart = self._param("autostart", True, "configure and activate at start-up (plain ros2 run); "
+                                     "false: wait for a lifecycle manager", ParameterType.PARAMETER_BOOL)
         self.scenario_path = self._param("scenario", "", "scenario YAML file", ParameterType.PARAMETER_STRING)
         self.mode = self._param("mode", "lockstep", "lockstep | realtime", ParameterType.PARAMETER_STRING)
         self.step = self._param("step", 0.0, "control step h [s] (0: the scenario's simulation.step)",
@@ -59,23 +78,84 @@ class GaasNode(Node):
                                  ParameterType.PARAMETER_INTEGER, integer=(1, 100000))
         self.executor_kind = self._param("executor", "lean", "lean (ros/lean.py) | standard (rclpy's executor)",
                                          ParameterType.PARAMETER_STRING)
+        policy = self._param("governor", "", "off | clip | spread (empty: the scenario's governor)",
+                             ParameterType.PARAMETER_STRING, dynamic=True)
+        self.policy = "off" if policy is False else str(policy)      # `governor:=off` arrives as YAML false
+        self.margin = self._param("governor_margin", "", "apriori | measured (empty: the scenario's)",
+                                  ParameterType.PARAMETER_STRING)
+        fraction = self._param("governor_fraction", "", "auto | a number in [0, 1] (empty: the scenario's)",
+                               ParameterType.PARAMETER_STRING, dynamic=True)   # `:=0.5` arrives as a double
+        self.fraction = "" if fraction == "" else (repr(fraction) if isinstance(fraction, bool) else str(fraction))
         if self.executor_kind not in EXECUTORS:
             raise GaasError(f"parameter executor: expected one of {EXECUTORS}, got {self.executor_kind!r}")
         if self.mode not in MODES:
             raise GaasError(f"parameter mode: expected one of {MODES}, got {self.mode!r}")
+        self.rejected = 0
+
+    # --- lifecycle ----------------------------------------------------------------------------
+    def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
+        try:
+            self.configure()
+        except Stopped as exc:
+            self.configured_error = str(exc)
+            self.get_logger().info(f"configure abandoned: {exc}")
+            return FAILURE
+        except GaasError as exc:
+            self.configured_error = str(exc)
+            self.get_logger().error(f"configure failed: {exc}")
+            return FAILURE
+        self.configured_error = ""
+        return SUCCESS
+
+    def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        if self.activated:
+            self.get_logger().error("a run cannot be resumed once deactivated; shut the node down and start anew")
+            return FAILURE
+        self.activated = True
+        self.rss_ready = rss_mb()
+        self.activate()
+        self.pub_diag.publish(diagnostics(self.time_of(0), [status(
+            f"gaas_ros: {self.get_name()}", OK, "active: the run begins when every peer is matched",
+            {"certificate_id": self.certified.id, "lifecycle": "active"})]))
+        return super().on_activate(state)
+
+    def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self.get_logger().error("deactivate refused: a run cannot be paused (the peers step on this node); "
+                                "shut it down instead")
+        return FAILURE
+
+    def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
+        if self.activated:
+            self.get_logger().error("cleanup refused after a run began; shut the node down and start anew")
+            return FAILURE
+        for pub in list(self.publishers):
+            if pub is not self._parameter_event_publisher:
+                self.destroy_publisher(pub)
+        self.undeclare_parameter("certificate_id")
+        return SUCCESS
+
+    def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self.get_logger().info(f"shutdown from {state.label}")
+        self.finished = True
+        return SUCCESS
+
+    def on_error(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self.get_logger().error(f"error while {state.label}: back to unconfigured")
+        return SUCCESS
+
+    def configure(self) -> None:
+        """Scenario, certificate (verified), governor, step grid and the /diagnostics publisher."""
         if not self.scenario_path:
             raise GaasError("parameter scenario: a scenario file is required (-p scenario:=FILE.yaml)")
-        self.scenario: Scenario = load_scenario(self.scenario_path)
-        policy = self._param("governor", "", "off | clip | spread (empty: the scenario's governor)",
-                             ParameterType.PARAMETER_STRING, dynamic=True)
-        policy = "off" if policy is False else str(policy)      # `governor:=off` arrives as YAML false
-        margin = self._param("governor_margin", "", "apriori | measured (empty: the scenario's)",
-                             ParameterType.PARAMETER_STRING)
-        fraction = self._param("governor_fraction", "", "auto | a number in [0, 1] (empty: the scenario's)",
-                               ParameterType.PARAMETER_STRING, dynamic=True)   # `:=0.5` arrives as a double
-        fraction = "" if fraction == "" else (repr(fraction) if isinstance(fraction, bool) else str(fraction))
+        self.certified: Certified = certify(self.scenario_path, STOP.is_set, self.get_logger().info)
+        v = self.certified.verification
+        if not v.passed:
+            raise GaasError(f"{self.scenario_path}: the certificate fails {v.failures()} (`gaas verify "
+                            f"{self.scenario_path}` shows every check); not configured")
+        self.scenario: Scenario = self.certified.scenario
         try:
-            self.governor = self.scenario.governor.overridden(policy, margin, fraction, "governor_fraction")
+            self.governor = self.scenario.governor.overridden(self.policy, self.margin, self.fraction,
+                                                              "governor_fraction")
         except InputError as exc:
             raise GaasError(f"parameter {exc}") from None
         if self.mode == "realtime" and self.governor.margin == "measured":
@@ -89,8 +169,19 @@ class GaasNode(Node):
         self.t0 = self.scenario.initial.t0
         self.steps = int(round(self.duration / self.step))
         self.qos = control_qos(self.depth, self.mode)
-        self.rejected = 0
+        self.declare_parameter("certificate_id", self.certified.id, ParameterDescriptor(
+            name="certificate_id", type=ParameterType.PARAMETER_STRING, read_only=True,
+            description="hash of the certificate this node runs on (set by configure; core/certified.py)"))
         self.pub_diag = self.create_publisher(DiagnosticArray, DIAGNOSTICS, self.qos)
+        self.get_logger().info(f"configured: certificate {self.certified.id} ({self.certified.path}), "
+                               f"{self.steps} steps of {self.step:g} s, {self.mode}")
+
+    def activate(self) -> None:
+        """Subscriptions and timers of the run."""
+
+    def run_complete(self) -> bool:
+        """This node's part of the run is done (it exits by itself)."""
+        return False
 
     def _param(self, name: str, default: object, text: str, kind: int,
                floating: tuple[float, float] | None = None, integer: tuple[int, int] | None = None,
@@ -173,10 +264,6 @@ class GaasNode(Node):
         self.pub_diag.publish(diagnostics(t, [status(f"gaas_ros: {self.get_name()}{label}", ERROR,
                                                      f"rejected message: {reason}", {"rejected": self.rejected})]))
 
-    def ready(self) -> None:
-        self.rss_ready = rss_mb()
-        self.get_logger().info("ready")
-
     def unacknowledged(self) -> list[str]:
         """Wait until every reliable reader acknowledged what this node published (at most DELIVER_TIMEOUT, or
         ACK_TIMEOUT in a hurry); the topics still unacknowledged then. A writer destroyed with a sample in
@@ -202,11 +289,12 @@ class GaasNode(Node):
         return late
 
     def close(self) -> None:
+        """The exit report (only after an activation: a node that never ran has nothing to report)."""
         print(exit_line(dict(self.published), getattr(self, "rss_ready", None), self.unacknowledged()), flush=True)
 
 
-def run(factory: Callable[[], Node], argv: list[str] | None = None) -> int:
-    """Spin a node until it finishes or is interrupted (ros2/demos talker style). Returns the exit code.
+def run(factory: Callable[[], GaasNode], argv: list[str] | None = None) -> int:
+    """Spin a node until its run completes or it is stopped (ros2/demos talker style). Returns the exit code.
 
     With GAAS_PROFILE=DIR set, the run is profiled (cProfile) into DIR/<node>.prof (for benchmarks).
     """
@@ -222,20 +310,16 @@ def run(factory: Callable[[], Node], argv: list[str] | None = None) -> int:
     return _run(factory, argv)
 
 
-def _run(factory: Callable[[], Node], argv: list[str] | None) -> int:
-    # SIGINT/SIGTERM only set a flag, seen between spins: an exception raised inside a callback (say
-    # right after a publish, before its count) would leave the exit report short of what was sent.
+def _run(factory: Callable[[], GaasNode], argv: list[str] | None) -> int:
+    # SIGINT/SIGTERM only set a flag (ros/stopping.py, installed by the entry point; again here for callers
+    # that come in another way), seen between spins: an exception raised inside a callback (say right
+    # after a publish, before its count) would leave the exit report short of what was sent.
+    from .stopping import install
+
+    install()
     faulthandler.enable()      # a crash inside rclpy/DDS prints the Python stack it happened under
-
-    def on_signal(signum, frame) -> None:  # noqa: ARG001
-        if signum == signal.SIGTERM or STOP.is_set():
-            HURRY.set()
-        STOP.set()
-
     rclpy.init(args=argv if argv is not None else sys.argv,
                signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-    signal.signal(signal.SIGINT, on_signal)
-    signal.signal(signal.SIGTERM, on_signal)
     node = None
     code = 0
     # One executor for the whole run: rclpy.spin_once(node) would add and remove the node (and rebuild
@@ -244,10 +328,18 @@ def _run(factory: Callable[[], Node], argv: list[str] | None) -> int:
     loop = None
     try:
         node = factory()
-        loop = spin_loop(node, executor, getattr(node, "executor_kind", "lean"))
-        while rclpy.ok() and not getattr(node, "finished", False) and not STOP.is_set():
+        if node.autostart and not STOP.is_set():
+            if node.trigger_configure() != SUCCESS:
+                if not STOP.is_set():
+                    print(f"error: {node.configured_error}", file=sys.stderr, flush=True)
+                    code = 2
+                node.finished = True
+            elif not STOP.is_set():
+                node.trigger_activate()
+        loop = spin_loop(node, executor, node.executor_kind)
+        while rclpy.ok() and not node.finished and not node.run_complete() and not STOP.is_set():
             loop.spin_once(timeout_sec=0.1)
-        code = getattr(node, "exit_code", 0)
+        code = code or node.exit_code
         end = time.monotonic() + LINGER
         while rclpy.ok() and time.monotonic() < end and not STOP.is_set():   # reliable DDS delivers the last
             executor.spin_once(timeout_sec=0.05)
@@ -259,10 +351,8 @@ def _run(factory: Callable[[], Node], argv: list[str] | None) -> int:
     finally:
         if loop is not None and loop is not executor:
             loop.close()
-        if node is not None:
-            close = getattr(node, "close", None)
-            if close:
-                close()
+        if node is not None and node.activated:
+            node.close()
         with bounded_shutdown(node.get_name() if node is not None else "gaas node", code):
             if node is not None:
                 node.destroy_node()

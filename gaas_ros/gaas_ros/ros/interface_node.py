@@ -5,6 +5,9 @@ t_k, then: checks every jump of û in (t_{k-1}, t_k] (a-priori with ω propagate
 and measured: V_g(τ⁻) + ‖M^{1/2} S δ‖ ≤ ε), checks r̄(x̂, û, dû/dt) ≤ r̄max, computes u_k = u_g
 (saturated at b if ever needed) and publishes plant/input, V_g, ‖y − ŷ‖ and /diagnostics.
 Realtime: the same on every plant/state, with the latest abstract samples and a staleness check.
+Peers: plant/input is offered only once the planner's topics have matched and the planner's
+`certificate_id` parameter equals this node's (the plant starts on that); abstract samples from a
+planner on another certificate are refused and reported. The run is complete at the last step.
 """
 
 from __future__ import annotations
@@ -14,6 +17,7 @@ import time
 
 import numpy as np
 from rcl_interfaces.msg import ParameterType
+from rcl_interfaces.srv import GetParameters
 from rclpy.clock import Clock, ClockType
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
@@ -49,8 +53,11 @@ class Interface(GaasNode):
             raise GaasError(f"parameter method: expected one of {METHODS}, got {self.method!r}")
         if self.stale_policy not in POLICIES:
             raise GaasError(f"parameter stale_policy: expected one of {POLICIES}, got {self.stale_policy!r}")
-        sc = self.scenario
-        problem, cert, rmax, _ = sc.resolve()
+
+    def configure(self) -> None:
+        super().configure()
+        sc, c = self.scenario, self.certified
+        problem, cert, rmax = c.problem, c.cert, c.rbar_max
         if self.method == "baseline":
             cert = baseline_certificate(problem, cert)
             rmax = baseline_rbar_max(problem, cert)
@@ -77,25 +84,83 @@ class Interface(GaasNode):
         self.summary_printed = False
         self.statuses = 0                                # /diagnostics messages published
         self.status_due, self.last_level = 0.0, None
-        self.finished = False
         self.ulabels = labels("u", self.m)
-        self.pub_u = self.create_publisher(JointState, PLANT_INPUT, self.qos)
+        self.pub_u = None                                # offered once the planner is heard and agrees (check_peers)
         self.pub_v = self.create_publisher(Float64, SIM_FUNCTION, self.qos)
         self.pub_err = self.create_publisher(Float64, OUTPUT_ERROR, self.qos)
-        self.subs = {topic: self.create_subscription(JointState, topic, lambda msg, t=topic: self.on_message(t, msg),
+        self.peers: dict[str, str | None] = {}           # planner node → its certificate_id (None: asked)
+        self.refusing = ""                               # why abstract samples are refused ("" : accepted)
+        self.held: list[tuple[str, JointState]] = []     # samples that came before plant/input was offered
+
+    def activate(self) -> None:
+        self.subs = {topic: self.create_subscription(JointState, topic, lambda msg, t=topic: self.receive(t, msg),
                                                      self.qos)
                      for topic in (PLANT_STATE, ABSTRACT_STATE, ABSTRACT_INPUT, ABSTRACT_JUMPS)}
-        # The launcher starts the plant only once the planner's topics have matched here: the plant can
-        # see its own matches, not this link, and discovery may take a FastDDS re-announcement (~3 s).
+        # The plant starts once plant/input is offered: that waits here until the planner's topics have
+        # matched (the plant cannot see this link; discovery may take a FastDDS re-announcement, ~3 s)
+        # and the planner runs the same certificate.
         steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.matching = self.create_timer(0.02, self.check_matched, clock=steady)
+        self.create_timer(0.02, self.check_peers, clock=steady)
         self.create_timer(self.stale_timeout / 2, self.check_plant_alive, clock=steady)
-        self.ready()
 
-    def check_matched(self) -> None:
-        if all(self.subs[t].get_publisher_count() >= 1 for t in (ABSTRACT_STATE, ABSTRACT_INPUT, ABSTRACT_JUMPS)):
-            self.matching.cancel()
-            self.get_logger().info("abstract inputs matched")
+    def run_complete(self) -> bool:
+        return self.done
+
+    # --- peers: one certificate per run -------------------------------------------------------
+    def check_peers(self) -> None:
+        """Ask every node publishing abstract/state for its certificate_id parameter; refuse the abstract
+        samples while any of them runs another certificate (an ERROR on /diagnostics naming both ids)."""
+        if not all(self.subs[t].get_publisher_count() >= 1 for t in (ABSTRACT_STATE, ABSTRACT_INPUT, ABSTRACT_JUMPS)):
+            return
+        topic = self.resolve_topic_name(ABSTRACT_STATE)
+        nodes = {f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in self.get_publishers_info_by_topic(topic)}
+        for peer in nodes - set(self.peers):
+            self.peers[peer] = None
+            self.ask_certificate(peer)
+        known = {p: self.peers[p] for p in nodes}
+        wrong = {p: i for p, i in known.items() if i and i != self.certified.id}
+        reason = "; ".join(f"{p} runs certificate {i}, this interface {self.certified.id}" for p, i in wrong.items())
+        if reason and reason != self.refusing:
+            self.get_logger().error(f"refusing the abstract samples: {reason}")
+            self.publish_status(self.time_of(self.count["steps"]), float("nan"), float("nan"),
+                                [(ERROR, f"certificate mismatch: {reason}; abstract samples refused")], True)
+        self.refusing = reason
+        if not wrong and all(i is not None for i in known.values()) and self.pub_u is None:
+            self.pub_u = self.create_publisher(JointState, PLANT_INPUT, self.qos)
+            self.get_logger().info(f"abstract inputs matched: {', '.join(sorted(nodes))} on certificate "
+                                   f"{self.certified.id}; offering {PLANT_INPUT}")
+            held, self.held = self.held, []
+            for t, msg in held:
+                self.receive(t, msg)
+
+    def ask_certificate(self, peer: str) -> None:
+        """The peer's certificate_id through its parameter service; "" if it has none (not a gaas_ros
+        planner, e.g. a replay): reported with a WARN, not refused."""
+        client = self.create_client(GetParameters, f"{peer}/get_parameters")
+
+        def answered(future) -> None:
+            values = future.result().values if future.result() is not None else []
+            value = values[0].string_value if values and values[0].type == ParameterType.PARAMETER_STRING else ""
+            self.peers[peer] = value
+            if not value:
+                self.publish_status(self.time_of(self.count["steps"]), float("nan"), float("nan"),
+                                    [(WARN, f"{peer} publishes {ABSTRACT_STATE} without a certificate_id parameter: "
+                                            "its certificate cannot be compared")], True)
+
+        def ask() -> None:
+            if client.service_is_ready():
+                timer.cancel()
+                client.call_async(GetParameters.Request(names=["certificate_id"])).add_done_callback(answered)
+
+        timer = self.create_timer(0.05, ask, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def receive(self, topic: str, msg: JointState) -> None:
+        if topic != PLANT_STATE and self.refusing:
+            self.reject(f"{topic}: sample refused: {self.refusing}")
+        elif self.pub_u is None:
+            self.held.append((topic, msg))
+        else:
+            self.on_message(topic, msg)
 
     # --- input -----------------------------------------------------------------------------
     def on_message(self, topic: str, msg: JointState) -> None:

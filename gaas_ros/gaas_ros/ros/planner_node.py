@@ -7,7 +7,8 @@ reads the plant), so step k+1's samples can be computed while the plant and the 
 still at step k: with L = 1 the planner is off the loop's critical path (plant → interface → plant)
 and the run is the same to the last bit. L = 0 is strict step-by-step lockstep.
 Realtime: the same on a wall-clock timer at rate 1/step, at the step the wall clock has reached
-since the plant's first plant/state (t0 is the plant's).
+since the plant's first plant/state (t0 is the plant's). The run is complete for the planner once it
+has published the last step (lockstep: and seen the plant's last state); it then exits by itself.
 Governor (parameter governor, default the scenario's): the planner publishes the applied
 û = û_int − d of core/governor.py; every jump it limits is a WARN on /diagnostics. With margin
 `measured` it computes V_g(t_k) from plant/state t_k and its own x̂_k, û_k (what the interface
@@ -36,23 +37,26 @@ KEEP = 64             # published steps kept for measuring V_g (realtime samples
 class AbstractPlanner(GaasNode):
     def __init__(self) -> None:
         super().__init__("abstract_planner")
+        self.lookahead = self._param("lookahead", 1, "lockstep: steps computed ahead of the plant's stamp",
+                                     ParameterType.PARAMETER_INTEGER, integer=(0, 10))
+
+    def configure(self) -> None:
+        super().configure()
         sc = self.scenario
         a = sc.problem.abstract
         self.gov: Governor | None = None
         self.measured = self.governor.measures
         if self.governor.active:       # the gAAS certificate, also when the interface runs the baseline
-            problem, cert, rmax, _ = sc.resolve()
+            c = self.certified
             x0, xh0, uh0 = sc.initial_state()
-            self.cert = cert
-            self.gov = Governor(problem, cert, rmax, self.step, self.governor, self.t0,
-                                cf.simulation_function(cert, x0, xh0, uh0))
+            self.cert = c.cert
+            self.gov = Governor(c.problem, c.cert, c.rbar_max, self.step, self.governor, self.t0,
+                                cf.simulation_function(c.cert, x0, xh0, uh0))
             self.get_logger().info(f"governor {self.governor.policy} ({self.governor.margin} margin), jump fraction "
                                    f"f = {self.gov.fraction:.6g}: {self.gov.note}")
         self.rollout = AbstractRollout(a, sc.controller, self.t0, sc.initial.xhat, self.gov)
         self.k = -1
         self.plant_k = -1                     # the last plant step seen
-        self.lookahead = self._param("lookahead", 1, "lockstep: steps computed ahead of the plant's stamp",
-                                     ParameterType.PARAMETER_INTEGER, integer=(0, 10))
         if self.measured and self.lookahead > 1:
             self.get_logger().info(f"governor margin measured: lookahead {self.lookahead} reduced to 1")
             self.lookahead = 1
@@ -64,10 +68,15 @@ class AbstractPlanner(GaasNode):
         self.pub_input = self.create_publisher(JointState, ABSTRACT_INPUT, self.qos)
         self.pub_jumps = self.create_publisher(JointState, ABSTRACT_JUMPS, self.qos)
         self.started: float | None = None     # realtime: wall time of t0, from the plant's first state
+
+    def activate(self) -> None:
         self.create_subscription(JointState, PLANT_STATE, self.on_plant_state, self.qos)
         if self.mode == "realtime":
             self.create_timer(self.step, self.on_tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
-        self.ready()
+
+    def run_complete(self) -> bool:
+        """Every step published and, lockstep, the plant's last state seen (the interface has all it needs)."""
+        return self.k >= self.steps and (self.mode == "realtime" or self.plant_k >= self.steps)
 
     def on_tick(self) -> None:
         """Realtime: the step the wall clock has reached since t0 (after a stall, the missed steps in order)."""
@@ -133,7 +142,7 @@ class AbstractPlanner(GaasNode):
         self.limits_reported = len(self.gov.limits)
 
     def close(self) -> None:
-        if self.gov is not None:
+        if getattr(self, "gov", None) is not None:
             print("gaas-governor " + json.dumps(self.gov.summary(self.rollout.t)), flush=True)
         super().close()
 

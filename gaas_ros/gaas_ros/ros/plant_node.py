@@ -1,8 +1,9 @@
 """plant_simulator: integrates the concrete system exactly (ZOH, matrix exponential); owns /clock in lockstep.
 
-Lockstep step k: publish /clock = t_k and plant/state = x_k, wait for plant/input stamped t_k,
-then x_{k+1} = Φ x_k + Γ u_k. Before t_0 it waits until every expected subscriber of plant/state
-and the interface's plant/input publisher have matched, so no message is lost.
+Lockstep step k: publish plant/state = x_k and /clock = t_k, wait for plant/input stamped t_k,
+then x_{k+1} = Φ x_k + Γ u_k. Before t_0 (once active) it waits until every expected subscriber of
+plant/state and the interface's plant/input publisher have matched, so no message is lost; the run's
+start and end are OK statuses on /diagnostics ("running", "run complete").
 """
 
 from __future__ import annotations
@@ -24,15 +25,20 @@ from .messages import ERROR, OK, WARN, MessageError, diagnostics, from_time, joi
 class PlantSimulator(GaasNode):
     def __init__(self) -> None:
         super().__init__("plant_simulator")
-        self.expected = self._param("expected_subscribers", 2, "plant/state subscribers to wait for before t0",
+        self.expected = self._param("expected_subscribers", 2, "plant/state subscribers to wait for before t0 "
+                                    "(the planner and the interface; 3 with a recorder)",
                                     ParameterType.PARAMETER_INTEGER, integer=(0, 100))
-        self.ready_timeout = self._param("ready_timeout", 30.0, "seconds to wait for subscribers",
-                                         ParameterType.PARAMETER_DOUBLE, floating=(0.1, 3600.0))
+        self.ready_timeout = self._param("ready_timeout", 0.0, "seconds to wait for the peers before t0 "
+                                         "(0: as long as it takes)",
+                                         ParameterType.PARAMETER_DOUBLE, floating=(0.0, 3600.0))
         self.step_timeout = self._param("step_timeout", 10.0, "lockstep: seconds to wait for u_k",
                                         ParameterType.PARAMETER_DOUBLE, floating=(0.01, 3600.0))
         self.stale_timeout = self._param("stale_timeout", 0.5, "realtime: seconds without plant/input that "
                                          "are reported (the last u is held)", ParameterType.PARAMETER_DOUBLE,
                                          floating=(0.001, 3600.0))
+
+    def configure(self) -> None:
+        super().configure()
         self.input_wall = self.stale_reported = 0.0     # realtime: wall time of the last input, of the last report
         self.stale_inputs = 0
         c = self.scenario.problem.concrete
@@ -42,29 +48,36 @@ class PlantSimulator(GaasNode):
         self.u = np.zeros(c.m)                   # realtime: held until the first input arrives
         self.u_k = -1                            # realtime: the step of the input in force
         self.k = 0
-        self.finished = False
-        self.exit_code = 0
         self.labels = labels("x", c.n)
         self.pub_state = self.create_publisher(JointState, PLANT_STATE, self.qos)
+        # /clock stays for recordings and replay; no node of the loop subscribes to it (they step on plant/state)
         self.pub_clock = self.create_publisher(Clock, CLOCK, self.qos) if self.mode == "lockstep" else None
-        self.create_subscription(JointState, PLANT_INPUT, self.on_input, self.qos)
-        self.started = time.monotonic()
-        self.steady = Clock_(clock_type=ClockType.STEADY_TIME)   # timers must not wait for /clock: we own it
-        self.waiting = self.create_timer(0.02, self.wait_for_peers, clock=self.steady)
         self.last_step_wall = None
         self.sent: dict[int, float] = {}        # realtime: wall time each plant/state went out
         self.latencies: list[float] = []        # realtime: plant/state publish → matching plant/input receive
-        self.ready()
+
+    def activate(self) -> None:
+        self.sub_input = self.create_subscription(JointState, PLANT_INPUT, self.on_input, self.qos)
+        self.started = self.said = time.monotonic()
+        self.steady = Clock_(clock_type=ClockType.STEADY_TIME)   # timers must not wait for /clock: we own it
+        self.waiting = self.create_timer(0.02, self.wait_for_peers, clock=self.steady)
+
+    def run_complete(self) -> bool:
+        return self.finished
 
     # --- start-up -------------------------------------------------------------------------
     def wait_for_peers(self) -> None:
+        """t0 once every expected reader of plant/state and the interface's plant/input have matched. The
+        interface offers plant/input only once it has matched the planner (a link the plant cannot see) and
+        checked its certificate; a recorder subscribes to plant/state only once it hears every other topic."""
         subs = self.pub_state.get_subscription_count()
-        pubs = self.count_publishers(PLANT_INPUT)
-        # lockstep: /clock has the same subscribers as plant/state (planner and interface on sim time, recorder)
-        clocks = self.pub_clock.get_subscription_count() if self.pub_clock is not None else self.expected
-        if subs >= self.expected and pubs >= 1 and clocks >= self.expected:
+        pubs = self.sub_input.get_publisher_count()
+        if subs >= self.expected and pubs >= 1:
             self.waiting.cancel()
             self.get_logger().info(f"started: {subs} subscribers on {PLANT_STATE}, {self.steps} steps of {self.step:g} s")
+            self.pub_diag.publish(diagnostics(self.time_of(0), [status(
+                "gaas_ros: plant_simulator", OK, f"running: {self.steps} steps of {self.step:g} s",
+                {"steps": self.steps, "step": self.step, "subscribers": subs})]))
             if self.mode == "lockstep":
                 self.publish_step()
                 self.watchdog = self.create_timer(0.5, self.check_progress, clock=self.steady)
@@ -72,12 +85,17 @@ class PlantSimulator(GaasNode):
                 self.started_wall = time.monotonic()
                 self.publish_step()
                 self.create_timer(self.step, self.realtime_tick, clock=self.steady)
-        elif time.monotonic() - self.started > self.ready_timeout:
+            return
+        waited = time.monotonic() - self.started
+        missing = (f"{subs}/{self.expected} subscribers on {PLANT_STATE}, {pubs}/1 publisher on {PLANT_INPUT} "
+                   "(the interface offers it once it hears the planner)")
+        if self.ready_timeout and waited > self.ready_timeout:
             self.waiting.cancel()
-            self.get_logger().error(f"timed out after {self.ready_timeout:g} s waiting for subscribers "
-                                    f"({subs}/{self.expected} on {PLANT_STATE}, {clocks}/{self.expected} on {CLOCK}, "
-                                    f"{pubs} on {PLANT_INPUT})")
+            self.get_logger().error(f"timed out after {self.ready_timeout:g} s waiting for the peers ({missing})")
             self.finish(1)
+        elif time.monotonic() - self.said > 5.0:
+            self.said = time.monotonic()
+            self.get_logger().info(f"waiting for the peers: {missing}")
 
     # --- stepping ---------------------------------------------------------------------------
     def publish_step(self) -> None:

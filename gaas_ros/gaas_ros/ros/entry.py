@@ -1,0 +1,39 @@
+"""Console-script entry points of the node processes (`ros2 run gaas_ros NODE`, setup.py).
+
+The signal handlers of ros/stopping.py are installed as this module is imported, before rclpy, numpy
+or the scenario code: a signal during start-up then only asks the node to stop. What remains is the
+interpreter's own start-up before this module runs (measured in docs/ros2.md).
+"""
+
+from __future__ import annotations
+
+from . import stopping
+
+stopping.install()
+
+
+def run_node(name: str, argv: list[str] | None = None) -> int:
+    """Run node `name` (abstract_planner, interface, plant_simulator, recorder); its exit code."""
+    import importlib
+
+    from .names import NODES
+
+    if stopping.STOP.is_set():                    # stopped while Python started: do not even begin
+        return stopping.leave(0)
+    return stopping.leave(importlib.import_module(NODES[name]).main(argv))
+
+
+def abstract_planner() -> int:
+    return run_node("abstract_planner")
+
+
+def interface() -> int:
+    return run_node("interface")
+
+
+def plant_simulator() -> int:
+    return run_node("plant_simulator")
+
+
+def recorder() -> int:
+    return run_node("recorder")

@@ -1,0 +1,18 @@
+"""Names of a run: the node processes (and the module of each) and the topics (relative: a namespace pushed
+on the nodes applies) with their types. Only strings: the launch file and the entry points import it."""
+
+ABSTRACT_STATE, ABSTRACT_INPUT, ABSTRACT_JUMPS = "abstract/state", "abstract/input", "abstract/jumps"
+PLANT_STATE, PLANT_INPUT = "plant/state", "plant/input"
+SIM_FUNCTION, OUTPUT_ERROR = "interface/simulation_function", "interface/output_error"
+DIAGNOSTICS, CLOCK = "/diagnostics", "/clock"
+
+TYPES = {
+    ABSTRACT_STATE: "sensor_msgs/msg/JointState", ABSTRACT_INPUT: "sensor_msgs/msg/JointState",
+    ABSTRACT_JUMPS: "sensor_msgs/msg/JointState", PLANT_STATE: "sensor_msgs/msg/JointState",
+    PLANT_INPUT: "sensor_msgs/msg/JointState", SIM_FUNCTION: "std_msgs/msg/Float64",
+    OUTPUT_ERROR: "std_msgs/msg/Float64", DIAGNOSTICS: "diagnostic_msgs/msg/DiagnosticArray",
+    CLOCK: "rosgraph_msgs/msg/Clock",
+}
+
+NODES = {"abstract_planner": "gaas_ros.ros.planner_node", "interface": "gaas_ros.ros.interface_node",
+         "plant_simulator": "gaas_ros.ros.plant_node", "recorder": "gaas_ros.bag.recorder"}

@@ -1,0 +1,37 @@
+"""SIGINT/SIGTERM for the node processes: a flag, never an exception, at every moment of their life.
+
+`install()` runs first thing in every node's entry point (ros/entry.py), before rclpy or the scenario
+code is imported: Python's own SIGINT handler would raise KeyboardInterrupt wherever the signal lands
+(inside an import, inside rclpy's teardown) and an uncaught KeyboardInterrupt ends the process by the
+signal. The node's loop polls STOP; a second signal, or SIGTERM, sets HURRY (shorter waits at exit).
+`leave()` ignores both signals for the interpreter's own finalization: it restores the default
+handlers (death by the signal) for every signal that had a Python handler, but leaves SIG_IGN alone.
+Nothing imported here but the standard library.
+"""
+
+from __future__ import annotations
+
+import signal
+import threading
+
+STOP = threading.Event()    # SIGINT or SIGTERM: leave the spin loop (or abandon start-up)
+HURRY = threading.Event()   # SIGTERM, or a second signal: do not wait long for readers at exit
+SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+def _on_signal(signum: int, frame: object) -> None:  # noqa: ARG001
+    if signum == signal.SIGTERM or STOP.is_set():
+        HURRY.set()
+    STOP.set()
+
+
+def install() -> None:
+    for s in SIGNALS:
+        signal.signal(s, _on_signal)
+
+
+def leave(code: int) -> int:
+    """The process is done (exit report printed, rclpy shut down): ignore further signals until exit."""
+    for s in SIGNALS:
+        signal.signal(s, signal.SIG_IGN)
+    return code

@@ -1,0 +1,18 @@
+"""Every delivery and shutdown timeout of a run, in one place (seconds).
+
+The nodes and the recorder wait for their readers at exit; the launcher's grace periods are derived
+from those waits, so that it never kills a process that is still delivering.
+"""
+
+LINGER = 0.5             # a node whose run completed keeps spinning this long before its exit report
+DELIVER_TIMEOUT = 30.0   # a stopping node waits at most this long for its readers' acknowledgements (the
+                         # recorder working off a backlog: after a 15 s pause it needed more than 3.5 s)
+ACK_TIMEOUT = 3.5        # the same after SIGTERM or a second signal (a dead reader never acknowledges): one
+                         # FastDDS heartbeat period (3 s) to repair a lost sample
+SHUTDOWN_GRACE = 2.0     # the rclpy/DDS teardown after the exit report; then the process exits anyway
+RECORDER_QUIET = 0.3     # the recorder finalizes once nothing has arrived for this long after its stop
+STOP_GRACE = (5.0, 3.0)  # launcher: after the first signal, then after SIGTERM, before SIGKILL
+DELIVER_GRACE = DELIVER_TIMEOUT + STOP_GRACE[0]   # launcher, after SIGINT: a node may wait that long for readers
+SETTLE = 0.3             # launcher: between stop stages, reliable writers repair what is still in flight
+DRAIN = 1.0              # launcher: the recorder keeps listening this long after the loop nodes exited
+EXIT_GRACE = DELIVER_GRACE   # launcher: the planner and interface end by themselves within this after the plant

@@ -279,7 +279,7 @@ def cmd_launch(args: argparse.Namespace) -> int:
                   namespace=args.namespace, method=args.method, quiet=args.quiet, executor=args.executor,
                   lookahead=args.lookahead, stale_policy=args.stale_policy, stale_timeout=args.stale_timeout,
                   governor=args.governor, governor_margin=args.governor_margin,
-                  governor_fraction=args.governor_fraction).run()
+                  governor_fraction=args.governor_fraction, json_output=args.json).run()
     if args.plot and code == 0:
         from .bag.tools import plot
 
@@ -295,11 +295,9 @@ def _input_error(text: str) -> Exception:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    import importlib
+    from .ros.entry import run_node      # installs the nodes' signal handling (ros/stopping.py) first
 
-    from .launcher import NODES
-
-    return importlib.import_module(NODES[args.node]).main([args.node, *args.node_args])
+    return run_node(args.node, [args.node, *args.node_args])
 
 
 def cmd_bag(args: argparse.Namespace) -> int:
@@ -434,6 +432,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="realtime: age [s] after which a sample is stale (default 0.5)")
     s.add_argument("--stale-policy", choices=("hold", "zero"), default="hold",
                    help="realtime, stale abstract samples: hold the last valid u (default) or apply u = 0")
+    s.add_argument("--json", action="store_true",
+                   help="print the summary as one JSON object on stdout (the nodes' output goes to stderr)")
     _governor_args(s)
     s.set_defaults(func=cmd_launch)
 

@@ -1,7 +1,12 @@
 """`gaas launch`: the planner, interface, plant and recorder as separate processes (like ros2 launch).
 
-Prefixes their output, waits for readiness, ends the run when the plant finishes (or on
-SIGINT/SIGTERM) by sending SIGINT, then SIGTERM, then SIGKILL, and prints a summary.
+The run is described once (run_description.py, shared with launch/gaas.launch.py). The certificate is
+resolved and verified once (core/certified.py) before any node starts; the four processes start at
+once. Readiness and the run's start and end are seen through ROS (run_observer.py: the nodes'
+lifecycle states, the recorder's subscriptions in the graph, the plant's statuses on /diagnostics),
+never through their output. The planner and the interface end by themselves when the run completes;
+on SIGINT/SIGTERM, or when a process dies, the others get SIGINT, then SIGTERM, then SIGKILL. Their
+output is echoed with a prefix; their exit reports (ros/exit_report.py) give the summary.
 """
 
 from __future__ import annotations
@@ -11,33 +16,20 @@ import os
 import signal
 import subprocess
 import sys
-import tempfile
 import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .core.certified import certify
 from .core.errors import GaasError
-from .core.scenario import load_scenario, write_certified
-from .core.verification import verify
-from .ros.exit_report import DELIVER_TIMEOUT
 from .ros.exit_report import PREFIX as EXIT_PREFIX
+from .ros.names import NODES
+from .ros.timeouts import DELIVER_GRACE, DRAIN, EXIT_GRACE, SETTLE, STOP_GRACE
+from .run_description import LOOP, PUBLISHES, RECORDED, RECORDER_LAST, namespace, parameters, recorder_arguments
 
-NODES = {"abstract_planner": "gaas_ros.ros.planner_node", "interface": "gaas_ros.ros.interface_node",
-         "plant_simulator": "gaas_ros.ros.plant_node", "recorder": "gaas_ros.bag.recorder"}
-RECORDED = ["abstract/state:sensor_msgs/msg/JointState", "abstract/input:sensor_msgs/msg/JointState",
-            "abstract/jumps:sensor_msgs/msg/JointState", "plant/state:sensor_msgs/msg/JointState",
-            "plant/input:sensor_msgs/msg/JointState", "interface/simulation_function:std_msgs/msg/Float64",
-            "interface/output_error:std_msgs/msg/Float64", "/diagnostics:diagnostic_msgs/msg/DiagnosticArray",
-            "/clock:rosgraph_msgs/msg/Clock"]
-PUBLISHES = {"abstract_planner": ("abstract/state", "abstract/input", "abstract/jumps", "/diagnostics"),
-             "interface": ("plant/input", "interface/simulation_function", "interface/output_error", "/diagnostics"),
-             "plant_simulator": ("plant/state", "/clock", "/diagnostics")}
-GRACE = (5.0, 3.0)          # seconds after the first signal, then after SIGTERM, before SIGKILL
-DELIVER_GRACE = DELIVER_TIMEOUT + GRACE[0]   # after SIGINT: the nodes may wait that long for a slow recorder
+RECORDED_TOPICS = [spec.partition(":")[0] for spec in RECORDED]
 STOP_ORDER = (("plant_simulator",), ("abstract_planner", "interface"), ("recorder",))
-SETTLE = 0.3                # seconds between stop stages: reliable writers repair what is still in flight
-DRAIN = 1.0                 # seconds the recorder keeps listening after the plant finished
 
 
 def ros_env(extra: dict[str, str] | None = None) -> dict[str, str]:
@@ -53,7 +45,6 @@ def ros_env(extra: dict[str, str] | None = None) -> dict[str, str]:
 class Proc:
     name: str
     popen: subprocess.Popen
-    ready: threading.Event = field(default_factory=threading.Event)
     lines: list[str] = field(default_factory=list)
     exit: dict[str, object] | None = None    # its exit report (ros/exit_report.py): counts, memory
     pump: threading.Thread | None = None      # reads its output until EOF
@@ -65,10 +56,11 @@ class Launch:
                  method: str = "gaas", ready_timeout: float = 60.0, quiet: bool = False,
                  executor: str = "lean", lookahead: int = 1, stale_policy: str = "hold",
                  stale_timeout: float = 0.5, governor: str | None = None, governor_margin: str | None = None,
-                 governor_fraction: str | None = None) -> None:
+                 governor_fraction: str | None = None, json_output: bool = False) -> None:
         self.scenario_path, self.mode, self.duration, self.step = scenario, mode, duration, step
         self.record, self.namespace, self.method = record, namespace, method
         self.ready_timeout, self.quiet, self.executor, self.lookahead = ready_timeout, quiet, executor, lookahead
+        self.json_output = json_output
         self.stale = {"stale_policy": stale_policy, "stale_timeout": float(stale_timeout)}
         self.governor = {k: v for k, v in (("governor", governor), ("governor_margin", governor_margin),
                                            ("governor_fraction", governor_fraction)) if v}
@@ -79,27 +71,53 @@ class Launch:
         self.hurry = False
         self.run_started: float | None = None
         self.lock = threading.Lock()
+        self.observer = None
+
+    def options(self, scenario: str | None = None) -> dict[str, object]:
+        """This run as the run options of run_description.py (what gaas.launch.py takes)."""
+        return {"scenario": scenario or self.scenario_path, "mode": self.mode, "method": self.method,
+                "record": self.record, "duration": self.duration, "step": self.step, **self.governor,
+                "namespace": self.namespace, "executor": self.executor, "lookahead": self.lookahead, **self.stale}
+
+    def commands(self, scenario: str, step: float | None = None) -> dict[str, list[str]]:
+        """The arguments of each process (after the executable): the loop nodes' --ros-args, the recorder's."""
+        opts = self.options(scenario)
+        params = parameters(opts)
+        params["plant_simulator"]["ready_timeout"] = float(self.ready_timeout)
+        out = {name: self._ros_args(params[name]) for name in LOOP}
+        rec = recorder_arguments(opts, scenario, {"method": self.method, "mode": self.mode,
+                                                  "step": str(step or self.step or "")})
+        if rec:
+            out["recorder"] = [*rec, *self._ros_args({})]
+        return out
 
     # --- processes -------------------------------------------------------------------------
     def _ros_args(self, params: dict[str, object]) -> list[str]:
         args = ["--ros-args"]
         for k, v in params.items():
             args += ["-p", f"{k}:={v}"]
-        if self.namespace:
-            args += ["-r", f"__ns:=/{self.namespace.strip('/')}"]
+        ns = namespace({"namespace": self.namespace})
+        if ns:
+            args += ["-r", f"__ns:={ns}"]
         return args
 
     def start(self, name: str, args: list[str]) -> Proc:
-        popen = subprocess.Popen([sys.executable, "-m", NODES[name], *args], stdout=subprocess.PIPE,
+        # python -m gaas_ros.ros.entry NODE: the entry point's signal handlers come before any heavy import
+        popen = subprocess.Popen([sys.executable, "-m", "gaas_ros.ros.entry", name, *args], stdout=subprocess.PIPE,
                                  stderr=subprocess.STDOUT, text=True, bufsize=1, env=ros_env(),
                                  start_new_session=True)
         proc = Proc(name, popen)
         self.procs.append(proc)
-        if not self.quiet:
-            print(f"[launch] started {name} (pid {popen.pid})", flush=True)
+        self._say(f"[launch] started {name} (pid {popen.pid})")
         proc.pump = threading.Thread(target=self._pump, args=(proc,), daemon=True)
         proc.pump.start()
         return proc
+
+    def _say(self, line: str) -> None:
+        """Our and the nodes' output: stdout, or stderr when stdout carries the JSON summary."""
+        if not self.quiet:
+            with self.lock:
+                print(line, file=sys.stderr if self.json_output else sys.stdout, flush=True)
 
     def _pump(self, proc: Proc) -> None:
         for line in proc.popen.stdout:
@@ -114,33 +132,37 @@ class Launch:
             if line.startswith(EXIT_PREFIX):
                 proc.exit = json.loads(line[len(EXIT_PREFIX):])
                 continue
-            if proc.name == "plant_simulator" and "started:" in line and self.run_started is None:
-                self.run_started = time.monotonic()        # t0: every peer matched, stepping begins
-            if "ready" in line and not proc.ready.is_set():
-                proc.ready.set()
-            if not self.quiet:
-                with self.lock:
-                    print(f"[{proc.name}] {line}", flush=True)
+            self._say(f"[{proc.name}] {line}")
 
-    def wait_ready(self, proc: Proc) -> None:
+    def wait_ready(self) -> None:
+        """Every loop node active (its lifecycle state), the recorder subscribed to its topics (the graph); or
+        the plant already stepping (it starts only once its peers are active and matched)."""
         end = time.monotonic() + self.ready_timeout
-        while not proc.ready.wait(0.05):
-            if proc.popen.poll() is not None:
-                raise RuntimeError(f"{proc.name} exited with code {proc.popen.returncode} before it was ready")
+        waiting = {p.name: None for p in self.procs}
+        while waiting and self.observer.started is None and self.observer.ended is None:
+            for p in self.procs:
+                if p.name not in waiting:
+                    continue
+                if p.popen.poll() is not None:
+                    raise RuntimeError(f"{p.name} exited with code {p.popen.returncode} before it was ready"
+                                       + (f" (state: {waiting[p.name]})" if waiting[p.name] else ""))
+                if p.name == "recorder":
+                    if self.observer.subscribed("recorder", [t for t in RECORDED_TOPICS if t != RECORDER_LAST]):
+                        del waiting[p.name]
+                    continue
+                state = self.observer.lifecycle_state(p.name)
+                waiting[p.name] = state or waiting[p.name]
+                if state == "active":
+                    del waiting[p.name]
             if time.monotonic() > end or self.stopping:
-                raise RuntimeError(f"{proc.name} not ready within {self.ready_timeout:g} s")
+                raise RuntimeError("not ready within {:g} s: {}".format(self.ready_timeout, ", ".join(
+                    f"{n} ({s or 'no lifecycle service yet'})" for n, s in waiting.items())))
+            time.sleep(0.05)
 
     def _resolved(self, topic: str) -> str:
         if topic.startswith("/") or not self.namespace:
             return topic if topic.startswith("/") else "/" + topic
         return f"/{self.namespace.strip('/')}/{topic}"
-
-    def wait_line(self, proc: Proc, text: str) -> None:
-        end = time.monotonic() + self.ready_timeout
-        while not any(text in line for line in list(proc.lines)):
-            if proc.popen.poll() is not None or time.monotonic() > end or self.stopping:
-                raise RuntimeError(f"{proc.name}: no '{text}' within {self.ready_timeout:g} s")
-            time.sleep(0.02)
 
     def stop_all(self) -> None:
         """Signal each process we started (by PID), in stages: the plant first (the loop stops), then the
@@ -162,8 +184,8 @@ class Launch:
 
     def _stop(self, procs: list[Proc], deliver: bool) -> None:
         alive = [p for p in procs if p.popen.poll() is None]
-        first = (signal.SIGINT, DELIVER_GRACE) if deliver else (signal.SIGTERM, GRACE[0])
-        for sig, grace in (first, (signal.SIGTERM, GRACE[1]), (signal.SIGKILL, 0.0)):
+        first = (signal.SIGINT, DELIVER_GRACE) if deliver else (signal.SIGTERM, STOP_GRACE[0])
+        for sig, grace in (first, (signal.SIGTERM, STOP_GRACE[1]), (signal.SIGKILL, 0.0)):
             for p in alive:
                 try:
                     p.popen.send_signal(sig)
@@ -179,28 +201,28 @@ class Launch:
                 break
 
     # --- the run -----------------------------------------------------------------------------
-    def certified_scenario(self, directory: str) -> str:
-        """Resolve synthesis once and check the certificate; the nodes get a scenario with it in.
+    def certified_scenario(self) -> str:
+        """Resolve the certificate once (core/certified.py: cached by scenario content, so the nodes read
+        the same one) and verify it; the nodes get a scenario with it in.
 
         Raises (InputError, InfeasibleError, GaasError for a failed verdict) before any node starts.
         """
-        sc = load_scenario(self.scenario_path)
-        problem, cert, rmax, _ = sc.resolve()
-        v = verify(problem, cert, rbar_max=rmax, input_form=sc.input_form, initial=sc.initial_state())
+        c = certify(self.scenario_path, log=lambda text: print(f"gaas launch: {text}", file=sys.stderr, flush=True))
+        v = c.verification
         if not v.passed:
             raise GaasError(f"{self.scenario_path}: the certificate fails {v.failures()} "
                             f"(`gaas verify {self.scenario_path}` shows every check); no node started")
-        self.step_check = (problem, cert, rmax, v.bounds.initial_value)    # for warn_step, before nodes start
+        self.certificate_id = c.id
+        self.step_check = (c.problem, c.cert, c.rbar_max, v.bounds.initial_value)   # for warn_step
         o = self.governor
-        self.governor_options = sc.governor.overridden(o.get("governor"), o.get("governor_margin"),
-                                                       o.get("governor_fraction"))
-        if sc.certificate is not None:
-            return str(Path(self.scenario_path).resolve())
-        path = Path(directory) / "certified.yaml"
-        write_certified(self.scenario_path, problem, cert, path)
-        return str(path)
+        self.governor_options = c.scenario.governor.overridden(o.get("governor"), o.get("governor_margin"),
+                                                               o.get("governor_fraction"))
+        self.loaded = c.scenario
+        return c.path
 
     def run(self) -> int:
+        from .run_observer import RunObserver
+
         previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
 
         def on_signal(signum, frame):  # noqa: ARG001
@@ -211,39 +233,28 @@ class Launch:
             signal.signal(s, on_signal)
         code = 1
         started = time.monotonic()
+        duration: float | None = None
         try:
-            with tempfile.TemporaryDirectory(prefix="gaas-launch-") as tmp:
-                scenario = self.certified_scenario(tmp)
-                sc = load_scenario(scenario)
-                step = self.step or sc.simulation.step
-                duration = self.duration or sc.simulation.duration
-                self.warn_step(float(step))
-                common = {"scenario": scenario, "mode": self.mode, "step": float(step), "duration": float(duration),
-                          "use_sim_time": str(self.mode == "lockstep").lower(), "executor": self.executor,
-                          **self.governor}
+            scenario = self.certified_scenario()
+            sc = self.loaded
+            step = float(self.step or sc.simulation.step)
+            duration = float(self.duration or sc.simulation.duration)
+            self.warn_step(step)
+            self.observer = RunObserver(self.mode, namespace({"namespace": self.namespace}))
+            if self.record:
+                Path(self.record).parent.mkdir(parents=True, exist_ok=True)
+            commands = self.commands(scenario, step)
+            for name in ("recorder", *LOOP):              # all at once: the readiness is the nodes' own
+                if name in commands:
+                    self.start(name, commands[name])
+            self.wait_ready()
+            plant = next(p for p in self.procs if p.name == "plant_simulator")
+            ready = time.monotonic()
+            code = self.supervise(plant)
+            wall = time.monotonic() - (self.observer.started or ready)
+            if code == 0:
+                self.wait_loop_exit()
                 if self.record:
-                    Path(self.record).parent.mkdir(parents=True, exist_ok=True)
-                    rec = self.start("recorder", [*RECORDED, "-o", self.record, "--scenario", scenario,
-                                                  "--meta", f"method={self.method}", "--meta", f"mode={self.mode}",
-                                                  "--meta", f"step={step}", "--executor", self.executor,
-                                                  "--expect", self.mode,
-                                                  *self._ros_args({"use_sim_time": common["use_sim_time"]})])
-                    self.wait_ready(rec)
-                interface = self.start("interface", self._ros_args({**common, "method": self.method, **self.stale}))
-                self.wait_ready(interface)
-                self.wait_ready(self.start("abstract_planner", self._ros_args({**common, "lookahead": self.lookahead})))
-                self.wait_line(interface, "abstract inputs matched")
-                if self.record:      # the recorder, too, must hear the planner and the interface before t0
-                    for topic in PUBLISHES["abstract_planner"] + PUBLISHES["interface"]:
-                        self.wait_line(rec, f"matched {self._resolved(topic)}")
-                plant = self.start("plant_simulator", self._ros_args(
-                    {**common, "use_sim_time": "false",
-                     # plant/state feeds the interface, the planner (its steps or its t0) and the recorder
-                     "expected_subscribers": 2 + bool(self.record), "stale_timeout": self.stale["stale_timeout"]}))
-                launched = time.monotonic()
-                code = self.supervise(plant)
-                wall = time.monotonic() - (self.run_started or launched)
-                if code == 0 and self.record:
                     time.sleep(DRAIN)
         except RuntimeError as exc:
             print(f"gaas launch: {exc}", file=sys.stderr, flush=True)
@@ -251,17 +262,26 @@ class Launch:
             wall = time.monotonic() - started
         finally:
             self.stop_all()
+            if self.observer is not None:
+                self.observer.close()
             for s, h in previous.items():
                 signal.signal(s, h)
-        failed = [p for p in self.procs if p.popen.returncode not in (0, -signal.SIGINT)]
+        failed = [p for p in self.procs if p.popen.returncode != 0]
         for p in failed:
             print(f"gaas launch: {p.name} exited with code {p.popen.returncode}", file=sys.stderr, flush=True)
         if failed and code == 0:
             code = 1
         if self.stopping and code == 0:
             code = 130
-        self.print_summary(wall, duration if "duration" in locals() else None, code)
+        self.print_summary(wall, duration, code)
         return code
+
+    def wait_loop_exit(self) -> None:
+        """The planner and the interface end by themselves once the run completed (their own step count)."""
+        end = time.monotonic() + EXIT_GRACE
+        loop = [p for p in self.procs if p.name in LOOP]
+        while time.monotonic() < end and not self.stopping and any(p.popen.poll() is None for p in loop):
+            time.sleep(0.02)
 
     def warn_step(self, step: float) -> None:
         """Warn (stderr, not refuse) when the step is larger than the sampled-data certificate admits."""
@@ -272,20 +292,24 @@ class Launch:
             print(f"gaas launch: warning: {text}", file=sys.stderr, flush=True)
 
     def supervise(self, plant: Proc) -> int:
-        """Until the plant completes: any process that ends before is named, and the run stops (exit 1)."""
+        """Until the plant announces the end of the run on /diagnostics (or exits): 0 when it completed. A
+        process that fails before (a loop node that exits 0 has merely finished its part) is named, and the
+        run stops (exit 1)."""
         while True:
             if self.stopping:
                 return 130
+            if self.observer.ended is not None:
+                return 0 if self.observer.ended == "run complete" else 1
             for p in self.procs:
                 code = p.popen.poll()
-                if code is None or (p is plant and code == 0):
+                if code is None or (code == 0 and p.name in LOOP and p is not plant):
                     continue
+                if p is plant and code == 0:
+                    return 0                  # its last status was lost (realtime: best-effort)
                 how = f"was killed by {signal.Signals(-code).name}" if code < 0 else f"exited with code {code}"
                 print(f"gaas launch: {p.name} (pid {p.popen.pid}) {how} during the run; stopping the others",
                       file=sys.stderr, flush=True)
                 return 1
-            if plant.popen.poll() == 0:
-                return 0
             time.sleep(0.02)
 
     def loss_report(self) -> str:
@@ -300,7 +324,7 @@ class Launch:
         for p in self.procs:
             if p is rec:
                 continue
-            if p.exit is None or p.popen.returncode not in (0, -signal.SIGINT):
+            if p.exit is None or p.popen.returncode != 0:
                 # died, or crashed after its report (a segfault in the DDS teardown was seen once): what it
                 # sent last may not have left the process, so its topics cannot be checked
                 unknown |= {self._resolved(t) for t in PUBLISHES.get(p.name, ())}
@@ -317,6 +341,19 @@ class Launch:
         out += (f"; not checked: {', '.join(sorted(unknown))} ({', '.join(unclean)} did not exit cleanly)"
                 if unknown else "")
         return out + (f"; a reader had not acknowledged at exit: {', '.join(late)}" if late else "")
+
+    def summary_data(self, wall: float, duration: float | None, code: int) -> dict[str, object]:
+        """The summary as one JSON object (`gaas launch --json`)."""
+        return {"method": self.method, "mode": self.mode, "exit_status": code,
+                "certificate_id": getattr(self, "certificate_id", None), "interface": self.summary,
+                "governor": self.governor_summary,
+                "memory_mb": {p.name: {"ready": p.exit.get("rss_start_mb"), "end": p.exit.get("rss_end_mb")}
+                              for p in self.procs if p.exit},
+                "published": {p.name: p.exit["counts"] for p in self.procs if p.exit},
+                "exit_codes": {p.name: p.popen.returncode for p in self.procs},
+                "wall_time_s": wall, "duration_s": duration,
+                "real_time_factor": duration / wall if duration and wall > 0 else None,
+                "recording": self.record, "recorded_published": self.loss_report() if self.record else None}
 
     def print_summary(self, wall: float, duration: float | None, code: int) -> None:
         s = self.summary or {}
@@ -345,5 +382,8 @@ class Launch:
             rows += [("real-time factor", f"{duration / wall:.3g}")]
         if self.record:
             rows += [("recording", self.record), ("recorded / published", self.loss_report())]
+        if self.json_output:
+            print(json.dumps(self.summary_data(wall, duration, code), ensure_ascii=False), flush=True)
+            return
         width = max(len(k) for k, _ in rows)
         print("\n".join(["gaas launch summary:"] + [f"  {k.ljust(width)}  {v}" for k, v in rows]), flush=True)

@@ -5,6 +5,11 @@ serialize_message pads the buffer). log_time = receive time, publish_time = the 
 timestamp. Chunks are flushed every FLUSH_PERIOD, so a crash loses at most that much (`gaas bag recover`
 salvages the rest). On SIGINT/SIGTERM the executor is drained of every message already received, then the
 file is finalized (summary, statistics, indexes).
+
+Readiness is seen in the ROS graph: the recorder's subscriptions. With `--last TOPIC` it subscribes to
+TOPIC only once every other wanted topic has matched each of its publishers in the graph: the plant
+starts when plant/state has all its readers, so with `--last plant/state` nothing is published before
+the recorder hears it (realtime is best-effort and volatile: a sample sent before the match is lost).
 """
 
 from __future__ import annotations
@@ -12,7 +17,6 @@ from __future__ import annotations
 import argparse
 import faulthandler
 import os
-import signal
 import sys
 import time
 from pathlib import Path
@@ -31,6 +35,8 @@ from .definitions import full_definition, message_class  # noqa: E402
 from ..ros.exit_report import bounded_shutdown, exit_line, rss_mb  # noqa: E402
 from ..ros.lean import EXECUTORS, spin_loop  # noqa: E402
 from ..ros.qos import control_qos  # noqa: E402
+from ..ros.stopping import STOP, install  # noqa: E402
+from ..ros.timeouts import RECORDER_QUIET  # noqa: E402
 from .reader import METADATA  # noqa: E402
 
 FLUSH_PERIOD = 0.25     # s: chunks are closed and written at least this often (see bag/recover.py)
@@ -58,8 +64,9 @@ class Recorder(Node):
     """Subscribes to the given topics (or every topic it discovers) and writes them to an MCAP file."""
 
     def __init__(self, output: Path, topics: dict[str, str | None], discover: bool,
-                 meta: dict[str, str] | None = None, expect: str = "lockstep") -> None:
+                 meta: dict[str, str] | None = None, expect: str = "lockstep", last: str | None = None) -> None:
         super().__init__("recorder")
+        self.last = self.resolve(last) if last else None     # subscribed once every other topic has matched
         self.expect = expect                      # the QoS our nodes offer in this mode (ros/qos.py)
         self.stream = open(output, "wb")
         self.writer = Writer(self.stream, chunk_size=1 << 20, compression=CompressionType.ZSTD)
@@ -93,7 +100,7 @@ class Recorder(Node):
         if self.discover:
             names.update({t: types[0] for t, types in graph.items() if t not in names})
         for topic, type_name in names.items():
-            if topic in self.channels:
+            if topic in self.channels or (topic == self.last and not self.others_matched(names)):
                 continue
             type_name = type_name or (graph.get(topic) or [None])[0]
             if type_name is None:
@@ -126,6 +133,15 @@ class Recorder(Node):
         self.subs.append(self.create_subscription(
             message_class(type_name), topic, lambda data, info, c=channel, t=topic: self.write(c, t, data, info),
             qos, raw=True))
+
+    def others_matched(self, names: dict[str, str | None]) -> bool:
+        """Every wanted topic but the last one is subscribed and has matched each publisher in the graph."""
+        for sub in self.subs:
+            if sub.topic_name != self.last:
+                n = sub.get_publisher_count()
+                if n < 1 or n < self.count_publishers(sub.topic_name):
+                    return False
+        return len(self.subs) >= len([t for t in names if t != self.last])
 
     def report_matches(self) -> None:
         """Log each topic once its subscription has a publisher (the launcher waits for these)."""
@@ -173,6 +189,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--executor", choices=EXECUTORS, default="lean", help="spin loop (default: lean)")
     p.add_argument("--expect", choices=("lockstep", "realtime"), default="lockstep",
                    help="QoS to request on a topic before its publisher is known: what the nodes offer in this mode")
+    p.add_argument("--last", metavar="TOPIC", help="subscribe to TOPIC only once every other topic has matched "
+                   "its publishers (plant/state: the plant starts only once the recorder hears everything)")
+    install()                  # flags, not KeyboardInterrupt (ros/stopping.py); the entry point did so already
     args = p.parse_args(own)
     meta = dict(kv.split("=", 1) for kv in args.meta if "=" in kv)
     if args.scenario:
@@ -181,23 +200,16 @@ def main(argv: list[str] | None = None) -> int:
     for spec in args.topics:
         name, _, type_name = spec.partition(":")
         topics[name] = type_name or None
-    stop = {"now": False}
-
-    def on_signal(signum, frame):  # noqa: ARG001
-        stop["now"] = True
-
     rclpy.init(args=["gaas_recorder", *ros_args], signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-    signal.signal(signal.SIGINT, on_signal)
-    signal.signal(signal.SIGTERM, on_signal)
-    node = Recorder(Path(args.output), topics, discover=not topics, meta=meta, expect=args.expect)
+    node = Recorder(Path(args.output), topics, discover=not topics, meta=meta, expect=args.expect, last=args.last)
     executor = SingleThreadedExecutor()
     loop = spin_loop(node, executor, args.executor)
     try:
-        while not stop["now"]:
+        while not STOP.is_set():
             loop.spin_once(timeout_sec=0.05)
         # Drain: take every message that already arrived before finalizing.
         quiet_since = time.monotonic()
-        while time.monotonic() - quiet_since < 0.3:
+        while time.monotonic() - quiet_since < RECORDER_QUIET:
             before = sum(node.counts.values())
             loop.spin_once(timeout_sec=0.02)
             if sum(node.counts.values()) != before:

@@ -13,14 +13,18 @@ stopping.install()
 
 
 def run_node(name: str, argv: list[str] | None = None) -> int:
-    """Run node `name` (abstract_planner, interface, plant_simulator, recorder); its exit code."""
+    """Run node `name` (abstract_planner, interface, plant_simulator, recorder) with `argv` (program name
+    first, as sys.argv; None: sys.argv); its exit code."""
     import importlib
 
     from .names import NODES
 
     if stopping.STOP.is_set():                    # stopped while Python started: do not even begin
         return stopping.leave(0)
-    return stopping.leave(importlib.import_module(NODES[name]).main(argv))
+    main = importlib.import_module(NODES[name]).main
+    if name == "recorder":                        # its main takes the arguments without the program name
+        return stopping.leave(main(None if argv is None else argv[1:]))
+    return stopping.leave(main(argv))
 
 
 def abstract_planner() -> int:
@@ -37,3 +41,9 @@ def plant_simulator() -> int:
 
 def recorder() -> int:
     return run_node("recorder")
+
+
+if __name__ == "__main__":      # python -m gaas_ros.ros.entry NODE [args]: what the launcher starts
+    import sys
+
+    raise SystemExit(run_node(sys.argv[1], sys.argv[1:]))

@@ -1,0 +1,92 @@
+"""The launcher's view of a run through ROS itself: lifecycle states (the nodes' get_state services), the
+graph (the recorder's subscriptions) and the plant's statuses on /diagnostics (the run's start and end).
+
+An rclpy node in its own context, spun by a background thread; the launcher's main thread asks it.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from lifecycle_msgs.srv import GetState
+from rclpy.executors import SingleThreadedExecutor
+
+from .ros.qos import control_qos
+from .ros.names import DIAGNOSTICS
+
+PLANT_STATUS = "gaas_ros: plant_simulator"
+
+
+class RunObserver:
+    def __init__(self, mode: str, namespace: str = "") -> None:
+        self.namespace = namespace
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+        self.node = rclpy.create_node("gaas_launch", context=self.context, namespace=namespace or None,
+                                      start_parameter_services=False)
+        self.started: float | None = None            # monotonic time the plant said "running" (t0)
+        self.ended: str | None = None                # the plant's last word: "run complete" / "run aborted"
+        self.certificates: dict[str, str] = {}       # node → certificate_id, from their statuses
+        self.clients: dict[str, object] = {}
+        self.lock = threading.Lock()
+        self.node.create_subscription(DiagnosticArray, DIAGNOSTICS, self.on_diagnostics, control_qos(100, mode))
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.thread = threading.Thread(target=self._spin, daemon=True)
+        self.running = True
+        self.thread.start()
+
+    def _spin(self) -> None:
+        while self.running and self.context.ok():
+            try:
+                self.executor.spin_once(timeout_sec=0.05)
+            except Exception:        # noqa: BLE001  the context went down under us at close
+                break
+
+    def on_diagnostics(self, msg: DiagnosticArray) -> None:
+        for st in msg.status:
+            values = {v.key: v.value for v in st.values}
+            if "certificate_id" in values:
+                self.certificates[st.name.removeprefix("gaas_ros: ")] = values["certificate_id"]
+            if st.name != PLANT_STATUS:
+                continue
+            if st.message.startswith("running") and self.started is None:
+                self.started = time.monotonic()
+            elif st.message in ("run complete", "run aborted"):
+                self.ended = st.message
+
+    def lifecycle_state(self, node: str, timeout: float = 1.0) -> str | None:
+        """The node's lifecycle state label ('unconfigured', 'active', …), None if its service does not
+        answer within `timeout`."""
+        with self.lock:
+            client = self.clients.get(node)
+            if client is None:
+                client = self.clients[node] = self.node.create_client(GetState, f"{node}/get_state")
+        if not client.service_is_ready():
+            return None
+        future = client.call_async(GetState.Request())
+        end = time.monotonic() + timeout
+        while not future.done() and time.monotonic() < end:
+            time.sleep(0.01)
+        if not future.done() or future.result() is None:
+            future.cancel()
+            return None
+        return future.result().current_state.label
+
+    def subscribed(self, node: str, topics: list[str]) -> bool:
+        """Every topic has a subscription of `node` in the graph."""
+        for topic in topics:
+            full = self.node.resolve_topic_name(topic)
+            if not any(i.node_name == node for i in self.node.get_subscriptions_info_by_topic(full)):
+                return False
+        return True
+
+    def close(self) -> None:
+        self.running = False
+        self.thread.join(timeout=2)
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)

@@ -1,7 +1,11 @@
-"""ros2 launch gaas_ros gaas.launch.py scenario:=FILE [mode:=lockstep|realtime] [method:=gaas|baseline]
-[record:=FILE.mcap]
+"""ros2 launch gaas_ros gaas.launch.py [scenario:=FILE] [mode:=lockstep|realtime] [record:=FILE.mcap] …
 
-The same three nodes (and the recorder) that `gaas launch` starts, for a full ROS 2 install.
+The run `gaas launch` makes, for a ROS 2 install: the same options (`--show-args` lists them with their
+descriptions), the same nodes with the same parameters and the same recorded topics, all from
+gaas_ros/run_description.py. The nodes are managed (lifecycle) nodes with autostart; each finds the
+run's certificate in the shared cache (one synthesis per scenario) and verifies it. The launch ends
+when the three nodes of the loop have exited (each does when the run completes), or at once when the
+plant fails; the recorder is then stopped with SIGINT and finalizes its file.
 """
 
 import os
@@ -14,35 +18,32 @@ from launch.events import Shutdown
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
-RECORDED = ["abstract/state:sensor_msgs/msg/JointState", "abstract/input:sensor_msgs/msg/JointState",
-            "abstract/jumps:sensor_msgs/msg/JointState", "plant/state:sensor_msgs/msg/JointState",
-            "plant/input:sensor_msgs/msg/JointState", "interface/simulation_function:std_msgs/msg/Float64",
-            "interface/output_error:std_msgs/msg/Float64", "/diagnostics:diagnostic_msgs/msg/DiagnosticArray",
-            "/clock:rosgraph_msgs/msg/Clock"]
+from gaas_ros.run_description import LOOP, OPTIONS, namespace, parameters, recorder_arguments
 
 
 def _nodes(context):
-    scenario = LaunchConfiguration("scenario").perform(context)
-    mode = LaunchConfiguration("mode").perform(context)
-    record = LaunchConfiguration("record").perform(context)
-    lockstep = mode == "lockstep"
-    common = {"scenario": scenario, "mode": mode, "use_sim_time": lockstep}
-    nodes = []
+    values = {o.name: LaunchConfiguration(o.name).perform(context) for o in OPTIONS}
+    ns = namespace(values) or None
+    params = parameters(values)
+    actions = []
+    record = recorder_arguments(values)
     if record:
-        nodes.append(Node(package="gaas_ros", executable="recorder", name="recorder", output="screen",
-                          arguments=[*RECORDED, "-o", record, "--scenario", scenario, "--expect", mode]))
-    nodes += [
-        Node(package="gaas_ros", executable="interface", name="interface", output="screen",
-             parameters=[{**common, "method": LaunchConfiguration("method").perform(context)}]),
-        Node(package="gaas_ros", executable="abstract_planner", name="abstract_planner", output="screen",
-             parameters=[common]),
-    ]
-    plant = Node(package="gaas_ros", executable="plant_simulator", name="plant_simulator", output="screen",
-                 parameters=[{**common, "use_sim_time": False,
-                              "expected_subscribers": 2 + int(bool(record))}])
-    nodes.append(plant)
-    nodes.append(RegisterEventHandler(OnProcessExit(target_action=plant, on_exit=[EmitEvent(event=Shutdown())])))
-    return nodes
+        os.makedirs(os.path.dirname(os.path.abspath(values["record"])), exist_ok=True)
+        actions.append(Node(package="gaas_ros", executable="recorder", name="recorder", namespace=ns,
+                            output="screen", arguments=record))
+    loop = [Node(package="gaas_ros", executable=name, name=name, namespace=ns, output="screen",
+                 parameters=[params[name]]) for name in LOOP]
+    exited = set()
+
+    def on_exit(event, _context):
+        exited.add(id(event.action))
+        if event.returncode != 0 or len(exited) == len(loop):     # a failure, or the run is over
+            return [EmitEvent(event=Shutdown(reason=f"{event.action.name} exited with {event.returncode}"))]
+        return None
+
+    for node in loop:
+        actions += [node, RegisterEventHandler(OnProcessExit(target_action=node, on_exit=on_exit))]
+    return actions
 
 
 def generate_launch_description():
@@ -50,9 +51,7 @@ def generate_launch_description():
     return LaunchDescription([
         SetEnvironmentVariable("ROS_AUTOMATIC_DISCOVERY_RANGE",
                                os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")),
-        DeclareLaunchArgument("scenario", default_value=default),
-        DeclareLaunchArgument("mode", default_value="lockstep"),
-        DeclareLaunchArgument("method", default_value="gaas"),
-        DeclareLaunchArgument("record", default_value=""),
+        *[DeclareLaunchArgument(o.name, default_value=o.default or (default if o.name == "scenario" else ""),
+                                description=o.description) for o in OPTIONS],
         OpaqueFunction(function=_nodes),
     ])

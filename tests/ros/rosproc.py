@@ -46,11 +46,15 @@ def ros_env(domain: int) -> dict[str, str]:
 
 
 class Process:
-    """A child process whose merged output is collected line by line."""
+    """A child process whose merged output is collected line by line (`args` after the Python interpreter,
+    or the whole command line with `command`)."""
 
-    def __init__(self, args: list[str], domain: int, cwd: Path | None = None) -> None:
-        self.popen = subprocess.Popen([sys.executable, *args], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                      text=True, bufsize=1, env=ros_env(domain), cwd=cwd, start_new_session=True)
+    def __init__(self, args: list[str], domain: int, cwd: Path | None = None, command: list[str] | None = None,
+                 env: dict[str, str] | None = None, process_group: int | None = None) -> None:
+        group = {"start_new_session": True} if process_group is None else {"process_group": process_group}
+        self.popen = subprocess.Popen(command or [sys.executable, *args], stdout=subprocess.PIPE,
+                                      stderr=subprocess.STDOUT, text=True, bufsize=1,
+                                      env={**ros_env(domain), **(env or {})}, cwd=cwd, **group)
         self.lines: list[str] = []
         self._thread = threading.Thread(target=self._pump, daemon=True)
         self._thread.start()
@@ -90,6 +94,16 @@ class Process:
             except subprocess.TimeoutExpired:
                 continue
         return self.wait(5.0)
+
+
+def ros2_run(node: str, params: dict[str, object], domain: int, env: dict[str, str] | None = None,
+             process_group: int | None = None, args: list[str] | None = None) -> Process:
+    """A node started as `ros2 run gaas_ros NODE --ros-args -p k:=v …` starts it: its console script, beside
+    the interpreter (.venv/bin), with --ros-args only (the recorder: `args` before them)."""
+    command = [str(Path(sys.executable).parent / node), *(args or []), "--ros-args"]
+    for k, v in params.items():
+        command += ["-p", f"{k}:={v}"]
+    return Process([], domain, command=command, env=env, process_group=process_group)
 
 
 def pid_alive(pid: int) -> bool:

@@ -61,6 +61,7 @@ class GaasNode(LifecycleNode):
     def __init__(self, name: str) -> None:
         self.published: Counter[str] = Counter()      # per topic; printed at exit (the launcher checks the recording)
         super().__init__(name)
+        self._guard_change_state()
         self.finished = False                          # the run is over (complete, aborted or shut down)
         self.exit_code = 0
         self.configured_error = ""                     # why the last configure failed
@@ -93,6 +94,23 @@ class GaasNode(LifecycleNode):
         self.rejected = 0
 
     # --- lifecycle ----------------------------------------------------------------------------
+    def _guard_change_state(self) -> None:
+        """A change_state request for a transition the current state lacks makes rclpy raise inside the
+        service callback (and the executor would raise it here): answer success = false instead."""
+        service = self._service_change_state
+        callback = service.callback
+
+        def change_state(request, response):
+            try:
+                return callback(request, response)
+            except rclpy_implementation.RCLError:
+                label = self._state_machine.current_state[1]
+                self.get_logger().warning(f"transition {request.transition.label or request.transition.id} "
+                                          f"is not available from state {label}")
+                response.success = False
+                return response
+        service.callback = change_state
+
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
         try:
             self.configure()

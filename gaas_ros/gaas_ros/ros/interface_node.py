@@ -104,7 +104,7 @@ class Interface(GaasNode):
         self.create_timer(self.stale_timeout / 2, self.check_plant_alive, clock=steady)
 
     def run_complete(self) -> bool:
-        return self.done
+        return self.activated and self.done
 
     # --- peers: one certificate per run -------------------------------------------------------
     def check_peers(self) -> None:

@@ -39,6 +39,9 @@ class LeanLoop:
             self.fallback.spin_once(timeout_sec=0)
         subs = list(self.node.subscriptions)
         timers = [t for t in self.node.timers if not t.is_canceled()]
+        if not subs and not timers:          # a managed node before its activation: only services to serve
+            self.fallback.spin_once(timeout_sec=timeout_sec)
+            return
         key = (len(subs), len(timers))
         ws = self.waitsets.get(key)
         if ws is None:

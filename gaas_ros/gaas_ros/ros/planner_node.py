@@ -76,7 +76,7 @@ class AbstractPlanner(GaasNode):
 
     def run_complete(self) -> bool:
         """Every step published and, lockstep, the plant's last state seen (the interface has all it needs)."""
-        return self.k >= self.steps and (self.mode == "realtime" or self.plant_k >= self.steps)
+        return self.activated and self.k >= self.steps and (self.mode == "realtime" or self.plant_k >= self.steps)
 
     def on_tick(self) -> None:
         """Realtime: the step the wall clock has reached since t0 (after a stall, the missed steps in order)."""

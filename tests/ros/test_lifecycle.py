@@ -1,0 +1,85 @@
+"""Issue 11 (2): managed (lifecycle) nodes. With autostart:=false a node waits unconfigured; configure loads
+and verifies the certificate (a failing one leaves it unconfigured, an ERROR naming the failed checks);
+activate runs. The state is what `ros2 lifecycle get /interface` asks (the standard get_state service)."""
+
+from __future__ import annotations
+
+import time
+
+import yaml
+
+from paths import CONFIG
+from probe import Probe
+from rosproc import ros2_run, unique_domain
+
+LOOP = ("interface", "abstract_planner", "plant_simulator")
+
+
+def test_configure_activate_run_and_no_node_subscribes_to_clock():
+    domain = unique_domain()
+    params = {"scenario": CONFIG / "case_study_1.yaml", "duration": 3.0, "autostart": "false"}
+    procs = {n: ros2_run(n, params, domain) for n in LOOP}
+    probe = Probe(domain)
+    try:
+        assert {n: probe.state(n) for n in LOOP} == {n: "unconfigured" for n in LOOP}
+        names = probe.parameter_names("interface")
+        assert {"autostart", "scenario", "mode", "duration", "step", "method", "governor"} <= set(names)
+        assert "certificate_id" not in names                        # set by configure
+        for n in LOOP:
+            assert probe.transition(n, "configure"), procs[n].output
+        assert {n: probe.state(n) for n in LOOP} == {n: "inactive" for n in LOOP}
+        ids = {n: probe.parameter(n, "certificate_id") for n in LOOP}
+        assert len(set(ids.values())) == 1 and len(ids["interface"]) == 16, ids
+        assert not probe.transition("interface", "deactivate")       # only active → inactive exists
+        for n in LOOP:
+            assert probe.transition(n, "activate"), procs[n].output
+        assert probe.state("interface") == "active"
+        # the nodes step on plant/state: /clock has the plant as publisher and no subscriber of the loop
+        end = time.monotonic() + 60
+        while not probe.node.get_publishers_info_by_topic("/clock") and time.monotonic() < end:
+            time.sleep(0.05)
+        assert [i.node_name for i in probe.node.get_publishers_info_by_topic("/clock")] == ["plant_simulator"]
+        assert [i.node_name for i in probe.node.get_subscriptions_info_by_topic("/clock")] == []
+        codes = {n: p.wait(240) for n, p in procs.items()}
+    finally:
+        probe.close()
+        for p in procs.values():
+            if p.popen.poll() is None:
+                p.stop()
+    assert codes == {n: 0 for n in LOOP}, {n: p.output for n, p in procs.items()}
+    assert "run complete: 30 steps" in procs["plant_simulator"].output
+
+
+def test_a_failing_certificate_leaves_the_node_unconfigured(tmp_path):
+    bad = yaml.safe_load((CONFIG / "case_study_1.yaml").read_text())
+    bad["certificate"]["K"] = [[1.0, 1.0]]                         # A + BK unstable: the Lyapunov LMI fails
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(bad))
+    domain = unique_domain()
+    node = ros2_run("interface", {"scenario": path, "autostart": "false"}, domain)
+    probe = Probe(domain)
+    try:
+        assert probe.state("interface") == "unconfigured"
+        assert not probe.transition("interface", "configure")
+        assert probe.state("interface") == "unconfigured"
+        assert node.wait_for("configure failed", 30), node.output
+        line = next(line for line in node.lines if "configure failed" in line)
+        assert "ERROR" in line and "the certificate fails" in line and "Lyapunov" in line, line
+        assert probe.parameter_names("interface") and "certificate_id" not in probe.parameter_names("interface")
+    finally:
+        probe.close()
+        code = node.stop()
+    assert code == 0, node.output
+
+
+def test_autostart_exits_2_on_a_failing_certificate(tmp_path):
+    """`gaas run interface` (and ros2 run) alone must not run on a failing certificate."""
+    from rosproc import gaas
+
+    bad = yaml.safe_load((CONFIG / "case_study_1.yaml").read_text())
+    bad["certificate"]["K"] = [[1.0, 1.0]]
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(bad))
+    r = gaas(["run", "interface", "--ros-args", "-p", f"scenario:={path}"], unique_domain(), timeout=120)
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert "the certificate fails" in r.stderr and "Traceback" not in r.stderr + r.stdout

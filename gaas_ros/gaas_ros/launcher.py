@@ -24,7 +24,7 @@ from pathlib import Path
 from .core.certified import certify
 from .core.errors import GaasError
 from .ros.exit_report import PREFIX as EXIT_PREFIX
-from .ros.names import NODES
+from .ros.stopping import blocked
 from .ros.timeouts import DELIVER_GRACE, DRAIN, EXIT_GRACE, SETTLE, STOP_GRACE
 from .run_description import LOOP, PUBLISHES, RECORDED, RECORDER_LAST, namespace, parameters, recorder_arguments
 
@@ -102,10 +102,12 @@ class Launch:
         return args
 
     def start(self, name: str, args: list[str]) -> Proc:
-        # python -m gaas_ros.ros.entry NODE: the entry point's signal handlers come before any heavy import
-        popen = subprocess.Popen([sys.executable, "-m", "gaas_ros.ros.entry", name, *args], stdout=subprocess.PIPE,
-                                 stderr=subprocess.STDOUT, text=True, bufsize=1, env=ros_env(),
-                                 start_new_session=True)
+        # python -m gaas_ros.ros.entry NODE: the entry point's signal handlers come before any heavy import,
+        # and the node starts with SIGINT/SIGTERM blocked until they are installed (ros/stopping.py)
+        with blocked():
+            popen = subprocess.Popen([sys.executable, "-m", "gaas_ros.ros.entry", name, *args],
+                                     stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, bufsize=1,
+                                     env=ros_env(), start_new_session=True)
         proc = Proc(name, popen)
         self.procs.append(proc)
         self._say(f"[launch] started {name} (pid {popen.pid})")
@@ -201,7 +203,7 @@ class Launch:
                 break
 
     # --- the run -----------------------------------------------------------------------------
-    def certified_scenario(self) -> str:
+    def certified_scenario(self, directory: str | None = None) -> str:  # noqa: ARG002  (kept for callers)
         """Resolve the certificate once (core/certified.py: cached by scenario content, so the nodes read
         the same one) and verify it; the nodes get a scenario with it in.
 

@@ -6,6 +6,11 @@ code is imported: Python's own SIGINT handler would raise KeyboardInterrupt wher
 signal. The node's loop polls STOP; a second signal, or SIGTERM, sets HURRY (shorter waits at exit).
 `leave()` ignores both signals for the interpreter's own finalization: it restores the default
 handlers (death by the signal) for every signal that had a Python handler, but leaves SIG_IGN alone.
+
+What no Python code can cover is the interpreter's own start-up before the entry point runs (tens of
+ms; with the PyPI wheels' bootstrapper, which re-executes the interpreter, more). A parent that starts
+a node with both signals blocked (`blocked()`: the launcher does) closes that window too: a signal
+sent then stays pending, and `install()` unblocks it into our handler.
 Nothing imported here but the standard library.
 """
 
@@ -13,6 +18,8 @@ from __future__ import annotations
 
 import signal
 import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 STOP = threading.Event()    # SIGINT or SIGTERM: leave the spin loop (or abandon start-up)
 HURRY = threading.Event()   # SIGTERM, or a second signal: do not wait long for readers at exit
@@ -28,6 +35,18 @@ def _on_signal(signum: int, frame: object) -> None:  # noqa: ARG001
 def install() -> None:
     for s in SIGNALS:
         signal.signal(s, _on_signal)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, SIGNALS)     # a signal held back since exec arrives now
+
+
+@contextmanager
+def blocked() -> Iterator[None]:
+    """Around starting a child process: it begins life with SIGINT and SIGTERM blocked (the mask is
+    inherited across exec), until its install(). Ours are delivered when the block ends."""
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, SIGNALS)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
 
 def leave(code: int) -> int:

@@ -96,7 +96,8 @@ def test_the_launch_file_and_gaas_launch_give_the_nodes_the_same_parameters(monk
     assert ("recorder" in nodes) == bool(values.get("record"))
     if "recorder" in nodes:
         args = nodes["recorder"].kwargs["arguments"]
-        assert args[:len(RECORDED)] == RECORDED and "--last" in args
+        topics = [t for t in RECORDED if values.get("mode") != "realtime" or not t.startswith("/clock:")]
+        assert args[:len(topics)] == topics and "--last" in args          # /clock: lockstep only
     assert {n.kwargs["namespace"] for n in nodes.values()} == {"/ns1" if "namespace" in values else None}
     # gaas launch: the same parameters on the command line (plus its ready_timeout)
     opts = {k: v for k, v in values.items() if k != "scenario"}

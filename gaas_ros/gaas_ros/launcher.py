@@ -24,6 +24,7 @@ from pathlib import Path
 from .core.certified import certify
 from .core.errors import GaasError
 from .ros.exit_report import PREFIX as EXIT_PREFIX
+from .ros.names import CLOCK
 from .ros.stopping import blocked
 from .ros.timeouts import DELIVER_GRACE, DRAIN, EXIT_GRACE, SETTLE, STOP_GRACE
 from .run_description import LOOP, PUBLISHES, RECORDED, RECORDER_LAST, namespace, parameters, recorder_arguments
@@ -149,7 +150,8 @@ class Launch:
                     raise RuntimeError(f"{p.name} exited with code {p.popen.returncode} before it was ready"
                                        + (f" (state: {waiting[p.name]})" if waiting[p.name] else ""))
                 if p.name == "recorder":
-                    if self.observer.subscribed("recorder", [t for t in RECORDED_TOPICS if t != RECORDER_LAST]):
+                    wanted = [t for t in RECORDED_TOPICS if t != RECORDER_LAST and (t != CLOCK or self.mode == "lockstep")]
+                    if self.observer.subscribed("recorder", wanted):
                         del waiting[p.name]
                     continue
                 state = self.observer.lifecycle_state(p.name)

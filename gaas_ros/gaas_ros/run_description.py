@@ -16,7 +16,7 @@ LOOP = ("abstract_planner", "interface", "plant_simulator")      # the three nod
 PUBLISHES = {"abstract_planner": (ABSTRACT_STATE, ABSTRACT_INPUT, ABSTRACT_JUMPS, DIAGNOSTICS),
              "interface": (PLANT_INPUT, SIM_FUNCTION, OUTPUT_ERROR, DIAGNOSTICS),
              "plant_simulator": (PLANT_STATE, CLOCK, DIAGNOSTICS)}
-RECORDED = [f"{topic}:{TYPES[topic]}" for topic in TYPES]      # every topic of the loop
+RECORDED = [f"{topic}:{TYPES[topic]}" for topic in TYPES]      # every topic of the loop (/clock: lockstep only)
 RECORDER_LAST = PLANT_STATE     # the recorder subscribes to it last: the plant starts once it has all readers
 
 assert set(NODES) == {*LOOP, "recorder"} and {t for ts in PUBLISHES.values() for t in ts} == set(TYPES)
@@ -88,7 +88,8 @@ def recorder_arguments(values: dict[str, object], scenario: str | None = None,
     v = values_with_defaults(values)
     if not v["record"]:
         return []
-    args = [*RECORDED, "-o", v["record"], "--scenario", scenario or v["scenario"], "--expect", v["mode"],
+    topics = [spec for spec in RECORDED if v["mode"] == "lockstep" or not spec.startswith(CLOCK + ":")]
+    args = [*topics, "-o", v["record"], "--scenario", scenario or v["scenario"], "--expect", v["mode"],
             "--last", RECORDER_LAST, "--executor", v["executor"]]
     for k, val in (meta or {}).items():
         args += ["--meta", f"{k}={val}"]

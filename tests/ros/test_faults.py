@@ -117,7 +117,7 @@ def test_parameters_are_read_only():
     rclpy.init(context=ctx, domain_id=domain)
     node = rclpy.create_node("param_probe", context=ctx)
     try:
-        assert node_proc.wait_for("ready", 60), node_proc.output
+        assert node_proc.wait_for("configured: certificate", 60), node_proc.output
         client = node.create_client(SetParameters, "/abstract_planner/set_parameters")
         assert client.wait_for_service(timeout_sec=20)
         future = client.call_async(SetParameters.Request(parameters=[Parameter("step", value=0.5).to_parameter_msg()]))

@@ -27,7 +27,7 @@ def recording(tmp_path_factory):
     assert r.returncode == 0, r.stdout + r.stderr
     statuses = int(re.search(r"diagnostics published\s+(\d+)", r.stdout).group(1))
     assert 2 <= statuses <= 201                  # first and last step at least, at most one per step
-    return bag, 201, statuses + 1                # 20 s at h = 0.1: steps 0..200; + the plant's final status
+    return bag, 201, statuses + 2                # 20 s at h = 0.1: steps 0..200; + the plant's "running" and final statuses
 
 
 def test_mcap_ros2_support_reads_every_topic(recording):

@@ -40,7 +40,7 @@ from ..core.governor import GovernorOptions  # noqa: E402
 from ..core.scenario import Scenario  # noqa: E402
 from .exit_report import bounded_shutdown, exit_line, rss_mb  # noqa: E402
 from .lean import EXECUTORS, spin_loop  # noqa: E402
-from .messages import ERROR, OK, diagnostics, status  # noqa: E402
+from .messages import ERROR, diagnostics, status  # noqa: E402
 from .names import (ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, CLOCK, DIAGNOSTICS, OUTPUT_ERROR,  # noqa: E402,F401
                     PLANT_INPUT, PLANT_STATE, SIM_FUNCTION)
 from .qos import control_qos  # noqa: E402
@@ -132,9 +132,6 @@ class GaasNode(LifecycleNode):
         self.activated = True
         self.rss_ready = rss_mb()
         self.activate()
-        self.pub_diag.publish(diagnostics(self.time_of(0), [status(
-            f"gaas_ros: {self.get_name()}", OK, "active: the run begins when every peer is matched",
-            {"certificate_id": self.certified.id, "lifecycle": "active"})]))
         return super().on_activate(state)
 
     def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
@@ -200,6 +197,38 @@ class GaasNode(LifecycleNode):
     def run_complete(self) -> bool:
         """This node's part of the run is done (it exits by itself)."""
         return False
+
+    def peer_certificates(self, topic: str) -> dict[str, str | None]:
+        """The certificate_id of every node that publishes `topic` (the graph), asked once through its
+        parameter service: None while unanswered, "" when it has none (not a gaas_ros node: a replay, a
+        test's injector). One certificate per run: the plant and the interface start only with peers on
+        theirs."""
+        if not hasattr(self, "peer_ids"):
+            self.peer_ids: dict[str, str | None] = {}
+        nodes = {f"{i.node_namespace.rstrip('/')}/{i.node_name}"
+                 for i in self.get_publishers_info_by_topic(self.resolve_topic_name(topic))}
+        for peer in nodes - set(self.peer_ids):
+            self.peer_ids[peer] = None
+            self._ask_certificate(peer)
+        return {p: self.peer_ids[p] for p in nodes}
+
+    def _ask_certificate(self, peer: str) -> None:
+        from rcl_interfaces.srv import GetParameters
+        from rclpy.clock import Clock, ClockType
+
+        client = self.create_client(GetParameters, f"{peer}/get_parameters")
+
+        def answered(future) -> None:
+            values = future.result().values if future.result() is not None else []
+            ok = values and values[0].type == ParameterType.PARAMETER_STRING
+            self.peer_ids[peer] = values[0].string_value if ok else ""
+
+        def ask() -> None:
+            if client.service_is_ready():
+                timer.cancel()
+                client.call_async(GetParameters.Request(names=["certificate_id"])).add_done_callback(answered)
+
+        timer = self.create_timer(0.05, ask, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _param(self, name: str, default: object, text: str, kind: int,
                floating: tuple[float, float] | None = None, integer: tuple[int, int] | None = None,

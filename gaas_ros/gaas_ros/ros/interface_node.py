@@ -17,7 +17,6 @@ import time
 
 import numpy as np
 from rcl_interfaces.msg import ParameterType
-from rcl_interfaces.srv import GetParameters
 from rclpy.clock import Clock, ClockType
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
@@ -88,7 +87,7 @@ class Interface(GaasNode):
         self.pub_u = None                                # offered once the planner is heard and agrees (check_peers)
         self.pub_v = self.create_publisher(Float64, SIM_FUNCTION, self.qos)
         self.pub_err = self.create_publisher(Float64, OUTPUT_ERROR, self.qos)
-        self.peers: dict[str, str | None] = {}           # planner node → its certificate_id (None: asked)
+        self.unnamed: set[str] = set()                   # abstract publishers without a certificate_id (reported)
         self.refusing = ""                               # why abstract samples are refused ("" : accepted)
         self.held: list[tuple[str, JointState]] = []     # samples that came before plant/input was offered
 
@@ -108,51 +107,37 @@ class Interface(GaasNode):
 
     # --- peers: one certificate per run -------------------------------------------------------
     def check_peers(self) -> None:
-        """Ask every node publishing abstract/state for its certificate_id parameter; refuse the abstract
-        samples while any of them runs another certificate (an ERROR on /diagnostics naming both ids)."""
-        if not all(self.subs[t].get_publisher_count() >= 1 for t in (ABSTRACT_STATE, ABSTRACT_INPUT, ABSTRACT_JUMPS)):
-            return
-        topic = self.resolve_topic_name(ABSTRACT_STATE)
-        nodes = {f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in self.get_publishers_info_by_topic(topic)}
-        for peer in nodes - set(self.peers):
-            self.peers[peer] = None
-            self.ask_certificate(peer)
-        known = {p: self.peers[p] for p in nodes}
-        wrong = {p: i for p, i in known.items() if i and i != self.certified.id}
+        """Offer plant/input once a planner on this certificate is heard on all three abstract topics; refuse
+        the abstract samples while any publisher of them runs another certificate (an ERROR on /diagnostics
+        naming both ids). A publisher without a certificate_id is reported (WARN), not refused."""
+        ids = self.peer_certificates(ABSTRACT_STATE)
+        for peer, i in ids.items():
+            if i == "" and peer not in self.unnamed:
+                self.unnamed.add(peer)
+                self.publish_status(self.time_of(self.count["steps"]), float("nan"), float("nan"),
+                                    [(WARN, f"{peer} publishes {ABSTRACT_STATE} without a certificate_id parameter: "
+                                            "its certificate cannot be compared")], True)
+        wrong = {p: i for p, i in ids.items() if i and i != self.certified.id}
         reason = "; ".join(f"{p} runs certificate {i}, this interface {self.certified.id}" for p, i in wrong.items())
         if reason and reason != self.refusing:
             self.get_logger().error(f"refusing the abstract samples: {reason}")
             self.publish_status(self.time_of(self.count["steps"]), float("nan"), float("nan"),
                                 [(ERROR, f"certificate mismatch: {reason}; abstract samples refused")], True)
         self.refusing = reason
-        if not wrong and all(i is not None for i in known.values()) and self.pub_u is None:
+        if self.pub_u is not None or wrong:
+            return
+        planners = {p for p, i in ids.items() if i == self.certified.id}
+        topics = (ABSTRACT_STATE, ABSTRACT_INPUT, ABSTRACT_JUMPS)
+        heard = planners and all(self.subs[t].get_publisher_count() >= 1 and planners <= {
+            f"{i.node_namespace.rstrip('/')}/{i.node_name}"
+            for i in self.get_publishers_info_by_topic(self.resolve_topic_name(t))} for t in topics)
+        if heard:
             self.pub_u = self.create_publisher(JointState, PLANT_INPUT, self.qos)
-            self.get_logger().info(f"abstract inputs matched: {', '.join(sorted(nodes))} on certificate "
+            self.get_logger().info(f"abstract inputs matched: {', '.join(sorted(planners))} on certificate "
                                    f"{self.certified.id}; offering {PLANT_INPUT}")
             held, self.held = self.held, []
             for t, msg in held:
                 self.receive(t, msg)
-
-    def ask_certificate(self, peer: str) -> None:
-        """The peer's certificate_id through its parameter service; "" if it has none (not a gaas_ros
-        planner, e.g. a replay): reported with a WARN, not refused."""
-        client = self.create_client(GetParameters, f"{peer}/get_parameters")
-
-        def answered(future) -> None:
-            values = future.result().values if future.result() is not None else []
-            value = values[0].string_value if values and values[0].type == ParameterType.PARAMETER_STRING else ""
-            self.peers[peer] = value
-            if not value:
-                self.publish_status(self.time_of(self.count["steps"]), float("nan"), float("nan"),
-                                    [(WARN, f"{peer} publishes {ABSTRACT_STATE} without a certificate_id parameter: "
-                                            "its certificate cannot be compared")], True)
-
-        def ask() -> None:
-            if client.service_is_ready():
-                timer.cancel()
-                client.call_async(GetParameters.Request(names=["certificate_id"])).add_done_callback(answered)
-
-        timer = self.create_timer(0.05, ask, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def receive(self, topic: str, msg: JointState) -> None:
         if topic != PLANT_STATE and self.refusing:

@@ -67,17 +67,27 @@ class PlantSimulator(GaasNode):
 
     # --- start-up -------------------------------------------------------------------------
     def wait_for_peers(self) -> None:
-        """t0 once every expected reader of plant/state and the interface's plant/input have matched. The
-        interface offers plant/input only once it has matched the planner (a link the plant cannot see) and
-        checked its certificate; a recorder subscribes to plant/state only once it hears every other topic."""
+        """t0 once every expected reader of plant/state and the interface's plant/input have matched, and an
+        interface on this certificate (its certificate_id parameter) publishes plant/input. The interface
+        offers plant/input only once it has heard a planner on its certificate (a link the plant cannot
+        see); a recorder subscribes to plant/state only once it hears every other topic."""
         subs = self.pub_state.get_subscription_count()
         pubs = self.sub_input.get_publisher_count()
-        if subs >= self.expected and pubs >= 1:
+        ids = self.peer_certificates(PLANT_INPUT)
+        interfaces = [p for p, i in ids.items() if i == self.certified.id]
+        wrong = {p: i for p, i in ids.items() if i and i != self.certified.id}
+        if wrong and wrong != getattr(self, "wrong", None):
+            self.wrong = wrong
+            text = "; ".join(f"{p} runs certificate {i}, this plant {self.certified.id}" for p, i in wrong.items())
+            self.get_logger().error(f"not starting with {PLANT_INPUT} from another certificate: {text}")
+            self.pub_diag.publish(diagnostics(self.time_of(0), [status(
+                "gaas_ros: plant_simulator", ERROR, f"certificate mismatch: {text}", {"steps": 0})]))
+        if subs >= self.expected and pubs >= 1 and interfaces and not wrong:
             self.waiting.cancel()
             self.get_logger().info(f"started: {subs} subscribers on {PLANT_STATE}, {self.steps} steps of {self.step:g} s")
             self.pub_diag.publish(diagnostics(self.time_of(0), [status(
                 "gaas_ros: plant_simulator", OK, f"running: {self.steps} steps of {self.step:g} s",
-                {"steps": self.steps, "step": self.step, "subscribers": subs})]))
+                {"steps": self.steps, "step": self.step, "subscribers": subs, "certificate_id": self.certified.id})]))
             if self.mode == "lockstep":
                 self.publish_step()
                 self.watchdog = self.create_timer(0.5, self.check_progress, clock=self.steady)
@@ -87,8 +97,8 @@ class PlantSimulator(GaasNode):
                 self.create_timer(self.step, self.realtime_tick, clock=self.steady)
             return
         waited = time.monotonic() - self.started
-        missing = (f"{subs}/{self.expected} subscribers on {PLANT_STATE}, {pubs}/1 publisher on {PLANT_INPUT} "
-                   "(the interface offers it once it hears the planner)")
+        missing = (f"{subs}/{self.expected} subscribers on {PLANT_STATE}, {len(interfaces)}/1 interface on this "
+                   f"certificate publishing {PLANT_INPUT} (it offers it once it hears the planner)")
         if self.ready_timeout and waited > self.ready_timeout:
             self.waiting.cancel()
             self.get_logger().error(f"timed out after {self.ready_timeout:g} s waiting for the peers ({missing})")

@@ -36,6 +36,7 @@ METHODS = ("gaas", "baseline")
 NAME = "gaas_ros: interface"
 STATUS_PERIOD = 0.25    # s (wall): an unchanged OK status is repeated at this period; faults go out at once
 POLICIES = ("hold", "zero")
+PEER_PERIOD = 1.0       # s (wall): how often a running interface looks for abstract publishers that joined
 AHEAD_MAX = 10          # lockstep: a stamp more steps ahead than this is "from the future" (planner lookahead ≤ 10)
 
 
@@ -99,7 +100,7 @@ class Interface(GaasNode):
         # matched (the plant cannot see this link; discovery may take a FastDDS re-announcement, ~3 s)
         # and the planner runs the same certificate.
         steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.create_timer(0.02, self.check_peers, clock=steady)
+        self.peer_timer = self.create_timer(0.02, self.check_peers, clock=steady)
         self.create_timer(self.stale_timeout / 2, self.check_plant_alive, clock=steady)
 
     def run_complete(self) -> bool:
@@ -133,6 +134,8 @@ class Interface(GaasNode):
             for i in self.get_publishers_info_by_topic(self.resolve_topic_name(t))} for t in topics)
         if heard:
             self.pub_u = self.create_publisher(JointState, PLANT_INPUT, self.qos)
+            self.peer_timer.cancel()          # from now on a slower look for planners that join later
+            self.create_timer(PEER_PERIOD, self.check_peers, clock=Clock(clock_type=ClockType.STEADY_TIME))
             self.get_logger().info(f"abstract inputs matched: {', '.join(sorted(planners))} on certificate "
                                    f"{self.certified.id}; offering {PLANT_INPUT}")
             held, self.held = self.held, []

@@ -9,12 +9,9 @@ import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 
+from .timeouts import ACK_TIMEOUT, DELIVER_TIMEOUT, SHUTDOWN_GRACE  # noqa: F401  (one place: ros/timeouts.py)
+
 PREFIX = "gaas-exit "
-SHUTDOWN_GRACE = 2.0     # seconds the rclpy/DDS teardown may take after the exit report
-DELIVER_TIMEOUT = 30.0   # seconds a stopping node waits at most for its readers' acknowledgements (the recorder
-                         # working off a backlog: after a 15 s pause it needed more than 3.5 s)
-ACK_TIMEOUT = 3.5        # the same after SIGTERM (the launcher's stop once a process died: a dead reader never
-                         # acknowledges): one FastDDS heartbeat period (3 s) to repair a lost sample
 
 
 def rss_mb() -> float:

@@ -288,7 +288,8 @@ def cmd_launch(args: argparse.Namespace) -> int:
                   namespace=args.namespace, method=args.method, quiet=args.quiet, executor=args.executor,
                   lookahead=args.lookahead, stale_policy=args.stale_policy, stale_timeout=args.stale_timeout,
                   governor=args.governor, governor_margin=args.governor_margin,
-                  governor_fraction=args.governor_fraction, fail_on_violation=args.fail_on_violation).run()
+                  governor_fraction=args.governor_fraction, fail_on_violation=args.fail_on_violation,
+                  json_output=args.json).run()
     if args.plot and code == 0:
         from .bag.tools import plot
 
@@ -304,11 +305,9 @@ def _input_error(text: str) -> Exception:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    import importlib
+    from .ros.entry import run_node      # installs the nodes' signal handling (ros/stopping.py) first
 
-    from .launcher import NODES
-
-    return importlib.import_module(NODES[args.node]).main([args.node, *args.node_args])
+    return run_node(args.node, [args.node, *args.node_args])
 
 
 def cmd_bag(args: argparse.Namespace) -> int:
@@ -445,6 +444,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="realtime, stale abstract samples: hold the last valid u (default) or apply u = 0")
     s.add_argument("--fail-on-violation", action="store_true",
                    help="exit 1 when the interface reports ε exceeded, a failed jump or r̄ > r̄max (as `gaas simulate`)")
+    s.add_argument("--json", action="store_true",
+                   help="print the summary as one JSON object on stdout (the nodes' output goes to stderr)")
     _governor_args(s)
     s.set_defaults(func=cmd_launch)
 

@@ -7,6 +7,9 @@ saturation, the counters) exactly as `gaas simulate` does, and this node publish
 b), V_g, ‖y − ŷ‖ and /diagnostics. Realtime: the same on every plant/state with the latest abstract
 samples and a staleness check; jumps are checked as they arrive (a-priori from the scenario's V_g(t0)
 when no plant/state has come yet).
+Peers: plant/input is offered only once the planner's topics have matched and the planner's
+`certificate_id` parameter equals this node's (the plant starts on that); abstract samples from a
+planner on another certificate are refused and reported. The run is complete at the last step.
 """
 
 from __future__ import annotations
@@ -34,6 +37,7 @@ METHODS = ("gaas", "baseline")
 NAME = "gaas_ros: interface"
 STATUS_PERIOD = 0.25    # s (wall): an unchanged OK status is repeated at this period; faults go out at once
 POLICIES = ("hold", "zero")
+PEER_PERIOD = 1.0       # s (wall): how often a running interface looks for abstract publishers that joined
 AHEAD_MAX = 10          # lockstep: a stamp more steps ahead than this is "from the future" (planner lookahead ≤ 10)
 
 
@@ -50,8 +54,11 @@ class Interface(GaasNode):
             raise GaasError(f"parameter method: expected one of {METHODS}, got {self.method!r}")
         if self.stale_policy not in POLICIES:
             raise GaasError(f"parameter stale_policy: expected one of {POLICIES}, got {self.stale_policy!r}")
-        sc = self.scenario
-        problem, cert, rmax, _ = sc.resolve()
+
+    def configure(self) -> None:
+        super().configure()
+        sc, c = self.scenario, self.certified
+        problem, cert, rmax = c.problem, c.cert, c.rbar_max
         if self.method == "baseline":
             cert = baseline_certificate(problem, cert)
             rmax = baseline_rbar_max(problem, cert)
@@ -74,23 +81,70 @@ class Interface(GaasNode):
         self.statuses = 0                                # /diagnostics messages published
         self.status_due, self.last_level = 0.0, None
         self.ulabels = labels("u", self.m)
-        self.pub_u = self.create_publisher(JointState, PLANT_INPUT, self.qos)
+        self.pub_u = None                                # offered once the planner is heard and agrees (check_peers)
         self.pub_v = self.create_publisher(Float64, SIM_FUNCTION, self.qos)
         self.pub_err = self.create_publisher(Float64, OUTPUT_ERROR, self.qos)
-        self.subs = {topic: self.create_subscription(JointState, topic, lambda msg, t=topic: self.on_message(t, msg),
+        self.unnamed: set[str] = set()                   # abstract publishers without a certificate_id (reported)
+        self.refusing = ""                               # why abstract samples are refused ("" : accepted)
+        self.held: list[tuple[str, JointState]] = []     # samples that came before plant/input was offered
+
+    def activate(self) -> None:
+        self.subs = {topic: self.create_subscription(JointState, topic, lambda msg, t=topic: self.receive(t, msg),
                                                      self.qos)
                      for topic in (PLANT_STATE, ABSTRACT_STATE, ABSTRACT_INPUT, ABSTRACT_JUMPS)}
-        # The launcher starts the plant only once the planner's topics have matched here: the plant can
-        # see its own matches, not this link, and discovery may take a FastDDS re-announcement (~3 s).
+        # The plant starts once plant/input is offered: that waits here until the planner's topics have
+        # matched (the plant cannot see this link; discovery may take a FastDDS re-announcement, ~3 s)
+        # and the planner runs the same certificate.
         steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.matching = self.create_timer(0.02, self.check_matched, clock=steady)
+        self.peer_timer = self.create_timer(0.02, self.check_peers, clock=steady)
         self.create_timer(self.stale_timeout / 2, self.check_plant_alive, clock=steady)
-        self.ready()
 
-    def check_matched(self) -> None:
-        if all(self.subs[t].get_publisher_count() >= 1 for t in (ABSTRACT_STATE, ABSTRACT_INPUT, ABSTRACT_JUMPS)):
-            self.matching.cancel()
-            self.get_logger().info("abstract inputs matched")
+    def run_complete(self) -> bool:
+        return self.activated and self.done
+
+    # --- peers: one certificate per run -------------------------------------------------------
+    def check_peers(self) -> None:
+        """Offer plant/input once a planner on this certificate is heard on all three abstract topics; refuse
+        the abstract samples while any publisher of them runs another certificate (an ERROR on /diagnostics
+        naming both ids). A publisher without a certificate_id is reported (WARN), not refused."""
+        ids = self.peer_certificates(ABSTRACT_STATE)
+        for peer, i in ids.items():
+            if i == "" and peer not in self.unnamed:
+                self.unnamed.add(peer)
+                self.publish_status(self.time_of(self.monitor.count["steps"]), float("nan"), float("nan"),
+                                    [(WARN, f"{peer} publishes {ABSTRACT_STATE} without a certificate_id parameter: "
+                                            "its certificate cannot be compared")], True)
+        wrong = {p: i for p, i in ids.items() if i and i != self.certified.id}
+        reason = "; ".join(f"{p} runs certificate {i}, this interface {self.certified.id}" for p, i in wrong.items())
+        if reason and reason != self.refusing:
+            self.get_logger().error(f"refusing the abstract samples: {reason}")
+            self.publish_status(self.time_of(self.monitor.count["steps"]), float("nan"), float("nan"),
+                                [(ERROR, f"certificate mismatch: {reason}; abstract samples refused")], True)
+        self.refusing = reason
+        if self.pub_u is not None or wrong:
+            return
+        planners = {p for p, i in ids.items() if i == self.certified.id}
+        topics = (ABSTRACT_STATE, ABSTRACT_INPUT, ABSTRACT_JUMPS)
+        heard = planners and all(self.subs[t].get_publisher_count() >= 1 and planners <= {
+            f"{i.node_namespace.rstrip('/')}/{i.node_name}"
+            for i in self.get_publishers_info_by_topic(self.resolve_topic_name(t))} for t in topics)
+        if heard:
+            self.pub_u = self.create_publisher(JointState, PLANT_INPUT, self.qos)
+            self.peer_timer.cancel()          # from now on a slower look for planners that join later
+            self.create_timer(PEER_PERIOD, self.check_peers, clock=Clock(clock_type=ClockType.STEADY_TIME))
+            self.get_logger().info(f"abstract inputs matched: {', '.join(sorted(planners))} on certificate "
+                                   f"{self.certified.id}; offering {PLANT_INPUT}")
+            held, self.held = self.held, []
+            for t, msg in held:
+                self.receive(t, msg)
+
+    def receive(self, topic: str, msg: JointState) -> None:
+        if topic != PLANT_STATE and self.refusing:
+            self.reject(f"{topic}: sample refused: {self.refusing}")
+        elif self.pub_u is None:
+            self.held.append((topic, msg))
+        else:
+            self.on_message(topic, msg)
 
     # --- input -----------------------------------------------------------------------------
     def on_message(self, topic: str, msg: JointState) -> None:

@@ -41,7 +41,7 @@ def test_lockstep_in_any_order_each_node_exits_0_by_itself(case):
     order = tuple(rng.sample(LOOP, 3))
     gaps = [rng.choice([0.0, 0.3, 2.0]) for _ in order]
     print(f"seed {SEED + case}: order {order}, gaps {gaps}")
-    codes, procs = run_three({"scenario": CONFIG / "case_study_1.yaml", "duration": 2.0}, order, gaps)
+    codes, procs = run_three({"scenario": CONFIG / "case_study_1.yaml", "duration": 2}, order, gaps)   # `:=2`, an integer
     out = {n: p.output for n, p in procs.items()}
     assert codes == {n: 0 for n in LOOP}, out
     s = summary(procs["interface"])

@@ -233,16 +233,27 @@ class GaasNode(LifecycleNode):
     def _param(self, name: str, default: object, text: str, kind: int,
                floating: tuple[float, float] | None = None, integer: tuple[int, int] | None = None,
                read_only: bool = True, dynamic: bool = False) -> object:
-        desc = ParameterDescriptor(name=name, type=kind, description=text, read_only=read_only, dynamic_typing=dynamic)
+        # A double also takes an integer (`-p duration:=2`, as users write it): typed dynamically, checked here.
+        real = kind == ParameterType.PARAMETER_DOUBLE
+        desc = ParameterDescriptor(name=name, type=kind, description=text, read_only=read_only,
+                                   dynamic_typing=dynamic or real)
         if floating:
             desc.floating_point_range = [FloatingPointRange(from_value=floating[0], to_value=floating[1])]
         if integer:
             desc.integer_range = [IntegerRange(from_value=integer[0], to_value=integer[1], step=1)]
         try:
-            return self.declare_parameter(name, default, desc).value
+            value = self.declare_parameter(name, default, desc).value
         except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
             reason = exc.args[0] if exc.args else str(exc)
             raise GaasError(f"parameter {name} ({text}): {reason}") from None
+        if not real or dynamic:
+            return value
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise GaasError(f"parameter {name} ({text}): expected a number, got {value!r}")
+        value = float(value)
+        if floating and not floating[0] <= value <= floating[1]:
+            raise GaasError(f"parameter {name} ({text}): {value:g} is outside [{floating[0]:g}, {floating[1]:g}]")
+        return value
 
     def time_of(self, k: int) -> float:
         """t_k = t0 + k h, computed as the offline simulator does."""

@@ -17,11 +17,12 @@ import yaml
 from gaas_ros.bag.definitions import SEPARATOR, full_definition, msg_text
 from paths import CONFIG, ROOT
 from rosproc import gaas, unique_domain
+from test_recording import jump_steps
 
 FOXGLOVE = ROOT / "tests" / "foxglove"
 LAYOUT = CONFIG / "foxglove_layout.json"
 SCENARIO = CONFIG / "case_study_1.yaml"
-STEP_TOPICS = ["/abstract/state", "/abstract/input", "/abstract/jumps", "/plant/state", "/plant/input",
+STEP_TOPICS = ["/abstract/state", "/abstract/input", "/plant/state", "/plant/input",
                "/interface/simulation_function", "/interface/output_error", "/clock"]
 # the built-in panel types of Foxglove (foxglove/studio packages/studio-base/src/panels/index.ts)
 PANEL_TYPES = {"3D", "DiagnosticStatusPanel", "DiagnosticSummary", "ImageViewPanel", "Indicator", "Gauge", "Teleop",
@@ -153,15 +154,17 @@ def test_foxglove_decodes_every_message_of_every_channel(recording, foxglove):
     channels = {ch.topic: summary.schemas[ch.schema_id].name for ch in summary.channels.values()}
     assert {t: v["schema"] for t, v in foxglove["topics"].items()} == channels
     counts = {t: v["count"] for t, v in foxglove["topics"].items()}
-    assert counts == foxglove["statistics"]["channelMessageCounts"]
-    assert counts == Counter(m.channel.topic for m in read_ros2_messages(str(bag)))
-    assert sum(counts.values()) == published and len(counts) == published_topics == 9
+    sent = {t: n for t, n in counts.items() if n}             # the statistics leave out empty channels
+    assert sent == foxglove["statistics"]["channelMessageCounts"]
+    assert sent == Counter(m.channel.topic for m in read_ros2_messages(str(bag)))
+    assert sum(counts.values()) == published and len(counts) == 9 and len(sent) == published_topics
     assert all(counts[t] == steps for t in STEP_TOPICS)      # one message per step, 0..200
+    assert counts["/abstract/jumps"] == jump_steps(20.0)      # only for the steps with jumps
     assert counts["/diagnostics"] >= 2                        # the interface's first and last at least
 
 
 def test_foxglove_values_equal_rosbags(foxglove, rosbags_messages):
-    fox = foxglove["messages"]
+    fox = {t: m for t, m in foxglove["messages"].items() if m}
     assert fox.keys() == rosbags_messages.keys()
     for topic, msgs in rosbags_messages.items():
         assert len(fox[topic]) == len(msgs), topic

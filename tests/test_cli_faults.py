@@ -134,7 +134,8 @@ def test_a_bad_scenario_gives_one_clear_line_and_its_exit_status(tmp_path, comma
     r = gaas(command, str(path), *extra)
     assert r.returncode == code, r.stdout + r.stderr
     assert "Traceback" not in r.stderr and "Traceback" not in r.stdout
-    lines = r.stderr.strip().splitlines()
+    # a synthesis: scenario may be preceded by the launcher's progress note, which is not an error line
+    lines = [ln for ln in r.stderr.strip().splitlines() if "synthesizing the certificate of" not in ln]
     assert len(lines) == 1, r.stderr
     assert lines[0].startswith(f"gaas {command}: {label}: "), lines[0]
     for part in parts:

@@ -30,8 +30,10 @@ def layer(module: str) -> str:
         return "output"
     if len(parts) >= 2 and parts[1] in ("core", "ros", "bag"):
         return parts[1]
-    if module in ("gaas_ros.launcher", "gaas_ros.cli"):
-        return parts[1]
+    if module in ("gaas_ros.launcher", "gaas_ros.run_description", "gaas_ros.run_observer"):
+        return "launcher"      # the run description is shared by the launcher and the launch file
+    if module == "gaas_ros.cli":
+        return "cli"
     assert module == "gaas_ros", f"{module}: not assigned to a layer (add it to LAYERS in {__file__})"
     return "core"          # the package __init__: a version string, imported by everything
 

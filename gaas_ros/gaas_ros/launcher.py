@@ -148,6 +148,9 @@ class Launch:
             for p in self.procs:
                 if p.name not in waiting:
                     continue
+                if p.popen.poll() == 0 and p.name in LOOP:      # a short run may be over before it was seen
+                    del waiting[p.name]
+                    continue
                 if p.popen.poll() is not None:
                     raise RuntimeError(f"{p.name} exited with code {p.popen.returncode} before it was ready"
                                        + (f" (state: {waiting[p.name]})" if waiting[p.name] else ""))
@@ -246,7 +249,7 @@ class Launch:
             step = float(self.step or sc.simulation.step)
             duration = float(self.duration or sc.simulation.duration)
             self.warn_step(step)
-            self.observer = RunObserver(self.mode, namespace({"namespace": self.namespace}))
+            self.observer = RunObserver(self.mode, namespace({"namespace": self.namespace}), LOOP)
             if self.record:
                 Path(self.record).parent.mkdir(parents=True, exist_ok=True)
             commands = self.commands(scenario, step)

@@ -6,6 +6,7 @@ An rclpy node in its own context, spun by a background thread; the launcher's ma
 
 from __future__ import annotations
 
+import sys
 import threading
 import time
 
@@ -21,7 +22,7 @@ PLANT_STATUS = "gaas_ros: plant_simulator"
 
 
 class RunObserver:
-    def __init__(self, mode: str, namespace: str = "") -> None:
+    def __init__(self, mode: str, namespace: str, nodes: tuple[str, ...]) -> None:
         self.namespace = namespace
         self.context = rclpy.Context()
         rclpy.init(context=self.context, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
@@ -30,8 +31,9 @@ class RunObserver:
         self.started: float | None = None            # monotonic time the plant said "running" (t0)
         self.ended: str | None = None                # the plant's last word: "run complete" / "run aborted"
         self.certificates: dict[str, str] = {}       # node → certificate_id, from their statuses
-        self.clients: dict[str, object] = {}
-        self.lock = threading.Lock()
+        # every entity before the spin thread starts: rclpy's executor is not safe against entities added
+        # from another thread while it waits (the thread died of it under load, and readiness was never seen)
+        self.clients = {n: self.node.create_client(GetState, f"{n}/get_state") for n in nodes}
         self.node.create_subscription(DiagnosticArray, DIAGNOSTICS, self.on_diagnostics, control_qos(100, mode))
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
@@ -43,8 +45,10 @@ class RunObserver:
         while self.running and self.context.ok():
             try:
                 self.executor.spin_once(timeout_sec=0.05)
-            except Exception:        # noqa: BLE001  the context went down under us at close
-                break
+            except Exception as exc:        # noqa: BLE001  the context went down under us at close, or a fault
+                if not (self.running and self.context.ok()):
+                    break
+                print(f"gaas launch: observer: {type(exc).__name__}: {exc}", file=sys.stderr, flush=True)
 
     def on_diagnostics(self, msg: DiagnosticArray) -> None:
         for st in msg.status:
@@ -61,10 +65,7 @@ class RunObserver:
     def lifecycle_state(self, node: str, timeout: float = 1.0) -> str | None:
         """The node's lifecycle state label ('unconfigured', 'active', …), None if its service does not
         answer within `timeout`."""
-        with self.lock:
-            client = self.clients.get(node)
-            if client is None:
-                client = self.clients[node] = self.node.create_client(GetState, f"{node}/get_state")
+        client = self.clients[node]
         if not client.service_is_ready():
             return None
         future = client.call_async(GetState.Request())

@@ -63,11 +63,24 @@ def test_realtime_checks_jumps_that_come_before_the_first_plant_state():
 
     from gaas_ros.ros.messages import jumps_message
 
+    import threading
+
+    from rclpy.executors import SingleThreadedExecutor
+
+    from gaas_ros.core.certified import certify
+
     domain = unique_domain()
     scenario = ROOT / "gaas_ros" / "config" / "step_commands.yaml"
     node = Process(["-m", "gaas_ros.cli", "run", "interface", "--ros-args", "-p", f"scenario:={scenario}",
                     "-p", "mode:=realtime"], domain, cwd=ROOT)
     ctx, inj, pubs = _injector(domain)
+    # the injector poses as the planner: the interface takes abstract samples only from a publisher on its
+    # certificate (asked through the publisher's certificate_id parameter, so the injector must answer)
+    inj.declare_parameter("certificate_id", certify(scenario).id)
+    executor = SingleThreadedExecutor(context=ctx)
+    executor.add_node(inj)
+    spinning = threading.Thread(target=executor.spin, daemon=True)
+    spinning.start()
     try:
         assert node.wait_for("abstract inputs matched", 90), node.output
         msg: JointState = jumps_message(0.1, [(0.05, np.zeros(1), np.array([-2.0]), np.array([40.1]))])
@@ -78,6 +91,7 @@ def test_realtime_checks_jumps_that_come_before_the_first_plant_state():
         time.sleep(1.0)
     finally:
         code = node.stop()
+        executor.shutdown()
         inj.destroy_node()
         import rclpy
         rclpy.try_shutdown(context=ctx)

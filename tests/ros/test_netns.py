@@ -102,10 +102,10 @@ def run_across_hosts(tmp_path, domain: int) -> dict[str, object]:
             p = {k: v for k, v in params.items() if k != "stale_timeout"} | extra
             args = [a for k, v in p.items() for a in ("-p", f"{k}:={v}")]
             logs[node] = open(tmp_path / f"{node}.log", "w+")
-            if node == "plant_simulator":          # as the launcher does: once the planner's topics matched
+            if node == "plant_simulator":          # once the interface heard the planner (a bad link may never)
                 end = time.monotonic() + 90
-                while "abstract inputs matched" not in (tmp_path / "interface.log").read_text():
-                    assert time.monotonic() < end, (tmp_path / "interface.log").read_text()
+                while ("abstract inputs matched" not in (tmp_path / "interface.log").read_text()
+                       and time.monotonic() < end):
                     time.sleep(0.1)
             procs[node] = subprocess.Popen(["ip", "netns", "exec", ns(node), sys.executable, "-m", MODULES[node],
                                             "--ros-args", *args], stdout=logs[node], stderr=subprocess.STDOUT,
@@ -153,7 +153,7 @@ def test_guarantee_across_hosts(hosts, tmp_path, label, loss, rate):
     print(f"| {label} | {s['steps']} of {total + 1} | {s['max_output_error']:.4g} (ε = {eps:g}) | "
           f"{s['stale']} | {plant_stale} | {line.split(': ', 1)[-1]} |")
     if "run complete" not in plant:          # the link was too bad for discovery: said so, nothing started
-        assert "timed out" in plant and "waiting for subscribers" in plant, plant
+        assert "timed out" in plant and "waiting for the peers" in plant, plant
         return
     holds = s["max_output_error"] <= eps and s["max_V"] <= eps
     served = s["steps"] >= 0.5 * total

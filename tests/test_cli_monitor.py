@@ -32,6 +32,9 @@ def test_a_measured_margin_that_cannot_be_governed_exits_2(tmp_path):
     path.write_text(yaml.safe_dump(data))
     r = gaas("simulate", str(path))
     assert r.returncode == 2 and "cannot be governed soundly at the step h = 0.01 s" in r.stderr, r.stderr
+    r = gaas("launch", str(path), "--duration", "0.1")          # refused before any node starts
+    assert r.returncode == 2 and "cannot be governed soundly at the step h = 0.01 s" in r.stderr, r.stderr
+    assert "started" not in r.stdout, r.stdout
     assert gaas("simulate", str(DATA / "fast_plant.yaml")).returncode == 0
 
 

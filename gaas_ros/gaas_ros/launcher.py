@@ -249,6 +249,10 @@ class Launch:
             step = float(self.step or sc.simulation.step)
             duration = float(self.duration or sc.simulation.duration)
             self.warn_step(step)
+            if self.governor_options.measures and self.mode == "lockstep":   # refused before any node starts
+                from .core.governor import governable_step
+
+                governable_step(*self.step_check[:3], step)
             self.observer = RunObserver(self.mode, namespace({"namespace": self.namespace}), LOOP)
             if self.record:
                 Path(self.record).parent.mkdir(parents=True, exist_ok=True)

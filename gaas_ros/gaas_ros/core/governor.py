@@ -38,7 +38,7 @@ from .certificate import Certificate
 from .controllers import Mode
 from .errors import InputError
 from .jumps import JumpMonitor
-from .sampled import sampled_certificate, step_bounds
+from .sampled import StepBounds, sampled_certificate, step_bounds
 from .systems import Problem
 
 POLICIES = ("off", "clip", "spread")
@@ -155,6 +155,17 @@ def jump_fraction(problem: Problem, cert: Certificate, rbar_max: float, step: fl
     return min(float(best), 1.0), f"the largest the sampled-data certificate admits at h = {step:g} s"
 
 
+def governable_step(problem: Problem, cert: Certificate, rbar_max: float, step: float) -> StepBounds:
+    """The held-loop bounds the measured margin needs at step h, or an InputError when even no jumps keep
+    them within ε there (refused up front: the measured margin could not be governed soundly)."""
+    held = step_bounds(problem, cert, rbar_max, step)
+    why = held.governable(problem.epsilon)
+    if why is not None:
+        raise InputError(f"governor.margin: 'measured' cannot be governed soundly at the step h = {step:g} s: "
+                         f"{why}; use margin 'apriori' with the sampled-data jump fraction, or a smaller step")
+    return held
+
+
 class Governor:
     """State of the governor: the withheld part d(t) = d_ref − ḋ (t − t_ref) and the jump monitor."""
 
@@ -170,11 +181,7 @@ class Governor:
         self.t0 = float(t0)
         self.held = None
         if options.measures:
-            self.held = step_bounds(problem, cert, rbar_max, self.step)
-            why = self.held.governable(problem.epsilon)
-            if why is not None:
-                raise InputError(f"governor.margin: 'measured' cannot be governed soundly at the step h = {step:g} s: "
-                                 f"{why}; use margin 'apriori' with the sampled-data jump fraction, or a smaller step")
+            self.held = governable_step(problem, cert, rbar_max, self.step)
         self.measured: tuple[float, float] = (float(t0), float(v0))    # the last (t_k, V_g(t_k⁺)) measured
         self.since: list[tuple[float, float]] = []                      # (τ, ‖M^{1/2}Sδ‖) applied after it
         mr = problem.abstract.m

@@ -6,20 +6,8 @@ import math
 import numpy as np
 import pytest
 
+from bench.synthesis import random_problem       # the bench's family, so the test and the bench agree
 from gaas_ros.core.synthesis import SynthesisOptions, _refine, synthesize
-from gaas_ros.core.systems import LTI, Problem
-
-
-def random_problem(n: int, seed: int) -> Problem:
-    """bench/synthesis.py's family: stabilizable, mildly unstable plant; stable abstraction, n_r = m_r = n/2."""
-    rng = np.random.default_rng(seed)
-    m = nr = max(1, n // 2)
-    A = rng.normal(size=(n, n)) / np.sqrt(n)
-    A -= max(0.0, np.linalg.eigvals(A).real.max() - 0.3) * np.eye(n)
-    L = rng.normal(size=(nr, nr)) / np.sqrt(nr)
-    return Problem(LTI(A, rng.normal(size=(n, m)), rng.normal(size=(1, n)), "concrete"),
-                   LTI(-L @ L.T - 0.1 * np.eye(nr), rng.normal(size=(nr, min(m, nr))), rng.normal(size=(1, nr)),
-                       "abstract"), 1.0, 1e3, xhat_max=1.0, uhat_max=1.0)
 
 
 def _search(f, lo=0.01, hi=10.0, grid=5, refine=7):

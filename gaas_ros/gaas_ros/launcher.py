@@ -26,6 +26,7 @@ from .core.errors import GaasError
 from .ros.exit_report import PREFIX as EXIT_PREFIX
 from .ros.names import CLOCK
 from .ros.stopping import blocked
+from .ros.dds import use_profile
 from .ros.timeouts import DELIVER_GRACE, DRAIN, EXIT_GRACE, SETTLE, STOP_GRACE
 from .run_description import LOOP, PUBLISHES, RECORDED, RECORDER_LAST, namespace, parameters, recorder_arguments
 
@@ -38,6 +39,7 @@ def ros_env(extra: dict[str, str] | None = None) -> dict[str, str]:
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     env["PYTHONUNBUFFERED"] = "1"
     env.setdefault("RCUTILS_COLORIZED_OUTPUT", "0")
+    use_profile(env)                       # the lockstep participant lease (ros/dds.py)
     env.update(extra or {})
     return env
 

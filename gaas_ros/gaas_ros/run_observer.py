@@ -14,6 +14,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from lifecycle_msgs.srv import GetState
 from rclpy.executors import SingleThreadedExecutor
 
+from .ros.dds import use_profile
 from .ros.qos import control_qos
 from .ros.names import DIAGNOSTICS
 
@@ -23,6 +24,7 @@ PLANT_STATUS = "gaas_ros: plant_simulator"
 class RunObserver:
     def __init__(self, mode: str, namespace: str = "") -> None:
         self.namespace = namespace
+        use_profile()                             # this process's participant has the nodes' lease (ros/dds.py)
         self.context = rclpy.Context()
         rclpy.init(context=self.context, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
         self.node = rclpy.create_node("gaas_launch", context=self.context, namespace=namespace or None,

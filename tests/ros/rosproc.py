@@ -11,6 +11,10 @@ import threading
 import time
 from pathlib import Path
 
+from gaas_ros.ros.dds import use_profile
+
+use_profile()       # the probes of this process (Watch) get the nodes' participant lease too
+
 DOMAINS = range(1, 101)       # valid ROS_DOMAIN_IDs with the default ports
 HELD = 4                      # domains a test process holds at once (the newest; a stopped test frees its own)
 _held: list[tuple[int, int]] = []   # (domain, fd of its lock file), oldest first
@@ -42,7 +46,7 @@ def ros_env(domain: int) -> dict[str, str]:
     env["ROS_DOMAIN_ID"] = str(domain)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = env.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     env["PYTHONUNBUFFERED"] = "1"
-    return env
+    return use_profile(env)            # the nodes' FastDDS profile (ros/dds.py)
 
 
 class Process:

@@ -22,6 +22,9 @@ import time
 from pathlib import Path
 
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+from ..ros.dds import use_profile  # noqa: E402
+
+use_profile()                      # the lockstep participant lease, before rclpy (ros/dds.py)
 
 import rclpy  # noqa: E402
 from mcap.well_known import MessageEncoding, Profile, SchemaEncoding  # noqa: E402

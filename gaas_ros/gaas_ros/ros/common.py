@@ -23,6 +23,9 @@ from pathlib import Path
 from typing import Callable
 
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")   # DDS stays on loopback
+from .dds import use_profile  # noqa: E402
+
+use_profile()                      # the lockstep participant lease, before rclpy (ros/dds.py)
 
 import rclpy  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402

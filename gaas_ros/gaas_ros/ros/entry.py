@@ -7,9 +7,10 @@ interpreter's own start-up before this module runs (measured in docs/ros2.md).
 
 from __future__ import annotations
 
-from . import stopping
+from . import dds, stopping
 
 stopping.install()
+dds.use_profile()     # before rclpy creates the participant: the lockstep lease (ros/dds.py)
 
 
 def run_node(name: str, argv: list[str] | None = None) -> int:

@@ -1,7 +1,10 @@
 """plant_simulator: integrates the concrete system exactly (ZOH, matrix exponential); owns /clock in lockstep.
 
 Lockstep step k: publish plant/state = x_k and /clock = t_k, wait for plant/input stamped t_k,
-then x_{k+1} = Φ x_k + Γ u_k. Before t_0 (once active) it waits until every expected subscriber of
+then x_{k+1} = Φ x_k + Γ u_k. Lockstep waits for u_k however long its peers stall (a WARN every
+step_timeout); it ends the run at once, with an ERROR naming it, only when a peer of the run leaves the
+graph (it exited, was killed, or was silent past the DDS participant lease, ros/dds.py) or a required
+reader of plant/state is unmatched. Before t_0 (once active) it waits until every expected subscriber of
 plant/state and the interface's plant/input publisher have matched, so no message is lost; the run's
 start and end are OK statuses on /diagnostics ("running", "run complete").
 """
@@ -18,6 +21,8 @@ from sensor_msgs.msg import JointState
 
 from ..core.systems import zoh
 from .common import CLOCK, PLANT_INPUT, PLANT_STATE, GaasNode, run
+from .dds import LEASE
+from .names import NODES
 from .messages import ERROR, OK, WARN, MessageError, diagnostics, from_time, joint_state, labels, status, \
     to_time, vector
 
@@ -31,7 +36,9 @@ class PlantSimulator(GaasNode):
         self.ready_timeout = self._param("ready_timeout", 0.0, "seconds to wait for the peers before t0 "
                                          "(0: as long as it takes)",
                                          ParameterType.PARAMETER_DOUBLE, floating=(0.0, 3600.0))
-        self.step_timeout = self._param("step_timeout", 10.0, "lockstep: seconds to wait for u_k",
+        self.step_timeout = self._param("step_timeout", 10.0, "lockstep: seconds without u_k after which the "
+                                        "wait is reported (WARN, again every step_timeout); it waits on while "
+                                        "the peers are in the graph",
                                         ParameterType.PARAMETER_DOUBLE, floating=(0.01, 3600.0))
         self.stale_timeout = self._param("stale_timeout", 0.5, "realtime: seconds without plant/input that "
                                          "are reported (the last u is held)", ParameterType.PARAMETER_DOUBLE,
@@ -89,6 +96,8 @@ class PlantSimulator(GaasNode):
                 "gaas_ros: plant_simulator", OK, f"running: {self.steps} steps of {self.step:g} s",
                 {"steps": self.steps, "step": self.step, "subscribers": subs, "certificate_id": self.certified.id})]))
             if self.mode == "lockstep":
+                self.peers = self.run_peers()
+                self.wait_said = 0.0
                 self.publish_step()
                 self.watchdog = self.create_timer(0.5, self.check_progress, clock=self.steady)
             else:
@@ -141,6 +150,13 @@ class PlantSimulator(GaasNode):
             self.get_logger().info(f"run complete: {self.steps} steps, t = {self.time_of(self.k):g}")
             self.finish(0)
             return
+        if self.pub_state.get_subscription_count() < self.expected:   # never step past a reader that left
+            self.check_peers()
+            return
+        if self.wait_said:
+            self.get_logger().info(f"{PLANT_INPUT} for t = {self.time_of(self.k):g} came after "
+                                   f"{time.monotonic() - self.last_step_wall:.1f} s; going on")
+            self.wait_said = 0.0
         self.x = self.Phi @ self.x + self.Gam @ u
         self.k += 1
         self.publish_step()
@@ -166,12 +182,49 @@ class PlantSimulator(GaasNode):
             self.get_logger().info(f"run complete: {self.steps} steps")
             self.finish(0)
 
+    # --- lockstep: the peers ------------------------------------------------------------------
+    def run_peers(self) -> dict[str, str]:
+        """The processes of the run on this node's loop topics (the graph): node → the topic it is on."""
+        peers = {}
+        for topic, infos in ((PLANT_STATE, self.get_subscriptions_info_by_topic(self.pub_state.topic_name)),
+                             (PLANT_INPUT, self.get_publishers_info_by_topic(self.sub_input.topic_name))):
+            for i in infos:
+                if i.node_name in NODES and i.node_name != self.get_name():
+                    peers.setdefault(f"{i.node_namespace.rstrip('/')}/{i.node_name}", topic)
+        return peers
+
+    def check_peers(self) -> None:
+        """End the run, ERROR naming them, if peers left the graph or plant/state has fewer readers than expected."""
+        now = self.run_peers()
+        self.peers.update(now)
+        left = {p: t for p, t in self.peers.items() if p not in now}
+        subs = self.pub_state.get_subscription_count()
+        if not left and subs >= self.expected:
+            return
+        gone = "; ".join(f"{p} (on {t})" for p, t in left.items()) or "a reader"
+        text = (f"{gone} left the run at t = {self.time_of(self.k):g} ({subs}/{self.expected} readers of "
+                f"{PLANT_STATE} matched): it exited, was killed, or was silent for longer than the DDS "
+                f"participant lease ({LEASE:g} s); ending the run")
+        self.get_logger().error(text)
+        self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(
+            "gaas_ros: plant_simulator", ERROR, text, {"steps": self.k, "left": ", ".join(left)})]))
+        self.watchdog.cancel()
+        self.finish(1)
+
     def check_progress(self) -> None:
-        if not self.finished and time.monotonic() - self.last_step_wall > self.step_timeout:
-            self.watchdog.cancel()
-            self.get_logger().error(f"no valid {PLANT_INPUT} for t = {self.time_of(self.k):g} within "
-                                    f"{self.step_timeout:g} s; ending the run")
-            self.finish(1)
+        """Lockstep watchdog: a peer that left ends the run; a wait for u_k is reported every step_timeout."""
+        if self.finished:
+            return
+        self.check_peers()
+        waited = time.monotonic() - self.last_step_wall
+        if self.finished or waited <= self.step_timeout or time.monotonic() - self.wait_said < self.step_timeout:
+            return
+        self.wait_said = time.monotonic()
+        text = (f"waiting for {PLANT_INPUT} for t = {self.time_of(self.k):g}: none for {waited:.0f} s (the interface "
+                f"or the planner stalls); lockstep waits while they are in the graph")
+        self.get_logger().warning(text)
+        self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(
+            "gaas_ros: plant_simulator", WARN, text, {"steps": self.k, "waited": round(waited, 1)})]))
 
     def reject_input(self, reason: str) -> None:
         self.reject(reason, self.time_of(self.k))

@@ -11,7 +11,10 @@ ACK_TIMEOUT = 3.5        # the same after SIGTERM or a second signal (a dead rea
                          # FastDDS heartbeat period (3 s) to repair a lost sample
 SHUTDOWN_GRACE = 2.0     # the rclpy/DDS teardown after the exit report; then the process exits anyway
 RECORDER_QUIET = 0.3     # the recorder finalizes once nothing has arrived for this long after its stop
-STOP_GRACE = (5.0, 3.0)  # launcher: after the first signal, then after SIGTERM, before SIGKILL
+EXIT_MARGIN = 2.5        # the interpreter's own exit after the DDS teardown, with room for a loaded machine
+STOP_GRACE = (ACK_TIMEOUT + SHUTDOWN_GRACE + EXIT_MARGIN, 3.0)   # launcher: after the first signal (a node
+                         # waits ACK_TIMEOUT for acknowledgements, then SHUTDOWN_GRACE), then after SIGTERM,
+                         # before SIGKILL
 DELIVER_GRACE = DELIVER_TIMEOUT + STOP_GRACE[0]   # launcher, after SIGINT: a node may wait that long for readers
 SETTLE = 0.3             # launcher: between stop stages, reliable writers repair what is still in flight
 DRAIN = 1.0              # launcher: the recorder keeps listening this long after the loop nodes exited

@@ -1,0 +1,99 @@
+"""A 60 s stall (SIGSTOP, then SIGCONT) of each process mid-run (issue 13).
+
+Lockstep: the loop waits for the stalled process however long (the DDS participant lease is 600 s,
+ros/dds.py), then finishes: every message recorded, every node exits 0, the run equals the offline one.
+Realtime: the stall is reported as staleness and the loop recovers; nothing is promised about data.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+import time
+
+import numpy as np
+import pytest
+
+from gaas_ros.bag.reader import records
+from gaas_ros.bag.tools import loaded
+from gaas_ros.core.scenario import load_scenario
+
+from paths import CONFIG, ROOT
+from rosproc import Process, Watch, unique_domain
+from test_lockstep import assert_equal_trajectories, offline
+
+STALL = 60.0
+SCENARIO = CONFIG / "case_study_1.yaml"
+NONE_LOST = r"recorded / published\s+(\d+) / (\d+) on (\d+) topics \(none lost\)"
+
+
+def _launch(bag, domain: int, duration: float, *extra: str) -> Process:
+    return Process(["-m", "gaas_ros.cli", "launch", str(SCENARIO), "--duration", f"{duration:g}",
+                    "--record", str(bag), *extra], domain, cwd=ROOT)
+
+
+def _stall(run: Process, domain: int, victim: str, at: float) -> tuple[float, float]:
+    """SIGSTOP `victim` once the plant reached simulated time `at`, SIGCONT STALL seconds later; the
+    simulated times at both."""
+    assert run.wait_for("started:", 120), run.output
+    pids = {n: int(p) for n, p in re.findall(r"\[launch\] started (\w+) \(pid (\d+)\)", run.output)}
+    with Watch(domain) as watch:
+        assert watch.wait_sim_time(at, 120), run.output
+        os.kill(pids[victim], signal.SIGSTOP)
+        stopped = watch.t
+        try:
+            time.sleep(STALL)
+        finally:
+            os.kill(pids[victim], signal.SIGCONT)
+        return stopped, watch.t
+
+
+# The recorder's stall does not hold the loop until the writers' keep-all histories are full (5000
+# samples): the run is longer than that, so it cannot end while the recorder is stopped.
+@pytest.mark.parametrize("victim, duration", [("recorder", 600.0), ("interface", 5.0),
+                                              ("abstract_planner", 5.0), ("plant_simulator", 5.0)])
+def test_a_60_s_stall_in_lockstep_loses_nothing(tmp_path, victim, duration):
+    bag = tmp_path / "run.mcap"
+    domain = unique_domain()
+    run = _launch(bag, domain, duration)
+    started = time.monotonic()
+    try:
+        t_stop, t_cont = _stall(run, domain, victim, 2.0)
+        code = run.wait(900)
+    finally:
+        run.stop()
+    out = run.output
+    m = re.search(NONE_LOST, out)
+    steps = int(re.search(r"\n\s+steps\s+(\d+)", out)[1]) if re.search(r"\n\s+steps\s+(\d+)", out) else None
+    print(f"{victim}: stopped at t = {t_stop:g} s, t = {t_cont:g} s at SIGCONT; steps {steps}; "
+          f"{m[0] if m else 'LOSS'}; wall {time.monotonic() - started:.0f} s")
+    assert code == 0, out
+    assert "exited with code" not in out and "left the run" not in out, out
+    assert m and m[1] == m[2] and int(m[3]) == 9, out
+    if victim != "recorder":
+        assert t_cont - t_stop < 0.5, "the loop went on without the stalled node"
+        assert "waiting for plant/input" in out or victim == "plant_simulator", out     # the wait is reported
+    sc = load_scenario(SCENARIO)
+    assert_equal_trajectories(loaded(str(bag)), offline(SCENARIO, sc.simulation.step, duration))
+
+
+def test_a_60_s_planner_stall_in_realtime_is_reported_and_the_loop_recovers(tmp_path):
+    """Realtime: the interface reports the stale abstract samples; after SIGCONT the planner publishes
+    again and the run completes (what the planner missed meanwhile is not promised)."""
+    bag = tmp_path / "run.mcap"
+    domain = unique_domain()
+    run = _launch(bag, domain, STALL + 12.0, "--mode", "realtime")
+    try:
+        t_stop, t_cont = _stall(run, domain, "abstract_planner", 2.0)
+        code = run.wait(300)
+    finally:
+        run.stop()
+    out = run.output
+    print(f"realtime planner stall: t = {t_stop:g} → {t_cont:g} s; "
+          f"{(re.search(r'recorded / published.*', out) or [''])[0]}")
+    assert code == 0, out
+    assert "abstract samples are stale" in out, out
+    t = np.array([r.message().header.stamp.sec + r.message().header.stamp.nanosec * 1e-9
+                  for r in records(bag, ["/abstract/input"])])
+    assert t.max() > t_cont + 1.0, (t.max(), t_cont)     # the planner publishes again after the stall

@@ -82,11 +82,12 @@ def test_a_paused_recorder_slows_the_loop_and_loses_nothing(tmp_path):
     """SIGSTOP the recorder until the writers' keep-all histories are full (they wait for it: the WARN),
     resume it, stop the run at once: every message of every node is recorded, no node failed.
 
-    The pause ends on an event, never after a time: the WARN, or the recorder's readers leaving the ROS
-    graph. FastDDS drops a participant it has not heard from for its lease duration (20 s by default); a
-    loop slower than 250 steps/s fills no 5000-sample history within that, the recorder is unmatched and
-    the loop goes on without it; what it misses is lost once the histories roll over (issue 13: lockstep
-    must wait however long a reader stalls). The test then fails, naming that."""
+    The full-history path: tests/ros/test_stall.py stops each process for 60 s, this one until the
+    histories are full and then stops the run with the backlog unread. The pause ends on an event, never
+    after a time: the WARN, or the recorder's readers leaving the ROS graph. FastDDS drops a participant
+    it has not heard from for its lease duration (20 s by default; 600 s in gaas_ros's profile,
+    ros/dds.py, so that even a loop at 9 steps/s fills a 5000-sample history first). Should the recorder
+    be dropped all the same, the test fails, naming that."""
     bag = tmp_path / "run.mcap"
     domain = unique_domain()
     run = _launch(bag, domain)

@@ -34,11 +34,15 @@ def _launch(bag, domain: int, duration: float, *extra: str) -> Process:
 
 
 def _stall(run: Process, domain: int, victim: str, at: float) -> tuple[float, float]:
-    """SIGSTOP `victim` once the plant reached simulated time `at`, SIGCONT STALL seconds later; the
-    simulated times at both."""
-    assert run.wait_for("started:", 120), run.output
-    pids = {n: int(p) for n, p in re.findall(r"\[launch\] started (\w+) \(pid (\d+)\)", run.output)}
-    with Watch(domain) as watch:
+    """SIGSTOP `victim` mid-run, once the recorder has matched every topic (its last is plant/state: the
+    start-up is over) and the plant reached simulated time `at`; SIGCONT STALL seconds later. The
+    simulated times at both.
+
+    Start-up is left alone: a plant stopped before the launcher's observer has heard its "running" makes
+    the launcher give up after its ready_timeout (60 s), `not ready within 60 s: plant_simulator`."""
+    with Watch(domain) as watch:           # before the plant starts: it sees the first steps
+        assert run.wait_for("matched /plant/state", 120), run.output
+        pids = {n: int(p) for n, p in re.findall(r"\[launch\] started (\w+) \(pid (\d+)\)", run.output)}
         assert watch.wait_sim_time(at, 120), run.output
         os.kill(pids[victim], signal.SIGSTOP)
         stopped = watch.t
@@ -49,17 +53,18 @@ def _stall(run: Process, domain: int, victim: str, at: float) -> tuple[float, fl
         return stopped, watch.t
 
 
-# The recorder's stall does not hold the loop until the writers' keep-all histories are full (5000
-# samples): the run is longer than that, so it cannot end while the recorder is stopped.
-@pytest.mark.parametrize("victim, duration", [("recorder", 600.0), ("interface", 5.0),
-                                              ("abstract_planner", 5.0), ("plant_simulator", 5.0)])
+# 300 s: the first jump of û is at t ≈ 290 s, so all 9 topics carry messages. The recorder's stall holds
+# the loop only once the writers' keep-all histories are full (5000 samples): its run is longer than
+# that, so it cannot end while the recorder is stopped.
+@pytest.mark.parametrize("victim, duration", [("recorder", 700.0), ("interface", 300.0),
+                                              ("abstract_planner", 300.0), ("plant_simulator", 300.0)])
 def test_a_60_s_stall_in_lockstep_loses_nothing(tmp_path, victim, duration):
     bag = tmp_path / "run.mcap"
     domain = unique_domain()
     run = _launch(bag, domain, duration)
     started = time.monotonic()
     try:
-        t_stop, t_cont = _stall(run, domain, victim, 2.0)
+        t_stop, t_cont = _stall(run, domain, victim, 100.0)
         code = run.wait(900)
     finally:
         run.stop()
@@ -67,13 +72,16 @@ def test_a_60_s_stall_in_lockstep_loses_nothing(tmp_path, victim, duration):
     m = re.search(NONE_LOST, out)
     steps = int(re.search(r"\n\s+steps\s+(\d+)", out)[1]) if re.search(r"\n\s+steps\s+(\d+)", out) else None
     print(f"{victim}: stopped at t = {t_stop:g} s, t = {t_cont:g} s at SIGCONT; steps {steps}; "
-          f"{m[0] if m else 'LOSS'}; wall {time.monotonic() - started:.0f} s")
+          f"{m[0] if m else 'LOSS'}; wall {time.monotonic() - started:.0f} s; "
+          f"full-history WARN: {'has not acknowledged a full history' in out}")
     assert code == 0, out
     assert "exited with code" not in out and "left the run" not in out, out
+    assert t_cont < duration - 1.0, f"the run ended while {victim} was stopped (t = {t_stop:g} → {t_cont:g} s)"
     assert m and m[1] == m[2] and int(m[3]) == 9, out
     if victim != "recorder":
         assert t_cont - t_stop < 0.5, "the loop went on without the stalled node"
         assert "waiting for plant/input" in out or victim == "plant_simulator", out     # the wait is reported
+
     sc = load_scenario(SCENARIO)
     assert_equal_trajectories(loaded(str(bag)), offline(SCENARIO, sc.simulation.step, duration))
 

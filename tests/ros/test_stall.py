@@ -33,10 +33,10 @@ def _launch(bag, domain: int, duration: float, *extra: str) -> Process:
                     "--record", str(bag), *extra], domain, cwd=ROOT)
 
 
-def _stall(run: Process, domain: int, victim: str, at: float) -> tuple[float, float]:
+def _stall(run: Process, domain: int, victim: str, at: float) -> tuple[float, float, float]:
     """SIGSTOP `victim` mid-run, once the recorder has matched every topic (its last is plant/state: the
     start-up is over) and the plant reached simulated time `at`; SIGCONT STALL seconds later. The
-    simulated times at both.
+    simulated times then, halfway and at SIGCONT.
 
     Start-up is left alone: a plant stopped before the launcher's observer has heard its "running" makes
     the launcher give up after its ready_timeout (60 s), `not ready within 60 s: plant_simulator`."""
@@ -47,10 +47,12 @@ def _stall(run: Process, domain: int, victim: str, at: float) -> tuple[float, fl
         os.kill(pids[victim], signal.SIGSTOP)
         stopped = watch.t
         try:
-            time.sleep(STALL)
+            time.sleep(STALL / 2)
+            halfway = watch.t             # the probe's view lags the loop a little: compared only from here
+            time.sleep(STALL / 2)
         finally:
             os.kill(pids[victim], signal.SIGCONT)
-        return stopped, watch.t
+        return stopped, halfway, watch.t
 
 
 # 300 s: the first jump of û is at t ≈ 290 s, so all 9 topics carry messages. The recorder's stall holds
@@ -64,14 +66,14 @@ def test_a_60_s_stall_in_lockstep_loses_nothing(tmp_path, victim, duration):
     run = _launch(bag, domain, duration)
     started = time.monotonic()
     try:
-        t_stop, t_cont = _stall(run, domain, victim, 100.0)
+        t_stop, t_half, t_cont = _stall(run, domain, victim, 100.0)
         code = run.wait(900)
     finally:
         run.stop()
     out = run.output
     m = re.search(NONE_LOST, out)
     steps = int(re.search(r"\n\s+steps\s+(\d+)", out)[1]) if re.search(r"\n\s+steps\s+(\d+)", out) else None
-    print(f"{victim}: stopped at t = {t_stop:g} s, t = {t_cont:g} s at SIGCONT; steps {steps}; "
+    print(f"{victim}: stopped at t = {t_stop:g} s, t = {t_half:g} s halfway, {t_cont:g} s at SIGCONT; steps {steps}; "
           f"{m[0] if m else 'LOSS'}; wall {time.monotonic() - started:.0f} s; "
           f"full-history WARN: {'has not acknowledged a full history' in out}")
     assert code == 0, out
@@ -79,7 +81,7 @@ def test_a_60_s_stall_in_lockstep_loses_nothing(tmp_path, victim, duration):
     assert t_cont < duration - 1.0, f"the run ended while {victim} was stopped (t = {t_stop:g} → {t_cont:g} s)"
     assert m and m[1] == m[2] and int(m[3]) == 9, out
     if victim != "recorder":
-        assert t_cont - t_stop < 0.5, "the loop went on without the stalled node"
+        assert t_cont == t_half, f"the loop went on without {victim}: t = {t_half:g} → {t_cont:g} s"
         assert "waiting for plant/input" in out or victim == "plant_simulator", out     # the wait is reported
 
     sc = load_scenario(SCENARIO)
@@ -93,7 +95,7 @@ def test_a_60_s_planner_stall_in_realtime_is_reported_and_the_loop_recovers(tmp_
     domain = unique_domain()
     run = _launch(bag, domain, STALL + 12.0, "--mode", "realtime")
     try:
-        t_stop, t_cont = _stall(run, domain, "abstract_planner", 2.0)
+        t_stop, _, t_cont = _stall(run, domain, "abstract_planner", 2.0)
         code = run.wait(300)
     finally:
         run.stop()
@@ -105,3 +107,49 @@ def test_a_60_s_planner_stall_in_realtime_is_reported_and_the_loop_recovers(tmp_
     t = np.array([r.message().header.stamp.sec + r.message().header.stamp.nanosec * 1e-9
                   for r in records(bag, ["/abstract/input"])])
     assert t.max() > t_cont + 1.0, (t.max(), t_cont)     # the planner publishes again after the stall
+
+
+SHORT_LEASE = """<?xml version="1.0" encoding="UTF-8" ?>
+<dds xmlns="http://www.eprosima.com"><profiles>
+  <participant profile_name="short_lease" is_default_profile="true"><rtps><builtin><discovery_config>
+    <leaseDuration><sec>3</sec></leaseDuration><leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+  </discovery_config></builtin></rtps></participant>
+</profiles></dds>
+"""
+
+
+def test_a_reader_silent_past_the_lease_ends_the_run_naming_it(tmp_path):
+    """The user's own FastDDS profile is kept (here a 3 s lease): the recorder stopped for longer is dropped
+    from the graph, and the plant ends the run at once with an ERROR naming it; the launcher counts."""
+    profile = tmp_path / "short_lease.xml"
+    profile.write_text(SHORT_LEASE)
+    bag = tmp_path / "run.mcap"
+    domain = unique_domain()
+    run = Process(["-m", "gaas_ros.cli", "launch", str(SCENARIO), "--duration", "700", "--record", str(bag)],
+                  domain, cwd=ROOT, env={"FASTRTPS_DEFAULT_PROFILES_FILE": str(profile)})
+    try:
+        assert run.wait_for("matched /plant/state", 120), run.output
+        pids = {n: int(p) for n, p in re.findall(r"\[launch\] started (\w+) \(pid (\d+)\)", run.output)}
+        os.kill(pids["recorder"], signal.SIGSTOP)
+        try:
+            assert run.wait_for("left the run", 300), run.output      # a hang guard; the lease is 3 s
+        finally:
+            os.kill(pids["recorder"], signal.SIGCONT)
+        code = run.wait(120)
+    finally:
+        run.stop()
+    out = run.output
+    print(re.search(r"left the run.*", out)[0], (re.search(r"recorded / published.*", out) or [""])[0])
+    assert code == 1, out
+    assert re.search(r"ERROR.*/recorder \(on plant/state\) left the run at t = ", out), out
+    assert "gaas launch: plant_simulator exited with code 1" in out, out
+    assert re.search(r"recorded / published\s+\d+ / \d+ on \d+ topics", out), out    # the loss is counted
+
+
+def test_the_lockstep_profile_is_loaded_unless_the_user_chose_one():
+    from gaas_ros.ros.dds import profile_path, use_profile
+
+    assert profile_path() is not None and "600" in profile_path().read_text()
+    assert use_profile({})["FASTRTPS_DEFAULT_PROFILES_FILE"] == str(profile_path())
+    for var in ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE"):
+        assert use_profile({var: "/mine.xml"}) == {var: "/mine.xml"}

@@ -141,15 +141,17 @@ def test_a_reader_silent_past_the_lease_ends_the_run_naming_it(tmp_path):
     out = run.output
     print(re.search(r"left the run.*", out)[0], (re.search(r"recorded / published.*", out) or [""])[0])
     assert code == 1, out
-    assert re.search(r"ERROR.*/recorder \(on plant/state\) left the run at t = ", out), out
+    assert re.search(r"ERROR.*/recorder \(on plant/state\) left the run at t = .*participant lease "
+                     rf"\(as set in {re.escape(str(profile))}\)", out), out
     assert "gaas launch: plant_simulator exited with code 1" in out, out
     assert re.search(r"recorded / published\s+\d+ / \d+ on \d+ topics", out), out    # the loss is counted
 
 
 def test_the_lockstep_profile_is_loaded_unless_the_user_chose_one():
-    from gaas_ros.ros.dds import profile_path, use_profile
+    from gaas_ros.ros.dds import lease_text, profile_path, use_profile
 
     assert profile_path() is not None and "600" in profile_path().read_text()
     assert use_profile({})["FASTRTPS_DEFAULT_PROFILES_FILE"] == str(profile_path())
     for var in ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE"):
         assert use_profile({var: "/mine.xml"}) == {var: "/mine.xml"}
+    assert lease_text() == "600 s"                  # this process loaded ours (tests/ros/rosproc.py)

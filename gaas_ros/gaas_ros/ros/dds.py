@@ -28,6 +28,15 @@ def profile_path() -> Path | None:
     return None
 
 
+def lease_text() -> str:
+    """The participant lease in force, for messages: ours (LEASE) or the profile the user chose."""
+    chosen = next((os.environ[v] for v in VARIABLES if os.environ.get(v)), "")
+    ours = profile_path()
+    if not chosen or (ours is not None and Path(chosen).resolve() == ours):
+        return f"{LEASE:g} s"
+    return f"as set in {chosen}"
+
+
 def use_profile(env: MutableMapping[str, str] = os.environ) -> MutableMapping[str, str]:
     """Point `env` at the profile unless a profile is already chosen there; `env` back."""
     if not any(env.get(v) for v in VARIABLES):

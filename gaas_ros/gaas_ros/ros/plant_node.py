@@ -21,7 +21,7 @@ from sensor_msgs.msg import JointState
 
 from ..core.systems import zoh
 from .common import CLOCK, PLANT_INPUT, PLANT_STATE, GaasNode, run
-from .dds import LEASE
+from .dds import lease_text
 from .names import NODES
 from .messages import ERROR, OK, WARN, MessageError, diagnostics, from_time, joint_state, labels, status, \
     to_time, vector
@@ -204,7 +204,7 @@ class PlantSimulator(GaasNode):
         gone = "; ".join(f"{p} (on {t})" for p, t in left.items()) or "a reader"
         text = (f"{gone} left the run at t = {self.time_of(self.k):g} ({subs}/{self.expected} readers of "
                 f"{PLANT_STATE} matched): it exited, was killed, or was silent for longer than the DDS "
-                f"participant lease ({LEASE:g} s); ending the run")
+                f"participant lease ({lease_text()}); ending the run")
         self.get_logger().error(text)
         self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(
             "gaas_ros: plant_simulator", ERROR, text, {"steps": self.k, "left": ", ".join(left)})]))

@@ -7,6 +7,7 @@ Realtime: the stall is reported as staleness and the loop recovers; nothing is p
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
 import signal
@@ -128,13 +129,15 @@ def test_a_reader_silent_past_the_lease_ends_the_run_naming_it(tmp_path):
     run = Process(["-m", "gaas_ros.cli", "launch", str(SCENARIO), "--duration", "700", "--record", str(bag)],
                   domain, cwd=ROOT, env={"FASTRTPS_DEFAULT_PROFILES_FILE": str(profile)})
     try:
-        assert run.wait_for("matched /plant/state", 120), run.output
+        # the plant stepping (its "started:") with the recorder matched: start-up is over
+        assert run.wait_for("matched /plant/state", 120) and run.wait_for("started:", 120), run.output
         pids = {n: int(p) for n, p in re.findall(r"\[launch\] started (\w+) \(pid (\d+)\)", run.output)}
         os.kill(pids["recorder"], signal.SIGSTOP)
         try:
             assert run.wait_for("left the run", 300), run.output      # a hang guard; the lease is 3 s
         finally:
-            os.kill(pids["recorder"], signal.SIGCONT)
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pids["recorder"], signal.SIGCONT)
         code = run.wait(120)
     finally:
         run.stop()

@@ -38,6 +38,7 @@ NAME = "gaas_ros: interface"
 STATUS_PERIOD = 0.25    # s (wall): an unchanged OK status is repeated at this period; faults go out at once
 POLICIES = ("hold", "zero")
 PEER_PERIOD = 1.0       # s (wall): how often a running interface looks for abstract publishers that joined
+STALE_REPEAT = 5.0      # s (wall): lockstep repeats its "plant/state is stale" WARN at this period
 AHEAD_MAX = 10          # lockstep: a stamp more steps ahead than this is "from the future" (planner lookahead ≤ 10)
 
 
@@ -73,6 +74,7 @@ class Interface(GaasNode):
         self.latest: dict[str, tuple[float, object]] = {}
         self.last_stamp: dict[str, int] = {}              # realtime: newest stamp per topic
         self.last_state_wall: float | None = None         # wall time of the last plant/state
+        self.stale_said = -STALE_REPEAT                   # wall time of the last lockstep staleness WARN
         self.last_u: np.ndarray | None = None
         self.done = False
         self.rt_faults: list[tuple[int, str]] = []
@@ -239,9 +241,14 @@ class Interface(GaasNode):
         """plant/state silent for longer than stale_timeout once the run has begun: say so."""
         if self.done or self.last_state_wall is None:
             return
-        age = time.monotonic() - self.last_state_wall
+        now = time.monotonic()
+        age = now - self.last_state_wall
         if age > self.stale_timeout:
             self.count["stale"] += 1
+            # lockstep waits as long as the plant takes (a stall is not a fault there): said every STALE_REPEAT
+            if self.mode == "lockstep" and now - self.stale_said < STALE_REPEAT:
+                return
+            self.stale_said = now
             level = ERROR if self.mode == "realtime" else WARN
             done = self.monitor.count["steps"]
             text = (f"plant/state is stale: no sample for {age:.3f} s > stale_timeout {self.stale_timeout:g} s"

@@ -359,8 +359,8 @@ class Launch:
             if p is rec:
                 continue
             if p.exit is None or p.popen.returncode != 0:
-                # died, or crashed after its report (a segfault in the DDS teardown was seen once): what it
-                # sent last may not have left the process, so its topics cannot be checked
+                # died, or crashed after its report (e.g. in the DDS teardown): what it sent last may not
+                # have left the process, so its topics cannot be checked
                 unknown |= {self._resolved(t) for t in PUBLISHES.get(p.name, ())}
                 unclean.append(p.name)
                 continue

@@ -177,8 +177,8 @@ class GaasNode(LifecycleNode):
         except InputError as exc:
             raise GaasError(f"parameter {exc}") from None
         if self.mode == "realtime" and self.governor.margin == "measured":
-            # The measured margin leaves no slack, and in realtime u follows û a sample late: measured
-            # 48 of 192 jumps failed and V_g reached 0.60 > ε on config/step_commands.yaml. Lockstep only.
+            # The measured margin leaves no slack, and in realtime u follows û a sample late, so jumps it
+            # admits can break ε there (docs/governor.md). Lockstep only.
             self.get_logger().warning("governor margin measured needs lockstep (û applied at its stamp); "
                                       "realtime uses the a-priori margin")
             self.governor = GovernorOptions(self.governor.policy, "apriori", self.governor.jump_fraction)
@@ -328,9 +328,8 @@ class GaasNode(LifecycleNode):
     def unacknowledged(self) -> list[str]:
         """Wait until every reliable reader acknowledged what this node published (at most DELIVER_TIMEOUT, or
         ACK_TIMEOUT in a hurry); the topics still unacknowledged then. A writer destroyed with a sample in
-        repair loses it: the interface's last V_g and ‖y − ŷ‖ went unrecorded in 1 of 8 kill -9s of the plant
-        before this wait, in none of 48 since. A reader that died without leaving (kill -9) never
-        acknowledges: its topic is named, after the wait."""
+        repair loses it (the last messages of a run would go unrecorded). A reader that died without
+        leaving (kill -9) never acknowledges: its topic is named, after the wait."""
         start, late, said = time.monotonic(), [], False
         for pub in self.publishers:
             while True:

@@ -29,9 +29,9 @@ def exit_line(counts: dict[str, int], rss_start: float | None, unacked: list[str
 
 @contextmanager
 def bounded_shutdown(name: str, code: int) -> Iterator[None]:
-    """Around destroy_node / rclpy shutdown, after the exit report: if the teardown hangs (seen once in a
-    loaded CI run: the interface hung there 8 s and the launcher's SIGKILL made it a failure), say so and
-    exit with `code` anyway. Everything the process had to say was already said and flushed."""
+    """Around destroy_node / rclpy shutdown, after the exit report: if the teardown hangs (it can, on a
+    loaded machine, and the launcher's SIGKILL would then make a good run a failure), say so and exit with
+    `code` anyway. Everything the process had to say was already said and flushed."""
     def give_up() -> None:
         print(f"{name}: rclpy shutdown hung for {SHUTDOWN_GRACE:g} s after the exit report; exiting",
               file=sys.stderr, flush=True)

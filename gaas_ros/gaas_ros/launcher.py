@@ -165,7 +165,9 @@ class Launch:
                 waiting[p.name] = state or waiting[p.name]
                 if state == "active":
                     del waiting[p.name]
-            if time.monotonic() > end or self.stopping:
+            if self.stopping:                  # Ctrl-C during start-up: supervise() ends the run (130)
+                return
+            if time.monotonic() > end:
                 raise RuntimeError("not ready within {:g} s: {}".format(self.ready_timeout, ", ".join(
                     f"{n} ({s or 'no lifecycle service yet'})" for n, s in waiting.items())))
             time.sleep(0.05)
@@ -263,6 +265,8 @@ class Launch:
                 if name in commands:
                     self.start(name, commands[name])
             self.wait_ready()
+            if not self.stopping:
+                self._say("[launch] every process ready; the run is under way")
             plant = next(p for p in self.procs if p.name == "plant_simulator")
             ready = time.monotonic()
             code = self.supervise(plant)

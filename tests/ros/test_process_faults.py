@@ -49,6 +49,7 @@ def test_kill_9_of_a_node(tmp_path, victim):
         pids = _started(run)
         with Watch(domain) as watch:                               # well into the run: 20 steps taken
             assert watch.wait_sim_time(2.0, 120), run.output
+        assert run.wait_for("[launch] every process ready", 120), run.output   # the launcher saw it start
         os.kill(pids[victim], signal.SIGKILL)
         killed = time.monotonic()
         code = run.wait(60)

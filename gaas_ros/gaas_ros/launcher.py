@@ -270,7 +270,7 @@ class Launch:
             plant = next(p for p in self.procs if p.name == "plant_simulator")
             ready = time.monotonic()
             code = self.supervise(plant)
-            wall = time.monotonic() - (self.observer.started or ready)
+            wall = time.monotonic() - (self.observer.started or ready)   # until the plant's own figure is read
             if code == 0:
                 self.wait_loop_exit()
                 if self.record:
@@ -292,6 +292,8 @@ class Launch:
             code = 1
         if self.stopping and code == 0:
             code = 130
+        plant_exit = next((p.exit for p in self.procs if p.name == "plant_simulator" and p.exit), {})
+        wall = plant_exit.get("loop_s") or wall       # the plant's first step to its last: not moved by load
         self.print_summary(wall, duration, code)
         if self.fail_on_violation and code == 0 and (why := self.violations()):
             print(f"gaas launch: --fail-on-violation: {why}; exit status 1", file=sys.stderr, flush=True)
@@ -416,7 +418,7 @@ class Launch:
                   if p.exit and p.exit.get("rss_start_mb") is not None]
         if memory:
             rows += [("memory (RSS MiB, ready → end)", ", ".join(memory))]
-        rows += [("wall time", f"{wall:.3f} s")]
+        rows += [("wall time of the loop", f"{wall:.3f} s")]
         if duration and wall > 0:
             rows += [("real-time factor", f"{duration / wall:.3g}")]
         if self.record:

@@ -67,6 +67,7 @@ class GaasNode(LifecycleNode):
         self._guard_change_state()
         self.finished = False                          # the run is over (complete, aborted or shut down)
         self.exit_code = 0
+        self.loop_s: float | None = None               # the plant: wall time of its loop, in the exit report
         self.configured_error = ""                     # why the last configure failed
         self.activated = False
         self.autostart = self._param("autostart", True, "configure and activate at start-up (plain ros2 run); "
@@ -350,7 +351,8 @@ class GaasNode(LifecycleNode):
 
     def close(self) -> None:
         """The exit report (only after an activation: a node that never ran has nothing to report)."""
-        print(exit_line(dict(self.published), getattr(self, "rss_ready", None), self.unacknowledged()), flush=True)
+        print(exit_line(dict(self.published), getattr(self, "rss_ready", None), self.unacknowledged(),
+                        self.loop_s), flush=True)
 
 
 def run(factory: Callable[[], GaasNode], argv: list[str] | None = None) -> int:

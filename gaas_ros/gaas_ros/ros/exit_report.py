@@ -20,11 +20,14 @@ def rss_mb() -> float:
         return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
 
 
-def exit_line(counts: dict[str, int], rss_start: float | None, unacked: list[str] | None = None) -> str:
-    """Messages per topic (published by a node, or recorded by the recorder), resident memory, and the topics
-    some reader had not acknowledged when the node left."""
-    return PREFIX + json.dumps({"counts": counts, "rss_start_mb": rss_start, "rss_end_mb": rss_mb(),
-                                "unacknowledged": unacked or []})
+def exit_line(counts: dict[str, int], rss_start: float | None, unacked: list[str] | None = None,
+              loop_s: float | None = None) -> str:
+    """Messages per topic (published by a node, or recorded by the recorder), resident memory, the topics
+    some reader had not acknowledged when the node left, and (the plant) the wall time of its loop."""
+    line = {"counts": counts, "rss_start_mb": rss_start, "rss_end_mb": rss_mb(), "unacknowledged": unacked or []}
+    if loop_s is not None:
+        line["loop_s"] = loop_s
+    return PREFIX + json.dumps(line)
 
 
 @contextmanager

@@ -60,6 +60,7 @@ class PlantSimulator(GaasNode):
         # /clock stays for recordings and replay; no node of the loop subscribes to it (they step on plant/state)
         self.pub_clock = self.create_publisher(Clock, CLOCK, self.qos) if self.mode == "lockstep" else None
         self.last_step_wall = None
+        self.started_wall: float | None = None  # monotonic time of the first step
         self.sent: dict[int, float] = {}        # realtime: wall time each plant/state went out
         self.latencies: list[float] = []        # realtime: plant/state publish → matching plant/input receive
 
@@ -95,13 +96,13 @@ class PlantSimulator(GaasNode):
             self.pub_diag.publish(diagnostics(self.time_of(0), [status(
                 "gaas_ros: plant_simulator", OK, f"running: {self.steps} steps of {self.step:g} s",
                 {"steps": self.steps, "step": self.step, "subscribers": subs, "certificate_id": self.certified.id})]))
+            self.started_wall = time.monotonic()
             if self.mode == "lockstep":
                 self.peers = self.run_peers()
                 self.wait_said = 0.0
                 self.publish_step()
                 self.watchdog = self.create_timer(0.5, self.check_progress, clock=self.steady)
             else:
-                self.started_wall = time.monotonic()
                 self.publish_step()
                 self.create_timer(self.step, self.realtime_tick, clock=self.steady)
             return
@@ -239,6 +240,8 @@ class PlantSimulator(GaasNode):
                 f"max {lat.max():.3f} ms; deadline misses {misses} of {self.k}")
 
     def finish(self, code: int) -> None:
+        if self.started_wall is not None:
+            self.loop_s = time.monotonic() - self.started_wall      # the launcher's real-time factor
         if self.mode == "realtime":
             self.sent.pop(self.k, None)                 # the last state needs no answer
             self.get_logger().info(self.latency_report())

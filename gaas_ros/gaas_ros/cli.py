@@ -289,7 +289,7 @@ def cmd_launch(args: argparse.Namespace) -> int:
                   lookahead=args.lookahead, stale_policy=args.stale_policy, stale_timeout=args.stale_timeout,
                   governor=args.governor, governor_margin=args.governor_margin,
                   governor_fraction=args.governor_fraction, fail_on_violation=args.fail_on_violation,
-                  json_output=args.json).run()
+                  json_output=args.json, foreign_publishers=args.foreign_publishers).run()
     if args.plot and code == 0:
         from .bag.tools import plot
 
@@ -442,6 +442,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="realtime: age [s] after which a sample is stale (default 0.5)")
     s.add_argument("--stale-policy", choices=("hold", "zero"), default="hold",
                    help="realtime, stale abstract samples: hold the last valid u (default) or apply u = 0")
+    s.add_argument("--foreign-publishers", choices=("refuse", "accept"), default="refuse",
+                   help="refuse (default): the loop uses a topic's samples only from the node that should publish "
+                   "them; accept: from any publisher (fault injection)")
     s.add_argument("--fail-on-violation", action="store_true",
                    help="exit 1 when the interface reports ε exceeded, a failed jump or r̄ > r̄max (as `gaas simulate`)")
     s.add_argument("--json", action="store_true",

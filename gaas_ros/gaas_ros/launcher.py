@@ -60,11 +60,12 @@ class Launch:
                  executor: str = "lean", lookahead: int = 1, stale_policy: str = "hold",
                  stale_timeout: float = 0.5, governor: str | None = None, governor_margin: str | None = None,
                  governor_fraction: str | None = None, fail_on_violation: bool = False,
-                 json_output: bool = False) -> None:
+                 json_output: bool = False, foreign_publishers: str = "refuse") -> None:
         self.scenario_path, self.mode, self.duration, self.step = scenario, mode, duration, step
         self.record, self.namespace, self.method = record, namespace, method
         self.ready_timeout, self.quiet, self.executor, self.lookahead = ready_timeout, quiet, executor, lookahead
         self.json_output = json_output
+        self.foreign_publishers = foreign_publishers
         self.stale = {"stale_policy": stale_policy, "stale_timeout": float(stale_timeout)}
         self.governor = {k: v for k, v in (("governor", governor), ("governor_margin", governor_margin),
                                            ("governor_fraction", governor_fraction)) if v}
@@ -82,7 +83,8 @@ class Launch:
         """This run as the run options of run_description.py (what gaas.launch.py takes)."""
         return {"scenario": scenario or self.scenario_path, "mode": self.mode, "method": self.method,
                 "record": self.record, "duration": self.duration, "step": self.step, **self.governor,
-                "namespace": self.namespace, "executor": self.executor, "lookahead": self.lookahead, **self.stale}
+                "namespace": self.namespace, "executor": self.executor, "lookahead": self.lookahead, **self.stale,
+                "foreign_publishers": self.foreign_publishers}
 
     def commands(self, scenario: str, step: float | None = None) -> dict[str, list[str]]:
         """The arguments of each process (after the executable): the loop nodes' --ros-args, the recorder's."""
@@ -374,10 +376,14 @@ class Launch:
                 published[topic] = published.get(topic, 0) + n
         late = sorted(f"{t} ({p.name})" for p in self.procs if p.exit for t in p.exit.get("unacknowledged", ()))
         checked = {t: n for t, n in published.items() if t not in unknown and t in recorded}
-        lost = {t: n - recorded[t] for t, n in checked.items() if recorded[t] != n}
+        lost = {t: n - recorded[t] for t, n in checked.items() if recorded[t] < n}
+        extra = {t: recorded[t] - n for t, n in checked.items() if recorded[t] > n}
         head = f"{sum(recorded[t] for t in checked)} / {sum(checked.values())} on {len(checked)} topics"
         out = head + (" (none lost)" if not lost else " (LOST " + ", ".join(f"{n} on {t}" for t, n in lost.items())
                       + ")")
+        if extra:      # a foreign publisher (refused by the nodes, ros/provenance.py) was recorded too
+            out += ("; recorded more than the run's nodes published: " + ", ".join(
+                f"{n} on {t}" for t, n in extra.items()) + " (another publisher; counts cannot tell them apart)")
         out += (f"; not checked: {', '.join(sorted(unknown))} ({', '.join(unclean)} did not exit cleanly)"
                 if unknown else "")
         return out + (f"; a reader had not acknowledged at exit: {', '.join(late)}" if late else "")

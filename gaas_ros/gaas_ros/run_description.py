@@ -50,6 +50,8 @@ OPTIONS = (
            ("abstract_planner",), int),
     Option("stale_timeout", "0.5", "realtime: age [s] after which a sample is stale", ("interface", "plant_simulator"),
            float),
+    Option("foreign_publishers", "refuse", "refuse: a loop topic's samples are used only from the node that "
+           "should publish them | accept: from any publisher (fault injection)", LOOP),
     Option("stale_policy", "hold", "realtime, stale abstract samples: hold (the last valid u) | zero (u = 0)",
            ("interface",)),
 )

@@ -69,7 +69,7 @@ def test_bad_messages_are_rejected_and_the_run_goes_on(tmp_path):
     bag = tmp_path / "faults.mcap"
     domain = unique_domain()
     run = Process(["-m", "gaas_ros.cli", "launch", str(CONFIG / "case_study_1.yaml"), "--duration", "150",
-                   "--record", str(bag)], domain, cwd=ROOT)
+                   "--record", str(bag), "--foreign-publishers", "accept"], domain, cwd=ROOT)
     ctx, node, pubs = _injector(domain)
     try:
         assert run.wait_for("started:", 90), run.output

@@ -51,7 +51,8 @@ def test_fuzzed_bad_messages_change_nothing(tmp_path_factory, batch):
     path = CONFIG / "case_study_1.yaml"
     bag = tmp_path_factory.mktemp("fuzz") / "fuzz.mcap"
     domain = unique_domain()
-    run = Process(["-m", "gaas_ros.cli", "launch", str(path), "--duration", "400", "--record", str(bag)], domain,
+    run = Process(["-m", "gaas_ros.cli", "launch", str(path), "--duration", "400", "--record", str(bag),
+                   "--foreign-publishers", "accept"], domain,
                   cwd=ROOT)
     ctx, node, pubs = _injector(domain)
     try:

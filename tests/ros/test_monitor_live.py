@@ -72,7 +72,7 @@ def test_realtime_checks_jumps_that_come_before_the_first_plant_state():
     domain = unique_domain()
     scenario = ROOT / "gaas_ros" / "config" / "step_commands.yaml"
     node = Process(["-m", "gaas_ros.cli", "run", "interface", "--ros-args", "-p", f"scenario:={scenario}",
-                    "-p", "mode:=realtime"], domain, cwd=ROOT)
+                    "-p", "mode:=realtime", "-p", "foreign_publishers:=accept"], domain, cwd=ROOT)
     ctx, inj, pubs = _injector(domain)
     # the injector poses as the planner: the interface takes abstract samples only from a publisher on its
     # certificate (asked through the publisher's certificate_id parameter, so the injector must answer)

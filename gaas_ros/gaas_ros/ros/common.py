@@ -31,7 +31,7 @@ import rclpy  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType  # noqa: E402
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException  # noqa: E402
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor  # noqa: E402
+from rclpy.executors import ExternalShutdownException  # noqa: E402
 from rclpy.duration import Duration  # noqa: E402
 from rclpy.impl.implementation_singleton import rclpy_implementation  # noqa: E402
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn  # noqa: E402
@@ -44,6 +44,7 @@ from ..core.scenario import Scenario  # noqa: E402
 from .exit_report import bounded_shutdown, exit_line, rss_mb  # noqa: E402
 from .lean import EXECUTORS, spin_loop  # noqa: E402
 from .messages import ERROR, diagnostics, status  # noqa: E402
+from .provenance import Guard, GuardedExecutor, gid_text  # noqa: E402
 from .names import (ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, CLOCK, DIAGNOSTICS, OUTPUT_ERROR,  # noqa: E402,F401
                     PLANT_INPUT, PLANT_STATE, SIM_FUNCTION)
 from .qos import control_qos  # noqa: E402
@@ -51,6 +52,7 @@ from .stopping import HURRY, STOP  # noqa: E402
 from .timeouts import ACK_TIMEOUT, DELIVER_TIMEOUT, LINGER  # noqa: E402
 
 MODES = ("lockstep", "realtime")
+FOREIGN = ("refuse", "accept")
 SUCCESS, FAILURE = TransitionCallbackReturn.SUCCESS, TransitionCallbackReturn.FAILURE
 
 
@@ -91,6 +93,12 @@ class GaasNode(LifecycleNode):
         fraction = self._param("governor_fraction", "", "auto | a number in [0, 1] (empty: the scenario's)",
                                ParameterType.PARAMETER_STRING, dynamic=True)   # `:=0.5` arrives as a double
         self.fraction = "" if fraction == "" else (repr(fraction) if isinstance(fraction, bool) else str(fraction))
+        self.foreign = self._param("foreign_publishers", "refuse", "refuse: a loop topic's samples are used only "
+                                   "from the node that should publish them (ros/provenance.py) | accept: from any "
+                                   "publisher (fault injection)", ParameterType.PARAMETER_STRING)
+        if self.foreign not in FOREIGN:
+            raise GaasError(f"parameter foreign_publishers: expected one of {FOREIGN}, got {self.foreign!r}")
+        self.source_guards: list[Guard] = []
         if self.executor_kind not in EXECUTORS:
             raise GaasError(f"parameter executor: expected one of {EXECUTORS}, got {self.executor_kind!r}")
         if self.mode not in MODES:
@@ -259,6 +267,37 @@ class GaasNode(LifecycleNode):
             raise GaasError(f"parameter {name} ({text}): {value:g} is outside [{floating[0]:g}, {floating[1]:g}]")
         return value
 
+    def create_loop_subscription(self, msg_type: type, topic: str, callback: Callable, publisher: str):
+        """A subscription to a control-loop topic whose samples are used only from the node `publisher` of
+        this namespace (ros/provenance.py), unless foreign_publishers is accept."""
+        sub = self.create_subscription(msg_type, topic, callback, self.qos)
+        if self.foreign == "refuse":
+            expected = f"{self.get_namespace().rstrip('/')}/{publisher}"
+            sub.gaas_guard = Guard(sub, expected, self._refuse, self._publisher_nodes)
+            self.source_guards.append(sub.gaas_guard)
+            if len(self.source_guards) == 1:     # held samples wait for the graph to name their publisher
+                from rclpy.clock import Clock, ClockType
+
+                self.create_timer(0.05, lambda: [g.release() for g in self.source_guards if g.held],
+                                  clock=Clock(clock_type=ClockType.STEADY_TIME))
+        return sub
+
+    def _publisher_nodes(self, topic: str) -> dict[bytes, str]:
+        return {bytes(i.endpoint_gid): f"{i.node_namespace.rstrip('/')}/{i.node_name}"
+                for i in self.get_publishers_info_by_topic(topic)}
+
+    def _refuse(self, topic: str, node: str, gid: bytes, first: bool) -> None:
+        """A sample from a publisher that is not the expected node: counted; reported once per publisher."""
+        self.rejected += 1
+        if not first:
+            return
+        who = f"node {node}" if node and not node.endswith("_NODE_NAME_UNKNOWN_") else "a publisher the ROS graph does not name"
+        text = (f"{topic}: foreign publisher {who} (GID {gid_text(gid)}): its samples are refused; only the "
+                "node that should publish them drives the loop")
+        self.get_logger().error(text)
+        self.pub_diag.publish(diagnostics(self.time_of(0), [status(f"gaas_ros: {self.get_name()}", ERROR, text, {
+            "rejected": self.rejected, "foreign_node": node, "foreign_gid": gid_text(gid)})]))
+
     def time_of(self, k: int) -> float:
         """t_k = t0 + k h, computed as the offline simulator does."""
         return self.t0 + k * self.step
@@ -353,6 +392,8 @@ class GaasNode(LifecycleNode):
         """The exit report (only after an activation: a node that never ran has nothing to report)."""
         print(exit_line(dict(self.published), getattr(self, "rss_ready", None), self.unacknowledged(),
                         self.loop_s), flush=True)
+        for guard in self.source_guards:
+            guard.close()
 
 
 def run(factory: Callable[[], GaasNode], argv: list[str] | None = None) -> int:
@@ -386,7 +427,7 @@ def _run(factory: Callable[[], GaasNode], argv: list[str] | None) -> int:
     code = 0
     # One executor for the whole run: rclpy.spin_once(node) would add and remove the node (and rebuild
     # its wait set) on every call.
-    executor = SingleThreadedExecutor()
+    executor = GuardedExecutor()
     loop = None
     try:
         node = factory()

@@ -91,9 +91,10 @@ class Interface(GaasNode):
         self.held: list[tuple[str, JointState]] = []     # samples that came before plant/input was offered
 
     def activate(self) -> None:
-        self.subs = {topic: self.create_subscription(JointState, topic, lambda msg, t=topic: self.receive(t, msg),
-                                                     self.qos)
-                     for topic in (PLANT_STATE, ABSTRACT_STATE, ABSTRACT_INPUT, ABSTRACT_JUMPS)}
+        self.subs = {topic: self.create_loop_subscription(
+            JointState, topic, lambda msg, t=topic: self.receive(t, msg),
+            "plant_simulator" if topic == PLANT_STATE else "abstract_planner")
+            for topic in (PLANT_STATE, ABSTRACT_STATE, ABSTRACT_INPUT, ABSTRACT_JUMPS)}
         # The plant starts once plant/input is offered: that waits here until the planner's topics have
         # matched (the plant cannot see this link; discovery may take a FastDDS re-announcement, ~3 s)
         # and the planner runs the same certificate.
@@ -298,6 +299,10 @@ class Interface(GaasNode):
     def reject(self, reason: str) -> None:
         self.statuses += 1
         super().reject(reason, self.time_of(self.monitor.count["steps"]), " input")
+        self.count["rejected"] = self.rejected
+
+    def _refuse(self, topic: str, node: str, gid: bytes, first: bool) -> None:
+        super()._refuse(topic, node, gid, first)
         self.count["rejected"] = self.rejected
 
     def summary(self) -> dict[str, object]:

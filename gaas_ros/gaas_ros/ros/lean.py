@@ -15,6 +15,8 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 
+from .provenance import guard_of
+
 SERVICE_PERIOD = 0.1     # seconds between standard-executor passes (services, events)
 EXECUTORS = ("lean", "standard")
 
@@ -60,6 +62,10 @@ class LeanLoop:
                 t.callback()
         for s in subs:
             if s.handle.pointer in ready_subs:
+                guard = guard_of(s)
+                if guard is not None:        # a control-loop topic: only the expected publisher's samples
+                    guard.deliver()
+                    continue
                 taken = s.handle.take_message(s.msg_type, s.raw)
                 if taken is not None:
                     if s._callback_type is s.CallbackType.MessageOnly:

@@ -72,7 +72,7 @@ class AbstractPlanner(GaasNode):
         self.started: float | None = None     # realtime: wall time of t0, from the plant's first state
 
     def activate(self) -> None:
-        self.create_subscription(JointState, PLANT_STATE, self.on_plant_state, self.qos)
+        self.create_loop_subscription(JointState, PLANT_STATE, self.on_plant_state, "plant_simulator")
         if self.mode == "realtime":
             self.create_timer(self.step, self.on_tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
 

@@ -65,7 +65,7 @@ class PlantSimulator(GaasNode):
         self.latencies: list[float] = []        # realtime: plant/state publish → matching plant/input receive
 
     def activate(self) -> None:
-        self.sub_input = self.create_subscription(JointState, PLANT_INPUT, self.on_input, self.qos)
+        self.sub_input = self.create_loop_subscription(JointState, PLANT_INPUT, self.on_input, "interface")
         self.started = self.said = time.monotonic()
         self.steady = Clock_(clock_type=ClockType.STEADY_TIME)   # timers must not wait for /clock: we own it
         self.waiting = self.create_timer(0.02, self.wait_for_peers, clock=self.steady)

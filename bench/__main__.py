@@ -7,10 +7,10 @@ import platform
 import os
 import time
 
-from . import lockstep, realtime, recording, simulation, synthesis
+from . import lockstep, realtime, recording, simulation, startup, synthesis
 from .common import HEADER
 
-SUITES = {"lockstep": lockstep.bench, "realtime": realtime.bench, "synthesis": synthesis.bench, "simulation": simulation.bench,
+SUITES = {"startup": startup.bench, "lockstep": lockstep.bench, "realtime": realtime.bench, "synthesis": synthesis.bench, "simulation": simulation.bench,
           "recording": recording.bench}
 
 

@@ -283,15 +283,16 @@ class GaasNode(LifecycleNode):
         return sub
 
     def _publisher_nodes(self, topic: str) -> dict[bytes, str]:
+        """The publishers of `topic` the graph names (DDS knows an endpoint before its node's name arrives)."""
         return {bytes(i.endpoint_gid): f"{i.node_namespace.rstrip('/')}/{i.node_name}"
-                for i in self.get_publishers_info_by_topic(topic)}
+                for i in self.get_publishers_info_by_topic(topic) if i.node_name != "_NODE_NAME_UNKNOWN_"}
 
     def _refuse(self, topic: str, node: str, gid: bytes, first: bool) -> None:
         """A sample from a publisher that is not the expected node: counted; reported once per publisher."""
         self.rejected += 1
         if not first:
             return
-        who = f"node {node}" if node and not node.endswith("_NODE_NAME_UNKNOWN_") else "a publisher the ROS graph does not name"
+        who = f"node {node}" if node else "a publisher the ROS graph does not name"
         text = (f"{topic}: foreign publisher {who} (GID {gid_text(gid)}): its samples are refused; only the "
                 "node that should publish them drives the loop")
         self.get_logger().error(text)

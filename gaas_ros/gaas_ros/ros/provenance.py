@@ -28,7 +28,7 @@ from rclpy.subscription import Subscription
 
 GID_SIZE = 16                 # RMW_GID_STORAGE_SIZE (rmw/types.h, Jazzy)
 TAKE_FAILED = 401             # RCL_RET_SUBSCRIPTION_TAKE_FAILED: nothing to take
-UNNAMED_TIMEOUT = 10.0        # s: a first sample whose publisher the graph cannot name is refused after this
+UNNAMED_TIMEOUT = 30.0        # s: before the pin, a sample whose publisher the graph cannot name is refused after this
 
 
 class _Allocator(ctypes.Structure):

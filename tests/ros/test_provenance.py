@@ -167,10 +167,11 @@ def test_the_sample_gid_is_the_graph_gid():
         a = rclpy.create_node("a", context=ctx)
         b = rclpy.create_node("b", context=ctx)
         got, refused = [], []
+        named = [False]           # first the graph names no publisher: samples are held, in order
         sub = a.create_subscription(String, "/t", got.append, control_qos(10))
         guard = Guard(sub, "/b", lambda *r: refused.append(r), lambda topic: {
             bytes(i.endpoint_gid): f"{i.node_namespace.rstrip('/')}/{i.node_name}"
-            for i in a.get_publishers_info_by_topic(topic)})
+            for i in a.get_publishers_info_by_topic(topic)} if named[0] else {})
         ours = b.create_publisher(String, "/t", control_qos(10))
         theirs = a.create_publisher(String, "/t", control_qos(10))      # node /a: not the expected /b
         ex = SingleThreadedExecutor(context=ctx)
@@ -180,9 +181,12 @@ def test_the_sample_gid_is_the_graph_gid():
         ours.publish(String(data="x" * 1000))                       # longer than the guard's first buffer
         theirs.publish(String(data="foreign"))
         ours.publish(String(data="second"))
-        while len(got) + len(refused) < 3 and time.monotonic() < end:
+        while len(guard.held) < 3 and time.monotonic() < end:
             guard.deliver()
             time.sleep(0.01)
+        assert not got and not refused and len(guard.held) == 3
+        named[0] = True
+        guard.release()
         assert [m.data for m in got] == ["x" * 1000, "second"]
         graph = {f"{i.node_namespace.rstrip('/')}/{i.node_name}": bytes(i.endpoint_gid)
                  for i in a.get_publishers_info_by_topic("/t")}

@@ -29,6 +29,13 @@ SCENARIO = CONFIG / "case_study_1.yaml"
 NONE_LOST = r"recorded / published\s+(\d+) / (\d+) on (\d+) topics \(none lost\)"
 
 
+def _logged_at(out: str, pattern: str) -> float:
+    """The ROS log time of the first line matching `pattern` (processes interleave their lines)."""
+    m = re.search(r"\[(\d+\.\d+)\][^\n]*" + pattern, out)
+    assert m, f"no line {pattern!r} in:\n{out}"
+    return float(m[1])
+
+
 def _launch(bag, domain: int, duration: float, *extra: str) -> Process:
     return Process(["-m", "gaas_ros.cli", "launch", str(SCENARIO), "--duration", f"{duration:g}",
                     "--record", str(bag), *extra], domain, cwd=ROOT)
@@ -79,6 +86,11 @@ def test_a_60_s_stall_in_lockstep_loses_nothing(tmp_path, victim, duration):
           f"full-history WARN: {'has not acknowledged a full history' in out}")
     assert code == 0, out
     assert "exited with code" not in out and "left the run" not in out, out
+    # The test's Watch (a best-effort plant/state reader) once counted as the third expected reader: the
+    # plant started up to 2 s before the recorder had matched, and the steps written before that match
+    # were lost when the recorder was stopped before it had them (issue 13).
+    assert _logged_at(out, r"\[recorder\]: matched /plant/state") < _logged_at(out, r"\[plant_simulator\]: started:"), out
+    assert "never arrived" not in out and "samples lost" not in out, out      # the recorder's own check
     assert t_cont < duration - 1.0, f"the run ended while {victim} was stopped (t = {t_stop:g} → {t_cont:g} s)"
     assert m and m[1] == m[2] and int(m[3]) == 9, out
     if victim != "recorder":

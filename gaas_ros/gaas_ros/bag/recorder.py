@@ -30,6 +30,7 @@ import rclpy  # noqa: E402
 from mcap.well_known import MessageEncoding, Profile, SchemaEncoding  # noqa: E402
 from mcap.writer import CompressionType, Writer  # noqa: E402
 from rclpy.clock import Clock, ClockType  # noqa: E402
+from rclpy.event_handler import SubscriptionEventCallbacks  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
@@ -81,6 +82,7 @@ class Recorder(Node):
         self.channels: dict[str, int] = {}
         self.subs = []
         self.counts: dict[str, int] = {}
+        self.last_sn: dict[str, int] = {}          # per topic: the writer's sequence number of the last sample
         self.wanted = topics
         self.discover = discover
         self.output = output
@@ -136,7 +138,7 @@ class Recorder(Node):
         self.counts[topic] = 0
         self.subs.append(self.create_subscription(
             message_class(type_name), topic, lambda data, info, c=channel, t=topic: self.write(c, t, data, info),
-            qos, raw=True))
+            qos, raw=True, event_callbacks=SubscriptionEventCallbacks(message_lost=lambda e, t=topic: self.lost(t, e))))
 
     def others_matched(self, names: dict[str, str | None]) -> bool:
         """Every wanted topic but the last one is subscribed and has matched each publisher in the graph."""
@@ -169,6 +171,26 @@ class Recorder(Node):
                                 sequence=self.counts[topic])
         self.counts[topic] += 1
         self.unflushed += 1
+        self.check_sequence(topic, int(info.get("publication_sequence_number") or 0))
+
+    def check_sequence(self, topic: str, sn: int) -> None:
+        """A writer numbers its samples 1, 2, 3, ... (DDS sequence numbers). With one writer on the topic a
+        jump means samples never reached this callback although the writer may count them as delivered
+        (issue 13: a recorder stopped for 60 s lost a block that its DDS layer had acknowledged); WARN at
+        once with the range, so a loss is located in time, not only counted at exit."""
+        if self.expect != "lockstep" or not 0 < sn < 1 << 62:   # realtime is best-effort; unnumbered
+            return
+        last = self.last_sn.get(topic, 0)
+        self.last_sn[topic] = sn
+        if sn != last + 1 and self.count_publishers(topic) == 1:
+            what = (f"samples {last + 1}..{sn - 1} of its writer never arrived" if sn > last + 1 else
+                    f"sample {sn} arrived again after {last}")
+            self.get_logger().warning(f"{topic}: {what} (sample {self.counts[topic]} recorded on this topic)")
+
+    def lost(self, topic: str, event) -> None:
+        """The middleware's own sample-lost status (FastDDS raises it for samples it gave up on)."""
+        self.get_logger().warning(f"{topic}: the DDS reader reports {event.total_count_change} samples lost "
+                                  f"({event.total_count} in all)")
 
     def close(self) -> None:
         if not self.closed:

@@ -16,6 +16,7 @@ import time
 import numpy as np
 from rcl_interfaces.msg import ParameterType
 from rclpy.clock import Clock as Clock_, ClockType
+from rclpy.qos import ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
@@ -73,12 +74,26 @@ class PlantSimulator(GaasNode):
         return self.finished
 
     # --- start-up -------------------------------------------------------------------------
+    def ready_subscribers(self) -> int:
+        """The plant/state readers that count towards `expected` before t0. Lockstep: the reliable ones in
+        the graph, and only once this writer has matched every reader the graph shows. A best-effort probe
+        (a test's Watch, `ros2 topic echo`) is no peer: counted, it let the plant start before the
+        recorder had matched, and the samples written before a late reader matched were not held for it
+        by the keep-all writers (issue 13: a 60 s recorder stall then lost the first ~800 steps)."""
+        matched = self.pub_state.get_subscription_count()
+        if self.mode != "lockstep":
+            return matched
+        infos = self.get_subscriptions_info_by_topic(self.pub_state.topic_name)
+        if matched < len(infos):
+            return 0
+        return sum(1 for i in infos if i.qos_profile.reliability == ReliabilityPolicy.RELIABLE)
+
     def wait_for_peers(self) -> None:
         """t0 once every expected reader of plant/state and the interface's plant/input have matched, and an
         interface on this certificate (its certificate_id parameter) publishes plant/input. The interface
         offers plant/input only once it has heard a planner on its certificate (a link the plant cannot
         see); a recorder subscribes to plant/state only once it hears every other topic."""
-        subs = self.pub_state.get_subscription_count()
+        subs = self.ready_subscribers()
         pubs = self.sub_input.get_publisher_count()
         ids = self.peer_certificates(PLANT_INPUT)
         interfaces = [p for p, i in ids.items() if i == self.certified.id]

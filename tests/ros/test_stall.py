@@ -89,7 +89,8 @@ def test_a_60_s_stall_in_lockstep_loses_nothing(tmp_path, victim, duration):
     # The test's Watch (a best-effort plant/state reader) once counted as the third expected reader: the
     # plant started up to 2 s before the recorder had matched, and the steps written before that match
     # were lost when the recorder was stopped before it had them (issue 13).
-    assert _logged_at(out, r"\[recorder\]: matched /plant/state") < _logged_at(out, r"\[plant_simulator\]: started:"), out
+    matched, started = (_logged_at(out, p) for p in (r"\[recorder\]: matched /plant/state", r"\[plant_simulator\]: started:"))
+    assert matched < started, out
     assert "never arrived" not in out and "samples lost" not in out, out      # the recorder's own check
     assert t_cont < duration - 1.0, f"the run ended while {victim} was stopped (t = {t_stop:g} → {t_cont:g} s)"
     assert m and m[1] == m[2] and int(m[3]) == 9, out

@@ -30,6 +30,7 @@ use_profile()                      # the lockstep participant lease, before rclp
 import rclpy  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType  # noqa: E402
+from rclpy.clock import Clock, ClockType  # noqa: E402
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException  # noqa: E402
 from rclpy.executors import ExternalShutdownException  # noqa: E402
 from rclpy.duration import Duration  # noqa: E402
@@ -226,7 +227,6 @@ class GaasNode(LifecycleNode):
 
     def _ask_certificate(self, peer: str) -> None:
         from rcl_interfaces.srv import GetParameters
-        from rclpy.clock import Clock, ClockType
 
         client = self.create_client(GetParameters, f"{peer}/get_parameters")
 
@@ -276,8 +276,6 @@ class GaasNode(LifecycleNode):
             sub.gaas_guard = Guard(sub, expected, self._refuse, self._publisher_nodes)
             self.source_guards.append(sub.gaas_guard)
             if len(self.source_guards) == 1:     # held samples wait for the graph to name their publisher
-                from rclpy.clock import Clock, ClockType
-
                 self.create_timer(0.05, lambda: [g.release() for g in self.source_guards if g.held],
                                   clock=Clock(clock_type=ClockType.STEADY_TIME))
         return sub

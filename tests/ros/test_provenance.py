@@ -169,7 +169,7 @@ def test_the_sample_gid_is_the_graph_gid():
         got, refused = [], []
         named = [False]           # first the graph names no publisher: samples are held, in order
         sub = a.create_subscription(String, "/t", got.append, control_qos(10))
-        guard = Guard(sub, "/b", lambda *r: refused.append(r), lambda topic: {
+        guard = Guard(sub, "/b", lambda *r: refused.append(r), lambda: None, lambda topic: {
             bytes(i.endpoint_gid): f"{i.node_namespace.rstrip('/')}/{i.node_name}"
             for i in a.get_publishers_info_by_topic(topic)} if named[0] else {})
         ours = b.create_publisher(String, "/t", control_qos(10))
@@ -191,7 +191,7 @@ def test_the_sample_gid_is_the_graph_gid():
         graph = {f"{i.node_namespace.rstrip('/')}/{i.node_name}": bytes(i.endpoint_gid)
                  for i in a.get_publishers_info_by_topic("/t")}
         assert guard.pinned == graph["/b"]
-        assert refused == [("/t", "/a", graph["/a"], True)]
+        assert refused == [("/t", "/a", graph["/a"])]
         guard.close()
         ex.shutdown()
     finally:

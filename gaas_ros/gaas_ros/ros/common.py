@@ -273,10 +273,10 @@ class GaasNode(LifecycleNode):
         sub = self.create_subscription(msg_type, topic, callback, self.qos)
         if self.foreign == "refuse":
             expected = f"{self.get_namespace().rstrip('/')}/{publisher}"
-            sub.gaas_guard = Guard(sub, expected, self._refuse, self._publisher_nodes)
+            sub.gaas_guard = Guard(sub, expected, self._report_foreign, self._drop, self._publisher_nodes)
             self.source_guards.append(sub.gaas_guard)
-            if len(self.source_guards) == 1:     # held samples wait for the graph to name their publisher
-                self.create_timer(0.05, lambda: [g.release() for g in self.source_guards if g.held],
+            if len(self.source_guards) == 1:     # what waits for the graph to name a publisher
+                self.create_timer(0.05, lambda: [g.tick() for g in self.source_guards],
                                   clock=Clock(clock_type=ClockType.STEADY_TIME))
         return sub
 
@@ -285,11 +285,12 @@ class GaasNode(LifecycleNode):
         return {bytes(i.endpoint_gid): f"{i.node_namespace.rstrip('/')}/{i.node_name}"
                 for i in self.get_publishers_info_by_topic(topic) if i.node_name != "_NODE_NAME_UNKNOWN_"}
 
-    def _refuse(self, topic: str, node: str, gid: bytes, first: bool) -> None:
-        """A sample from a publisher that is not the expected node: counted; reported once per publisher."""
+    def _drop(self) -> None:
+        """A sample of a publisher that is not the expected node: counted as rejected, never used."""
         self.rejected += 1
-        if not first:
-            return
+
+    def _report_foreign(self, topic: str, node: str, gid: bytes) -> None:
+        """A publisher that is not the expected node: reported once (ERROR, log and /diagnostics)."""
         who = f"node {node}" if node else "a publisher the ROS graph does not name"
         text = (f"{topic}: foreign publisher {who} (GID {gid_text(gid)}): its samples are refused; only the "
                 "node that should publish them drives the loop")

@@ -301,8 +301,8 @@ class Interface(GaasNode):
         super().reject(reason, self.time_of(self.monitor.count["steps"]), " input")
         self.count["rejected"] = self.rejected
 
-    def _refuse(self, topic: str, node: str, gid: bytes, first: bool) -> None:
-        super()._refuse(topic, node, gid, first)
+    def _drop(self) -> None:
+        super()._drop()
         self.count["rejected"] = self.rejected
 
     def summary(self) -> dict[str, object]:

@@ -86,10 +86,12 @@ class Guard:
     the GID of its first sample."""
     sub: Subscription
     expected: str
-    refuse: Callable[[str, str, bytes, bool], None]    # (topic, publisher node or "", GID, first from it)
+    report: Callable[[str, str, bytes], None]          # (topic, publisher node or "", GID): once per publisher
+    drop: Callable[[], None]                           # one refused sample
     graph: Callable[[str], dict[bytes, str]]           # topic → {GID: node} of its publishers
     pinned: bytes | None = None
     refused: set[bytes] = field(default_factory=set)
+    unreported: dict[bytes, float] = field(default_factory=dict)   # refused, not named yet: GID → since
     held: deque = field(default_factory=deque)         # before the pin: samples whose publisher is not named yet
     since: float | None = None                         # when the oldest held sample came
     buffer: _Bytes | None = None
@@ -143,7 +145,7 @@ class Guard:
         if gid == self.pinned:
             return True
         if gid in self.refused:
-            self.refuse(self.sub.topic_name, "", gid, False)
+            self.drop()
             return False
         node = self.graph(self.sub.topic_name).get(gid, "")
         if self.pinned is None and node == self.expected:
@@ -152,8 +154,27 @@ class Guard:
         if self.pinned is None and not node and time.monotonic() - (self.since or 0.0) < UNNAMED_TIMEOUT:
             return None
         self.refused.add(gid)
-        self.refuse(self.sub.topic_name, node, gid, True)
+        self.drop()
+        if node:
+            self.report(self.sub.topic_name, node, gid)
+        else:                  # refused at once; reported once the graph names it (report_unnamed)
+            self.unreported[gid] = time.monotonic()
         return False
+
+    def report_unnamed(self) -> None:
+        """Report each refused publisher once the graph names it, or unnamed after UNNAMED_TIMEOUT."""
+        names = self.graph(self.sub.topic_name)
+        for gid, since in list(self.unreported.items()):
+            if gid in names or time.monotonic() - since > UNNAMED_TIMEOUT:
+                del self.unreported[gid]
+                self.report(self.sub.topic_name, names.get(gid, ""), gid)
+
+    def tick(self) -> None:
+        """Periodically: held samples whose publisher the graph has named since, and pending reports."""
+        if self.held:
+            self.release()
+        if self.unreported:
+            self.report_unnamed()
 
     def dispatch(self, data: bytes, info: _MessageInfo) -> None:
         msg = data if self.sub.raw else deserialize_message(data, self.sub.msg_type)

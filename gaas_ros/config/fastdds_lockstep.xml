@@ -20,5 +20,17 @@
         </builtin>
       </rtps>
     </participant>
+    <!-- Start-up and stop (issue 14.1), separate from the lease above: a reliable writer's heartbeat every
+         50 ms instead of FastDDS's 3 s. A reader acknowledges only when it gets a heartbeat, so a node
+         waiting at exit for its readers' acknowledgements (ros/common.py: unacknowledged) waited up to 3 s
+         for samples the readers already had; a lost sample is repaired at this period too. -->
+    <data_writer profile_name="gaas_ros_writer" is_default_profile="true">
+      <times>
+        <heartbeatPeriod>
+          <sec>0</sec>
+          <nanosec>50000000</nanosec>
+        </heartbeatPeriod>
+      </times>
+    </data_writer>
   </profiles>
 </dds>

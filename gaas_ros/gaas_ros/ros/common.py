@@ -443,8 +443,10 @@ def _run(factory: Callable[[], GaasNode], argv: list[str] | None) -> int:
         while rclpy.ok() and not node.finished and not node.run_complete() and not STOP.is_set():
             loop.spin_once(timeout_sec=0.1)
         code = code or node.exit_code
-        end = time.monotonic() + LINGER
-        while rclpy.ok() and time.monotonic() < end and not STOP.is_set():   # reliable DDS delivers the last
+        # Realtime (best-effort: nothing to acknowledge) spins LINGER on, so that the last samples leave;
+        # lockstep's reliable writers are waited on instead, until every reader acknowledged (close()).
+        end = time.monotonic() + (LINGER if getattr(node, "mode", "") == "realtime" else 0.0)
+        while rclpy.ok() and time.monotonic() < end and not STOP.is_set():
             executor.spin_once(timeout_sec=0.05)
     except ExternalShutdownException:
         pass

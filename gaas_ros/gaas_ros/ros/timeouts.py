@@ -4,7 +4,8 @@ The nodes and the recorder wait for their readers at exit; the launcher's grace 
 from those waits, so that it never kills a process that is still delivering.
 """
 
-LINGER = 0.5             # a node whose run completed keeps spinning this long before its exit report
+LINGER = 0.5             # realtime: a node whose run completed keeps spinning this long before its exit report
+                         # (lockstep waits for its readers' acknowledgements instead: ros/common.py)
 DELIVER_TIMEOUT = 30.0   # a stopping node waits at most this long for its readers' acknowledgements (the
                          # recorder working off a backlog: after a 15 s pause it needed more than 3.5 s)
 ACK_TIMEOUT = 3.5        # the same after SIGTERM or a second signal (a dead reader never acknowledges): one

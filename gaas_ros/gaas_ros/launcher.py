@@ -78,6 +78,7 @@ class Launch:
         self.run_started: float | None = None
         self.lock = threading.Lock()
         self.observer = None
+        self.expected: dict[str, int] | None = None    # per topic, told to the recorder at the stop
 
     def options(self, scenario: str | None = None) -> dict[str, object]:
         """This run as the run options of run_description.py (what gaas.launch.py takes)."""
@@ -94,8 +95,8 @@ class Launch:
         out = {name: self._ros_args(params[name]) for name in LOOP}
         rec = recorder_arguments(opts, scenario, {"method": self.method, "mode": self.mode,
                                                   "step": str(step or self.step or "")})
-        if rec:
-            out["recorder"] = [*rec, *self._ros_args({})]
+        if rec:     # --counts-from-stdin: at the stop we tell it what was published (_tell_recorder)
+            out["recorder"] = [*rec, "--counts-from-stdin", *self._ros_args({})]
         return out
 
     # --- processes -------------------------------------------------------------------------
@@ -114,6 +115,7 @@ class Launch:
         with blocked():
             popen = subprocess.Popen([sys.executable, "-m", "gaas_ros.ros.entry", name, *args],
                                      stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, bufsize=1,
+                                     stdin=subprocess.PIPE if name == "recorder" else None,
                                      env=ros_env(), start_new_session=True)
         proc = Proc(name, popen)
         self.procs.append(proc)
@@ -184,7 +186,9 @@ class Launch:
         planner and the interface once what they sent is delivered, the recorder last, so that it has
         received everything the others published. SIGINT lets the nodes wait for a slow reader (the
         recorder's backlog); once a process died, or on a second Ctrl-C, SIGTERM (a dead reader never
-        acknowledges, so they wait only ACK_TIMEOUT). Then SIGTERM, then SIGKILL, if they do not end."""
+        acknowledges, so they wait only ACK_TIMEOUT). Then SIGTERM, then SIGKILL, if they do not end. The
+        recorder first gets on stdin what the nodes published (once they all exited cleanly, acknowledged):
+        it finalizes as soon as it has recorded that much (bag/recorder.py)."""
         deliver = not self.hurry and all(p.popen.poll() in (None, 0) for p in self.procs)
         for stage in STOP_ORDER:
             group = [p for p in self.procs if p.name in stage]
@@ -199,6 +203,9 @@ class Launch:
 
     def _stop(self, procs: list[Proc], deliver: bool) -> None:
         alive = [p for p in procs if p.popen.poll() is None]
+        for p in alive:
+            if p.name == "recorder":
+                self._tell_recorder(p)
         first = (signal.SIGINT, DELIVER_GRACE) if deliver else (signal.SIGTERM, STOP_GRACE[0])
         for sig, grace in (first, (signal.SIGTERM, STOP_GRACE[1]), (signal.SIGKILL, 0.0)):
             for p in alive:
@@ -214,6 +221,30 @@ class Launch:
             alive = [p for p in alive if p.popen.poll() is None]
             if not alive:
                 break
+
+    def expected_counts(self) -> dict[str, int] | None:
+        """What the loop nodes published per topic, once every one of them exited 0 with its exit report and
+        every reader acknowledged everything (lockstep: the recorder has it all); else None."""
+        loop = [p for p in self.procs if p.name in LOOP]
+        if any(p.popen.poll() != 0 or p.exit is None or p.exit.get("unacknowledged") for p in loop):
+            return None
+        out: dict[str, int] = {}
+        for p in loop:
+            for topic, n in p.exit["counts"].items():
+                out[topic] = out.get(topic, 0) + n
+        return out
+
+    def _tell_recorder(self, rec: Proc) -> None:
+        """Before its stop signal: what the nodes published (when known), then EOF. The recorder finalizes as
+        soon as it has recorded that much, instead of waiting for a quiet period (bag/recorder.py)."""
+        if rec.popen.stdin is None or rec.popen.stdin.closed:
+            return
+        try:
+            if self.expected is not None:
+                rec.popen.stdin.write(json.dumps({"expect": self.expected}) + "\n")
+            rec.popen.stdin.close()
+        except OSError:              # it is gone already (kill -9): nothing to tell
+            pass
 
     # --- the run -----------------------------------------------------------------------------
     def certified_scenario(self, directory: str | None = None) -> str:  # noqa: ARG002  (kept for callers)
@@ -275,7 +306,8 @@ class Launch:
             wall = time.monotonic() - (self.observer.started or ready)   # until the plant's own figure is read
             if code == 0:
                 self.wait_loop_exit()
-                if self.record:
+                self.expected = self.expected_counts()
+                if self.record and self.expected is None:     # what the recorder has is not known: let it listen
                     time.sleep(DRAIN)
         except RuntimeError as exc:
             print(f"gaas launch: {exc}", file=sys.stderr, flush=True)

@@ -4,7 +4,9 @@ The bytes are the ones raw subscriptions deliver (not re-serialized: in these wh
 serialize_message pads the buffer). log_time = receive time, publish_time = the publisher's source
 timestamp. Chunks are flushed every FLUSH_PERIOD, so a crash loses at most that much (`gaas bag recover`
 salvages the rest). On SIGINT/SIGTERM the executor is drained of every message already received, then the
-file is finalized (summary, statistics, indexes).
+file is finalized (summary, statistics, indexes). The drain ends once nothing has arrived for RECORDER_QUIET;
+with `--counts-from-stdin` (the launcher) the counts every node reported published come on stdin before
+the signal, and it ends as soon as it has taken them (or, if some never come, after DRAIN of silence).
 
 Readiness is seen in the ROS graph: the recorder's subscriptions. With `--last TOPIC` it subscribes to
 TOPIC only once every other wanted topic has matched each of its publishers in the graph: the plant
@@ -16,7 +18,9 @@ from __future__ import annotations
 
 import argparse
 import faulthandler
+import json
 import os
+import select
 import sys
 import time
 from pathlib import Path
@@ -40,7 +44,7 @@ from ..ros.exit_report import bounded_shutdown, exit_line, rss_mb  # noqa: E402
 from ..ros.lean import EXECUTORS, spin_loop  # noqa: E402
 from ..ros.qos import control_qos  # noqa: E402
 from ..ros.stopping import STOP, install  # noqa: E402
-from ..ros.timeouts import RECORDER_QUIET  # noqa: E402
+from ..ros.timeouts import DRAIN, RECORDER_QUIET  # noqa: E402
 from .reader import METADATA  # noqa: E402
 
 FLUSH_PERIOD = 0.25     # s: chunks are closed and written at least this often (see bag/recover.py)
@@ -180,6 +184,44 @@ class Recorder(Node):
             print(exit_line(self.counts, self.rss_ready), flush=True)
 
 
+def expected_counts(timeout: float) -> dict[str, int] | None:
+    """`{"expect": {topic: count}}` from stdin (the launcher writes it, then closes stdin, then signals):
+    what the nodes published on each topic and their readers acknowledged. None when none comes (stdin
+    closed without it, or nothing within `timeout`: a signal from someone else)."""
+    fd, data, end = sys.stdin.fileno(), b"", time.monotonic() + timeout
+    while (left := end - time.monotonic()) > 0 and select.select([fd], [], [], left)[0]:
+        chunk = os.read(fd, 1 << 16)
+        if not chunk:
+            break
+        data += chunk
+    for line in reversed(data.decode(errors="replace").splitlines()):
+        try:
+            return {str(t): int(n) for t, n in json.loads(line)["expect"].items()}
+        except (ValueError, KeyError, TypeError, AttributeError):
+            continue
+    return None
+
+
+def drain(node: Recorder, loop, expected: dict[str, int] | None) -> None:
+    """Take what already arrived: until every expected count is reached (then whatever is still queued), else
+    until nothing has arrived for RECORDER_QUIET (DRAIN when counts were expected but some never came)."""
+    def reached() -> bool:         # on the topics it records (the nodes' counts include /parameter_events)
+        return expected is not None and all(node.counts[t] >= n for t, n in expected.items() if t in node.counts)
+
+    quiet = RECORDER_QUIET if expected is None else DRAIN
+    quiet_since = time.monotonic()
+    while not reached() and time.monotonic() - quiet_since < quiet:
+        before = sum(node.counts.values())
+        loop.spin_once(timeout_sec=0.02)
+        if sum(node.counts.values()) != before:
+            quiet_since = time.monotonic()
+    while reached():                  # what is queued beyond (another publisher's), without waiting
+        before = sum(node.counts.values())
+        loop.spin_once(timeout_sec=0.0)
+        if sum(node.counts.values()) == before:
+            break
+
+
 def main(argv: list[str] | None = None) -> int:
     faulthandler.enable()      # a crash inside rclpy/DDS prints the Python stack it happened under
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -195,6 +237,8 @@ def main(argv: list[str] | None = None) -> int:
                    help="QoS to request on a topic before its publisher is known: what the nodes offer in this mode")
     p.add_argument("--last", metavar="TOPIC", help="subscribe to TOPIC only once every other topic has matched "
                    "its publishers (plant/state: the plant starts only once the recorder hears everything)")
+    p.add_argument("--counts-from-stdin", action="store_true", help="at SIGINT, read {\"expect\": {topic: count}} "
+                   "from stdin (what the nodes published) and finalize as soon as that much is recorded")
     install()                  # flags, not KeyboardInterrupt (ros/stopping.py); the entry point did so already
     args = p.parse_args(own)
     meta = dict(kv.split("=", 1) for kv in args.meta if "=" in kv)
@@ -211,13 +255,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         while not STOP.is_set():
             loop.spin_once(timeout_sec=0.05)
-        # Drain: take every message that already arrived before finalizing.
-        quiet_since = time.monotonic()
-        while time.monotonic() - quiet_since < RECORDER_QUIET:
-            before = sum(node.counts.values())
-            loop.spin_once(timeout_sec=0.02)
-            if sum(node.counts.values()) != before:
-                quiet_since = time.monotonic()
+        drain(node, loop, expected_counts(RECORDER_QUIET) if args.counts_from_stdin else None)
     finally:
         if loop is not executor:
             loop.close()

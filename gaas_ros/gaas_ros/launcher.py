@@ -165,6 +165,8 @@ class Launch:
                     if self.observer.subscribed("recorder", wanted):
                         del waiting[p.name]
                     continue
+                if self.observer.started is not None:     # the plant is stepping: every node was ready
+                    break
                 state = self.observer.lifecycle_state(p.name)
                 waiting[p.name] = state or waiting[p.name]
                 if state == "active":

@@ -72,8 +72,8 @@ class RunObserver:
             return None
         future = client.call_async(GetState.Request())
         end = time.monotonic() + timeout
-        while not future.done() and time.monotonic() < end:
-            time.sleep(0.01)
+        while not future.done() and time.monotonic() < end and self.started is None and self.ended is None:
+            time.sleep(0.01)              # (once the plant steps or ended, the launcher no longer asks)
         if not future.done() or future.result() is None:
             future.cancel()
             return None

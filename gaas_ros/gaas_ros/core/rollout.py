@@ -14,7 +14,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg as sla
-from scipy.optimize import brentq
 
 from .controllers import Controller, Mode, Surface
 from .errors import GaasError
@@ -301,6 +300,8 @@ class AbstractRollout:
                 if ga == 0 and s_a == 0:
                     continue   # starting on the surface after a switch
                 if ga * gb <= 0 and gb != ga:
+                    from scipy.optimize import brentq    # here: only a surface crossing needs it (0.2 s import)
+
                     root = brentq(lambda s: g(sla.expm(F * (s - s_a)) @ xi, surf), s_a, s_b,
                                   xtol=4 * np.finfo(float).eps * max(1.0, abs(self.t) + s_b), rtol=4 * np.finfo(float).eps)
                     new = surf.below if ga > 0 else surf.above

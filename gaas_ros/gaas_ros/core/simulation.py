@@ -15,7 +15,6 @@ from typing import Callable
 
 import numpy as np
 import scipy.linalg as sla
-from scipy.integrate import solve_ivp
 
 from . import certificate as cf
 from .certificate import Certificate
@@ -258,6 +257,8 @@ def _integrate_segment(problem: Problem, cert: Certificate, rec: _Recorder, seg:
             u, _ = rec.monitor.input(xx, xh, uh)
             return np.concatenate([problem.concrete.A @ xx + problem.concrete.B @ u,
                                    a.A @ xh + a.B @ uh, w1, np.zeros(mr)])
+
+        from scipy.integrate import solve_ivp    # here: only the continuous-time reference needs it (0.2 s import)
 
         sol = solve_ivp(rhs, (seg.t0, seg.t1), z0, method="DOP853", t_eval=times, rtol=1e-11, atol=1e-12)
         states = sol.y.T

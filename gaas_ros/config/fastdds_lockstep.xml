@@ -16,6 +16,15 @@
             <leaseDuration>
               <sec>600</sec>
             </leaseDuration>
+            <!-- Start-up (issue 14.1), separate from the lease: announce this participant every 200 ms
+                 instead of every 3 s. With ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST the announcements go to
+                 127.0.0.1 at the ports of participant ids 0-3 only (FastDDS's initial peers range): a
+                 run has five participants (the launcher's observer, four processes), and the fifth was
+                 heard by the others only at their next periodic announcement, up to 3 s later. -->
+            <leaseAnnouncement>
+              <sec>0</sec>
+              <nanosec>200000000</nanosec>
+            </leaseAnnouncement>
           </discovery_config>
         </builtin>
       </rtps>

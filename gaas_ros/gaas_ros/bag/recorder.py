@@ -90,9 +90,11 @@ class Recorder(Node):
         self.output = output
         self.closed = False
         self.matched: set[str] = set()
-        self.scan()
         steady = Clock(clock_type=ClockType.STEADY_TIME)   # with use_sim_time, ROS-clock timers wait for /clock
-        self.create_timer(0.1, self.scan, clock=steady)
+        # every 20 ms while a wanted topic is not subscribed (the plant waits for plant/state's last reader), then
+        # no more; discovering every topic: every 100 ms for the whole run
+        self.scanner = self.create_timer(0.1 if discover else 0.02, self.scan, clock=steady)
+        self.scan()
         self.create_timer(0.02, self.report_matches, clock=steady)
         self.unflushed = 0
         self.create_timer(FLUSH_PERIOD, self.flush, clock=steady)
@@ -114,6 +116,8 @@ class Recorder(Node):
             if type_name is None:
                 continue                      # not typed yet: wait until a publisher appears
             self.subscribe(topic, type_name)
+        if not self.discover and all(t in self.channels for t in names):
+            self.scanner.cancel()             # every wanted topic is subscribed
 
     def subscribe(self, topic: str, type_name: str) -> None:
         infos = self.get_publishers_info_by_topic(topic)

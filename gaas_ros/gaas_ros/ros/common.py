@@ -215,14 +215,18 @@ class GaasNode(LifecycleNode):
         parameter service: None while unanswered, "" when it has none (not a gaas_ros node: a replay, a
         test's injector). One certificate per run: the plant and the interface start only with peers on
         theirs."""
-        if not hasattr(self, "peer_ids"):
-            self.peer_ids: dict[str, str | None] = {}
         nodes = {f"{i.node_namespace.rstrip('/')}/{i.node_name}"
                  for i in self.get_publishers_info_by_topic(self.resolve_topic_name(topic))}
+        self.ask_certificates(nodes)
+        return {p: self.peer_ids[p] for p in nodes}
+
+    def ask_certificates(self, nodes: set[str]) -> None:
+        """Ask each node not asked yet for its certificate_id (the answers fill peer_ids)."""
+        if not hasattr(self, "peer_ids"):
+            self.peer_ids: dict[str, str | None] = {}
         for peer in nodes - set(self.peer_ids):
             self.peer_ids[peer] = None
             self._ask_certificate(peer)
-        return {p: self.peer_ids[p] for p in nodes}
 
     def _ask_certificate(self, peer: str) -> None:
         from rcl_interfaces.srv import GetParameters

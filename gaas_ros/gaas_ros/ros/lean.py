@@ -17,7 +17,8 @@ from rclpy.node import Node
 
 from .provenance import guard_of
 
-SERVICE_PERIOD = 0.1     # seconds between standard-executor passes (services, events)
+SERVICE_PERIOD = 0.02    # seconds between standard-executor passes (services, events: the peers' certificate_id
+                         # requests at start-up wait for one, and each pass runs one callback)
 EXECUTORS = ("lean", "standard")
 
 

@@ -81,9 +81,10 @@ class PlantSimulator(GaasNode):
         see); a recorder subscribes to plant/state only once it hears every other topic."""
         subs = self.pub_state.get_subscription_count()
         pubs = self.sub_input.get_publisher_count()
-        # the readers of plant/state are asked at once: the interface is one before it offers plant/input
+        # an interface reading plant/state is asked at once, before it offers plant/input (it does so last)
         self.ask_certificates({f"{i.node_namespace.rstrip('/')}/{i.node_name}"
-                               for i in self.get_subscriptions_info_by_topic(self.pub_state.topic_name)})
+                               for i in self.get_subscriptions_info_by_topic(self.pub_state.topic_name)
+                               if i.node_name == "interface"})
         ids = self.peer_certificates(PLANT_INPUT)
         interfaces = [p for p, i in ids.items() if i == self.certified.id]
         wrong = {p: i for p, i in ids.items() if i and i != self.certified.id}

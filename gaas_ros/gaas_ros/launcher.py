@@ -269,8 +269,6 @@ class Launch:
         return c.path
 
     def run(self) -> int:
-        from .run_observer import RunObserver
-
         previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
 
         def on_signal(signum, frame):  # noqa: ARG001
@@ -292,13 +290,18 @@ class Launch:
                 from .core.governor import governable_step
 
                 governable_step(*self.step_check[:3], step)
-            self.observer = RunObserver(self.mode, namespace({"namespace": self.namespace}), LOOP)
             if self.record:
                 Path(self.record).parent.mkdir(parents=True, exist_ok=True)
             commands = self.commands(scenario, step)
             for name in ("recorder", *LOOP):              # all at once: the readiness is the nodes' own
                 if name in commands:
                     self.start(name, commands[name])
+            # rclpy and our participant while the processes start (they take a second to be ready, and the
+            # plant's statuses on /diagnostics are transient-local in lockstep; realtime falls back on the
+            # plant's exit code for the end of the run)
+            from .run_observer import RunObserver
+
+            self.observer = RunObserver(self.mode, namespace({"namespace": self.namespace}), LOOP)
             self.wait_ready()
             if not self.stopping:
                 self._say("[launch] every process ready; the run is under way")

@@ -8,8 +8,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla
 
+from .linalg import generalized_eigvalsh
 from .systems import LTI, Problem, as_matrix, as_positive
 
 
@@ -96,7 +96,7 @@ def largest_decay_rate(sys: LTI, M: np.ndarray, K: np.ndarray) -> float:
     """sup{a1 : (A+BK)ᵀM + M(A+BK) ≺ −a1 M}: the smallest generalized eigenvalue of (−L0, M)."""
     Acl = sys.A + sys.B @ K
     L0 = Acl.T @ M + M @ Acl
-    return float(sla.eigh(-(L0 + L0.T) / 2, (M + M.T) / 2, eigvals_only=True).min())
+    return float(generalized_eigvalsh(-(L0 + L0.T) / 2, (M + M.T) / 2).min())
 
 
 # --- r̄1, r̄2, r̄3 (Thm 4.2) -----------------------------------------------------------------

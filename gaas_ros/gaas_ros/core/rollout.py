@@ -13,11 +13,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla
 
 from .controllers import Controller, Mode, Surface
 from .errors import GaasError
 from .governor import Governor
+from .linalg import expm
 from .systems import LTI
 
 MAX_EVENTS = 100_000
@@ -118,7 +118,7 @@ def segment_sups(abstract: LTI, mode: Mode, xi0: np.ndarray, length: float) -> n
     key = (F.tobytes() + np.float64(length).tobytes(), float(N))
     hit = _SUP_CACHE.get(key)
     if hit is None:
-        E = sla.expm(F * (length / N))
+        E = expm(F * (length / N))
         stack = [np.eye(F.shape[0])]
         for _ in range(N):
             stack.append(E @ stack[-1])
@@ -174,7 +174,7 @@ class AbstractRollout:
         if out is None:
             if len(self._cache) > 256:
                 self._cache.clear()
-            out = self._cache[key] = sla.expm(F * dt)
+            out = self._cache[key] = expm(F * dt)
         return out
 
     def resume(self, t: float, xi: np.ndarray) -> None:
@@ -302,7 +302,7 @@ class AbstractRollout:
                 if ga * gb <= 0 and gb != ga:
                     from scipy.optimize import brentq    # here: only a surface crossing needs it (0.2 s import)
 
-                    root = brentq(lambda s: g(sla.expm(F * (s - s_a)) @ xi, surf), s_a, s_b,
+                    root = brentq(lambda s: g(expm(F * (s - s_a)) @ xi, surf), s_a, s_b,
                                   xtol=4 * np.finfo(float).eps * max(1.0, abs(self.t) + s_b), rtol=4 * np.finfo(float).eps)
                     new = surf.below if ga > 0 else surf.above
                     if best is None or root < best[0]:

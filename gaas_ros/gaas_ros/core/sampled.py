@@ -9,11 +9,11 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
-import scipy.linalg as sla
 
 from . import certificate as cf
 from .certificate import Certificate
 from .errors import InputError
+from .linalg import null_space
 from .systems import Problem, zoh
 
 GRID = 64                    # subintervals per step for the rigorous sup / integral bounds (S5)
@@ -103,7 +103,7 @@ def _jump_map(cert: Certificate) -> tuple[np.ndarray | None, str | None]:
     """(M^{1/2}S)^+, or None when a jump in ker S moves R û (the held input lags it, V_g does not see it) (S9)."""
     MS = cf.sqrtm_psd(cert.M) @ cert.S
     pinv = np.linalg.pinv(MS)
-    kernel = sla.null_space(MS) if MS.size else np.eye(cert.S.shape[1])
+    kernel = null_space(MS) if MS.size else np.eye(cert.S.shape[1])
     if kernel.size and np.linalg.norm(cert.R @ kernel, 2) > 1e-12 * max(1.0, np.linalg.norm(cert.R, 2)):
         return None, ("a jump δ with S δ = 0 but R δ ≠ 0 changes the interface input and not V_g: "
                       "the Corollary's ‖M^{1/2}Sδ‖ cannot bound its effect on the held loop (only inputs without "

@@ -9,9 +9,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.linalg as sla
 
 from .errors import InputError
+from .linalg import null_space
 from .systems import LTI, Problem
 
 _RTOL = 1e-9
@@ -44,7 +44,7 @@ def _kron_solve(blocks: list[np.ndarray], rhs: np.ndarray) -> tuple[np.ndarray, 
     z, *_ = np.linalg.lstsq(L, rhs, rcond=None)
     scale = max(1.0, np.abs(L).max(), np.abs(rhs).max())
     exact = bool(np.linalg.norm(L @ z - rhs) <= _RTOL * scale * max(1, L.shape[1]))
-    null = sla.null_space(L, rcond=1e-10) if L.size else np.zeros((0, 0))
+    null = null_space(L, rcond=1e-10) if L.size else np.zeros((0, 0))
     return _cleaned(z), exact, _cleaned(null)
 
 
@@ -119,7 +119,7 @@ def select(problem: Problem) -> Selection:
                      + (f"; {len(sb)}-dimensional family of solutions, S picked by the SDP" if sb else ""))
     else:
         # Any S with C S = 0 and any R; eq. (linear QRS select 2) picks them with M.
-        NC = sla.null_space(c.C) if p else np.eye(n)
+        NC = null_space(c.C) if p else np.eye(n)
         S0, R0 = np.zeros((n, mr)), np.zeros((m, mr))
         sb = tuple(np.outer(NC[:, k], np.eye(mr)[j]) for k in range(NC.shape[1]) for j in range(mr))
         sb = sb + tuple(np.zeros((n, mr)) for _ in range(m * mr))

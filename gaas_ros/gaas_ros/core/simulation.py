@@ -14,7 +14,6 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
-import scipy.linalg as sla
 
 from . import certificate as cf
 from .certificate import Certificate
@@ -22,6 +21,7 @@ from .controllers import Controller, Mode
 from .errors import InputError
 from .governor import Governor, GovernorOptions, Limit
 from .jumps import JumpCheck
+from .linalg import expm
 from .monitor import RelationMonitor, StepReport
 from .rollout import (AbstractRollout, Event, IntervalBound, Segment, interval_bound, mode_matrix, segment_sups,
                       step_jumps)
@@ -264,13 +264,13 @@ def _integrate_segment(problem: Problem, cert: Certificate, rec: _Recorder, seg:
         states = sol.y.T
     else:
         F = _coupled_matrix(problem, cert, seg.mode)
-        states = [sla.expm(F * (times[0] - seg.t0)) @ z0]
+        states = [expm(F * (times[0] - seg.t0)) @ z0]
         if times.size > 2:        # uniform grid inside the segment: one exponential for all its steps
-            step = sla.expm(F * opt.output_step)
+            step = expm(F * opt.output_step)
             for _ in range(times.size - 2):
                 states.append(step @ states[-1])
         if times.size > 1:
-            states.append(sla.expm(F * (times[-1] - times[-2])) @ states[-1])
+            states.append(expm(F * (times[-1] - times[-2])) @ states[-1])
     for tt, z in zip(times, states):
         xx, xh, w0, _ = unpack(z)
         uh = seg.mode.G @ xh + w0
@@ -338,7 +338,7 @@ def _sampled_block(problem: Problem, rollout: AbstractRollout, monitor: Relation
     key = F.tobytes() + opt.step.hex().encode()
     if key not in powers:
         Lx, Lxh, Lu = interface_gains(cert)
-        E = sla.expm(F * opt.step)
+        E = expm(F * opt.step)
         G = np.zeros((n + F.shape[0],) * 2)
         G[:n, :n] = Phi + Gam @ Lx
         G[:n, n:n + nr] = Gam @ (Lxh + Lu @ mode.G)

@@ -5,9 +5,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla
 
 from .errors import InputError
+from .linalg import expm
 
 
 def as_matrix(value: object, name: str, shape: tuple[int | None, int | None] = (None, None)) -> np.ndarray:
@@ -138,5 +138,5 @@ def zoh(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]
     n, m = B.shape
     E = np.zeros((n + m, n + m))
     E[:n, :n], E[:n, n:] = A, B
-    X = sla.expm(E * h)
+    X = expm(E * h)
     return X[:n, :n], X[:n, n:]

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from gaas_ros.bag.reader import records
-from gaas_ros.bag.recover import recover
+from gaas_ros.bag.recover import recover, scan
 
 from paths import CONFIG, ROOT
 from rosproc import Process, Watch, pid_alive, unique_domain
@@ -35,6 +35,17 @@ def _started(run: Process) -> dict[str, int]:
     return pids
 
 
+def _flushed(bag, topic: str, n: int, timeout: float) -> bool:
+    """The recorder's file on disk holds more than n complete messages on topic (it flushes every 0.25 s: a
+    kill -9 loses what came since; lockstep takes 20 steps in milliseconds)."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if bag.is_file() and bag.stat().st_size > 8 and scan(bag).counts().get(topic, 0) > n:
+            return True
+        time.sleep(0.1)
+    return False
+
+
 def _plant_stamps(bag) -> np.ndarray:
     return np.array([r.message().header.stamp.sec + r.message().header.stamp.nanosec * 1e-9
                      for r in records(bag, ["/plant/state"])])
@@ -50,6 +61,8 @@ def test_kill_9_of_a_node(tmp_path, victim):
         with Watch(domain) as watch:                               # well into the run: 20 steps taken
             assert watch.wait_sim_time(2.0, 120), run.output
         assert run.wait_for("[launch] every process ready", 120), run.output   # the launcher saw it start
+        if victim == "recorder":                 # what the test salvages below is on disk
+            assert _flushed(bag, "/plant/state", 10, 120), run.output
         os.kill(pids[victim], signal.SIGKILL)
         killed = time.monotonic()
         code = run.wait(60)

@@ -193,11 +193,15 @@ class Launch:
         it finalizes as soon as it has recorded that much (bag/recorder.py)."""
         deliver = not self.hurry and all(p.popen.poll() in (None, 0) for p in self.procs)
         for stage in STOP_ORDER:
-            group = [p for p in self.procs if p.name in stage]
+            # a loop node that printed its exit report publishes nothing more: it is left to its teardown
+            group = [p for p in self.procs if p.name in stage and (p.exit is None or p.name == "recorder")]
             if any(p.popen.poll() is None for p in group):
                 self._stop(group, deliver)
                 if stage is not STOP_ORDER[-1]:
                     time.sleep(SETTLE)
+        rest = [p for p in self.procs if p.popen.poll() is None]     # a teardown that does not end
+        if rest:
+            self._stop(rest, deliver)
         for p in self.procs:
             p.popen.wait()
             if p.pump is not None:
@@ -228,7 +232,7 @@ class Launch:
         """What the loop nodes published per topic, once every one of them exited 0 with its exit report and
         every reader acknowledged everything (lockstep: the recorder has it all); else None."""
         loop = [p for p in self.procs if p.name in LOOP]
-        if any(p.popen.poll() != 0 or p.exit is None or p.exit.get("unacknowledged") for p in loop):
+        if any(p.popen.poll() not in (None, 0) or p.exit is None or p.exit.get("unacknowledged") for p in loop):
             return None
         out: dict[str, int] = {}
         for p in loop:
@@ -356,10 +360,13 @@ class Launch:
         return "; ".join(out)
 
     def wait_loop_exit(self) -> None:
-        """The planner and the interface end by themselves once the run completed (their own step count)."""
+        """The planner and the interface end by themselves once the run completed (their own step count). A
+        node is done here once it exited or printed its exit report: it has published its last message and its
+        readers acknowledged it (ros/common.py); its DDS teardown goes on while the recorder stops."""
         end = time.monotonic() + EXIT_GRACE
         loop = [p for p in self.procs if p.name in LOOP]
-        while time.monotonic() < end and not self.stopping and any(p.popen.poll() is None for p in loop):
+        while (time.monotonic() < end and not self.stopping
+               and any(p.popen.poll() is None and p.exit is None for p in loop)):
             time.sleep(0.02)
 
     def warn_step(self, step: float) -> None:

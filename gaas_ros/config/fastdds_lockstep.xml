@@ -16,9 +16,30 @@
             <leaseDuration>
               <sec>600</sec>
             </leaseDuration>
+            <!-- Start-up (issue 14.1), separate from the lease: announce this participant every 200 ms
+                 instead of every 3 s. With ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST the announcements go to
+                 127.0.0.1 at the ports of participant ids 0-3 only (FastDDS's initial peers range): a
+                 run has five participants (the launcher's observer, four processes), and the fifth was
+                 heard by the others only at their next periodic announcement, up to 3 s later. -->
+            <leaseAnnouncement>
+              <sec>0</sec>
+              <nanosec>200000000</nanosec>
+            </leaseAnnouncement>
           </discovery_config>
         </builtin>
       </rtps>
     </participant>
+    <!-- Start-up and stop (issue 14.1), separate from the lease above: a reliable writer's heartbeat every
+         50 ms instead of FastDDS's 3 s. A reader acknowledges only when it gets a heartbeat, so a node
+         waiting at exit for its readers' acknowledgements (ros/common.py: unacknowledged) waited up to 3 s
+         for samples the readers already had; a lost sample is repaired at this period too. -->
+    <data_writer profile_name="gaas_ros_writer" is_default_profile="true">
+      <times>
+        <heartbeatPeriod>
+          <sec>0</sec>
+          <nanosec>50000000</nanosec>
+        </heartbeatPeriod>
+      </times>
+    </data_writer>
   </profiles>
 </dds>

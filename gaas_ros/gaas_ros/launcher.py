@@ -78,6 +78,7 @@ class Launch:
         self.run_started: float | None = None
         self.lock = threading.Lock()
         self.observer = None
+        self.expected: dict[str, int] | None = None    # per topic, told to the recorder at the stop
 
     def options(self, scenario: str | None = None) -> dict[str, object]:
         """This run as the run options of run_description.py (what gaas.launch.py takes)."""
@@ -94,8 +95,8 @@ class Launch:
         out = {name: self._ros_args(params[name]) for name in LOOP}
         rec = recorder_arguments(opts, scenario, {"method": self.method, "mode": self.mode,
                                                   "step": str(step or self.step or "")})
-        if rec:
-            out["recorder"] = [*rec, *self._ros_args({})]
+        if rec:     # --counts-from-stdin: at the stop we tell it what was published (_tell_recorder)
+            out["recorder"] = [*rec, "--counts-from-stdin", *self._ros_args({})]
         return out
 
     # --- processes -------------------------------------------------------------------------
@@ -114,6 +115,7 @@ class Launch:
         with blocked():
             popen = subprocess.Popen([sys.executable, "-m", "gaas_ros.ros.entry", name, *args],
                                      stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, bufsize=1,
+                                     stdin=subprocess.PIPE if name == "recorder" else None,
                                      env=ros_env(), start_new_session=True)
         proc = Proc(name, popen)
         self.procs.append(proc)
@@ -163,6 +165,8 @@ class Launch:
                     if self.observer.subscribed("recorder", wanted):
                         del waiting[p.name]
                     continue
+                if self.observer.started is not None:     # the plant is stepping: every node was ready
+                    break
                 state = self.observer.lifecycle_state(p.name)
                 waiting[p.name] = state or waiting[p.name]
                 if state == "active":
@@ -184,14 +188,20 @@ class Launch:
         planner and the interface once what they sent is delivered, the recorder last, so that it has
         received everything the others published. SIGINT lets the nodes wait for a slow reader (the
         recorder's backlog); once a process died, or on a second Ctrl-C, SIGTERM (a dead reader never
-        acknowledges, so they wait only ACK_TIMEOUT). Then SIGTERM, then SIGKILL, if they do not end."""
+        acknowledges, so they wait only ACK_TIMEOUT). Then SIGTERM, then SIGKILL, if they do not end. The
+        recorder first gets on stdin what the nodes published (once they all exited cleanly, acknowledged):
+        it finalizes as soon as it has recorded that much (bag/recorder.py)."""
         deliver = not self.hurry and all(p.popen.poll() in (None, 0) for p in self.procs)
         for stage in STOP_ORDER:
-            group = [p for p in self.procs if p.name in stage]
+            # a loop node that printed its exit report publishes nothing more: it is left to its teardown
+            group = [p for p in self.procs if p.name in stage and (p.exit is None or p.name == "recorder")]
             if any(p.popen.poll() is None for p in group):
                 self._stop(group, deliver)
                 if stage is not STOP_ORDER[-1]:
                     time.sleep(SETTLE)
+        rest = [p for p in self.procs if p.popen.poll() is None]     # a teardown that does not end
+        if rest:
+            self._stop(rest, deliver)
         for p in self.procs:
             p.popen.wait()
             if p.pump is not None:
@@ -199,6 +209,9 @@ class Launch:
 
     def _stop(self, procs: list[Proc], deliver: bool) -> None:
         alive = [p for p in procs if p.popen.poll() is None]
+        for p in alive:
+            if p.name == "recorder":
+                self._tell_recorder(p)
         first = (signal.SIGINT, DELIVER_GRACE) if deliver else (signal.SIGTERM, STOP_GRACE[0])
         for sig, grace in (first, (signal.SIGTERM, STOP_GRACE[1]), (signal.SIGKILL, 0.0)):
             for p in alive:
@@ -214,6 +227,30 @@ class Launch:
             alive = [p for p in alive if p.popen.poll() is None]
             if not alive:
                 break
+
+    def expected_counts(self) -> dict[str, int] | None:
+        """What the loop nodes published per topic, once every one of them exited 0 with its exit report and
+        every reader acknowledged everything (lockstep: the recorder has it all); else None."""
+        loop = [p for p in self.procs if p.name in LOOP]
+        if any(p.popen.poll() not in (None, 0) or p.exit is None or p.exit.get("unacknowledged") for p in loop):
+            return None
+        out: dict[str, int] = {}
+        for p in loop:
+            for topic, n in p.exit["counts"].items():
+                out[topic] = out.get(topic, 0) + n
+        return out
+
+    def _tell_recorder(self, rec: Proc) -> None:
+        """Before its stop signal: what the nodes published (when known), then EOF. The recorder finalizes as
+        soon as it has recorded that much, instead of waiting for a quiet period (bag/recorder.py)."""
+        if rec.popen.stdin is None or rec.popen.stdin.closed:
+            return
+        try:
+            if self.expected is not None:
+                rec.popen.stdin.write(json.dumps({"expect": self.expected}) + "\n")
+            rec.popen.stdin.close()
+        except OSError:              # it is gone already (kill -9): nothing to tell
+            pass
 
     # --- the run -----------------------------------------------------------------------------
     def certified_scenario(self, directory: str | None = None) -> str:  # noqa: ARG002  (kept for callers)
@@ -236,8 +273,6 @@ class Launch:
         return c.path
 
     def run(self) -> int:
-        from .run_observer import RunObserver
-
         previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
 
         def on_signal(signum, frame):  # noqa: ARG001
@@ -259,13 +294,18 @@ class Launch:
                 from .core.governor import governable_step
 
                 governable_step(*self.step_check[:3], step)
-            self.observer = RunObserver(self.mode, namespace({"namespace": self.namespace}), LOOP)
             if self.record:
                 Path(self.record).parent.mkdir(parents=True, exist_ok=True)
             commands = self.commands(scenario, step)
             for name in ("recorder", *LOOP):              # all at once: the readiness is the nodes' own
                 if name in commands:
                     self.start(name, commands[name])
+            # rclpy and our participant while the processes start (they take a second to be ready, and the
+            # plant's statuses on /diagnostics are transient-local in lockstep; realtime falls back on the
+            # plant's exit code for the end of the run)
+            from .run_observer import RunObserver
+
+            self.observer = RunObserver(self.mode, namespace({"namespace": self.namespace}), LOOP)
             self.wait_ready()
             if not self.stopping:
                 self._say("[launch] every process ready; the run is under way")
@@ -275,7 +315,8 @@ class Launch:
             wall = time.monotonic() - (self.observer.started or ready)   # until the plant's own figure is read
             if code == 0:
                 self.wait_loop_exit()
-                if self.record:
+                self.expected = self.expected_counts()
+                if self.record and self.expected is None:     # what the recorder has is not known: let it listen
                     time.sleep(DRAIN)
         except RuntimeError as exc:
             print(f"gaas launch: {exc}", file=sys.stderr, flush=True)
@@ -319,10 +360,13 @@ class Launch:
         return "; ".join(out)
 
     def wait_loop_exit(self) -> None:
-        """The planner and the interface end by themselves once the run completed (their own step count)."""
+        """The planner and the interface end by themselves once the run completed (their own step count). A
+        node is done here once it exited or printed its exit report: it has published its last message and its
+        readers acknowledged it (ros/common.py); its DDS teardown goes on while the recorder stops."""
         end = time.monotonic() + EXIT_GRACE
         loop = [p for p in self.procs if p.name in LOOP]
-        while time.monotonic() < end and not self.stopping and any(p.popen.poll() is None for p in loop):
+        while (time.monotonic() < end and not self.stopping
+               and any(p.popen.poll() is None and p.exit is None for p in loop)):
             time.sleep(0.02)
 
     def warn_step(self, step: float) -> None:

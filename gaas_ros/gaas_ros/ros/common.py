@@ -216,14 +216,18 @@ class GaasNode(LifecycleNode):
         parameter service: None while unanswered, "" when it has none (not a gaas_ros node: a replay, a
         test's injector). One certificate per run: the plant and the interface start only with peers on
         theirs."""
-        if not hasattr(self, "peer_ids"):
-            self.peer_ids: dict[str, str | None] = {}
         nodes = {f"{i.node_namespace.rstrip('/')}/{i.node_name}"
                  for i in self.get_publishers_info_by_topic(self.resolve_topic_name(topic))}
+        self.ask_certificates(nodes)
+        return {p: self.peer_ids[p] for p in nodes}
+
+    def ask_certificates(self, nodes: set[str]) -> None:
+        """Ask each node not asked yet for its certificate_id (the answers fill peer_ids)."""
+        if not hasattr(self, "peer_ids"):
+            self.peer_ids: dict[str, str | None] = {}
         for peer in nodes - set(self.peer_ids):
             self.peer_ids[peer] = None
             self._ask_certificate(peer)
-        return {p: self.peer_ids[p] for p in nodes}
 
     def _ask_certificate(self, peer: str) -> None:
         from rcl_interfaces.srv import GetParameters
@@ -443,8 +447,10 @@ def _run(factory: Callable[[], GaasNode], argv: list[str] | None) -> int:
         while rclpy.ok() and not node.finished and not node.run_complete() and not STOP.is_set():
             loop.spin_once(timeout_sec=0.1)
         code = code or node.exit_code
-        end = time.monotonic() + LINGER
-        while rclpy.ok() and time.monotonic() < end and not STOP.is_set():   # reliable DDS delivers the last
+        # Realtime (best-effort: nothing to acknowledge) spins LINGER on, so that the last samples leave;
+        # lockstep's reliable writers are waited on instead, until every reader acknowledged (close()).
+        end = time.monotonic() + (LINGER if getattr(node, "mode", "") == "realtime" else 0.0)
+        while rclpy.ok() and time.monotonic() < end and not STOP.is_set():
             executor.spin_once(timeout_sec=0.05)
     except ExternalShutdownException:
         pass

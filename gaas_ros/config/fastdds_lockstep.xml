@@ -1,7 +1,8 @@
 <?xml version="1.0" encoding="UTF-8" ?>
 <!-- The FastDDS participant of every gaas_ros process (ros/dds.py loads it unless the user set
-     FASTRTPS_DEFAULT_PROFILES_FILE or FASTDDS_DEFAULT_PROFILES_FILE). Only the participant lease
-     changes: FastDDS drops a participant it has not heard from for this long (default 20 s); a
+     FASTRTPS_DEFAULT_PROFILES_FILE or FASTDDS_DEFAULT_PROFILES_FILE). Three settings change, each
+     explained where it is set: the participant lease, the announcement period and the writers'
+     heartbeat period. The lease: FastDDS drops a participant it has not heard from for this long (default 20 s); a
      stopped reader (SIGSTOP, a debugger) was dropped, the keep-all writers stopped waiting for it
      and lockstep lost data (issue 13). With 600 s a stall up to 10 min is waited out; a longer one
      unmatches the reader and the plant ends the run with an ERROR naming it (ros/common.py).

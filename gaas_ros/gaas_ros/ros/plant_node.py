@@ -27,6 +27,8 @@ from .names import NODES
 from .messages import ERROR, OK, WARN, MessageError, diagnostics, from_time, joint_state, labels, status, \
     to_time, vector
 
+NAMING_GRACE = 2.0      # s: a reader DDS unmatched is named once the graph drops its node, or after this
+
 
 class PlantSimulator(GaasNode):
     def __init__(self) -> None:
@@ -62,6 +64,7 @@ class PlantSimulator(GaasNode):
         self.pub_clock = self.create_publisher(Clock, CLOCK, self.qos) if self.mode == "lockstep" else None
         self.last_step_wall = None
         self.started_wall: float | None = None  # monotonic time of the first step
+        self.short_since: float | None = None   # lockstep: since when plant/state has too few readers
         self.sent: dict[int, float] = {}        # realtime: wall time each plant/state went out
         self.latencies: list[float] = []        # realtime: plant/state publish → matching plant/input receive
 
@@ -220,7 +223,12 @@ class PlantSimulator(GaasNode):
         left = {p: t for p, t in self.peers.items() if p not in now}
         subs = self.pub_state.get_subscription_count()
         if not left and subs >= self.expected:
+            self.short_since = None
             return
+        if not left:       # DDS unmatched a reader before the graph dropped its node: wait to name it
+            self.short_since = self.short_since or time.monotonic()
+            if time.monotonic() - self.short_since < NAMING_GRACE:
+                return
         gone = "; ".join(f"{p} (on {t})" for p, t in left.items()) or "a reader"
         text = (f"{gone} left the run at t = {self.time_of(self.k):g} ({subs}/{self.expected} readers of "
                 f"{PLANT_STATE} matched): it exited, was killed, or was silent for longer than the DDS "

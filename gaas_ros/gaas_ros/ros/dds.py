@@ -1,4 +1,5 @@
-"""The FastDDS profile of every process of a run (config/fastdds_lockstep.xml: a 600 s participant lease).
+"""The FastDDS profile of every process of a run (config/fastdds_lockstep.xml: a 600 s participant lease,
+announcements every 200 ms, writers' heartbeat every 50 ms; the XML says why).
 
 FastDDS reads the profile once, when rclpy creates the first participant: `use_profile()` must run
 before that (ros/entry.py for the nodes and the recorder, the launcher's child environment, the run

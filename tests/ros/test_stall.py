@@ -29,13 +29,6 @@ SCENARIO = CONFIG / "case_study_1.yaml"
 NONE_LOST = r"recorded / published\s+(\d+) / (\d+) on (\d+) topics \(none lost\)"
 
 
-def _logged_at(out: str, pattern: str) -> float:
-    """The ROS log time of the first line matching `pattern` (processes interleave their lines)."""
-    m = re.search(r"\[(\d+\.\d+)\][^\n]*" + pattern, out)
-    assert m, f"no line {pattern!r} in:\n{out}"
-    return float(m[1])
-
-
 def _launch(bag, domain: int, duration: float, *extra: str) -> Process:
     return Process(["-m", "gaas_ros.cli", "launch", str(SCENARIO), "--duration", f"{duration:g}",
                     "--record", str(bag), *extra], domain, cwd=ROOT)
@@ -89,8 +82,10 @@ def test_a_60_s_stall_in_lockstep_loses_nothing(tmp_path, victim, duration):
     # The test's Watch (a best-effort plant/state reader) once counted as the third expected reader: the
     # plant started up to 2 s before the recorder had matched, and the steps written before that match
     # were lost when the recorder was stopped before it had them (issue 13).
-    matched, started = (_logged_at(out, p) for p in (r"\[recorder\]: matched /plant/state", r"\[plant_simulator\]: started:"))
-    assert matched < started, out
+    # Now only reliable readers count, and the writer must have matched every reader in the graph: the three
+    # the plant started with are the planner, the interface and the recorder (the recorder logs its own match
+    # up to 20 ms later, so the two log lines are not compared).
+    assert "started: 3 reliable subscribers on plant/state" in out, out
     assert "never arrived" not in out and "samples lost" not in out, out      # the recorder's own check
     assert t_cont < duration - 1.0, f"the run ended while {victim} was stopped (t = {t_stop:g} → {t_cont:g} s)"
     assert m and m[1] == m[2] and int(m[3]) == 9, out

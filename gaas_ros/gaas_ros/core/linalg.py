@@ -3,8 +3,8 @@
 Importing scipy.linalg costs a process about 0.25 s of CPU (scipy 1.16 pulls numpy.testing, numpy.f2py and
 numpy.random in through its array-API layer), and every process of `gaas launch` (the launcher and the
 three nodes) needs only these: verification, the step bounds, the exact zero-order hold and the rollouts.
-Synthesis, LQR and the continuous-time reference still use scipy (imported there). tests/core/test_linalg.py
-checks them against scipy.
+Synthesis, LQR and the continuous-time reference still use scipy (imported there); the root finder is
+core/roots.py. tests/core/test_linalg.py checks them against scipy.
 """
 
 from __future__ import annotations

@@ -18,6 +18,7 @@ from .controllers import Controller, Mode, Surface
 from .errors import GaasError
 from .governor import Governor
 from .linalg import expm
+from .roots import brentq
 from .systems import LTI
 
 MAX_EVENTS = 100_000
@@ -300,8 +301,6 @@ class AbstractRollout:
                 if ga == 0 and s_a == 0:
                     continue   # starting on the surface after a switch
                 if ga * gb <= 0 and gb != ga:
-                    from scipy.optimize import brentq    # here: only a surface crossing needs it (0.2 s import)
-
                     root = brentq(lambda s: g(expm(F * (s - s_a)) @ xi, surf), s_a, s_b,
                                   xtol=4 * np.finfo(float).eps * max(1.0, abs(self.t) + s_b), rtol=4 * np.finfo(float).eps)
                     new = surf.below if ga > 0 else surf.above

@@ -114,7 +114,8 @@ class PlantSimulator(GaasNode):
                 "gaas_ros: plant_simulator", ERROR, f"certificate mismatch: {text}", {"steps": 0})]))
         if subs >= self.expected and pubs >= 1 and interfaces and not wrong:
             self.waiting.cancel()
-            self.get_logger().info(f"started: {subs} subscribers on {PLANT_STATE}, {self.steps} steps of {self.step:g} s")
+            kind = "reliable subscribers" if self.mode == "lockstep" else "subscribers"   # ready_subscribers()
+            self.get_logger().info(f"started: {subs} {kind} on {PLANT_STATE}, {self.steps} steps of {self.step:g} s")
             self.pub_diag.publish(diagnostics(self.time_of(0), [status(
                 "gaas_ros: plant_simulator", OK, f"running: {self.steps} steps of {self.step:g} s",
                 {"steps": self.steps, "step": self.step, "subscribers": subs, "certificate_id": self.certified.id})]))

@@ -24,20 +24,26 @@ class Probe:
         while self.running and self.context.ok():
             self.executor.spin_once(timeout_sec=0.05)
 
-    def call(self, srv_type, name: str, request, timeout: float = 60.0):
+    def call(self, srv_type, name: str, request, timeout: float = 60.0, resend: float | None = None):
+        """The response; with `resend` (idempotent requests only) the request goes out again every `resend`
+        seconds: a response sent before the server matched the client's response reader is lost (a DDS
+        race seen on a loaded machine: one get_state stayed unanswered for 60 s)."""
         client = self.node.create_client(srv_type, name)
         assert client.wait_for_service(timeout_sec=timeout), f"service {name} not available"
-        future = client.call_async(request)
+        future, sent = client.call_async(request), time.monotonic()
         end = time.monotonic() + timeout
         while not future.done():
             assert time.monotonic() < end, f"no answer from {name}"
+            if resend is not None and time.monotonic() - sent > resend:
+                future.cancel()
+                future, sent = client.call_async(request), time.monotonic()
             time.sleep(0.01)
         return future.result()
 
     def state(self, node: str) -> str:
         from lifecycle_msgs.srv import GetState
 
-        return self.call(GetState, f"/{node}/get_state", GetState.Request()).current_state.label
+        return self.call(GetState, f"/{node}/get_state", GetState.Request(), resend=2.0).current_state.label
 
     def transition(self, node: str, label: str) -> bool:
         from lifecycle_msgs.msg import Transition

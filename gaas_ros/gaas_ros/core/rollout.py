@@ -100,7 +100,39 @@ def _readouts(abstract: LTI, mode: Mode) -> list[np.ndarray]:
     return [rate, xhat, uhat]
 
 
-_SUP_CACHE: dict[tuple[bytes, float], tuple[np.ndarray, float]] = {}
+@dataclass(frozen=True)
+class _SupGrid:
+    """What segment_sups needs of one (mode, length), computed once: the readouts H, ‖H F²‖, the sub-grid's
+    propagators e^{F s_j} (j = 0..N) and the chord slack factor δ²/8 e^{‖F‖δ}."""
+
+    H: list[np.ndarray]
+    curv: list[float]
+    stack: np.ndarray
+    slack: float
+
+
+_SUP_CACHE: dict[bytes, _SupGrid] = {}
+
+
+def _sup_grid(abstract: LTI, mode: Mode, length: float) -> _SupGrid:
+    key = mode.G.tobytes() + abstract.A.tobytes() + abstract.B.tobytes() + np.float64(length).tobytes()
+    hit = _SUP_CACHE.get(key)
+    if hit is not None:
+        return hit
+    F = mode_matrix(abstract, mode)
+    H = _readouts(abstract, mode)
+    norm_F = float(np.linalg.norm(F, 2))
+    curv = [float(np.linalg.norm(h @ F @ F, 2)) for h in H]
+    N = 1 if not any(curv) or length <= 0 else int(min(SUP_POINTS, max(1, np.ceil(length * norm_F / SUP_GRID))))
+    E = expm(F * (length / N))
+    stack = [np.eye(F.shape[0])]
+    for _ in range(N):
+        stack.append(E @ stack[-1])
+    delta = length / N
+    if len(_SUP_CACHE) > 64:
+        _SUP_CACHE.clear()
+    hit = _SUP_CACHE[key] = _SupGrid(H, curv, np.array(stack), delta ** 2 / 8 * float(np.exp(norm_F * delta)))
+    return hit
 
 
 def segment_sups(abstract: LTI, mode: Mode, xi0: np.ndarray, length: float) -> np.ndarray:
@@ -110,26 +142,11 @@ def segment_sups(abstract: LTI, mode: Mode, xi0: np.ndarray, length: float) -> n
     On a grid of N sub-intervals of width δ the curve r(s) = H ξ(s) is within δ²/8 sup‖r''‖ of its chords and
     ‖·‖ is convex, so sup ‖r‖ ≤ max_j ‖r(s_j)‖ + δ²/8 ‖H F²‖ e^{‖F‖δ} max_j ‖ξ(s_j)‖ (exact when H F² = 0, as
     for every time profile: there N = 1)."""
-    F = mode_matrix(abstract, mode)
-    H = _readouts(abstract, mode)
+    g = _sup_grid(abstract, mode, length)
     xi = np.atleast_2d(xi0)
-    norm_F = float(np.linalg.norm(F, 2))
-    curv = [float(np.linalg.norm(h @ F @ F, 2)) for h in H]
-    N = 1 if not any(curv) or length <= 0 else int(min(SUP_POINTS, max(1, np.ceil(length * norm_F / SUP_GRID))))
-    key = (F.tobytes() + np.float64(length).tobytes(), float(N))
-    hit = _SUP_CACHE.get(key)
-    if hit is None:
-        E = expm(F * (length / N))
-        stack = [np.eye(F.shape[0])]
-        for _ in range(N):
-            stack.append(E @ stack[-1])
-        if len(_SUP_CACHE) > 64:
-            _SUP_CACHE.clear()
-        hit = _SUP_CACHE[key] = (np.array(stack), length / N)
-    stack, delta = hit
-    pts = np.einsum("jab,kb->kja", stack, xi)                    # (rows, N+1, dim)
-    slack = delta ** 2 / 8 * np.exp(norm_F * delta) * np.linalg.norm(pts, axis=2).max(axis=1)
-    return np.column_stack([np.linalg.norm(pts @ h.T, axis=2).max(axis=1) + c * slack for h, c in zip(H, curv)])
+    pts = np.einsum("jab,kb->kja", g.stack, xi)                  # (rows, N+1, dim)
+    slack = g.slack * np.linalg.norm(pts, axis=2).max(axis=1)
+    return np.column_stack([np.linalg.norm(pts @ h.T, axis=2).max(axis=1) + c * slack for h, c in zip(g.H, g.curv)])
 
 
 def interval_bound(abstract: LTI, segments: list[Segment]) -> IntervalBound | None:

@@ -403,13 +403,15 @@ class GaasNode(LifecycleNode):
 def run(factory: Callable[[], GaasNode], argv: list[str] | None = None) -> int:
     """Spin a node until its run completes or it is stopped (ros2/demos talker style). Returns the exit code.
 
-    With GAAS_PROFILE=DIR set, the run is profiled (cProfile) into DIR/<node>.prof (for benchmarks).
+    With GAAS_PROFILE=DIR set, the run is profiled (cProfile) into DIR/<node>.prof (for benchmarks); with
+    GAAS_PROFILE_CPU=1 too, by the main thread's CPU time instead of wall time (a wait for the CPU on a busy
+    machine then counts for nothing).
     """
     target = os.environ.get("GAAS_PROFILE")
     if target:
         import cProfile
 
-        profiler = cProfile.Profile()
+        profiler = cProfile.Profile(time.thread_time) if os.environ.get("GAAS_PROFILE_CPU") else cProfile.Profile()
         code = profiler.runcall(_run, factory, argv)
         Path(target).mkdir(parents=True, exist_ok=True)
         profiler.dump_stats(str(Path(target) / f"{factory.__name__}.prof"))

@@ -4,7 +4,8 @@ dispatched directly (the standard executor rebuilds its wait set and generators 
 This is the only module that touches rclpy internals (`rclpy._rclpy_pybind11.WaitSet`, entity
 handles, `take_message`, `call_timer`); tests/ros/test_lean.py fails loudly if an rclpy upgrade
 changes them. Every `SERVICE_PERIOD` the standard executor runs once, so parameter services and
-anything else the node owns keep working.
+anything else the node owns keep working; while messages stream in, every `STREAMING_SERVICE_PERIOD`
+(one pass costs ~0.4 ms of CPU: at 50 passes/s it was 10 % of the planner's CPU in a lockstep run).
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from .provenance import guard_of
 
 SERVICE_PERIOD = 0.02    # seconds between standard-executor passes (services, events: the peers' certificate_id
                          # requests at start-up wait for one, and each pass runs one callback)
+STREAMING_SERVICE_PERIOD = 0.1    # ... when a message came since the last pass (the loop is running)
 EXECUTORS = ("lean", "standard")
 
 
@@ -33,12 +35,14 @@ class LeanLoop:
         self.node, self.fallback = node, fallback
         self.context = node.context
         self.next_service = 0.0
+        self.streaming = False               # a subscription delivered since the last standard-executor pass
         self.waitsets: dict[tuple[int, int], object] = {}    # one rcl wait set per entity count, reused
 
     def spin_once(self, timeout_sec: float) -> None:
         now = time.monotonic()
         if now >= self.next_service:
-            self.next_service = now + SERVICE_PERIOD
+            self.next_service = now + (STREAMING_SERVICE_PERIOD if self.streaming else SERVICE_PERIOD)
+            self.streaming = False
             self.fallback.spin_once(timeout_sec=0)
         subs = list(self.node.subscriptions)
         timers = [t for t in self.node.timers if not t.is_canceled()]
@@ -57,6 +61,7 @@ class LeanLoop:
         ws.wait(int(timeout_sec * 1e9))
         ready_subs = ws.get_ready_entities("subscription")
         ready_timers = ws.get_ready_entities("timer")
+        self.streaming = self.streaming or bool(ready_subs)
         for t in timers:
             if t.handle.pointer in ready_timers and t.handle.is_timer_ready():
                 t.handle.call_timer()

@@ -48,6 +48,8 @@ from ..ros.stopping import STOP, install  # noqa: E402
 from ..ros.timeouts import DRAIN, RECORDER_QUIET  # noqa: E402
 from .reader import METADATA  # noqa: E402
 
+BATCH_PERIOD = 0.005    # s: after a wake that recorded something, let samples gather (taken all at once, one
+                        # wake instead of one per sample; log_time is DDS's reception time, so unchanged)
 FLUSH_PERIOD = 0.25     # s: chunks are closed and written at least this often (see bag/recover.py)
 
 DEFAULT_DEPTH = 1000
@@ -86,6 +88,7 @@ class Recorder(Node):
         self.channels: dict[str, int] = {}
         self.subs = []
         self.counts: dict[str, int] = {}
+        self.written = 0
         self.last_sn: dict[str, int] = {}          # per topic: the writer's sequence number of the last sample
         self.wanted = topics
         self.discover = discover
@@ -178,6 +181,7 @@ class Recorder(Node):
         self.writer.add_message(channel_id=channel, log_time=received, data=bytes(data), publish_time=source,
                                 sequence=self.counts[topic])
         self.counts[topic] += 1
+        self.written += 1
         self.unflushed += 1
         self.check_sequence(topic, int(info.get("publication_sequence_number") or 0))
 
@@ -277,10 +281,13 @@ def main(argv: list[str] | None = None) -> int:
     rclpy.init(args=["gaas_recorder", *ros_args], signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     node = Recorder(Path(args.output), topics, discover=not topics, meta=meta, expect=args.expect, last=args.last)
     executor = SingleThreadedExecutor()
-    loop = spin_loop(node, executor, args.executor)
+    loop = spin_loop(node, executor, args.executor, drain=True)
     try:
         while not STOP.is_set():
+            before = node.written
             loop.spin_once(timeout_sec=0.05)
+            if node.written != before:
+                time.sleep(BATCH_PERIOD)
         drain(node, loop, expected_counts(RECORDER_QUIET) if args.counts_from_stdin else None)
     finally:
         if loop is not executor:

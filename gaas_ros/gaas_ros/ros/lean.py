@@ -24,15 +24,17 @@ STREAMING_SERVICE_PERIOD = 0.1    # ... when a message came since the last pass 
 EXECUTORS = ("lean", "standard")
 
 
-def spin_loop(node: Node, executor: SingleThreadedExecutor, kind: str) -> "LeanLoop | SingleThreadedExecutor":
-    """The loop that spins `node` (both have spin_once): the lean loop, or rclpy's executor itself."""
+def spin_loop(node: Node, executor: SingleThreadedExecutor, kind: str,
+              drain: bool = False) -> "LeanLoop | SingleThreadedExecutor":
+    """The loop that spins `node` (both have spin_once): the lean loop, or rclpy's executor itself. `drain`:
+    the lean loop takes every sample waiting on a ready subscription, not one per wake (the recorder)."""
     executor.add_node(node)
-    return executor if kind == "standard" else LeanLoop(node, executor)
+    return executor if kind == "standard" else LeanLoop(node, executor, drain)
 
 
 class LeanLoop:
-    def __init__(self, node: Node, fallback: SingleThreadedExecutor) -> None:
-        self.node, self.fallback = node, fallback
+    def __init__(self, node: Node, fallback: SingleThreadedExecutor, drain: bool = False) -> None:
+        self.node, self.fallback, self.drain = node, fallback, drain
         self.context = node.context
         self.next_service = 0.0
         self.streaming = False               # a subscription delivered since the last standard-executor pass
@@ -72,12 +74,13 @@ class LeanLoop:
                 if guard is not None:        # a control-loop topic: only the expected publisher's samples
                     guard.deliver()
                     continue
-                taken = s.handle.take_message(s.msg_type, s.raw)
-                if taken is not None:
+                while (taken := s.handle.take_message(s.msg_type, s.raw)) is not None:
                     if s._callback_type is s.CallbackType.MessageOnly:
                         s.callback(taken[0])
                     else:
                         s.callback(*taken)
+                    if not self.drain:
+                        break
 
     def close(self) -> None:
         for ws in self.waitsets.values():

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from .common import Row, domain, pct, ros_env
+from .fanout import run_fanout
 from .ring import run_ring
 
 CONFIG = Path(__file__).resolve().parents[1] / "gaas_ros" / "config" / "case_study_1.yaml"
@@ -32,10 +33,16 @@ def run_lockstep(steps: int, step: float = 0.1, executor: str = "lean") -> dict[
 
 
 def bench(quick: bool) -> list[Row]:
-    """Each spin loop against the ring spun the same way (and the default loop against both rings)."""
+    """Each spin loop against the ring spun the same way (and the default loop against both rings); the
+    default loop against the floor of its own topic graph, and that floor against the ring."""
     steps = 1000 if quick else 5000
     rings = {loop: run_ring(steps, loop=loop) for loop in ("standard", "lean")}
-    rows = []
+    fan = run_fanout(steps)
+    target = "≥ 0.7× the ring and ≥ 1000 steps/s"
+    rows = [Row(f"topic-graph floor: the run's 7 topics and 12 readers per step, no computation (bench/fanout.py), "
+                f"lean loop, {steps} steps (steps/s)", f"{fan['steps_per_s']:.0f}",
+                f"relay ring of 3 rclpy processes, lean loop: {rings['lean']['steps_per_s']:.0f}",
+                f"{fan['steps_per_s'] / rings['lean']['steps_per_s']:.2f}×", f"(what {target} allows)")]
     for executor in ("lean", "standard"):
         loop = run_lockstep(steps, executor=executor)
         for kind in ((executor, "standard") if executor == "lean" else (executor,)):
@@ -45,5 +52,9 @@ def bench(quick: bool) -> list[Row]:
                 f"{loop['steps_per_s']:.0f} (p50 {loop['p50_ms']:.2f} ms, p99 {loop['p99_ms']:.2f} ms)",
                 f"relay ring of 3 rclpy processes, {kind} loop: {ring['steps_per_s']:.0f} "
                 f"(p50 {ring['p50_ms']:.2f} ms, p99 {ring['p99_ms']:.2f} ms)",
-                f"{loop['steps_per_s'] / ring['steps_per_s']:.2f}×", "≥ 0.7× the ring and ≥ 1000 steps/s"))
+                f"{loop['steps_per_s'] / ring['steps_per_s']:.2f}×", target))
+        if executor == "lean":
+            rows.append(Row(f"lockstep loop (lean spin loop), {steps} steps, recorder on (steps/s)",
+                            f"{loop['steps_per_s']:.0f}", f"topic-graph floor: {fan['steps_per_s']:.0f}",
+                            f"{loop['steps_per_s'] / fan['steps_per_s']:.2f}×", "(the nodes' own cost)"))
     return rows

@@ -19,6 +19,7 @@ import pytest
 from gaas_ros.bag.reader import records
 from gaas_ros.core.rollout import IntervalBound
 from gaas_ros.core.scenario import load_scenario
+from gaas_ros.ros.names import node_of
 
 from paths import CONFIG, ROOT
 from rosproc import Process, Watch, unique_domain
@@ -170,7 +171,7 @@ def test_the_sample_gid_is_the_graph_gid():
         named = [False]           # first the graph names no publisher: samples are held, in order
         sub = a.create_subscription(String, "/t", got.append, control_qos(10))
         guard = Guard(sub, "/b", lambda *r: refused.append(r), lambda: None, lambda topic: {
-            bytes(i.endpoint_gid): f"{i.node_namespace.rstrip('/')}/{i.node_name}"
+            bytes(i.endpoint_gid): node_of(i)
             for i in a.get_publishers_info_by_topic(topic)} if named[0] else {})
         ours = b.create_publisher(String, "/t", control_qos(10))
         theirs = a.create_publisher(String, "/t", control_qos(10))      # node /a: not the expected /b
@@ -188,7 +189,7 @@ def test_the_sample_gid_is_the_graph_gid():
         named[0] = True
         guard.release()
         assert [m.data for m in got] == ["x" * 1000, "second"]
-        graph = {f"{i.node_namespace.rstrip('/')}/{i.node_name}": bytes(i.endpoint_gid)
+        graph = {node_of(i): bytes(i.endpoint_gid)
                  for i in a.get_publishers_info_by_topic("/t")}
         assert guard.pinned == graph["/b"]
         assert refused == [("/t", "/a", graph["/a"])]

@@ -47,7 +47,7 @@ from .lean import EXECUTORS, spin_loop  # noqa: E402
 from .messages import ERROR, diagnostics, status  # noqa: E402
 from .provenance import Guard, GuardedExecutor, gid_text  # noqa: E402
 from .names import (ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, CLOCK, DIAGNOSTICS, OUTPUT_ERROR,  # noqa: E402,F401
-                    PLANT_INPUT, PLANT_STATE, SIM_FUNCTION)
+                    PLANT_INPUT, PLANT_STATE, SIM_FUNCTION, node_of)
 from .qos import control_qos  # noqa: E402
 from .stopping import HURRY, STOP  # noqa: E402
 from .timeouts import ACK_TIMEOUT, DELIVER_TIMEOUT, LINGER  # noqa: E402
@@ -216,7 +216,7 @@ class GaasNode(LifecycleNode):
         parameter service: None while unanswered, "" when it has none (not a gaas_ros node: a replay, a
         test's injector). One certificate per run: the plant and the interface start only with peers on
         theirs."""
-        nodes = {f"{i.node_namespace.rstrip('/')}/{i.node_name}"
+        nodes = {node_of(i)
                  for i in self.get_publishers_info_by_topic(self.resolve_topic_name(topic))}
         self.ask_certificates(nodes)
         return {p: self.peer_ids[p] for p in nodes}
@@ -286,7 +286,7 @@ class GaasNode(LifecycleNode):
 
     def _publisher_nodes(self, topic: str) -> dict[bytes, str]:
         """The publishers of `topic` the graph names (DDS knows an endpoint before its node's name arrives)."""
-        return {bytes(i.endpoint_gid): f"{i.node_namespace.rstrip('/')}/{i.node_name}"
+        return {bytes(i.endpoint_gid): node_of(i)
                 for i in self.get_publishers_info_by_topic(topic) if i.node_name != "_NODE_NAME_UNKNOWN_"}
 
     def _drop(self) -> None:

@@ -32,6 +32,7 @@ from .common import (ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, OUTPUT_ERRO
                      SIM_FUNCTION, GaasNode, run)
 from .messages import (ERROR, OK, WARN, AbstractInput, MessageError, diagnostics, from_time, joint_state, labels,
                        parse_input, parse_jumps, status, vector)
+from .names import node_of
 
 METHODS = ("gaas", "baseline")
 NAME = "gaas_ros: interface"
@@ -129,7 +130,7 @@ class Interface(GaasNode):
         planners = {p for p, i in ids.items() if i == self.certified.id}
         topics = (ABSTRACT_STATE, ABSTRACT_INPUT, ABSTRACT_JUMPS)
         heard = planners and all(self.subs[t].get_publisher_count() >= 1 and planners <= {
-            f"{i.node_namespace.rstrip('/')}/{i.node_name}"
+            node_of(i)
             for i in self.get_publishers_info_by_topic(self.resolve_topic_name(t))} for t in topics)
         if heard:
             self.pub_u = self.create_publisher(JointState, PLANT_INPUT, self.qos)

@@ -16,3 +16,8 @@ TYPES = {
 
 NODES = {"abstract_planner": "gaas_ros.ros.planner_node", "interface": "gaas_ros.ros.interface_node",
          "plant_simulator": "gaas_ros.ros.plant_node", "recorder": "gaas_ros.bag.recorder"}
+
+
+def node_of(endpoint) -> str:
+    """The fully qualified name of the node of a graph endpoint (rclpy's TopicEndpointInfo): /ns/name."""
+    return f"{endpoint.node_namespace.rstrip('/')}/{endpoint.node_name}"

@@ -23,7 +23,7 @@ from sensor_msgs.msg import JointState
 from ..core.systems import zoh
 from .common import CLOCK, PLANT_INPUT, PLANT_STATE, GaasNode, run
 from .dds import lease_text
-from .names import NODES
+from .names import NODES, node_of
 from .messages import ERROR, OK, WARN, MessageError, diagnostics, from_time, joint_state, labels, status, \
     to_time, vector
 
@@ -100,7 +100,7 @@ class PlantSimulator(GaasNode):
         subs = self.ready_subscribers()
         pubs = self.sub_input.get_publisher_count()
         # an interface reading plant/state is asked at once, before it offers plant/input (it does so last)
-        self.ask_certificates({f"{i.node_namespace.rstrip('/')}/{i.node_name}"
+        self.ask_certificates({node_of(i)
                                for i in self.get_subscriptions_info_by_topic(self.pub_state.topic_name)
                                if i.node_name == "interface"})
         ids = self.peer_certificates(PLANT_INPUT)
@@ -214,7 +214,7 @@ class PlantSimulator(GaasNode):
                              (PLANT_INPUT, self.get_publishers_info_by_topic(self.sub_input.topic_name))):
             for i in infos:
                 if i.node_name in NODES and i.node_name != self.get_name():
-                    peers.setdefault(f"{i.node_namespace.rstrip('/')}/{i.node_name}", topic)
+                    peers.setdefault(node_of(i), topic)
         return peers
 
     def check_peers(self) -> None:

@@ -13,6 +13,7 @@ planner cannot bound that quantity. abstract/jumps is published only for a step 
 
 from __future__ import annotations
 
+import array
 import math
 from dataclasses import dataclass
 
@@ -48,10 +49,17 @@ def joint_state(t: float, values: np.ndarray, labels: list[str], velocity: np.nd
     msg = JointState()
     msg.header.stamp = to_time(t)
     msg.name = list(labels)
-    msg.position = [float(v) for v in values]
+    msg.position = _doubles(values)
     if velocity is not None:
-        msg.velocity = [float(v) for v in velocity]
+        msg.velocity = _doubles(velocity)
     return msg
+
+
+def _doubles(values: np.ndarray) -> array.array:
+    """float64[] as rosidl takes it without checking each element (its list path costs ~10 µs a field)."""
+    out = array.array("d")
+    out.frombytes(np.ascontiguousarray(values, dtype=np.float64).tobytes())
+    return out
 
 
 def vector(msg: JointState, size: int, topic: str) -> np.ndarray:

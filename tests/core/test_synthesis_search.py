@@ -72,3 +72,31 @@ def test_with_the_sdp_the_search_matches_the_40_point_grid_at_the_cliff():
     assert ours.objective_value >= 0.99 * grid.objective_value
     assert ours.verification.passed
     assert not any("untrusted" in s for _, _, s in ours.trace + grid.trace)
+
+
+def test_cliffs_anywhere_in_the_range_are_followed_to_their_edge():
+    """A linear rise to a cliff (a drop by 100×) at 200 positions across the range: bisecting the cliff's
+    half of a bracket finds the edge to within the budget. (Bisecting the larger half, on a tie the higher
+    end, fell below 0.99× the grid at 61 of these 200 edges, to 0.928×.) The rest of the shortfall is
+    the budget: 7 halvings of a coarse step leave the edge known to about 1.4 % in a1."""
+    ratios = []
+    for edge in np.geomspace(0.012, 9.5, 200):
+        f = lambda a1, e=edge: 30 * a1 if a1 < e else 0.3 * e / a1  # noqa: E731
+        best, evaluations = _search(f)
+        assert evaluations <= 12
+        ratios.append(best / _grid(f))
+    assert min(ratios) >= 0.97
+    assert sum(r >= 0.99 for r in ratios) >= 0.9 * len(ratios)
+
+
+def test_with_scs_the_search_matches_the_40_point_grid():
+    """Bench family n = 2 (seed 0) with SCS, which stops short of "optimal" at every a1 (core/sdp.py): the
+    search follows the verified rate and is not worse than the 40-point grid of the same solver. (With
+    SCS's default settings: 3.60 against the grid's 5.69.) Every returned certificate passes `verify`."""
+    problem = random_problem(2, 0)
+    ours = synthesize(problem, SynthesisOptions(a1_range=(0.01, 10.0), a1_grid=5, a1_refine=7, solver="scs"))
+    grid = synthesize(problem, SynthesisOptions(a1_range=(0.01, 10.0), a1_grid=40, a1_refine=0, solver="scs"))
+    assert len(ours.trace) <= 12
+    assert ours.verification.passed and grid.verification.passed
+    assert ours.objective_value >= 0.99 * grid.objective_value
+    assert 3 * ours.solves <= grid.solves + 3      # SDP counts: within one SDP of a third of the grid's

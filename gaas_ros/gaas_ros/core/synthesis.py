@@ -354,7 +354,7 @@ def _refine(score: Callable[[float], float], grid: list[float], budget: int) -> 
     whose centre is still near the best value seen, so that a second peak of the grid is refined too
     and one that falls behind is dropped. A step is a parabolic one (`_vertex`) where the three values
     lie within a factor 2 of each other, alternating with bisection of the larger half; otherwise a
-    bisection (toward the higher end on a tie). The objective has cliffs: where the W bound stops holding
+    bisection (`_bisect_right`: toward a cliff, else the larger half). The objective has cliffs: where the W bound stops holding
     the optimum it collapses by orders of magnitude within a few percent of a1, with the best a1 at the
     cliff's edge; bisection halves the distance to it at every step, a parabola would not.
     `score` is cached by the caller; −inf marks an a1 without certificate.
@@ -379,8 +379,7 @@ def _refine(score: Callable[[float], float], grid: list[float], budget: int) -> 
         x = None if was_parabolic else _vertex(zl, zc, zr, fl, fc, fr)
         parabolic = x is not None
         if x is None:
-            right = zr - zc > zc - zl or (zr - zc == zc - zl and fr >= fl)
-            x = (zc + zr) / 2 if right else (zl + zc) / 2
+            x = (zc + zr) / 2 if _bisect_right(zl, zc, zr, fl, fc, fr) else (zl + zc) / 2
         fx = score(math.exp(x))
         best = max(best, fx)
         if x > zc:
@@ -388,6 +387,17 @@ def _refine(score: Callable[[float], float], grid: list[float], budget: int) -> 
         else:
             b[:] = [zl, x, zc, fl, fx, fc] if fx > fc else [x, zc, zr, fx, fc, fr]
         b.append(parabolic)
+
+
+def _bisect_right(zl: float, zc: float, zr: float, fl: float, fc: float, fr: float) -> bool:
+    """Whether to bisect the right half of the bracket. At a cliff (one end within a factor 2 of the
+    centre, the other not) the cliff's half, where the best a1 lies at the edge, while it is wider than
+    A1_XATOL; otherwise the larger half, on a tie the one with the higher end value."""
+    near = [bool(np.isfinite(v)) and abs(v) <= 2 * abs(fc) and abs(fc) <= 2 * abs(v) for v in (fl, fr)]
+    cliff_right = near[0]
+    if near[0] != near[1] and (zr - zc if cliff_right else zc - zl) >= A1_XATOL:
+        return cliff_right
+    return zr - zc > zc - zl or (zr - zc == zc - zl and fr >= fl)
 
 
 def _vertex(zl: float, zc: float, zr: float, fl: float, fc: float, fr: float) -> float | None:

@@ -353,10 +353,11 @@ def _refine(score: Callable[[float], float], grid: list[float], budget: int) -> 
     Each bracket (l, c, r) keeps score(c) ≥ score(l), score(r); every step refines the widest bracket
     whose centre is still near the best value seen, so that a second peak of the grid is refined too
     and one that falls behind is dropped. A step is a parabolic one (`_vertex`) where the three values
-    lie within a factor 2 of each other, alternating with bisection of the larger half; otherwise a
-    bisection (`_bisect_right`: toward a cliff, else the larger half). The objective has cliffs: where the W bound stops holding
-    the optimum it collapses by orders of magnitude within a few percent of a1, with the best a1 at the
-    cliff's edge; bisection halves the distance to it at every step, a parabola would not.
+    lie within a factor 2 of each other, alternating with bisection; otherwise a bisection
+    (`_bisect_right`: the cliff's half, else the larger one). The objective has cliffs: where the W
+    bound stops holding the optimum it collapses by orders of magnitude within a few percent of a1, with
+    the best a1 at the cliff's edge; bisection halves the distance to it at every step, a parabola would
+    not.
     `score` is cached by the caller; −inf marks an a1 without certificate.
     """
     z = [math.log(a) for a in grid]

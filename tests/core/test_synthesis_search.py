@@ -81,7 +81,7 @@ def test_cliffs_anywhere_in_the_range_are_followed_to_their_edge():
     the budget: 7 halvings of a coarse step leave the edge known to about 1.4 % in a1."""
     ratios = []
     for edge in np.geomspace(0.012, 9.5, 200):
-        f = lambda a1, e=edge: 30 * a1 if a1 < e else 0.3 * e / a1  # noqa: E731
+        f = lambda a1, e=edge: 30 * a1 if a1 < e else 0.3 * e * e / a1  # noqa: E731
         best, evaluations = _search(f)
         assert evaluations <= 12
         ratios.append(best / _grid(f))

@@ -56,6 +56,8 @@ A1_XATOL = 0.01             # refinement stops when log a1 is known to ±0.01 (a
                             # over three decades has steps of 19 %)
 TRUST_RTOL = 0.01           # a verified value more than 1 % off the SDP's marks the solve untrusted
 A1_NEAR = 0.05              # refine every local maximum of the grid within 5 % of the best value
+A1_CLIFF = 10.0             # a drop by this factor between neighbours is a cliff (a rise ∝ a1 over a coarse
+                            # grid step of the bench, 10^0.75, is a factor 5.6; the cliffs drop 100×)
 
 
 @dataclass
@@ -391,13 +393,12 @@ def _refine(score: Callable[[float], float], grid: list[float], budget: int) -> 
 
 
 def _bisect_right(zl: float, zc: float, zr: float, fl: float, fc: float, fr: float) -> bool:
-    """Whether to bisect the right half of the bracket. At a cliff (one end within a factor 2 of the
-    centre, the other not) the cliff's half, where the best a1 lies at the edge, while it is wider than
-    A1_XATOL; otherwise the larger half, on a tie the one with the higher end value."""
-    near = [bool(np.isfinite(v)) and abs(v) <= 2 * abs(fc) and abs(fc) <= 2 * abs(v) for v in (fl, fr)]
-    cliff_right = near[0]
-    if near[0] != near[1] and (zr - zc if cliff_right else zc - zl) >= A1_XATOL:
-        return cliff_right
+    """Whether to bisect the right half of the bracket. At a cliff (one end below the centre by a factor
+    A1_CLIFF or without certificate, the other not) the cliff's half, where the best a1 lies at the edge,
+    while it is wider than A1_XATOL; otherwise the larger half, on a tie the one with the higher end."""
+    steep = [not np.isfinite(v) or A1_CLIFF * abs(v) < abs(fc) or A1_CLIFF * abs(fc) < abs(v) for v in (fl, fr)]
+    if steep[0] != steep[1] and (zr - zc if steep[1] else zc - zl) >= A1_XATOL:
+        return steep[1]
     return zr - zc > zc - zl or (zr - zc == zc - zl and fr >= fl)
 
 

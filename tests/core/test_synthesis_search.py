@@ -76,17 +76,17 @@ def test_with_the_sdp_the_search_matches_the_40_point_grid_at_the_cliff():
 
 def test_cliffs_anywhere_in_the_range_are_followed_to_their_edge():
     """A linear rise to a cliff (a drop by 100×) at 200 positions across the range: bisecting the cliff's
-    half of a bracket finds the edge to within the budget. (Bisecting the larger half, on a tie the higher
-    end, fell below 0.99× the grid at 61 of these 200 edges, to 0.928×.) The rest of the shortfall is
-    the budget: 7 halvings of a coarse step leave the edge known to about 1.4 % in a1."""
+    half of a bracket finds the edge within the budget. (Bisecting the larger half, on a tie the higher
+    end, fell below 0.99× the grid at 59 of these 200 edges, to 0.861×.) What is left is the budget's
+    resolution: 7 halvings of a coarse step leave the edge known to about 1.4 % in a1."""
     ratios = []
     for edge in np.geomspace(0.012, 9.5, 200):
         f = lambda a1, e=edge: 30 * a1 if a1 < e else 0.3 * e * e / a1  # noqa: E731
         best, evaluations = _search(f)
         assert evaluations <= 12
         ratios.append(best / _grid(f))
-    assert min(ratios) >= 0.97
-    assert sum(r >= 0.99 for r in ratios) >= 0.9 * len(ratios)
+    assert min(ratios) >= 0.98
+    assert sum(r >= 0.99 for r in ratios) >= 0.95 * len(ratios)
 
 
 def test_with_scs_the_search_matches_the_40_point_grid():

@@ -13,13 +13,13 @@ _OK = (cp.OPTIMAL, cp.OPTIMAL_INACCURATE)
 # stops "almost solved" 20–40 % short of the optimum, a different amount at each a1 (bench/synthesis.py,
 # n = 2: rate 6.4 instead of 9.07 at a1 = 0.3). At 1e-12 the same SDPs solve to "optimal"; the default
 # stays as the fallback for a KKT system that needs it.
-# SCS (3.2): with its defaults (data normalisation, adaptive step scale) it stops, on the same SDPs,
-# at iterates whose certificates scatter between neighbouring a1 from "no M ≻ 0" to a third of the
-# optimum (bench/synthesis.py, n = 2: 16 of 40 grid values verify, best 5.69). Without normalisation
-# and with the scale fixed at 1 its iterates settle within 2000 iterations, still short of "optimal"
-# (about 55 % of Clarabel's rate) but at every a1 alike: the verified rate rises with a1 to the cliff
-# as Clarabel's does (40 of 40 verify, best 9.71), so the a1 search can follow it. The defaults stay as
-# the fallback when that reports no solution.
+# SCS (3.2): with its defaults (data normalisation, adaptive step scale) it stops, on the same SDPs, at
+# iterates whose certificates scatter between neighbouring a1 from "no M ≻ 0" to a third of the optimum
+# (bench/synthesis.py, n = 2: 14 of the 24 grid values below the cliff verify, best 5.69). Without
+# normalisation and with the scale fixed at 1 its iterates settle within 2000 iterations, still short of
+# "optimal" (about 55 % of Clarabel's rate) but at every a1 alike: the verified rate rises with a1 to the
+# cliff as Clarabel's does (24 of 24 verify, best 9.71), so the a1 search can follow it. The defaults stay
+# as the fallback when that reports no solution.
 SETTINGS = {"CLARABEL": ({"static_regularization_constant": 1e-12}, {}),
             "SCS": ({"eps": 1e-9, "max_iters": 20000, "normalize": False, "scale": 1.0, "adaptive_scale": False},
                     {"eps": 1e-9, "max_iters": 20000})}

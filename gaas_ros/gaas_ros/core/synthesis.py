@@ -56,6 +56,8 @@ A1_XATOL = 0.01             # refinement stops when log a1 is known to ±0.01 (a
                             # over three decades has steps of 19 %)
 TRUST_RTOL = 0.01           # a verified value more than 1 % off the SDP's marks the solve untrusted
 A1_NEAR = 0.05              # refine every local maximum of the grid within 5 % of the best value
+A1_CLIFF = 10.0             # a drop by this factor between neighbours is a cliff (a rise ∝ a1 over a coarse
+                            # grid step of the bench, 10^0.75, is a factor 5.6; the cliffs drop 100×)
 
 
 @dataclass
@@ -353,10 +355,11 @@ def _refine(score: Callable[[float], float], grid: list[float], budget: int) -> 
     Each bracket (l, c, r) keeps score(c) ≥ score(l), score(r); every step refines the widest bracket
     whose centre is still near the best value seen, so that a second peak of the grid is refined too
     and one that falls behind is dropped. A step is a parabolic one (`_vertex`) where the three values
-    lie within a factor 2 of each other, alternating with bisection of the larger half; otherwise a
-    bisection (toward the higher end on a tie). The objective has cliffs: where the W bound stops holding
-    the optimum it collapses by orders of magnitude within a few percent of a1, with the best a1 at the
-    cliff's edge; bisection halves the distance to it at every step, a parabola would not.
+    lie within a factor 2 of each other, alternating with bisection; otherwise a bisection
+    (`_bisect_right`: the cliff's half, else the larger one). The objective has cliffs: where the W
+    bound stops holding the optimum it collapses by orders of magnitude within a few percent of a1, with
+    the best a1 at the cliff's edge; bisection halves the distance to it at every step, a parabola would
+    not.
     `score` is cached by the caller; −inf marks an a1 without certificate.
     """
     z = [math.log(a) for a in grid]
@@ -379,8 +382,7 @@ def _refine(score: Callable[[float], float], grid: list[float], budget: int) -> 
         x = None if was_parabolic else _vertex(zl, zc, zr, fl, fc, fr)
         parabolic = x is not None
         if x is None:
-            right = zr - zc > zc - zl or (zr - zc == zc - zl and fr >= fl)
-            x = (zc + zr) / 2 if right else (zl + zc) / 2
+            x = (zc + zr) / 2 if _bisect_right(zl, zc, zr, fl, fc, fr) else (zl + zc) / 2
         fx = score(math.exp(x))
         best = max(best, fx)
         if x > zc:
@@ -388,6 +390,16 @@ def _refine(score: Callable[[float], float], grid: list[float], budget: int) -> 
         else:
             b[:] = [zl, x, zc, fl, fx, fc] if fx > fc else [x, zc, zr, fx, fc, fr]
         b.append(parabolic)
+
+
+def _bisect_right(zl: float, zc: float, zr: float, fl: float, fc: float, fr: float) -> bool:
+    """Whether to bisect the right half of the bracket. At a cliff (one end below the centre by a factor
+    A1_CLIFF or without certificate, the other not) the cliff's half, where the best a1 lies at the edge,
+    while it is wider than A1_XATOL; otherwise the larger half, on a tie the one with the higher end."""
+    steep = [not np.isfinite(v) or A1_CLIFF * abs(v) < abs(fc) or A1_CLIFF * abs(fc) < abs(v) for v in (fl, fr)]
+    if steep[0] != steep[1] and (zr - zc if steep[1] else zc - zl) >= A1_XATOL:
+        return steep[1]
+    return zr - zc > zc - zl or (zr - zc == zc - zl and fr >= fl)
 
 
 def _vertex(zl: float, zc: float, zr: float, fl: float, fc: float, fr: float) -> float | None:

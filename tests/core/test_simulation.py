@@ -136,3 +136,25 @@ def test_sampled_saturation_equals_the_step_by_step_loop(paper_problem, paper_ce
         x = Phi @ x + Gam @ u
     assert 0 < sat.summary()["saturated_samples"] < sat.t.size
     np.testing.assert_allclose(sat.x, np.array(xs), atol=1e-12)
+
+
+@pytest.mark.parametrize("scenario", ["case_study_1.yaml", "case_study_2.yaml"])
+def test_sampled_blocks_judged_at_once_equal_the_monitor_step_by_step(scenario, monkeypatch):
+    """Sampled mode judges a block of jump-free steps at once (RelationMonitor.block); without it every step
+    goes through RelationMonitor.step. Both give the same samples, V_g, ‖y − ŷ‖, r̄ and counts."""
+    from gaas_ros.core.monitor import RelationMonitor
+
+    sc = load_scenario(CONFIG / scenario)
+    problem, cert, rmax, _ = sc.resolve()
+    x0, xh0, _ = sc.initial_state()
+    opts = SimOptions(duration=min(sc.simulation.duration, 200.0), mode="sampled", step=sc.simulation.step)
+    calls = []
+    block = RelationMonitor.block
+    monkeypatch.setattr(RelationMonitor, "block", lambda self, *a: calls.append(1) or block(self, *a))
+    fast = simulate(problem, cert, sc.controller, Initial(x0, xh0), opts, rmax)
+    assert calls, "no block was judged at once: the test compares nothing"
+    monkeypatch.setattr(RelationMonitor, "block", lambda self, *a: None)
+    slow = simulate(problem, cert, sc.controller, Initial(x0, xh0), opts, rmax)
+    for name in ("t", "x", "xhat", "uhat", "u", "V", "output_error", "rbar", "rate", "rate_sup", "saturated"):
+        np.testing.assert_allclose(getattr(fast, name), getattr(slow, name), rtol=1e-12, atol=1e-12, err_msg=name)
+    assert fast.monitor == slow.monitor and fast.summary() == slow.summary()

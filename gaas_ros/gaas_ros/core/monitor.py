@@ -148,6 +148,30 @@ class RelationMonitor:
         self.prev = (float(t), np.asarray(x, dtype=float), u_k, np.asarray(uhat, dtype=float))
         return StepReport(float(t), u_k, bool(clipped), float(V[0]), float(err[0]), rb, findings + found)
 
+    def block(self, t: np.ndarray, x: np.ndarray, xhat: np.ndarray, uhat: np.ndarray, sups: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+        """Steps without declared jumps as rows, at once (offline sampled mode's blocks): what `step` gives
+        for each row in turn, as (u, V_g, ‖y − ŷ‖, r̄) rows. `sups` columns: sup ‖dû/dt‖, ‖x̂‖, ‖û‖ of each
+        row's interval (rollout.segment_sups). None, and nothing counted, where a row needs `step`'s own
+        path: u_g clipped, or a change of û that the interval's rate cannot explain (an undeclared jump)."""
+        if self.prev is None:
+            return None
+        u = cf.interface_input(self.cert, x, xhat, uhat)
+        if self.saturate and np.any(np.linalg.norm(u, axis=1) > self.b):
+            return None
+        t_prev = np.concatenate([[self.prev[0]], t[:-1]])
+        residual = np.linalg.norm(uhat - np.vstack([self.prev[3], uhat[:-1]]), axis=1)      # as _undeclared, no δ
+        allowed = (t - t_prev) * sups[:, 0]
+        if np.any(residual > allowed * (1 + UNDECLARED_TOL) + 1e-12 * np.maximum(1.0, np.linalg.norm(uhat, axis=1))):
+            return None
+        rb = np.zeros(len(t))
+        for r, col in zip(self.r, (1, 2, 0)):              # as rbar(): (r̄1, ‖x̂‖), (r̄2, ‖û‖), (r̄3, ‖dû/dt‖)
+            if r:
+                rb = rb + r * sups[:, col]
+        V, err, _ = self.samples(x, xhat, uhat, rb, np.zeros(len(t), dtype=bool))
+        self.prev = (float(t[-1]), np.asarray(x[-1], dtype=float), u[-1], np.asarray(uhat[-1], dtype=float))
+        return u, V, err, rb
+
     def _undeclared(self, t: float, x: np.ndarray, xhat: np.ndarray, uhat: np.ndarray, bound: IntervalBound,
                     jumps: list[Jump]) -> list[Finding]:
         """û_k − û_{k−1} − Σδ = ∫ dû/dt over the interval, so its norm is at most (t_k − t_{k−1}) sup‖dû/dt‖;

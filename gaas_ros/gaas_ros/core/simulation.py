@@ -175,6 +175,12 @@ class _Recorder:
                             np.array([r.output_error]), np.array([r.rbar]), np.array([np.linalg.norm(rate)]),
                             np.array([rate_sup]), np.array([r.clipped])))
 
+    def add_rows(self, t: np.ndarray, x: np.ndarray, xhat: np.ndarray, uhat: np.ndarray, rate: np.ndarray,
+                 rate_sup: np.ndarray, u: np.ndarray, V: np.ndarray, err: np.ndarray, rbar: np.ndarray) -> None:
+        """Sampled steps as rows, as the monitor judged them at once (RelationMonitor.block: none clipped)."""
+        self.blocks.append((t, x, xhat, uhat, u, x @ self.p.concrete.C.T, xhat @ self.p.abstract.C.T, V, err, rbar,
+                            np.linalg.norm(rate, axis=1), rate_sup, np.zeros(len(t), dtype=bool)))
+
     def add_block(self, t: np.ndarray, x: np.ndarray, xhat: np.ndarray, uhat: np.ndarray, rate: np.ndarray) -> None:
         """Continuous mode: samples as rows, u = u_g applied continuously, r̄ judged pointwise."""
         m = self.monitor
@@ -365,10 +371,15 @@ def _sampled_block(problem: Problem, rollout: AbstractRollout, monitor: Relation
     rate = (xh[:m] @ a.A.T + uh[:m] @ a.B.T) @ mode.G.T + w1[:m]
     starts = np.vstack([z0[n:], Z[:m - 1, n:]])        # ξ at the start of each step: the interval's sups
     sups = segment_sups(a, mode, starts, opt.step)
-    for i in range(m):
-        bound = IntervalBound(float(sups[i, 0]), float(sups[i, 1]), float(sups[i, 2]))
-        r = monitor.step(float(t[i]), xs[i], xh[i], uh[i], rate[i], bound, [])
-        rec.add_step(r, xs[i], xh[i], uh[i], rate[i], bound.rate)
-        u = r.u
+    judged = monitor.block(t, xs[:m], xh[:m], uh[:m], sups)
+    if judged is not None:
+        rec.add_rows(t, xs[:m], xh[:m], uh[:m], rate, sups[:, 0], *judged)
+        u = judged[0][-1]
+    else:
+        for i in range(m):                             # a row needs the monitor's single-step path
+            bound = IntervalBound(float(sups[i, 0]), float(sups[i, 1]), float(sups[i, 2]))
+            r = monitor.step(float(t[i]), xs[i], xh[i], uh[i], rate[i], bound, [])
+            rec.add_step(r, xs[i], xh[i], uh[i], rate[i], bound.rate)
+            u = r.u
     rollout.resume(t[-1], Z[m - 1, n:])
     return m, xs[m - 1].copy(), u

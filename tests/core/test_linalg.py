@@ -34,6 +34,18 @@ def test_expm_of_the_case_study_zoh_matrices_agrees_with_scipy():
         assert np.abs(expm(E * h) - want).max() <= 1e-13 * max(1.0, np.abs(want).max())
 
 
+@pytest.mark.parametrize("k", [0.001, 0.5, 3.0])
+@pytest.mark.parametrize("t", [10.0, 300.0, 700.0])
+@pytest.mark.parametrize("ramp", [0.0, 1.0])
+def test_expm_of_a_rollout_mode_over_a_long_segment_is_exact_to_rounding(k, t, ramp):
+    """A rollout's mode matrix (û = G x̂ + w0, w0' = w1) is triangular and non-normal: scaled by ‖A‖ alone,
+    needless squarings cost up to 6e-14 relative at t = 700 (the switching times of case study 1 were off by
+    4e-14); scaled by ‖A^k‖^{1/k} and with the triangle's diagonals recomputed, it is at rounding level."""
+    F = np.array([[-k, 1.0, 0.0], [0.0, 0.0, ramp], [0.0, 0.0, 0.0]]) * t
+    want = sla.expm(F)
+    assert np.abs(expm(F) - want).max() <= 1e-15 * np.abs(want).max()
+
+
 def test_expm_refuses_a_non_square_or_non_finite_matrix():
     with pytest.raises(ValueError, match="square"):
         expm(np.zeros((2, 3)))

@@ -27,8 +27,8 @@ _PADE = {
          129060195264000.0, 10559470521600.0, 670442572800.0, 33522128640.0, 1323241920.0, 40840800.0,
          960960.0, 16380.0, 182.0, 1.0),
 }
-_THETA = {3: 1.495585217958292e-2, 5: 2.539398330063230e-1, 7: 9.504178996162932e-1, 9: 2.097847961257068,
-          13: 5.371920351148152}
+_THETA = {3: 1.495585217958292e-2, 5: 2.539398330063230e-1, 7: 9.504178996162932e-1, 9: 2.097847961257068}
+_THETA_13 = 4.25       # Al-Mohy and Higham 2009, Table 3.1 (5.37 in Higham 2005 with ‖A‖ itself)
 
 
 def _pade(A: np.ndarray, m: int) -> np.ndarray:
@@ -51,7 +51,11 @@ def _pade(A: np.ndarray, m: int) -> np.ndarray:
 
 
 def expm(A: np.ndarray) -> np.ndarray:
-    """e^A of a real square matrix: scaling and squaring with the Padé approximant (Higham 2005, Alg. 2.3)."""
+    """e^A of a real square matrix: scaling and squaring with the Padé approximant, degree and scaling chosen
+    from ‖A^k‖^{1/k} (Al-Mohy and Higham, "A new scaling and squaring algorithm for the matrix exponential",
+    SIAM J. Matrix Anal. Appl. 31(3), 2009, Alg. 3.1 without the ℓ correction, as scipy's expm): ‖A‖ alone
+    over-scales a non-normal A (a rollout's ramp block is nilpotent), and every needless squaring costs
+    accuracy (case study 1's switching times: 4e-14 relative instead of 2e-16)."""
     A = np.asarray(A, dtype=float)
     if A.ndim != 2 or A.shape[0] != A.shape[1]:
         raise ValueError(f"expm: expected a square matrix, got shape {A.shape}")
@@ -59,15 +63,55 @@ def expm(A: np.ndarray) -> np.ndarray:
         return np.zeros_like(A)
     if not np.all(np.isfinite(A)):
         raise ValueError("expm: the matrix has a non-finite entry")
-    norm = float(np.linalg.norm(A, 1))
-    for m in (3, 5, 7, 9):
-        if norm <= _THETA[m]:
+    upper, lower = not np.tril(A, -1).any(), not np.triu(A, 1).any()
+    if upper and lower:                                  # diagonal
+        return np.diag(np.exp(np.diag(A)))
+    A2 = A @ A
+    A4 = A2 @ A2
+    A6 = A4 @ A2
+    d4, d6 = _root_norm(A4, 4), _root_norm(A6, 6)
+    eta1 = max(d4, d6)
+    for m in (3, 5):
+        if eta1 <= _THETA[m]:
             return _pade(A, m)
-    s = max(0, math.ceil(math.log2(norm / _THETA[13])))
+    A8 = A4 @ A4
+    d8 = _root_norm(A8, 8)
+    eta3 = max(d6, d8)
+    for m in (7, 9):
+        if eta3 <= _THETA[m]:
+            return _pade(A, m)
+    eta5 = min(eta3, max(d8, _root_norm(A4 @ A6, 10)))
+    s = max(0, math.ceil(math.log2(eta5 / _THETA_13))) if eta5 > 0 else 0
     X = _pade(A / 2.0 ** s, 13)
-    for _ in range(s):
+    if not (upper or lower):
+        for _ in range(s):
+            X = X @ X
+        return X
+    # Triangular: diagonal and first off-diagonal recomputed exactly after each squaring (Al-Mohy and
+    # Higham 2009, Code Fragment 2.1; as scipy), e.g. a rollout's mode matrix.
+    d, off = np.diag(A), np.diag(A, 1 if upper else -1)
+    np.fill_diagonal(X, np.exp(d / 2.0 ** s))
+    for i in range(s - 1, -1, -1):
         X = X @ X
-    return X
+        np.fill_diagonal(X, np.exp(d / 2.0 ** i))
+        band = _exp_divided(d / 2.0 ** i) * (off / 2.0 ** i)
+        np.fill_diagonal(X[:-1, 1:] if upper else X[1:, :-1], band)
+    return np.triu(X) if upper else np.tril(X)
+
+
+def _exp_divided(x: np.ndarray) -> np.ndarray:
+    """(e^{x_{j+1}} − e^{x_j}) / (x_{j+1} − x_j), e^{x_j} where they are equal (Higham, Functions of Matrices,
+    eq. 10.42: the off-diagonal of the exponential of a 2×2 triangular block)."""
+    ex = np.exp(x)
+    num, den = np.diff(ex), np.diff(x)
+    same = den == 0.0
+    out = np.where(same, ex[:-1], num / np.where(same, 1.0, den))
+    return out
+
+
+def _root_norm(P: np.ndarray, k: int) -> float:
+    """‖P‖₁^{1/k} for P = A^k."""
+    return float(np.linalg.norm(P, 1)) ** (1.0 / k)
 
 
 def null_space(A: np.ndarray, rcond: float | None = None) -> np.ndarray:

@@ -32,6 +32,9 @@ def relay(topic_in: str, topic_out: str, loop: str, mode: str) -> None:
             ex.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:                # rclpy's SIGINT handler shut the context down inside the executor's wait
+        if rclpy.ok():
+            raise
     finally:
         if hasattr(ex, "close"):
             ex.close()

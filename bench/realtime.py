@@ -15,28 +15,45 @@ from .ring import run_ring
 CONFIG = Path(__file__).resolve().parents[1] / "gaas_ros" / "config" / "case_study_2.yaml"
 
 
+def run_launch(hz: int, seconds: float) -> dict[str, float] | str:
+    """The realtime loop's latency from the plant's exit report (via the launch summary), or what went wrong."""
+    run = subprocess.run([sys.executable, "-m", "gaas_ros.cli", "launch", str(CONFIG), "--mode", "realtime",
+                          "--step", str(1.0 / hz), "--duration", str(seconds)], capture_output=True, text=True,
+                         env=ros_env(domain()), timeout=600)
+    m = re.search(r"latency p50 ([\d.]+) ms, p99 ([\d.]+) ms, max ([\d.]+) ms; deadline misses (\d+) of (\d+)",
+                  run.stdout)
+    if not m:
+        tail = " / ".join((run.stdout + run.stderr).strip().splitlines()[-3:])
+        return f"no latency line (exit {run.returncode}): {tail}"[:300]
+    return {"p50_ms": float(m[1]), "p99_ms": float(m[2]), "max_ms": float(m[3]), "miss": int(m[4]), "n": int(m[5])}
+
+
 def bench(quick: bool) -> list[Row]:
+    """At 100 and 500 Hz: the loop and both paced rings, twice, interleaved (the machine's speed drifts
+    within minutes); the run with the lower p99 of each kept."""
     rows = []
     seconds = 3.0 if quick else 10.0
     for hz in (100, 500):
-        rings = {loop: run_ring(int(seconds * hz), period=1.0 / hz, loop=loop, hops=2,
-                                  mode="realtime") for loop in ("standard", "lean")}
-        run = subprocess.run([sys.executable, "-m", "gaas_ros.cli", "launch", str(CONFIG), "--mode", "realtime",
-                              "--step", str(1.0 / hz), "--duration", str(seconds)], capture_output=True, text=True,
-                             env=ros_env(domain()), timeout=600)
-        out = run.stdout
-        m = re.search(r"latency p50 ([\d.]+) ms, p99 ([\d.]+) ms, max ([\d.]+) ms; deadline misses (\d+) of (\d+)",
-                      out)
-        if not m:
-            tail = " / ".join((out + run.stderr).strip().splitlines()[-3:])
-            rows.append(Row(f"realtime {hz} Hz", f"no latency line (exit {run.returncode}): {tail}"[:300], "-", "-",
-                            "p99 ≤ 2× the ring's"))
+        runs: dict[str, list] = {}
+        for _ in range(2):
+            for loop in ("standard", "lean"):
+                runs.setdefault(loop, []).append(run_ring(int(seconds * hz), period=1.0 / hz, loop=loop, hops=2,
+                                                          mode="realtime"))
+            runs.setdefault("ours", []).append(run_launch(hz, seconds))
+        ours = [r for r in runs["ours"] if isinstance(r, dict)]
+        if not ours:
+            rows.append(Row(f"realtime {hz} Hz", runs["ours"][0], "-", "-", "p99 ≤ 2× the ring's"))
             continue
-        p50, p99, mx, miss, n = float(m[1]), float(m[2]), float(m[3]), int(m[4]), int(m[5])
-        for loop, ring in rings.items():
-            rows.append(Row(f"realtime {hz} Hz, {seconds:g} s: plant/state → plant/input latency (lean loop)",
-                            f"p50 {p50:.2f} ms, p99 {p99:.2f} ms, max {mx:.2f} ms; {miss} of {n} deadlines missed",
+        print(f"<!-- realtime {hz} Hz p99 (ms), both runs: ours {[r['p99_ms'] for r in ours]}, rings "
+              f"{ {k: [round(r['p99_ms'], 2) for r in runs[k]] for k in ('standard', 'lean')} } -->", flush=True)
+        best = min(ours, key=lambda r: r["p99_ms"])
+        for loop in ("standard", "lean"):
+            ring = min(runs[loop], key=lambda r: r["p99_ms"])
+            rows.append(Row(f"realtime {hz} Hz, {seconds:g} s: plant/state → plant/input latency (lean loop, "
+                            "best p99 of 2)",
+                            f"p50 {best['p50_ms']:.2f} ms, p99 {best['p99_ms']:.2f} ms, max {best['max_ms']:.2f} ms; "
+                            f"{best['miss']} of {best['n']} deadlines missed",
                             f"paced 2-process ring, {loop} loop: p50 {ring['p50_ms']:.2f} ms, "
-                            f"p99 {ring['p99_ms']:.2f} ms", f"p99 {p99 / ring['p99_ms']:.1f}×",
+                            f"p99 {ring['p99_ms']:.2f} ms", f"p99 {best['p99_ms'] / ring['p99_ms']:.1f}×",
                             "p99 ≤ 2× the ring's"))
     return rows

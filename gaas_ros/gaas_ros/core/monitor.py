@@ -31,6 +31,11 @@ RBAR_TOL = 1e-9          # relative: r̄ > r̄max (1 + RBAR_TOL) + 1e-15 is a vi
 UNDECLARED_TOL = 1e-6    # relative: ‖Δû − Σδ‖ > h sup‖dû/dt‖ (1 + UNDECLARED_TOL) + rounding is an undeclared jump
 
 
+def undeclared_limit(allowed, uhat_norm):
+    """The largest ‖Δû − Σδ‖ that h·sup‖dû/dt‖ = `allowed` explains, with the rounding of the norms (arrays too)."""
+    return allowed * (1 + UNDECLARED_TOL) + 1e-12 * np.maximum(1.0, uhat_norm)
+
+
 @dataclass
 class StepReport:
     """What one step found: the input to apply and the values to publish, with the findings."""
@@ -162,7 +167,7 @@ class RelationMonitor:
         t_prev = np.concatenate([[self.prev[0]], t[:-1]])
         residual = np.linalg.norm(uhat - np.vstack([self.prev[3], uhat[:-1]]), axis=1)      # as _undeclared, no δ
         allowed = (t - t_prev) * sups[:, 0]
-        if np.any(residual > allowed * (1 + UNDECLARED_TOL) + 1e-12 * np.maximum(1.0, np.linalg.norm(uhat, axis=1))):
+        if np.any(residual > undeclared_limit(allowed, np.linalg.norm(uhat, axis=1))):
             return None
         rb = np.zeros(len(t))
         for r, col in zip(self.r, (1, 2, 0)):              # as rbar(): (r̄1, ‖x̂‖), (r̄2, ‖û‖), (r̄3, ‖dû/dt‖)
@@ -180,7 +185,7 @@ class RelationMonitor:
         residual = uhat - uhat_prev - sum((up - um for _, um, up, _ in jumps), np.zeros_like(uhat))
         allowed = (t - t_prev) * bound.rate
         size = float(np.linalg.norm(residual))
-        if not size > allowed * (1 + UNDECLARED_TOL) + 1e-12 * max(1.0, float(np.linalg.norm(uhat))):
+        if not size > undeclared_limit(allowed, float(np.linalg.norm(uhat))):
             return []
         self.count["undeclared_jumps"] += 1
         vm = cf.simulation_function(self.cert, x, xhat, uhat - residual)

@@ -105,8 +105,7 @@ def _exp_divided(x: np.ndarray) -> np.ndarray:
     ex = np.exp(x)
     num, den = np.diff(ex), np.diff(x)
     same = den == 0.0
-    out = np.where(same, ex[:-1], num / np.where(same, 1.0, den))
-    return out
+    return np.where(same, ex[:-1], num / np.where(same, 1.0, den))
 
 
 def _root_norm(P: np.ndarray, k: int) -> float:

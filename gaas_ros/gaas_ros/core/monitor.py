@@ -103,7 +103,11 @@ class RelationMonitor:
     def rbar(self, bound: IntervalBound) -> float:
         """r̄ = r̄1 sup‖x̂‖ + r̄2 sup‖û‖ + r̄3 sup‖dû/dt‖ ≥ sup r̄(x̂, û, dû/dt) over the interval (Thm 4.2 (i));
         a term whose coefficient is 0 is 0 even when its sup is not bounded."""
-        return float(sum(r * s for r, s in zip(self.r, (bound.xhat, bound.uhat, bound.rate)) if r))
+        return float(self._rbar(bound.xhat, bound.uhat, bound.rate))
+
+    def _rbar(self, xhat_sup, uhat_sup, rate_sup):
+        """rbar() on sups that may be arrays (one per row)."""
+        return sum((r * s for r, s in zip(self.r, (xhat_sup, uhat_sup, rate_sup)) if r), np.zeros_like(rate_sup))
 
     def samples(self, x: np.ndarray, xhat: np.ndarray, uhat: np.ndarray, rbar: np.ndarray, clipped: np.ndarray
                 ) -> tuple[np.ndarray, np.ndarray, list[Finding]]:
@@ -169,10 +173,7 @@ class RelationMonitor:
         allowed = (t - t_prev) * sups[:, 0]
         if np.any(residual > undeclared_limit(allowed, np.linalg.norm(uhat, axis=1))):
             return None
-        rb = np.zeros(len(t))
-        for r, col in zip(self.r, (1, 2, 0)):              # as rbar(): (r̄1, ‖x̂‖), (r̄2, ‖û‖), (r̄3, ‖dû/dt‖)
-            if r:
-                rb = rb + r * sups[:, col]
+        rb = self._rbar(sups[:, 1], sups[:, 2], sups[:, 0])
         V, err, _ = self.samples(x, xhat, uhat, rb, np.zeros(len(t), dtype=bool))
         self.prev = (float(t[-1]), np.asarray(x[-1], dtype=float), u[-1], np.asarray(uhat[-1], dtype=float))
         return u, V, err, rb

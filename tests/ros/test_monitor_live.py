@@ -59,8 +59,6 @@ def test_a_burst_between_samples_is_flagged_live(tmp_path):
 def test_realtime_checks_jumps_that_come_before_the_first_plant_state():
     """A jump on abstract/jumps before any plant/state: checked a-priori (ω from the scenario's V_g(t0)) and
     counted, not dropped."""
-    from sensor_msgs.msg import JointState
-
     from gaas_ros.ros.messages import jumps_message
 
     import threading
@@ -83,7 +81,7 @@ def test_realtime_checks_jumps_that_come_before_the_first_plant_state():
     spinning.start()
     try:
         assert node.wait_for("abstract inputs matched", 90), node.output
-        msg: JointState = jumps_message(0.1, [(0.05, np.zeros(1), np.array([-2.0]), np.array([40.1]))])
+        msg: bytes = jumps_message(0.1, [(0.05, np.zeros(1), np.array([-2.0]), np.array([40.1]))])
         end = time.monotonic() + 30
         while pubs["/abstract/jumps"].get_subscription_count() < 1 and time.monotonic() < end:
             time.sleep(0.05)

@@ -45,6 +45,9 @@ def _intruder(domain: int):
 
 def _messages(t_from: float, step: float, m: int, mr: int) -> list[tuple[str, object]]:
     """Valid-looking samples for the next steps from t_from: u and û well inside their bounds, no jumps."""
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import JointState
+
     from gaas_ros.ros.messages import input_message, joint_state, labels
 
     out = []
@@ -52,7 +55,8 @@ def _messages(t_from: float, step: float, m: int, mr: int) -> list[tuple[str, ob
         t = t_from + j * step
         u = joint_state(t, np.full(m, 0.05), labels("u", m))
         uh = input_message(t, np.full(mr, 0.02), np.zeros(mr), IntervalBound(0.0, 1.0, 0.02), 0)
-        for topic, msg in (("/plant/input", u), ("/abstract/input", uh)):
+        for topic, data in (("/plant/input", u), ("/abstract/input", uh)):
+            msg = deserialize_message(data, JointState)           # the nodes' bytes, marked as ours
             msg.header.frame_id = MARK
             out.append((topic, msg))
     return out

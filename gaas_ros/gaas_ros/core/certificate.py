@@ -5,6 +5,7 @@ Equation labels refer to ../shared/paper/gaas-continuous-time.tex.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -68,8 +69,9 @@ def tracking_error(cert: Certificate, x: np.ndarray, xhat: np.ndarray, uhat: np.
 def simulation_function(cert: Certificate, x: np.ndarray, xhat: np.ndarray, uhat: np.ndarray):
     """V_g = sqrt(eᵀ M e) (eq. linear simulation function); a float for one sample, an array for a stack."""
     e = tracking_error(cert, x, xhat, uhat)
-    v = np.sqrt(np.clip(np.einsum("...i,ij,...j->...", e, cert.M, e), 0.0, None))
-    return float(v) if np.ndim(v) == 0 else v
+    if e.ndim == 1:
+        return math.sqrt(max(float(e @ cert.M @ e), 0.0))
+    return np.sqrt(np.clip(np.einsum("...i,ij,...j->...", e, cert.M, e), 0.0, None))
 
 
 def interface_input(cert: Certificate, x: np.ndarray, xhat: np.ndarray, uhat: np.ndarray) -> np.ndarray:

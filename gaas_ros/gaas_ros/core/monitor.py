@@ -12,6 +12,7 @@ live and offline report the same counts by construction (docs/monitor.md).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -36,6 +37,11 @@ def undeclared_limit(allowed, uhat_norm):
     return allowed * (1 + UNDECLARED_TOL) + 1e-12 * np.maximum(1.0, uhat_norm)
 
 
+def _norm(v: np.ndarray) -> float:
+    """‖v‖ of one small vector (np.linalg.norm's dispatch costs more than the sum here)."""
+    return math.sqrt(float(v @ v))
+
+
 @dataclass
 class StepReport:
     """What one step found: the input to apply and the values to publish, with the findings."""
@@ -57,6 +63,7 @@ class RelationMonitor:
         self.problem, self.cert, self.rmax, self.h, self.saturate = problem, cert, float(rbar_max), float(step), saturate
         self.eps, self.b = problem.epsilon, problem.input_bound
         self.r = (cf.rbar1(problem, cert), cf.rbar2(problem, cert), cf.rbar3(cert))
+        self.rbar_limit = self.rmax * (1 + RBAR_TOL) + 1e-15     # r̄ above this is a violation
         self.jumps: JumpMonitor | None = None
         self.prev: tuple[float, np.ndarray, np.ndarray, np.ndarray] | None = None     # t, x, u, û of the last step
         self.count = dict.fromkeys(COUNTERS, 0)
@@ -114,27 +121,35 @@ class RelationMonitor:
         """V_g, ‖y − ŷ‖ for samples as rows, and the counters and findings of r̄, saturation and ε."""
         V = np.atleast_1d(cf.simulation_function(self.cert, x, xhat, uhat))
         err = np.linalg.norm(x @ self.problem.concrete.C.T - xhat @ self.problem.abstract.C.T, axis=1)
+        finite = np.isfinite(rbar)
+        over = finite & (rbar > self.rbar_limit)
+        return V, err, self._tally(int(V.size), int((~finite).sum()), int(over.sum()), int(np.sum(clipped)),
+                                   float(rbar[over].max()) if over.any() else 0.0, float(V.max()), float(err.max()))
+
+    def _tally(self, steps: int, unbounded: int, over: int, saturated: int, worst_rbar: float, V: float, err: float
+               ) -> list[Finding]:
+        """Count `steps` samples (`unbounded` r̄ not bounded, `over` r̄ > r̄max up to `worst_rbar`, `saturated`,
+        largest V_g and ‖y − ŷ‖) and say what they found."""
+        c = self.count
+        c["steps"] += steps
+        c["rbar_unbounded"] += unbounded
+        c["rbar_violations"] += over
+        c["saturated"] += saturated
         out: list[Finding] = []
-        unbounded = ~np.isfinite(rbar)
-        over = np.isfinite(rbar) & (rbar > self.rmax * (1 + RBAR_TOL) + 1e-15)
-        self.count["steps"] += int(V.size)
-        self.count["rbar_unbounded"] += int(unbounded.sum())
-        self.count["rbar_violations"] += int(over.sum())
-        self.count["saturated"] += int(np.sum(clipped))
-        if unbounded.any():
+        if unbounded:
             out.append((WARN, "the planner cannot bound ‖dû/dt‖ (or ‖x̂‖, ‖û‖) over the interval: r̄ ≤ r̄max is "
                               "not checked between samples"))
-        if over.any():
-            out.append((ERROR, f"r̄(x̂, û, dû/dt) = {float(rbar[over].max()):.6g} > r̄max = {self.rmax:.6g} over the "
-                               "interval (Thm 4.2 (i))"))
-        if np.any(clipped):
+        if over:
+            out.append((ERROR, f"r̄(x̂, û, dû/dt) = {worst_rbar:.6g} > r̄max = {self.rmax:.6g} over the interval "
+                               "(Thm 4.2 (i))"))
+        if saturated:
             out.append((WARN, f"u_g saturated at b = {self.b:g}"))
-        if V.max() > self.eps:
-            out.append((ERROR, f"V_g = {float(V.max()):.6g} > ε = {self.eps:g}"))
-        self.max_V = max(self.max_V, float(V.max()))
-        self.max_output_error = max(self.max_output_error, float(err.max()))
-        self.min_margin = min(self.min_margin, self.eps - float(V.max()))
-        return V, err, out
+        if V > self.eps:
+            out.append((ERROR, f"V_g = {V:.6g} > ε = {self.eps:g}"))
+        self.max_V = max(self.max_V, V)
+        self.max_output_error = max(self.max_output_error, err)
+        self.min_margin = min(self.min_margin, self.eps - V)
+        return out
 
     # --- one step -------------------------------------------------------------------------------
     def step(self, t: float, x: np.ndarray, xhat: np.ndarray, uhat: np.ndarray, rate: np.ndarray,
@@ -153,9 +168,12 @@ class RelationMonitor:
             findings += self._undeclared(t, x, xhat, uhat, bound, jumps)
         u_k, clipped = self.input(x, xhat, uhat) if u is None else u
         rb = self.rbar(bound)
-        V, err, found = self.samples(x[None], xhat[None], uhat[None], np.array([rb]), np.array([clipped]))
+        V = cf.simulation_function(self.cert, x, xhat, uhat)
+        err = _norm(self.problem.concrete.C @ x - self.problem.abstract.C @ xhat)
+        over = math.isfinite(rb) and rb > self.rbar_limit
+        findings += self._tally(1, int(not math.isfinite(rb)), int(over), int(clipped), rb, V, err)
         self.prev = (float(t), np.asarray(x, dtype=float), u_k, np.asarray(uhat, dtype=float))
-        return StepReport(float(t), u_k, bool(clipped), float(V[0]), float(err[0]), rb, findings + found)
+        return StepReport(float(t), u_k, bool(clipped), V, err, rb, findings)
 
     def block(self, t: np.ndarray, x: np.ndarray, xhat: np.ndarray, uhat: np.ndarray, sups: np.ndarray
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
@@ -183,10 +201,12 @@ class RelationMonitor:
         """û_k − û_{k−1} − Σδ = ∫ dû/dt over the interval, so its norm is at most (t_k − t_{k−1}) sup‖dû/dt‖;
         anything more is a jump nobody declared, checked as a jump at t_k."""
         t_prev, _, _, uhat_prev = self.prev
-        residual = uhat - uhat_prev - sum((up - um for _, um, up, _ in jumps), np.zeros_like(uhat))
+        residual = uhat - uhat_prev
+        for _, um, up, _ in jumps:
+            residual = residual - (up - um)
         allowed = (t - t_prev) * bound.rate
-        size = float(np.linalg.norm(residual))
-        if not size > undeclared_limit(allowed, float(np.linalg.norm(uhat))):
+        size = _norm(residual)
+        if not size > undeclared_limit(allowed, _norm(uhat)):
             return []
         self.count["undeclared_jumps"] += 1
         vm = cf.simulation_function(self.cert, x, xhat, uhat - residual)

@@ -271,10 +271,11 @@ class GaasNode(LifecycleNode):
             raise GaasError(f"parameter {name} ({text}): {value:g} is outside [{floating[0]:g}, {floating[1]:g}]")
         return value
 
-    def create_loop_subscription(self, msg_type: type, topic: str, callback: Callable, publisher: str):
+    def create_loop_subscription(self, msg_type: type, topic: str, callback: Callable[[bytes], None], publisher: str):
         """A subscription to a control-loop topic whose samples are used only from the node `publisher` of
-        this namespace (ros/provenance.py), unless foreign_publishers is accept."""
-        sub = self.create_subscription(msg_type, topic, callback, self.qos)
+        this namespace (ros/provenance.py), unless foreign_publishers is accept. The callback gets the
+        sample's CDR bytes (messages.decode reads them)."""
+        sub = self.create_subscription(msg_type, topic, callback, self.qos, raw=True)
         if self.foreign == "refuse":
             expected = f"{self.get_namespace().rstrip('/')}/{publisher}"
             sub.gaas_guard = Guard(sub, expected, self._report_foreign, self._drop, self._publisher_nodes)

@@ -30,7 +30,8 @@ from ..core.monitor import ERROR as FOUND_ERROR
 from ..core.monitor import Finding, RelationMonitor
 from .common import (ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, OUTPUT_ERROR, PLANT_INPUT, PLANT_STATE,
                      SIM_FUNCTION, GaasNode, run)
-from .messages import (ERROR, OK, WARN, AbstractInput, MessageError, diagnostics, from_time, joint_state, labels,
+from .cdr import JointSample, float64
+from .messages import (ERROR, OK, WARN, AbstractInput, MessageError, decode, diagnostics, joint_state, labels,
                        parse_input, parse_jumps, status, vector)
 from .names import node_of
 
@@ -89,11 +90,11 @@ class Interface(GaasNode):
         self.pub_err = self.create_publisher(Float64, OUTPUT_ERROR, self.qos)
         self.unnamed: set[str] = set()                   # abstract publishers without a certificate_id (reported)
         self.refusing = ""                               # why abstract samples are refused ("" : accepted)
-        self.held: list[tuple[str, JointState]] = []     # samples that came before plant/input was offered
+        self.held: list[tuple[str, bytes]] = []     # samples that came before plant/input was offered
 
     def activate(self) -> None:
         self.subs = {topic: self.create_loop_subscription(
-            JointState, topic, lambda msg, t=topic: self.receive(t, msg),
+            JointState, topic, lambda data, t=topic: self.receive(t, data),
             "plant_simulator" if topic == PLANT_STATE else "abstract_planner")
             for topic in (PLANT_STATE, ABSTRACT_STATE, ABSTRACT_INPUT, ABSTRACT_JUMPS)}
         # The plant starts once plant/input is offered: that waits here until the planner's topics have
@@ -139,25 +140,26 @@ class Interface(GaasNode):
             self.get_logger().info(f"abstract inputs matched: {', '.join(sorted(planners))} on certificate "
                                    f"{self.certified.id}; offering {PLANT_INPUT}")
             held, self.held = self.held, []
-            for t, msg in held:
-                self.receive(t, msg)
+            for t, data in held:
+                self.receive(t, data)
 
-    def receive(self, topic: str, msg: JointState) -> None:
+    def receive(self, topic: str, data: bytes) -> None:
         if topic != PLANT_STATE and self.refusing:
             self.reject(f"{topic}: sample refused: {self.refusing}")
         elif self.pub_u is None:
-            self.held.append((topic, msg))
+            self.held.append((topic, data))
         else:
-            self.on_message(topic, msg)
+            self.on_message(topic, data)
 
     # --- input -----------------------------------------------------------------------------
-    def on_message(self, topic: str, msg: JointState) -> None:
+    def on_message(self, topic: str, data: bytes) -> None:
         try:
+            msg = decode(data, topic)
             value = self.parse(topic, msg)
         except MessageError as exc:
             self.reject(str(exc))
             return
-        stamp = from_time(msg.header.stamp)
+        stamp = msg.stamp
         if topic == PLANT_STATE:
             self.last_state_wall = time.monotonic()
         if self.mode == "realtime":
@@ -201,7 +203,7 @@ class Interface(GaasNode):
             return False
         return declared == 0 or jumps is not None
 
-    def parse(self, topic: str, msg: JointState) -> object:
+    def parse(self, topic: str, msg: JointSample) -> object:
         if topic == PLANT_STATE:
             return vector(msg, self.n, topic)
         if topic == ABSTRACT_STATE:
@@ -273,8 +275,8 @@ class Interface(GaasNode):
         else:                                                # never publish a non-finite input
             faults.append((ERROR, "u_g is not finite; input withheld"))
         r = self.monitor.step(t, x, xhat, inp.uhat, inp.rate, inp.bound, jumps, (u, clipped))
-        self.pub_v.publish(Float64(data=r.V))
-        self.pub_err.publish(Float64(data=r.output_error))
+        self.pub_v.publish(float64(r.V))
+        self.pub_err.publish(float64(r.output_error))
         if finite:
             self.last_u = u
         self.publish_status(t, r.V, r.output_error, faults + self.levels(r.findings), final)

@@ -9,23 +9,23 @@ abstract/input (sensor_msgs/JointState) carries labelled entries; `name[i]` labe
 
 The sups are over the step's interval (t_{k−1}, t_k] (the instant t_0 for the first step); +inf says the
 planner cannot bound that quantity. abstract/jumps is published only for a step whose `jumps` > 0.
+
+The loop's JointStates go out and come in as CDR bytes (ros/cdr.py): `joint_state` builds the bytes,
+`decode` reads them into a JointSample (the fields read below: name, position, velocity, stamp).
 """
 
 from __future__ import annotations
 
-import array
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from sensor_msgs.msg import JointState
 
 from ..core.rollout import IntervalBound
-
-NS = 1_000_000_000
-
+from .cdr import NS, CdrError, JointSample, JointStateEncoder, decode_joint_state
 
 class MessageError(ValueError):
     """A message that cannot be used: says which topic and what was wrong."""
@@ -40,34 +40,30 @@ def to_time(t: float) -> Time:
     return Time(sec=ns // NS, nanosec=ns % NS)
 
 
-def from_time(stamp: Time) -> int:
-    """Stamp in integer nanoseconds (exact)."""
-    return int(stamp.sec) * NS + int(stamp.nanosec)
+def joint_state(t: float, values: np.ndarray, labels: list[str], velocity: np.ndarray | None = None) -> bytes:
+    """A sensor_msgs/JointState (CDR bytes, for a publisher of that type) stamped t."""
+    return _encoder(tuple(labels)).encode(stamp_ns(t), values, velocity)
 
 
-def joint_state(t: float, values: np.ndarray, labels: list[str], velocity: np.ndarray | None = None) -> JointState:
-    msg = JointState()
-    msg.header.stamp = to_time(t)
-    msg.name = list(labels)
-    msg.position = _doubles(values)
-    if velocity is not None:
-        msg.velocity = _doubles(velocity)
-    return msg
+@lru_cache(maxsize=64)
+def _encoder(labels: tuple[str, ...]) -> JointStateEncoder:
+    return JointStateEncoder(labels)
 
 
-def _doubles(values: np.ndarray) -> array.array:
-    """float64[] as rosidl takes it without checking each element (its list path costs ~10 µs a field)."""
-    out = array.array("d")
-    out.frombytes(np.ascontiguousarray(values, dtype=np.float64).tobytes())
-    return out
+def decode(data: bytes, topic: str) -> JointSample:
+    """A JointState taken raw from `topic`, else MessageError."""
+    try:
+        return decode_joint_state(data)
+    except CdrError as exc:
+        raise MessageError(f"{topic}: malformed sensor_msgs/JointState: {exc}") from None
 
 
-def vector(msg: JointState, size: int, topic: str) -> np.ndarray:
+def vector(msg: JointSample, size: int, topic: str) -> np.ndarray:
     """`position` as a finite vector of `size` entries, else MessageError."""
-    values = np.asarray(msg.position, dtype=float)
+    values = msg.position
     if values.size != size:
         raise MessageError(f"{topic}: expected {size} position entries, got {values.size}")
-    if not np.all(np.isfinite(values)):
+    if not np.isfinite(values).all():
         raise MessageError(f"{topic}: position has non-finite entries {values.tolist()}")
     return values
 
@@ -93,7 +89,7 @@ def input_labels(mr: int) -> list[str]:
     return labels("uhat", mr) + list(INPUT_EXTRAS)
 
 
-def input_message(t: float, uhat: np.ndarray, rate: np.ndarray, bound: IntervalBound, jumps: int) -> JointState:
+def input_message(t: float, uhat: np.ndarray, rate: np.ndarray, bound: IntervalBound, jumps: int) -> bytes:
     """abstract/input of step k (layout in the module docstring)."""
     extras = [bound.rate, bound.xhat, bound.uhat, float(jumps)]
     return joint_state(t, np.concatenate([uhat, extras]), input_labels(uhat.size),
@@ -108,12 +104,12 @@ class AbstractInput:
     jumps: int
 
 
-def parse_input(msg: JointState, mr: int, topic: str) -> AbstractInput:
+def parse_input(msg: JointSample, mr: int, topic: str) -> AbstractInput:
     """abstract/input as the planner publishes it, else a MessageError naming the defect."""
     want = input_labels(mr)
     if list(msg.name) != want:
         raise MessageError(f"{topic}: expected the labels {want}, got {list(msg.name)}")
-    pos, vel = np.asarray(msg.position, dtype=float), np.asarray(msg.velocity, dtype=float)
+    pos, vel = msg.position, msg.velocity
     if pos.size != len(want) or vel.size != len(want):
         raise MessageError(f"{topic}: position and velocity must have {len(want)} entries (one per label), got "
                            f"{pos.size} and {vel.size}")
@@ -132,7 +128,7 @@ def parse_input(msg: JointState, mr: int, topic: str) -> AbstractInput:
 # Jumps of û are announced on abstract/jumps, one message per step that has jumps (stamp t_k), holding
 # every jump in (t_{k-1}, t_k]: for each, [τ, û(τ⁻)…, û(τ⁺)…, x̂(τ)…] in `position`, labelled in `name`.
 
-def jumps_message(t: float, jumps: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]]) -> JointState:
+def jumps_message(t: float, jumps: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]]) -> bytes:
     values: list[float] = []
     names: list[str] = []
     for j, (tau, um, up, xh) in enumerate(jumps):
@@ -142,8 +138,8 @@ def jumps_message(t: float, jumps: list[tuple[float, np.ndarray, np.ndarray, np.
     return joint_state(t, np.asarray(values), names)
 
 
-def parse_jumps(msg: JointState, mr: int, nr: int, topic: str) -> list[tuple[float, np.ndarray, np.ndarray, np.ndarray]]:
-    values = np.asarray(msg.position, dtype=float)
+def parse_jumps(msg: JointSample, mr: int, nr: int, topic: str) -> list[tuple[float, np.ndarray, np.ndarray, np.ndarray]]:
+    values = msg.position
     width = 1 + 2 * mr + nr
     if values.size % width or not np.all(np.isfinite(values)):
         raise MessageError(f"{topic}: expected a multiple of {width} finite entries, got {values.size}")

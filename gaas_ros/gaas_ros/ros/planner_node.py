@@ -30,7 +30,7 @@ from ..core import certificate as cf
 from ..core.governor import Governor
 from ..core.rollout import AbstractRollout, IntervalBound, interval_bound, step_jumps
 from .common import ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, PLANT_STATE, GaasNode, run
-from .messages import (WARN, MessageError, diagnostics, from_time, input_message, joint_state, jumps_message, labels,
+from .messages import (WARN, MessageError, decode, diagnostics, input_message, joint_state, jumps_message, labels,
                        status, vector)
 
 KEEP = 64             # published steps kept for measuring V_g (realtime samples may arrive late)
@@ -85,13 +85,14 @@ class AbstractPlanner(GaasNode):
         if self.started is not None:
             self.advance_to(min(int((time.monotonic() - self.started) / self.step + 1e-9), self.steps))
 
-    def on_plant_state(self, msg: JointState) -> None:
+    def on_plant_state(self, data: bytes) -> None:
         """Only the stamp is used (x stays the plant's). Lockstep: the plant steps one at a time, so the only
         stamp accepted is the step after the last one; realtime: any newer one (a stalled reader may
         have lost older samples from its history)."""
         try:
+            msg = decode(data, PLANT_STATE)
             x = vector(msg, self.scenario.problem.concrete.n, PLANT_STATE)
-            k, defect = self.next_index(PLANT_STATE, from_time(msg.header.stamp), self.plant_k)
+            k, defect = self.next_index(PLANT_STATE, msg.stamp, self.plant_k)
         except MessageError as exc:
             k, defect = None, str(exc)
         if k is None:

@@ -21,11 +21,11 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from ..core.systems import zoh
+from .cdr import clock
 from .common import CLOCK, PLANT_INPUT, PLANT_STATE, GaasNode, run
 from .dds import lease_text
 from .names import NODES, node_of
-from .messages import ERROR, OK, WARN, MessageError, diagnostics, from_time, joint_state, labels, status, \
-    to_time, vector
+from .messages import ERROR, OK, WARN, MessageError, decode, diagnostics, joint_state, labels, stamp_ns, status, vector
 
 NAMING_GRACE = 2.0      # s: a reader DDS unmatched is named once the graph drops its node, or after this
 
@@ -145,13 +145,14 @@ class PlantSimulator(GaasNode):
         t = self.time_of(self.k)
         self.pub_state.publish(joint_state(t, self.x, self.labels))    # first: the planner steps on it
         if self.pub_clock is not None:
-            self.pub_clock.publish(Clock(clock=to_time(t)))
+            self.pub_clock.publish(clock(stamp_ns(t)))
         self.last_step_wall = time.monotonic()
         if self.mode == "realtime":
             self.sent[self.k] = self.last_step_wall
 
-    def on_input(self, msg: JointState) -> None:
+    def on_input(self, data: bytes) -> None:
         try:
+            msg = decode(data, PLANT_INPUT)
             u = vector(msg, self.sys.m, PLANT_INPUT)
         except MessageError as exc:
             self.reject_input(str(exc))
@@ -159,7 +160,7 @@ class PlantSimulator(GaasNode):
         if self.finished:
             return
         # realtime: newer than the input in force; lockstep: the input for the step awaited, t_k
-        k, defect = self.next_index(PLANT_INPUT, from_time(msg.header.stamp),
+        k, defect = self.next_index(PLANT_INPUT, msg.stamp,
                                     self.u_k if self.mode == "realtime" else self.k - 1)
         if k is None:
             self.reject_input(defect)

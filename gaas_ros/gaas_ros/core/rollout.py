@@ -102,12 +102,15 @@ def _readouts(abstract: LTI, mode: Mode) -> list[np.ndarray]:
 
 @dataclass(frozen=True)
 class _SupGrid:
-    """What segment_sups needs of one (mode, length), computed once: the readouts H, ‖H F²‖, the sub-grid's
-    propagators e^{F s_j} (j = 0..N) and the chord slack factor δ²/8 e^{‖F‖δ}."""
+    """What segment_sups needs of one (mode, length), computed once: W stacks the sub-grid's propagators
+    e^{F s_j} (j = 0..N) and, for each readout H, H e^{F s_j}, so that W ξ0 holds every ξ(s_j) and H ξ(s_j);
+    `starts` opens each of those vectors (groups of `points` = N + 1 per quantity); ‖H F²‖ per readout and the
+    chord slack factor δ²/8 e^{‖F‖δ}."""
 
-    H: list[np.ndarray]
-    curv: list[float]
-    stack: np.ndarray
+    W: np.ndarray
+    starts: np.ndarray
+    points: int
+    curv: np.ndarray
     slack: float
 
 
@@ -128,10 +131,14 @@ def _sup_grid(abstract: LTI, mode: Mode, length: float) -> _SupGrid:
     stack = [np.eye(F.shape[0])]
     for _ in range(N):
         stack.append(E @ stack[-1])
+    blocks = [np.eye(F.shape[0])] + H
+    W = np.vstack([b @ e for b in blocks for e in stack])
+    sizes = [b.shape[0] for b in blocks for _ in stack]
     delta = length / N
     if len(_SUP_CACHE) > 64:
         _SUP_CACHE.clear()
-    hit = _SUP_CACHE[key] = _SupGrid(H, curv, np.array(stack), delta ** 2 / 8 * float(np.exp(norm_F * delta)))
+    hit = _SUP_CACHE[key] = _SupGrid(W, np.cumsum([0] + sizes[:-1]), N + 1, np.array(curv),
+                                     delta ** 2 / 8 * float(np.exp(norm_F * delta)))
     return hit
 
 
@@ -144,9 +151,9 @@ def segment_sups(abstract: LTI, mode: Mode, xi0: np.ndarray, length: float) -> n
     for every time profile: there N = 1)."""
     g = _sup_grid(abstract, mode, length)
     xi = np.atleast_2d(xi0)
-    pts = np.einsum("jab,kb->kja", g.stack, xi)                  # (rows, N+1, dim)
-    slack = g.slack * np.linalg.norm(pts, axis=2).max(axis=1)
-    return np.column_stack([np.linalg.norm(pts @ h.T, axis=2).max(axis=1) + c * slack for h, c in zip(g.H, g.curv)])
+    v = xi @ g.W.T                                               # (rows, every ξ(s_j) and H ξ(s_j))
+    top = np.sqrt(np.add.reduceat(v * v, g.starts, axis=1).reshape(len(xi), -1, g.points).max(axis=2))
+    return top[:, 1:] + g.curv * (g.slack * top[:, :1])         # per readout: max_j ‖H ξ(s_j)‖ + slack
 
 
 def interval_bound(abstract: LTI, segments: list[Segment]) -> IntervalBound | None:
@@ -184,6 +191,7 @@ class AbstractRollout:
             self.mode = governor.applied_mode(self.mode, self.t)
         self.events_seen = 0
         self._cache: dict[tuple[bytes, float], np.ndarray] = {}
+        self._F: dict[bytes, np.ndarray] = {}             # mode_matrix by G: a mode's F depends on G only
 
     def _expm(self, F: np.ndarray, dt: float) -> np.ndarray:
         """expm(F dt), cached: sampled runs ask for the same step again and again."""
@@ -240,7 +248,11 @@ class AbstractRollout:
         events: list[Event] = []
         nr, mr = self.sys.n, self.sys.m
         while self.t < t_end:
-            F = mode_matrix(self.sys, self.mode)
+            F = self._F.get(key := self.mode.G.tobytes())
+            if F is None:
+                if len(self._F) > 256:
+                    self._F.clear()
+                F = self._F[key] = mode_matrix(self.sys, self.mode)
             xi0 = np.concatenate([self.xhat, self.mode.u0, self.mode.u1])
             t_knot = self.ctl.next_time_event(self.t)
             hit = self._first_crossing(F, xi0, min(t_end, t_knot) - self.t)

@@ -33,7 +33,7 @@ def _message(stamp: int, frame: str, names, position, velocity, effort) -> Joint
 @settings(max_examples=300, deadline=None)
 @given(STAMPS, NAMES, DOUBLES, DOUBLES)
 def test_encoded_bytes_are_what_rclpy_reads(stamp, names, position, velocity):
-    data = cdr.JointStateEncoder(names).encode(stamp, np.array(position), np.array(velocity) if velocity else None)
+    data = cdr.JointStateCodec(names).encode(stamp, np.array(position), np.array(velocity) if velocity else None)
     assert deserialize_message(data, JointState) == _message(stamp, "", names, position, velocity, [])
 
 
@@ -64,7 +64,7 @@ def test_float64_and_clock():
 def test_every_truncation_and_corruption_is_a_named_error():
     """Each prefix of a valid message, and each single corrupted byte, either decodes or raises
     MessageError naming the topic; nothing else escapes (struct.error, IndexError, MemoryError)."""
-    data = cdr.JointStateEncoder(["uhat[0]", "jumps"]).encode(5 * cdr.NS, np.array([0.5, 2.0]), np.array([0.1, 0.0]))
+    data = cdr.JointStateCodec(["uhat[0]", "jumps"]).encode(5 * cdr.NS, np.array([0.5, 2.0]), np.array([0.1, 0.0]))
     for n in range(len(data)):         # (rclpy's bytes may end in padding: a prefix of those can be whole)
         with pytest.raises(MessageError, match="/abstract/input: malformed sensor_msgs/JointState"):
             decode(data[:n], "/abstract/input")
@@ -86,3 +86,17 @@ def test_a_huge_count_is_refused_without_allocating():
     data[24:28] = (2**31).to_bytes(4, "little")               # position's count
     with pytest.raises(cdr.CdrError, match="truncated"):
         cdr.decode_joint_state(bytes(data))
+
+
+@settings(max_examples=300, deadline=None)
+@given(NAMES, STAMPS, TEXT, NAMES, DOUBLES, DOUBLES, st.booleans())
+def test_a_codec_decodes_what_the_general_decoder_does(expected, stamp, frame, names, position, velocity, same):
+    """The codec's shortcut (a message with exactly its names and no frame_id) and its fallback both agree
+    with decode_joint_state, whatever the message carries."""
+    if same:
+        names, frame = expected, ""
+    data = serialize_message(_message(stamp, frame, names, position, velocity, []))
+    got, want = cdr.JointStateCodec(expected).decode(data), cdr.decode_joint_state(data)
+    assert (got.stamp, got.frame_id, got.name) == (want.stamp, want.frame_id, want.name)
+    for a, b in zip(got[3:], want[3:]):
+        assert a.tolist() == b.tolist()

@@ -116,7 +116,7 @@ def by_stamp(msgs: list, prefix: str, size: int) -> dict[float, np.ndarray]:
     """The nodes' samples by stamp: the first `size` entries of `position`, from messages labelled as the nodes
     label them (prefix[0] … prefix[size−1] first; abstract/input has labelled entries after them), first per
     stamp. Anything else on the topic (injected, rejected live) is left out."""
-    want, out = labels(prefix, size), {}
+    want, out = list(labels(prefix, size)), {}
     for _, m in msgs:
         if list(m.name[:size]) == want and len(m.position) >= size:
             out.setdefault(_stamp(m), np.array(m.position[:size], dtype=float))
@@ -162,7 +162,7 @@ def loaded(path: str, scenario: str | None = None) -> dict[str, object]:
     t = np.array(sorted(set(xs) & set(xh) & set(uh) & set(us)))
     pick = lambda table: np.array([table[round(tt, 9)] for tt in t])  # noqa: E731
     x, xhat, uhat, u = pick(xs), pick(xh), pick(uh), pick(us)
-    mine = [pm for pm in d["plant/input"] if list(pm[1].name) == labels("u", c.m)]
+    mine = [pm for pm in d["plant/input"] if list(pm[1].name) == list(labels("u", c.m))]
     V, err = (interface_values(mine, d.get(topic, [])) for topic in ("interface/simulation_function",
                                                                         "interface/output_error"))
     V, err = (np.array([table.get(round(tt, 9), np.nan) for tt in t]) for table in (V, err))

@@ -49,11 +49,13 @@ def _cdr_string(text: str) -> bytes:
     return struct.pack("<I", len(raw)) + raw
 
 
-class JointStateEncoder:
-    """JointState bytes for one fixed list of names (a topic's labels), empty frame_id: the part after the
-    stamp up to `position` is built once."""
+class JointStateCodec:
+    """JointState bytes for one fixed list of names (a topic's labels) and an empty frame_id: the part after
+    the stamp up to `position` is built once, and a message that has exactly that part is decoded without
+    reading its strings again."""
 
     def __init__(self, names: Sequence[str]) -> None:
+        self.names = list(names)
         head = bytearray(_cdr_string(""))                # frame_id, at body offset 8
         head += b"\x00" * _pad(8 + len(head), 4) + struct.pack("<I", len(names))
         for n in names:
@@ -72,6 +74,19 @@ class JointStateEncoder:
                 out += b"\x00" * _pad(len(out) - 4, 8)
                 out += np.ascontiguousarray(values, dtype="<f8").tobytes()
         return bytes(out)
+
+    def decode(self, data: bytes) -> JointSample:
+        """decode_joint_state(data), sooner when the message carries this codec's names."""
+        data = bytes(data)
+        end = 4 + self.offset
+        if data[:2] != b"\x00\x01" or data[12:end] != self.head:
+            return decode_joint_state(data)
+        sec, nanosec = _STAMPS[b"\x00\x01"](data, 4)
+        u32, dtype = _UINT32[b"\x00\x01"], _DOUBLES[b"\x00\x01"]
+        position, at = _doubles(data, end, u32, dtype)
+        velocity, at = _doubles(data, at, u32, dtype)
+        effort, at = _doubles(data, at, u32, dtype)
+        return JointSample(sec * NS + nanosec, "", list(self.names), position, velocity, effort)
 
 
 def decode_joint_state(data: bytes) -> JointSample:

@@ -31,8 +31,8 @@ from ..core.monitor import Finding, RelationMonitor
 from .common import (ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, OUTPUT_ERROR, PLANT_INPUT, PLANT_STATE,
                      SIM_FUNCTION, GaasNode, run)
 from .cdr import JointSample, float64
-from .messages import (ERROR, OK, WARN, AbstractInput, MessageError, decode, diagnostics, joint_state, labels,
-                       parse_input, parse_jumps, status, vector)
+from .messages import (ERROR, OK, WARN, AbstractInput, MessageError, decode, diagnostics, input_labels, joint_state,
+                       labels, parse_input, parse_jumps, status, vector)
 from .names import node_of
 
 METHODS = ("gaas", "baseline")
@@ -85,6 +85,8 @@ class Interface(GaasNode):
         self.statuses = 0                                # /diagnostics messages published
         self.status_due, self.last_level = 0.0, None
         self.ulabels = labels("u", self.m)
+        self.names = {PLANT_STATE: labels("x", self.n), ABSTRACT_STATE: labels("xhat", self.nr),   # as published
+                      ABSTRACT_INPUT: input_labels(self.mr)}
         self.pub_u = None                                # offered once the planner is heard and agrees (check_peers)
         self.pub_v = self.create_publisher(Float64, SIM_FUNCTION, self.qos)
         self.pub_err = self.create_publisher(Float64, OUTPUT_ERROR, self.qos)
@@ -154,7 +156,7 @@ class Interface(GaasNode):
     # --- input -----------------------------------------------------------------------------
     def on_message(self, topic: str, data: bytes) -> None:
         try:
-            msg = decode(data, topic)
+            msg = decode(data, topic, self.names.get(topic))
             value = self.parse(topic, msg)
         except MessageError as exc:
             self.reject(str(exc))

@@ -25,7 +25,7 @@ from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
 from ..core.rollout import IntervalBound
-from .cdr import NS, CdrError, JointSample, JointStateEncoder, decode_joint_state
+from .cdr import NS, CdrError, JointSample, JointStateCodec, decode_joint_state
 
 class MessageError(ValueError):
     """A message that cannot be used: says which topic and what was wrong."""
@@ -40,20 +40,22 @@ def to_time(t: float) -> Time:
     return Time(sec=ns // NS, nanosec=ns % NS)
 
 
-def joint_state(t: float, values: np.ndarray, labels: list[str], velocity: np.ndarray | None = None) -> bytes:
+def joint_state(t: float, values: np.ndarray, labels: tuple[str, ...], velocity: np.ndarray | None = None) -> bytes:
     """A sensor_msgs/JointState (CDR bytes, for a publisher of that type) stamped t."""
-    return _encoder(tuple(labels)).encode(stamp_ns(t), values, velocity)
+    return codec(tuple(labels)).encode(stamp_ns(t), values, velocity)
 
 
 @lru_cache(maxsize=64)
-def _encoder(labels: tuple[str, ...]) -> JointStateEncoder:
-    return JointStateEncoder(labels)
+def codec(labels: tuple[str, ...]) -> JointStateCodec:
+    """The codec of one list of labels."""
+    return JointStateCodec(labels)
 
 
-def decode(data: bytes, topic: str) -> JointSample:
-    """A JointState taken raw from `topic`, else MessageError."""
+def decode(data: bytes, topic: str, labels: tuple[str, ...] | None = None) -> JointSample:
+    """A JointState taken raw from `topic`, else MessageError; `labels`: the names it should carry (such a
+    message is decoded sooner; any other still decodes)."""
     try:
-        return decode_joint_state(data)
+        return decode_joint_state(data) if labels is None else codec(labels).decode(data)
     except CdrError as exc:
         raise MessageError(f"{topic}: malformed sensor_msgs/JointState: {exc}") from None
 
@@ -77,16 +79,16 @@ def optional_vector(values: object, size: int, topic: str, field: str) -> np.nda
     return arr
 
 
-def labels(prefix: str, n: int) -> list[str]:
-    return [f"{prefix}[{i}]" for i in range(n)]
+def labels(prefix: str, n: int) -> tuple[str, ...]:
+    return tuple(f"{prefix}[{i}]" for i in range(n))
 
 
 INPUT_EXTRAS = ("sup_rate", "sup_xhat", "sup_uhat", "jumps")
 MAX_JUMPS = 100_000          # per step: more is a defect, not a plan
 
 
-def input_labels(mr: int) -> list[str]:
-    return labels("uhat", mr) + list(INPUT_EXTRAS)
+def input_labels(mr: int) -> tuple[str, ...]:
+    return labels("uhat", mr) + INPUT_EXTRAS
 
 
 def input_message(t: float, uhat: np.ndarray, rate: np.ndarray, bound: IntervalBound, jumps: int) -> bytes:
@@ -106,9 +108,9 @@ class AbstractInput:
 
 def parse_input(msg: JointSample, mr: int, topic: str) -> AbstractInput:
     """abstract/input as the planner publishes it, else a MessageError naming the defect."""
-    want = input_labels(mr)
-    if list(msg.name) != want:
-        raise MessageError(f"{topic}: expected the labels {want}, got {list(msg.name)}")
+    want = list(input_labels(mr))
+    if msg.name != want:
+        raise MessageError(f"{topic}: expected the labels {want}, got {msg.name}")
     pos, vel = msg.position, msg.velocity
     if pos.size != len(want) or vel.size != len(want):
         raise MessageError(f"{topic}: position and velocity must have {len(want)} entries (one per label), got "

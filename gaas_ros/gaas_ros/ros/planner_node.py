@@ -66,6 +66,7 @@ class AbstractPlanner(GaasNode):
         self.states: dict[int, np.ndarray] = {}                     # k -> x_k not yet measured
         self.limits_reported = 0
         self.xlabels, self.ulabels = labels("xhat", a.n), labels("uhat", a.m)
+        self.plant_labels = labels("x", sc.problem.concrete.n)
         self.pub_state = self.create_publisher(JointState, ABSTRACT_STATE, self.qos)
         self.pub_input = self.create_publisher(JointState, ABSTRACT_INPUT, self.qos)
         self.pub_jumps = self.create_publisher(JointState, ABSTRACT_JUMPS, self.qos)
@@ -90,7 +91,7 @@ class AbstractPlanner(GaasNode):
         stamp accepted is the step after the last one; realtime: any newer one (a stalled reader may
         have lost older samples from its history)."""
         try:
-            msg = decode(data, PLANT_STATE)
+            msg = decode(data, PLANT_STATE, self.plant_labels)
             x = vector(msg, self.scenario.problem.concrete.n, PLANT_STATE)
             k, defect = self.next_index(PLANT_STATE, msg.stamp, self.plant_k)
         except MessageError as exc:

@@ -59,6 +59,7 @@ class PlantSimulator(GaasNode):
         self.u_k = -1                            # realtime: the step of the input in force
         self.k = 0
         self.labels = labels("x", c.n)
+        self.input_labels = labels("u", c.m)
         self.pub_state = self.create_publisher(JointState, PLANT_STATE, self.qos)
         # /clock stays for recordings and replay; no node of the loop subscribes to it (they step on plant/state)
         self.pub_clock = self.create_publisher(Clock, CLOCK, self.qos) if self.mode == "lockstep" else None
@@ -152,7 +153,7 @@ class PlantSimulator(GaasNode):
 
     def on_input(self, data: bytes) -> None:
         try:
-            msg = decode(data, PLANT_INPUT)
+            msg = decode(data, PLANT_INPUT, self.input_labels)
             u = vector(msg, self.sys.m, PLANT_INPUT)
         except MessageError as exc:
             self.reject_input(str(exc))

@@ -102,6 +102,39 @@ def test_bad_messages_are_rejected_and_the_run_goes_on(tmp_path):
     assert "exit status                      0" in run.output
 
 
+def test_malformed_bytes_are_rejected_and_the_run_goes_on():
+    """Bytes that are not a JointState (cut short, a corrupt count, not CDR), published raw on each loop
+    topic: every reader rejects each with an ERROR naming the topic, and the run completes unchanged."""
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import JointState
+
+    domain = unique_domain()
+    run = Process(["-m", "gaas_ros.cli", "launch", str(CONFIG / "case_study_1.yaml"), "--duration", "150",
+                   "--foreign-publishers", "accept"], domain, cwd=ROOT)
+    ctx, node, pubs = _injector(domain)
+    msg = JointState()
+    msg.header.stamp.sec, msg.name, msg.position = 1, ["x[0]", "x[1]"], [1.0, 2.0]
+    whole = serialize_message(msg)
+    corrupt = whole[:20] + (2**31).to_bytes(4, "little") + whole[24:]
+    bad = [(t, data) for t in pubs for data in (whole[:30], corrupt, b"\x07\x07 not CDR")]
+    try:
+        assert run.wait_for("started:", 90), run.output
+        with Watch(domain) as watch:
+            inject_while_held(run, domain, pubs, bad)
+            readers = sum(len(READERS[t]) for t, _ in bad)
+            assert watch.until(lambda: len(rejections(watch.statuses)) >= readers, 60), run.output
+            malformed = [st.message for st in rejections(watch.statuses) if "malformed sensor_msgs/JointState" in st.message]
+        code = run.wait(600)
+    finally:
+        node.destroy_node()
+        import rclpy
+        rclpy.try_shutdown(context=ctx)
+    assert code == 0, run.output
+    assert len(malformed) == readers, "\n".join(malformed)
+    assert {t for t in pubs if any(t.lstrip("/") in m for m in malformed)} == set(pubs)
+    assert "exit status                      0" in run.output
+
+
 def test_topic_echo_once_during_a_run():
     domain = unique_domain()
     run = Process(["-m", "gaas_ros.cli", "launch", str(CONFIG / "case_study_1.yaml"), "--duration", "100000"], domain,

@@ -47,9 +47,9 @@ class LeanLoop:
             self.streaming = False
             self.fallback.spin_once(timeout_sec=0)
         subs = list(self.node.subscriptions)
-        timers = [t for t in self.node.timers if not t.is_canceled()]
-        if not subs and not timers:          # a managed node before its activation: only services to serve
-            self.fallback.spin_once(timeout_sec=timeout_sec)
+        timers = list(self.node.timers)      # a canceled timer is never ready (rcl_wait skips it)
+        if not subs and all(t.is_canceled() for t in timers):     # a managed node before its activation:
+            self.fallback.spin_once(timeout_sec=timeout_sec)      # only services to serve
             return
         key = (len(subs), len(timers))
         ws = self.waitsets.get(key)

@@ -115,16 +115,15 @@ def parse_input(msg: JointSample, mr: int, topic: str) -> AbstractInput:
     if pos.size != len(want) or vel.size != len(want):
         raise MessageError(f"{topic}: position and velocity must have {len(want)} entries (one per label), got "
                            f"{pos.size} and {vel.size}")
-    if not (np.all(np.isfinite(pos[:mr])) and np.all(np.isfinite(vel[:mr]))):
-        raise MessageError(f"{topic}: û or dû/dt has non-finite entries: {pos[:mr].tolist()}, {vel[:mr].tolist()}")
-    sups = pos[mr:mr + 3]
-    if np.any(np.isnan(sups)) or np.any(sups < 0):
-        raise MessageError(f"{topic}: {', '.join(INPUT_EXTRAS[:3])} must be ≥ 0 (or +inf: not bounded), got "
-                           f"{sups.tolist()}")
-    n = pos[mr + 3]
-    if not (np.isfinite(n) and n == int(n) and 0 <= n <= MAX_JUMPS):
+    uhat, rate = pos[:mr], vel[:mr]
+    if not (np.isfinite(uhat).all() and np.isfinite(rate).all()):
+        raise MessageError(f"{topic}: û or dû/dt has non-finite entries: {uhat.tolist()}, {rate.tolist()}")
+    sups, n = pos[mr:mr + 3].tolist(), float(pos[mr + 3])
+    if not all(s >= 0 for s in sups):                        # (nan is not ≥ 0)
+        raise MessageError(f"{topic}: {', '.join(INPUT_EXTRAS[:3])} must be ≥ 0 (or +inf: not bounded), got {sups}")
+    if not (math.isfinite(n) and n == int(n) and 0 <= n <= MAX_JUMPS):
         raise MessageError(f"{topic}: jumps must be a whole number in [0, {MAX_JUMPS}], got {n!r}")
-    return AbstractInput(pos[:mr], vel[:mr], IntervalBound(float(sups[0]), float(sups[1]), float(sups[2])), int(n))
+    return AbstractInput(uhat, rate, IntervalBound(*sups), int(n))
 
 
 # Jumps of û are announced on abstract/jumps, one message per step that has jumps (stamp t_k), holding

@@ -25,7 +25,7 @@ from .core.certified import certify
 from .core.errors import GaasError
 from .ros.exit_report import PREFIX as EXIT_PREFIX
 from .ros.names import CLOCK
-from .ros.stopping import blocked
+from .ros.stopping import LAUNCHER, blocked
 from .ros.dds import use_profile
 from .ros.timeouts import DELIVER_GRACE, DRAIN, EXIT_GRACE, SETTLE, STOP_GRACE
 from .run_description import LOOP, PUBLISHES, RECORDED, RECORDER_LAST, namespace, parameters, recorder_arguments
@@ -116,7 +116,7 @@ class Launch:
             popen = subprocess.Popen([sys.executable, "-m", "gaas_ros.ros.entry", name, *args],
                                      stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, bufsize=1,
                                      stdin=subprocess.PIPE if name == "recorder" else None,
-                                     env=ros_env(), start_new_session=True)
+                                     env=ros_env({LAUNCHER: str(os.getpid())}), start_new_session=True)
         proc = Proc(name, popen)
         self.procs.append(proc)
         self._say(f"[launch] started {name} (pid {popen.pid})")

@@ -89,6 +89,34 @@ def test_kill_9_of_a_node(tmp_path, victim):
     np.testing.assert_allclose(np.diff(t), 0.1, atol=1e-6)
 
 
+def test_kill_9_of_the_launcher_stops_every_process_it_started(tmp_path):
+    """The launcher itself dies by SIGKILL mid-run (nothing can forward a stop): each process it started
+    gets SIGTERM from the kernel (its parent-death signal, ros/stopping.follow_launcher), stops by itself
+    with its own code, and the recorder finalizes a complete, readable recording."""
+    bag = tmp_path / "run.mcap"
+    domain = unique_domain()
+    run = _launch(bag, domain)
+    try:
+        pids = _started(run)
+        with Watch(domain) as watch:
+            assert watch.wait_sim_time(2.0, 120), run.output
+        run.popen.kill()
+        run.popen.wait(10)
+        end = time.monotonic() + 60
+        while time.monotonic() < end and any(pid_alive(p) for p in pids.values()):
+            time.sleep(0.1)
+        alive = [n for n, p in pids.items() if pid_alive(p)]
+    finally:
+        for p in pids.values():           # only what this test's launcher started, by PID
+            if pid_alive(p):
+                os.kill(p, signal.SIGKILL)
+    assert not alive, f"{alive} outlived the launcher by 60 s"
+    assert scan(bag).complete, "the recording was not finalized"
+    t = _plant_stamps(bag)
+    assert t.size > 20
+    np.testing.assert_allclose(np.diff(t), 0.1, atol=1e-6)
+
+
 FULL = "has not acknowledged a full history; waiting for it"
 
 

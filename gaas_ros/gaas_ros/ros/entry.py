@@ -3,6 +3,9 @@
 The signal handlers of ros/stopping.py are installed as this module is imported, before rclpy, numpy
 or the scenario code: a signal during start-up then only asks the node to stop. What remains is the
 interpreter's own start-up before this module runs (measured in docs/ros2.md).
+
+A process that `gaas launch` started stops as on SIGTERM when the launcher dies, even by SIGKILL
+(`stopping.follow_launcher`).
 """
 
 from __future__ import annotations
@@ -10,6 +13,7 @@ from __future__ import annotations
 from . import dds, stopping
 
 stopping.install()
+stopping.follow_launcher()
 dds.use_profile()     # before rclpy creates the participant: the lockstep lease (ros/dds.py)
 
 

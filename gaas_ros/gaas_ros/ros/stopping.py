@@ -11,12 +11,17 @@ What no Python code can cover is the interpreter's own start-up before the entry
 ms; with the PyPI wheels' bootstrapper, which re-executes the interpreter, more). A parent that starts
 a node with both signals blocked (`blocked()`: the launcher does) closes that window too: a signal
 sent then stays pending, and `install()` unblocks it into our handler.
+A process that `gaas launch` started (LAUNCHER in its environment) gets SIGTERM when the launcher dies,
+even by SIGKILL (`follow_launcher`, Linux's parent-death signal): the loop nodes would otherwise run the
+run to its end, and the recorder record until someone signals it.
 Nothing imported here but the standard library.
 """
 
 from __future__ import annotations
 
+import os
 import signal
+import sys
 import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -24,6 +29,8 @@ from contextlib import contextmanager
 STOP = threading.Event()    # SIGINT or SIGTERM: leave the spin loop (or abandon start-up)
 HURRY = threading.Event()   # SIGTERM, or a second signal: do not wait long for readers at exit
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
+LAUNCHER = "GAAS_LAUNCHER_PID"     # the PID of the launcher that started this process
+PR_SET_PDEATHSIG = 1               # linux/prctl.h
 
 
 def _on_signal(signum: int, frame: object) -> None:  # noqa: ARG001
@@ -36,6 +43,18 @@ def install() -> None:
     for s in SIGNALS:
         signal.signal(s, _on_signal)
     signal.pthread_sigmask(signal.SIG_UNBLOCK, SIGNALS)     # a signal held back since exec arrives now
+
+
+def follow_launcher() -> None:
+    """SIGTERM to this process when the launcher that started it dies (at once if it has died already)."""
+    pid = os.environ.get(LAUNCHER, "")
+    if not pid.isdigit() or not sys.platform.startswith("linux"):
+        return
+    import ctypes
+
+    ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
+    if os.getppid() != int(pid):                   # gone before the prctl: no signal would come
+        os.kill(os.getpid(), signal.SIGTERM)
 
 
 @contextmanager

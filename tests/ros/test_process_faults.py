@@ -91,8 +91,8 @@ def test_kill_9_of_a_node(tmp_path, victim):
 
 def test_kill_9_of_the_launcher_stops_every_process_it_started(tmp_path):
     """The launcher itself dies by SIGKILL mid-run (nothing can forward a stop): each process it started
-    gets SIGTERM from the kernel (its parent-death signal, ros/stopping.follow_launcher), stops by itself
-    with its own code, and the recorder finalizes a complete, readable recording."""
+    gets SIGTERM from the kernel (its parent-death signal, ros/stopping.follow_launcher) and stops by
+    itself, and the recorder finalizes a complete, readable recording."""
     bag = tmp_path / "run.mcap"
     domain = unique_domain()
     run = _launch(bag, domain)

@@ -1,14 +1,15 @@
 """sensor_msgs/JointState, std_msgs/Float64 and rosgraph_msgs/Clock as CDR bytes, without rosidl objects.
 
 The control loop publishes and takes these serialized (rclpy's publish of bytes, a raw subscription):
-building a JointState through rosidl's setters and serializing it costs ~20 µs, rclpy's deserialize ~25 µs
-a message; this module does either in a few µs, which is most of a node's per-step message cost.
+filling a JointState through rosidl's setters costs ~20 µs and rclpy's deserialize ~25 µs a message
+(measured here), this module's encode and decode 4–8 µs.
 
 The wire format is what rmw_fastrtps writes (OMG CDR, XCDR1): a 4-byte encapsulation header (00 01 00 00:
 little-endian; 00 00: big-endian, decoded too), then the fields in order, each aligned to its own size
 (8 for float64) counted from the end of the header; a string is uint32 length (with its NUL), its UTF-8
-bytes and NUL; a sequence is uint32 count, then its elements. tests/ros/test_cdr.py checks every byte
-against rclpy's serialize_message and the decoder against its output.
+bytes and NUL; a sequence is uint32 count, then its elements. Padding is written as zeros (FastDDS leaves
+it uninitialised, so bytes are not compared): tests/ros/test_cdr.py checks that rclpy reads what we write
+as the same message, and that we read what rclpy writes as the same fields.
 """
 
 from __future__ import annotations
@@ -21,7 +22,8 @@ import numpy as np
 
 NS = 1_000_000_000
 LITTLE = b"\x00\x01\x00\x00"
-_ORDER = {b"\x00\x01": "<", b"\x00\x00": ">"}      # CDR_LE, CDR_BE
+_LE = LITTLE[:2]
+_ORDER = {_LE: "<", b"\x00\x00": ">"}               # CDR_LE, CDR_BE
 _STAMP = struct.Struct("<iI")
 _FLOAT64 = struct.Struct("<4sd")                   # header, then the double at body offset 0 (aligned)
 
@@ -79,10 +81,10 @@ class JointStateCodec:
         """decode_joint_state(data), sooner when the message carries this codec's names."""
         data = bytes(data)
         end = 4 + self.offset
-        if data[:2] != b"\x00\x01" or data[12:end] != self.head:
+        if data[:2] != _LE or data[12:end] != self.head:
             return decode_joint_state(data)
-        sec, nanosec = _STAMPS[b"\x00\x01"](data, 4)
-        u32, dtype = _UINT32[b"\x00\x01"], _DOUBLES[b"\x00\x01"]
+        sec, nanosec = _STAMPS[_LE](data, 4)
+        u32, dtype = _UINT32[_LE], _DOUBLES[_LE]
         position, at = _doubles(data, end, u32, dtype)
         velocity, at = _doubles(data, at, u32, dtype)
         effort, at = _doubles(data, at, u32, dtype)

@@ -92,7 +92,7 @@ class Interface(GaasNode):
         self.pub_err = self.create_publisher(Float64, OUTPUT_ERROR, self.qos)
         self.unnamed: set[str] = set()                   # abstract publishers without a certificate_id (reported)
         self.refusing = ""                               # why abstract samples are refused ("" : accepted)
-        self.held: list[tuple[str, bytes]] = []     # samples that came before plant/input was offered
+        self.held: list[tuple[str, bytes]] = []          # samples that came before plant/input was offered
 
     def activate(self) -> None:
         self.subs = {topic: self.create_loop_subscription(

@@ -27,6 +27,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from ..core.rollout import IntervalBound
 from .cdr import NS, CdrError, JointSample, JointStateCodec, decode_joint_state
 
+
 class MessageError(ValueError):
     """A message that cannot be used: says which topic and what was wrong."""
 

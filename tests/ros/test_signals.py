@@ -147,3 +147,39 @@ def test_signals_from_the_first_instant_when_started_with_signals_blocked(seed):
         codes.append(p.wait(120))
         assert codes[-1] >= 0, p.output
     assert set(codes) == {0}, codes
+
+
+STORM_CHILD = """
+import sys, time
+from gaas_ros.ros import stopping
+stopping.install()
+print("ready", flush=True)
+end = time.monotonic() + 4.0
+while time.monotonic() < end:
+    stopping.STOP.is_set()
+stopping.leave(0)
+print("stopped", stopping.STOP.is_set(), "hurried", stopping.HURRY.is_set(), flush=True)
+"""
+
+
+def test_a_storm_of_signals_neither_kills_nor_hangs_the_handlers():
+    """SIGINT and SIGTERM as fast as one process can send them, for 2 s, at a process with the stop handlers
+    installed: each lands inside the previous handler sooner or later. The process keeps running and exits
+    0 by itself. (With threading.Event flags a signal inside Event.set() waited on its lock forever, or the
+    nested handlers overflowed the stack: exit -2 after ~10⁶ signals. A launcher's death sends one
+    parent-death signal per exiting launcher thread.)"""
+    p = subprocess.Popen([sys.executable, "-c", STORM_CHILD], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                         text=True)
+    try:
+        assert p.stdout.readline().strip() == "ready"
+        sent, end = 0, time.monotonic() + 2.0
+        while time.monotonic() < end and p.poll() is None:
+            os.kill(p.pid, (signal.SIGINT, signal.SIGTERM)[sent % 2])
+            sent += 1
+        out = p.communicate(timeout=30)[0]
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+    assert p.returncode == 0, f"exit {p.returncode} after {sent} signals: {out[-2000:]}"
+    assert "stopped True hurried True" in out

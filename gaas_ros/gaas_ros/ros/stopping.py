@@ -22,12 +22,29 @@ from __future__ import annotations
 import os
 import signal
 import sys
-import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-STOP = threading.Event()    # SIGINT or SIGTERM: leave the spin loop (or abandon start-up)
-HURRY = threading.Event()   # SIGTERM, or a second signal: do not wait long for readers at exit
+
+class Flag:
+    """Set once, read anywhere; safe to set from a signal handler at any moment. (threading.Event.set takes
+    a lock: a second signal that lands inside the first handler's set() then waits on that lock forever.
+    Seen: a process whose launcher died got one parent-death SIGTERM per exiting launcher thread and hung.)"""
+
+    __slots__ = ("_set",)
+
+    def __init__(self) -> None:
+        self._set = False
+
+    def set(self) -> None:
+        self._set = True
+
+    def is_set(self) -> bool:
+        return self._set
+
+
+STOP = Flag()     # SIGINT or SIGTERM: leave the spin loop (or abandon start-up)
+HURRY = Flag()    # SIGTERM, or a second signal: do not wait long for readers at exit
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 LAUNCHER = "GAAS_LAUNCHER_PID"     # the PID of the launcher that started this process
 PR_SET_PDEATHSIG = 1               # linux/prctl.h
@@ -52,7 +69,13 @@ def follow_launcher() -> None:
         return
     import ctypes
 
-    ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
+    prctl = ctypes.CDLL(None, use_errno=True).prctl
+    # prctl is variadic and reads arg2 as unsigned long: passed as a 32-bit int it may carry garbage above
+    # bit 31 (then EINVAL, and no signal would ever come; seen in 1 of 3 runs under load)
+    prctl.argtypes = [ctypes.c_int] + [ctypes.c_ulong] * 4
+    if prctl(PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0) != 0:
+        print(f"warning: cannot follow the launcher (prctl: {os.strerror(ctypes.get_errno())}); this process "
+              "outlives it if it dies", file=sys.stderr, flush=True)
     if os.getppid() != int(pid):                   # gone before the prctl: no signal would come
         os.kill(os.getpid(), signal.SIGTERM)
 

@@ -26,3 +26,14 @@ def test_a_prompt_teardown_is_left_alone():
     r = subprocess.run([sys.executable, "-c", HANG.replace("time.sleep(60)", "pass") + "\nraise SystemExit(0)"],
                        capture_output=True, text=True, timeout=30)
     assert r.returncode == 0 and not r.stderr
+
+
+def test_a_teardown_that_hangs_holding_the_gil_is_ended_with_its_stacks():
+    """A hang that holds the GIL (a C call that never releases it) starves the timer thread: faulthandler's
+    own thread ends the process after 2 × SHUTDOWN_GRACE, exit 1, with every thread's stack on stderr."""
+    gil = HANG.replace("time.sleep(60)", "import re; re.match(r'(a+)+$', 'a' * 64 + 'b')   # holds the GIL")
+    start = time.monotonic()
+    r = subprocess.run([sys.executable, "-c", gil], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 1, r.stderr
+    assert time.monotonic() - start < 30
+    assert "Timeout (0:00:04)!" in r.stderr and "File \"<string>\"" in r.stderr, r.stderr

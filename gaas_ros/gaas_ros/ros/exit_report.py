@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import faulthandler
 import json
 import os
 import sys
@@ -43,7 +44,12 @@ def bounded_shutdown(name: str, code: int) -> Iterator[None]:
     timer = threading.Timer(SHUTDOWN_GRACE, give_up)
     timer.daemon = True
     timer.start()
+    # The timer needs the GIL; a teardown that hangs holding it (seen once under heavy load: the recorder
+    # was SIGKILLed after printing its exit report) is ended by faulthandler's own thread, which does not,
+    # with every thread's stack on stderr to show where (exit 1: such a hang is a fault).
+    faulthandler.dump_traceback_later(2 * SHUTDOWN_GRACE, exit=True)
     try:
         yield
     finally:
         timer.cancel()
+        faulthandler.cancel_dump_traceback_later()

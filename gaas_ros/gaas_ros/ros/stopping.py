@@ -70,8 +70,8 @@ def follow_launcher() -> None:
     import ctypes
 
     prctl = ctypes.CDLL(None, use_errno=True).prctl
-    # prctl is variadic and reads arg2 as unsigned long: passed as a 32-bit int it may carry garbage above
-    # bit 31 (then EINVAL, and no signal would ever come; seen in 1 of 3 runs under load)
+    # prctl is variadic and reads arg2 as an unsigned long: passed as a 32-bit int it could carry garbage
+    # above bit 31 (EINVAL, and no signal would ever come)
     prctl.argtypes = [ctypes.c_int] + [ctypes.c_ulong] * 4
     if prctl(PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0) != 0:
         print(f"warning: cannot follow the launcher (prctl: {os.strerror(ctypes.get_errno())}); this process "

@@ -119,17 +119,17 @@ def test_malformed_bytes_are_rejected_and_the_run_goes_on():
     bad = [(t, data) for t in pubs for data in (whole[:30], corrupt, b"\x07\x07 not CDR")]
     try:
         assert run.wait_for("started:", 90), run.output
-        with Watch(domain) as watch:
-            inject_while_held(run, domain, pubs, bad)
-            readers = sum(len(READERS[t]) for t, _ in bad)
-            assert watch.until(lambda: len(rejections(watch.statuses)) >= readers, 60), run.output
-            malformed = [st.message for st in rejections(watch.statuses) if "malformed sensor_msgs/JointState" in st.message]
+        inject_while_held(run, domain, pubs, bad)
         code = run.wait(600)
     finally:
         node.destroy_node()
         import rclpy
         rclpy.try_shutdown(context=ctx)
     assert code == 0, run.output
+    # each reader's ERROR, from its log (a /diagnostics reader that matches late would miss best-effort statuses)
+    malformed = [line for line in run.output.splitlines()
+                 if "[ERROR]" in line and "rejected:" in line and "malformed sensor_msgs/JointState" in line]
+    readers = sum(len(READERS[t]) for t, _ in bad)
     assert len(malformed) == readers, "\n".join(malformed)
     assert {t for t in pubs if any(t.lstrip("/") in m for m in malformed)} == set(pubs)
     assert "exit status                      0" in run.output

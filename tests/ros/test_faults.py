@@ -17,6 +17,7 @@ from paths import CONFIG, ROOT
 from rosproc import Process, Watch, gaas, unique_domain
 
 # who reads each input topic: a rejection names the reader (`gaas_ros: <node>`) and the topic
+INJECTED = ("/plant/state", "/plant/input", "/abstract/state", "/abstract/input", "/abstract/jumps")
 READERS = {"/plant/state": ("interface", "abstract_planner"), "/plant/input": ("plant_simulator",),
            "/abstract/state": ("interface",), "/abstract/input": ("interface",), "/abstract/jumps": ("interface",)}
 
@@ -31,8 +32,22 @@ def _injector(domain):
     rclpy.init(context=ctx, domain_id=domain)
     node = rclpy.create_node("fault_injector", context=ctx)
     pubs = {t: node.create_publisher(JointState, t, control_qos(10))
-            for t in ("/plant/state", "/plant/input", "/abstract/state", "/abstract/input", "/abstract/jumps")}
+            for t in INJECTED}
     return ctx, node, pubs
+
+
+def run_injected(run: Process, domain: int, messages: list[tuple[str, object]]) -> int:
+    """Once `run` steps, inject `messages` [(topic, JointState or bytes)] with inject_while_held; the run's
+    exit code."""
+    ctx, node, pubs = _injector(domain)
+    try:
+        assert run.wait_for("started:", 90), run.output
+        inject_while_held(run, domain, pubs, messages)
+        return run.wait(600)
+    finally:
+        node.destroy_node()
+        import rclpy
+        rclpy.try_shutdown(context=ctx)
 
 
 def rejections(statuses, but: str = "") -> list:
@@ -70,23 +85,14 @@ def test_bad_messages_are_rejected_and_the_run_goes_on(tmp_path):
     domain = unique_domain()
     run = Process(["-m", "gaas_ros.cli", "launch", str(CONFIG / "case_study_1.yaml"), "--duration", "150",
                    "--record", str(bag), "--foreign-publishers", "accept"], domain, cwd=ROOT)
-    ctx, node, pubs = _injector(domain)
-    try:
-        assert run.wait_for("started:", 90), run.output
-        bad = []
-        for topic in pubs:
-            for position in ([1.0, 2.0, 3.0, 4.0, 5.0], [math.nan] * (2 if "plant" in topic else 1),
-                             [math.inf, 0.0]):
-                msg = JointState()
-                msg.header.stamp.sec, msg.header.stamp.nanosec = 1, 12345     # off the 0.1 s step grid
-                msg.position = position
-                bad.append((topic, msg))
-        inject_while_held(run, domain, pubs, bad)
-        code = run.wait(600)
-    finally:
-        node.destroy_node()
-        import rclpy
-        rclpy.try_shutdown(context=ctx)
+    bad = []
+    for topic in INJECTED:
+        for position in ([1.0, 2.0, 3.0, 4.0, 5.0], [math.nan] * (2 if "plant" in topic else 1), [math.inf, 0.0]):
+            msg = JointState()
+            msg.header.stamp.sec, msg.header.stamp.nanosec = 1, 12345     # off the 0.1 s step grid
+            msg.position = position
+            bad.append((topic, msg))
+    code = run_injected(run, domain, bad)
     assert code == 0, run.output
     diag = [st for rec in records(bag, ["/diagnostics"]) for st in rec.message().status]
     rejected = [st for st in diag if st.level[0] == 2 and "rejected message" in st.message]
@@ -111,27 +117,19 @@ def test_malformed_bytes_are_rejected_and_the_run_goes_on():
     domain = unique_domain()
     run = Process(["-m", "gaas_ros.cli", "launch", str(CONFIG / "case_study_1.yaml"), "--duration", "150",
                    "--foreign-publishers", "accept"], domain, cwd=ROOT)
-    ctx, node, pubs = _injector(domain)
     msg = JointState()
     msg.header.stamp.sec, msg.name, msg.position = 1, ["x[0]", "x[1]"], [1.0, 2.0]
     whole = serialize_message(msg)
     corrupt = whole[:20] + (2**31).to_bytes(4, "little") + whole[24:]
-    bad = [(t, data) for t in pubs for data in (whole[:30], corrupt, b"\x07\x07 not CDR")]
-    try:
-        assert run.wait_for("started:", 90), run.output
-        inject_while_held(run, domain, pubs, bad)
-        code = run.wait(600)
-    finally:
-        node.destroy_node()
-        import rclpy
-        rclpy.try_shutdown(context=ctx)
+    bad = [(t, data) for t in INJECTED for data in (whole[:30], corrupt, b"\x07\x07 not CDR")]
+    code = run_injected(run, domain, bad)
     assert code == 0, run.output
     # each reader's ERROR, from its log (a /diagnostics reader that matches late would miss best-effort statuses)
     malformed = [line for line in run.output.splitlines()
                  if "[ERROR]" in line and "rejected:" in line and "malformed sensor_msgs/JointState" in line]
     readers = sum(len(READERS[t]) for t, _ in bad)
     assert len(malformed) == readers, "\n".join(malformed)
-    assert {t for t in pubs if any(t.lstrip("/") in m for m in malformed)} == set(pubs)
+    assert {t for t in INJECTED if any(t.lstrip("/") in m for m in malformed)} == set(INJECTED)
     assert "exit status                      0" in run.output
 
 

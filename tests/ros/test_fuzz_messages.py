@@ -13,7 +13,7 @@ from gaas_ros.bag.tools import loaded
 
 from paths import CONFIG, ROOT
 from rosproc import Process, unique_domain
-from test_faults import _injector, inject_while_held
+from test_faults import run_injected
 from test_lockstep import assert_equal_trajectories, offline
 
 SIZES = {"/plant/state": 2, "/plant/input": 1, "/abstract/state": 1, "/abstract/input": 1, "/abstract/jumps": 4}
@@ -54,21 +54,13 @@ def test_fuzzed_bad_messages_change_nothing(tmp_path_factory, batch):
     run = Process(["-m", "gaas_ros.cli", "launch", str(path), "--duration", "400", "--record", str(bag),
                    "--foreign-publishers", "accept"], domain,
                   cwd=ROOT)
-    ctx, node, pubs = _injector(domain)
-    try:
-        assert run.wait_for("started:", 90), run.output
-        messages = []
-        for topic, position, sec, nanosec, names, _ in batch:
-            msg = JointState()
-            msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
-            msg.position, msg.name = position, names
-            messages.append((topic, msg))
-        inject_while_held(run, domain, pubs, messages)
-        code = run.wait(600)
-    finally:
-        node.destroy_node()
-        import rclpy
-        rclpy.try_shutdown(context=ctx)
+    messages = []
+    for topic, position, sec, nanosec, names, _ in batch:
+        msg = JointState()
+        msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
+        msg.position, msg.name = position, names
+        messages.append((topic, msg))
+    code = run_injected(run, domain, messages)
     assert code == 0, run.output
     rejected = [st.message for rec in records(bag, ["/diagnostics"]) for st in rec.message().status
                 if st.level[0] == 2 and "rejected message" in st.message]

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from bench.synthesis import random_problem       # the bench's family, so the test and the bench agree
+from gaas_ros.core import synthesis
 from gaas_ros.core.synthesis import SynthesisOptions, _refine, synthesize
 
 
@@ -100,3 +101,39 @@ def test_with_scs_the_search_matches_the_40_point_grid():
     assert ours.verification.passed and grid.verification.passed
     assert ours.objective_value >= 0.99 * grid.objective_value
     assert 3 * ours.solves <= grid.solves + 3      # SDP counts: within one SDP of a third of the grid's
+
+
+def test_the_ceiling_bounds_every_larger_a1_and_saves_sdps():
+    """The feasible set shrinks as a1 grows, so the SDP's rate at the lowest a1, scaled by a1/a0, bounds the
+    rate at every a1 (core/synthesis.py, the ceiling): checked on a 40-point scan of the real SDP; the search
+    skips the grid values below it and still matches the scan."""
+    problem = random_problem(2, 0)
+    scan = synthesize(problem, SynthesisOptions(a1_range=(0.01, 10.0), a1_grid=40, a1_refine=0, solver="clarabel"))
+    (a0, r0, _), rest = scan.trace[0], scan.trace[1:]
+    assert not any(s.startswith("not solved") for _, _, s in scan.trace)     # a scan solves every value
+    assert all(v is None or v <= r0 * a1 / a0 * (1 + 1e-3) for a1, v, _ in rest)
+    assert max(v / (r0 * a1 / a0) for a1, v, _ in rest if v is not None) > 0.99   # and it is tight (rate ∝ a1)
+    ours = synthesize(problem, SynthesisOptions(a1_range=(0.01, 10.0), a1_grid=5, a1_refine=7, solver="clarabel"))
+    skipped = [v for _, v, s in ours.trace if s.startswith("not solved")]
+    assert skipped and all(v is None for v in skipped)
+    assert ours.objective_value >= 0.99 * scan.objective_value
+
+
+def test_a_contradicted_ceiling_skips_nothing(monkeypatch):
+    """A wrong SDP rate at the lowest a1 (here a tenth of the true one) is contradicted by the values above
+    it; the search then solves every grid value and finds what it finds without the ceiling."""
+    problem = random_problem(2, 0)
+    options = SynthesisOptions(a1_range=(0.01, 10.0), a1_grid=5, a1_refine=7, solver="clarabel")
+    honest = synthesize(problem, options)
+    solve_at = synthesis._solve_at
+
+    def wrong_at_a0(problem, sel, a1, opt, search):
+        pt = solve_at(problem, sel, a1, opt, search)
+        if a1 == 0.01 and pt.anchor is not None:
+            pt.anchor /= 10
+        return pt
+
+    monkeypatch.setattr(synthesis, "_solve_at", wrong_at_a0)
+    fooled = synthesize(problem, options)
+    assert not any(s.startswith("not solved") for _, _, s in fooled.trace)
+    assert fooled.objective_value >= 0.99 * honest.objective_value

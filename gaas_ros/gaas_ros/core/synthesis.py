@@ -13,6 +13,13 @@ unimodal: it rises with a1 while the W bound holds the optimum, collapses at a c
 tolerances add a few percent of scatter; a solve whose status is not "optimal" or whose verified value
 differs from the SDP's own by more than TRUST_RTOL is marked untrusted in the trace (its certificate
 still verified, so still eligible).
+A ceiling saves SDPs without losing the optimum (max_rate without r̄1, r̄2): raising a1 only adds
+a1·W ⪰ 0 to the Lyapunov LMI, so the feasible set shrinks as a1 grows and the SDP's least g cannot
+fall: the rate a1ε/(2√g) at a1 is at most rate(a0)·a1/a0, a0 the grid's lowest a1 (solved first;
+trusted, with the wide bounds). The rest of the grid is solved from its highest a1 down, and an a1
+whose ceiling is below the best verified value by PRUNE_SLACK is not solved (the ceiling stands in for
+its value), unless a solved value exceeds its ceiling (the solve at a0 was then wrong: what was skipped
+is solved after all). Not with a1_refine = 0, a scan of the grid.
 
 Cost: Clarabel's KKT system holds a dense block of size k(k+1)/2 for every k×k PSD cone, so the
 (n + m) and (n + m_r) Schur cones dominate. The input-bound cone is therefore added lazily: solved
@@ -58,6 +65,8 @@ TRUST_RTOL = 0.01           # a verified value more than 1 % off the SDP's marks
 A1_NEAR = 0.05              # refine every local maximum of the grid within 5 % of the best value
 A1_CLIFF = 10.0             # a drop by this factor between neighbours is a cliff (a rise ∝ a1 over a coarse
                             # grid step of the bench, 10^0.75, is a factor 5.6; the cliffs drop 100×)
+PRUNE_SLACK = 0.05          # an a1 is skipped only if its ceiling is 5 % below the best verified value (a
+                            # trusted solve agrees with its verification to TRUST_RTOL = 1 %)
 
 
 @dataclass
@@ -85,6 +94,7 @@ class _Point:
     epsilon: float
     status: str
     trusted: bool = True                     # solver status optimal and the verified value agrees with the SDP's
+    anchor: float | None = None              # the SDP's rate, when it bounds every larger a1's (the ceiling)
 
 
 def synthesize(problem: Problem, options: SynthesisOptions = SynthesisOptions(),
@@ -103,12 +113,15 @@ def synthesize(problem: Problem, options: SynthesisOptions = SynthesisOptions(),
     total = options.a1_grid + options.a1_refine
     trace: list[tuple[float, float | None, str]] = []
     points: dict[float, _Point | None] = {}
+    ceilings: dict[float, float] = {}         # a1 not solved -> its ceiling (stands in for its value)
     search = _Search()
     maximise = options.objective == "max_rate"
     sign = 1.0 if maximise else -1.0          # the search maximises sign · value
 
     def evaluate(a1: float) -> float | None:
-        """The objective at a1, None when no certificate verifies there."""
+        """The objective at a1 (its ceiling if it was not solved), None when no certificate verifies there."""
+        if a1 in ceilings:
+            return ceilings[a1]
         if a1 not in points:
             pt = _solve_at(problem, sel, a1, options, search)
             points[a1] = None if np.isnan(pt.value) else pt     # +inf: r̄3 = 0, every rate is admissible
@@ -118,6 +131,27 @@ def synthesize(problem: Problem, options: SynthesisOptions = SynthesisOptions(),
                     "infeasible" if points[a1] is None else f"{_label(options)} = {pt.value:.5g}"))
         return None if points[a1] is None else points[a1].value
 
+    # The lowest a1 first: its SDP rate bounds every other a1's (the ceiling, module docstring); then the
+    # grid from the highest a1 down, skipping an a1 whose ceiling is below the best by PRUNE_SLACK while no
+    # solved value contradicts the ceiling (a1_refine = 0 is a scan: every grid value solved).
+    a0 = float(grid[0])
+    evaluate(a0)
+    anchor = points[a0].anchor if points[a0] is not None and options.a1_refine > 0 else None
+    ceiling = lambda a1: anchor * a1 / a0  # noqa: E731
+
+    def consistent() -> bool:
+        return all(ceiling(a1) * (1 + PRUNE_SLACK) >= pt.value for a1, pt in points.items() if pt is not None)
+
+    for a1 in map(float, grid[:0:-1]):
+        best = max((pt.value for pt in points.values() if pt is not None), default=-math.inf)
+        if anchor is not None and ceiling(a1) * (1 + PRUNE_SLACK) < best and consistent():
+            ceilings[a1] = ceiling(a1)
+            trace.append((a1, None, f"not solved: rate ≤ {ceiling(a1):.5g} (the SDP's rate at a1 = {a0:.4g} "
+                                    f"× a1/{a0:.4g}), below the best {best:.5g}"))
+            if progress:
+                progress(len(trace), total, f"a1 = {a1:.4g}: not solved, rate ≤ {ceiling(a1):.5g}")
+        else:
+            evaluate(a1)
     values = [evaluate(float(a1)) for a1 in grid]
     feasible = [v for v in values if v is not None]
     if not feasible:
@@ -131,6 +165,10 @@ def synthesize(problem: Problem, options: SynthesisOptions = SynthesisOptions(),
         return seeded
     score = lambda a1: -np.inf if (v := evaluate(a1)) is None else sign * v  # noqa: E731
     _refine(score, [float(a1) for a1 in grid], options.a1_refine)
+    if ceilings and not consistent():          # a solve contradicted the ceiling: solve what it skipped
+        for a1 in list(ceilings):
+            del ceilings[a1]
+            evaluate(a1)
     winner = max((pt for pt in points.values() if pt is not None), key=lambda pt: sign * pt.value)
     final_problem = problem.with_epsilon(winner.epsilon)
     rmax = cf.drift_budget(winner.a1, winner.epsilon, options.drift_fraction)
@@ -310,7 +348,8 @@ def _solve_in_box(problem: Problem, sel: Selection, a1: float, opt: SynthesisOpt
         claim = half / math.sqrt(g.value) if g.value > 0 else math.inf
         worse, better = val < claim * (1 - TRUST_RTOL), val > claim * (1 + TRUST_RTOL) and math.isfinite(val)
     if status.endswith(":" + cp.OPTIMAL) and not (worse or better):
-        return _Point(a1, float(val), cert, eps, status)
+        plain = opt.objective == "max_rate" and not squares and box == WIDE   # claim = a1ε/(2√g), same bounds
+        return _Point(a1, float(val), cert, eps, status, anchor=claim if plain else None)
     why = ("solver inaccurate" if not status.endswith(":" + cp.OPTIMAL)
            else f"verified {val:.5g}, SDP {claim:.5g}")
     return _Point(a1, float(val), cert, eps, f"{status} (untrusted: {why})", trusted=False)

@@ -18,7 +18,8 @@ class SynthesisOptions:
     drift_fraction: float = 1.0              # r̄max = fraction · a1 ε / 2; the rest of ε is left for jumps
     a1_range: tuple[float, float] = (1e-3, 1e2)
     a1_grid: int = 9                         # coarse log grid over a1_range
-    a1_refine: int = 12                      # at most this many Brent steps on log a1 (0: grid only)
+    a1_refine: int = 12                      # at most this many refinement steps on log a1 (0: a scan, every
+                                             # grid value solved)
     solver: str | None = None                # None: Clarabel, SCS fallback
 
     def __post_init__(self) -> None:

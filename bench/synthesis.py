@@ -61,9 +61,10 @@ def bench(quick: bool) -> list[Row]:
         ta, tg = min(times[id(ours)]), min(times[id(grid)])
         rate, speed = a.objective_value / g.objective_value, tg / ta
         untrusted = sum("untrusted" in s for _, _, s in a.trace)
+        skipped = sum(s.startswith("not solved") for _, _, s in a.trace)     # below the ceiling (core/synthesis.py)
         print(f"<!-- synthesis n = {n} {solver}: ours {times[id(ours)]} s, grid {times[id(grid)]} s -->", flush=True)
         rows.append(Row(f"synthesis n = {n}, m = n_r = {max(1, n // 2)} ({solver})",
-                        f"{ta:.2f} s, {len(a.trace)} a1 values ({untrusted} untrusted), {a.solves} SDPs, "
+                        f"{ta:.2f} s, {len(a.trace)} a1 values ({skipped} skipped, {untrusted} untrusted), {a.solves} SDPs, "
                         f"rate {a.objective_value:.5g} at a1 = {a.certificate.a1:.4g}",
                         f"40-point grid: {tg:.2f} s, {g.solves} SDPs, rate {g.objective_value:.5g} at a1 = "
                         f"{g.certificate.a1:.4g}",

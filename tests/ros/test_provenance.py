@@ -48,12 +48,12 @@ def _messages(t_from: float, step: float, m: int, mr: int) -> list[tuple[str, ob
     from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import JointState
 
-    from gaas_ros.ros.messages import input_message, joint_state, labels
+    from gaas_ros.ros.messages import input_message, joint_state, topic_labels
 
     out = []
     for j in range(6):
         t = t_from + j * step
-        u = joint_state(t, np.full(m, 0.05), labels("u", m))
+        u = joint_state(t, np.full(m, 0.05), topic_labels("plant/input", m))
         uh = input_message(t, np.full(mr, 0.02), np.zeros(mr), IntervalBound(0.0, 1.0, 0.02), 0)
         for topic, data in (("/plant/input", u), ("/abstract/input", uh)):
             msg = deserialize_message(data, JointState)           # the nodes' bytes, marked as ours

@@ -15,7 +15,7 @@ import yaml
 from ..core.errors import InputError
 from ..core.scenario import parse_scenario
 from ..ros.introspection import flatten, to_plain
-from ..ros.messages import labels
+from ..ros.messages import topic_labels
 from .reader import metadata, records, summary
 
 FAILED_JUMP = re.compile(r"jump at τ = ([-+0-9.eE]+)")    # the interface's ERRORs on a jump name its τ
@@ -112,11 +112,11 @@ def _stamp(m) -> float:
     return round(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, 9)
 
 
-def by_stamp(msgs: list, prefix: str, size: int) -> dict[float, np.ndarray]:
+def by_stamp(msgs: list, topic: str, size: int) -> dict[float, np.ndarray]:
     """The nodes' samples by stamp: the first `size` entries of `position`, from messages labelled as the nodes
-    label them (prefix[0] … prefix[size−1] first; abstract/input has labelled entries after them), first per
+    label them (`topic_labels`: x[0] … x[size−1] first; abstract/input has labelled entries after them), first per
     stamp. Anything else on the topic (injected, rejected live) is left out."""
-    want, out = list(labels(prefix, size)), {}
+    want, out = list(topic_labels(topic, size)), {}
     for _, m in msgs:
         if list(m.name[:size]) == want and len(m.position) >= size:
             out.setdefault(_stamp(m), np.array(m.position[:size], dtype=float))
@@ -156,13 +156,12 @@ def loaded(path: str, scenario: str | None = None) -> dict[str, object]:
         if not d.get(need):
             raise InputError(f"{path}: topic {need} has no messages")
     c, a = sc.problem.concrete, sc.problem.abstract
-    xs, xh, uh, us = (by_stamp(d[k], prefix, size) for k, prefix, size in (
-        ("plant/state", "x", c.n), ("abstract/state", "xhat", a.n), ("abstract/input", "uhat", a.m),
-        ("plant/input", "u", c.m)))
+    xs, xh, uh, us = (by_stamp(d[k], k, size) for k, size in (
+        ("plant/state", c.n), ("abstract/state", a.n), ("abstract/input", a.m), ("plant/input", c.m)))
     t = np.array(sorted(set(xs) & set(xh) & set(uh) & set(us)))
     pick = lambda table: np.array([table[round(tt, 9)] for tt in t])  # noqa: E731
     x, xhat, uhat, u = pick(xs), pick(xh), pick(uh), pick(us)
-    mine = [pm for pm in d["plant/input"] if list(pm[1].name) == list(labels("u", c.m))]
+    mine = [pm for pm in d["plant/input"] if list(pm[1].name) == list(topic_labels("plant/input", c.m))]
     V, err = (interface_values(mine, d.get(topic, [])) for topic in ("interface/simulation_function",
                                                                         "interface/output_error"))
     V, err = (np.array([table.get(round(tt, 9), np.nan) for tt in t]) for table in (V, err))

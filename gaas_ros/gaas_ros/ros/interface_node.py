@@ -32,7 +32,7 @@ from .common import (ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, OUTPUT_ERRO
                      SIM_FUNCTION, GaasNode, run)
 from .cdr import JointSample, float64
 from .messages import (ERROR, OK, WARN, AbstractInput, MessageError, decode, diagnostics, input_labels, joint_state,
-                       labels, parse_input, parse_jumps, status, vector)
+                       parse_input, parse_jumps, status, topic_labels, vector)
 from .names import node_of
 
 METHODS = ("gaas", "baseline")
@@ -84,9 +84,9 @@ class Interface(GaasNode):
         self.summary_printed = False
         self.statuses = 0                                # /diagnostics messages published
         self.status_due, self.last_level = 0.0, None
-        self.ulabels = labels("u", self.m)
-        self.names = {PLANT_STATE: labels("x", self.n), ABSTRACT_STATE: labels("xhat", self.nr),   # as published
-                      ABSTRACT_INPUT: input_labels(self.mr)}
+        self.ulabels = topic_labels(PLANT_INPUT, self.m)
+        self.names = {PLANT_STATE: topic_labels(PLANT_STATE, self.n), ABSTRACT_STATE: topic_labels(ABSTRACT_STATE, self.nr),
+                      ABSTRACT_INPUT: input_labels(self.mr)}     # as published
         self.pub_u = None                                # offered once the planner is heard and agrees (check_peers)
         self.pub_v = self.create_publisher(Float64, SIM_FUNCTION, self.qos)
         self.pub_err = self.create_publisher(Float64, OUTPUT_ERROR, self.qos)

@@ -26,6 +26,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
 from ..core.rollout import IntervalBound
 from .cdr import NS, CdrError, JointSample, JointStateCodec, decode_joint_state
+from .names import ABSTRACT_INPUT, ABSTRACT_STATE, PLANT_INPUT, PLANT_STATE
 
 
 class MessageError(ValueError):
@@ -84,12 +85,21 @@ def labels(prefix: str, n: int) -> tuple[str, ...]:
     return tuple(f"{prefix}[{i}]" for i in range(n))
 
 
+PREFIXES = {PLANT_STATE: "x", PLANT_INPUT: "u", ABSTRACT_STATE: "xhat", ABSTRACT_INPUT: "uhat"}
+
+
+def topic_labels(topic: str, n: int) -> tuple[str, ...]:
+    """The names of a JointState topic's first n entries as the nodes publish them: x[0], …, u[0], …
+    (abstract/input has INPUT_EXTRAS after them)."""
+    return labels(PREFIXES[topic], n)
+
+
 INPUT_EXTRAS = ("sup_rate", "sup_xhat", "sup_uhat", "jumps")
 MAX_JUMPS = 100_000          # per step: more is a defect, not a plan
 
 
 def input_labels(mr: int) -> tuple[str, ...]:
-    return labels("uhat", mr) + INPUT_EXTRAS
+    return topic_labels(ABSTRACT_INPUT, mr) + INPUT_EXTRAS
 
 
 def input_message(t: float, uhat: np.ndarray, rate: np.ndarray, bound: IntervalBound, jumps: int) -> bytes:

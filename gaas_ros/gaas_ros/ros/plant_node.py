@@ -25,7 +25,7 @@ from .cdr import clock
 from .common import CLOCK, PLANT_INPUT, PLANT_STATE, GaasNode, run
 from .dds import lease_text
 from .names import NODES, node_of
-from .messages import ERROR, OK, WARN, MessageError, decode, diagnostics, joint_state, labels, stamp_ns, status, vector
+from .messages import ERROR, OK, WARN, MessageError, decode, diagnostics, joint_state, stamp_ns, status, topic_labels, vector
 
 NAMING_GRACE = 2.0      # s: a reader DDS unmatched is named once the graph drops its node, or after this
 
@@ -58,8 +58,8 @@ class PlantSimulator(GaasNode):
         self.u = np.zeros(c.m)                   # realtime: held until the first input arrives
         self.u_k = -1                            # realtime: the step of the input in force
         self.k = 0
-        self.labels = labels("x", c.n)
-        self.input_labels = labels("u", c.m)
+        self.labels = topic_labels(PLANT_STATE, c.n)
+        self.input_labels = topic_labels(PLANT_INPUT, c.m)
         self.pub_state = self.create_publisher(JointState, PLANT_STATE, self.qos)
         # /clock stays for recordings and replay; no node of the loop subscribes to it (they step on plant/state)
         self.pub_clock = self.create_publisher(Clock, CLOCK, self.qos) if self.mode == "lockstep" else None

@@ -40,13 +40,26 @@ sys.exit(0 if len(heard) == 4 else 1)
 """
 
 
-def _bare(env: dict[str, str]) -> float:
-    start = time.perf_counter()
-    procs = [subprocess.Popen([sys.executable, "-c", BARE, str(i)], env=env) for i in range(4)]
-    codes = [p.wait(120) for p in procs]
-    if any(codes):
-        raise RuntimeError(f"bare processes exited with {codes}")
-    return time.perf_counter() - start
+HUNG = 30.0      # s: a bare process still running then is stuck in FastDDS's participant destruction (it
+                 # busy-spins in set_listener, eProsima/Fast-DDS#6513; ros/exit_report.py): killed, sample redone
+
+
+def _bare(env: dict[str, str], hung: list[list[int]]) -> float:
+    """One sample of the floor; a set in which a process hung in its teardown is counted in `hung` and redone."""
+    while True:
+        start = time.perf_counter()
+        procs = [subprocess.Popen([sys.executable, "-c", BARE, str(i)], env=env) for i in range(4)]
+        try:
+            codes = [p.wait(max(0.0, start + HUNG - time.perf_counter())) for p in procs]
+        except subprocess.TimeoutExpired:
+            hung.append([p.pid for p in procs if p.poll() is None])
+            for p in procs:
+                p.kill()
+                p.wait()
+            continue
+        if any(codes):
+            raise RuntimeError(f"bare processes exited with {codes}")
+        return time.perf_counter() - start
 
 
 def _launch(env: dict[str, str], out: Path) -> float:
@@ -64,13 +77,14 @@ def bench(quick: bool) -> list[Row]:
     env = ros_env(domain())
     with tempfile.TemporaryDirectory() as tmp:
         _launch(env, Path(tmp) / "warm.mcap")     # the certificate cache and the OS file cache warm
-        bare, launch = [], []
+        bare, launch, hung = [], [], []
         for i in range(n):
-            bare.append(_bare(env))
+            bare.append(_bare(env, hung))
             launch.append(_launch(env, Path(tmp) / f"run{i}.mcap"))
     ratio = min(launch) / min(bare)
     return [Row("start-up to exit: `gaas launch case_study_1.yaml --duration 1 --record` (10 steps), command to "
                 f"exit (s, best / median of {n})", f"{min(launch):.2f} / {pct(launch, 50):.2f}",
                 f"4 bare rclpy processes: start, match one reliable transient-local topic, exchange, exit: "
-                f"{min(bare):.2f} / {pct(bare, 50):.2f}", f"{ratio:.1f}× (best), {pct(launch, 50) / pct(bare, 50):.1f}× "
+                f"{min(bare):.2f} / {pct(bare, 50):.2f}" + (f" ({len(hung)} set(s) redone: a process hung > {HUNG:g} s "
+                "in FastDDS's participant destruction)" if hung else ""), f"{ratio:.1f}× (best), {pct(launch, 50) / pct(bare, 50):.1f}× "
                 "(median)", "≤ 3× the floor")]

@@ -1,8 +1,12 @@
 """The exit report's bounded teardown: a hang in rclpy/DDS shutdown after the report does not hang the process."""
 
+import signal
 import subprocess
 import sys
 import time
+
+from gaas_ros.launcher import Proc
+from gaas_ros.ros.exit_report import TEARDOWN
 
 HANG = """
 import time
@@ -29,11 +33,27 @@ def test_a_prompt_teardown_is_left_alone():
 
 
 def test_a_teardown_that_hangs_holding_the_gil_is_ended_with_its_stacks():
-    """A hang that holds the GIL (a C call that never releases it) starves the timer thread: faulthandler's
-    own thread ends the process after 2 × SHUTDOWN_GRACE, exit 1, with every thread's stack on stderr."""
+    """A hang that holds the GIL (a C call that never releases it, as FastDDS's participant destruction can:
+    ros/exit_report.py) starves the timer thread: faulthandler's own thread prints every thread's stack
+    after 2 × SHUTDOWN_GRACE, then SIGALRM ends the process; its announced code is on stdout before."""
     gil = HANG.replace("time.sleep(60)", "import re; re.match(r'(a+)+$', 'a' * 64 + 'b')   # holds the GIL")
     start = time.monotonic()
     r = subprocess.run([sys.executable, "-c", gil], capture_output=True, text=True, timeout=60)
-    assert r.returncode == 1, r.stderr
+    assert r.returncode == -signal.SIGALRM, r.stderr
     assert time.monotonic() - start < 30
     assert "Timeout (0:00:04)!" in r.stderr and "File \"<string>\"" in r.stderr, r.stderr
+    assert r.stdout.splitlines() == ["gaas-exit {}", "gaas-teardown 3"]
+
+
+def test_the_launcher_counts_a_watchdog_ended_teardown_as_the_announced_code():
+    """The launcher's view of a process (launcher.Proc.code): SIGALRM after the teardown line is the
+    announced code; SIGALRM without it, or any other exit, is what it is."""
+    die = "import os, signal, sys; print(sys.argv[1], flush=True); os.kill(os.getpid(), signal.SIGALRM)"
+    for line, want in (("gaas-teardown 0", 0), ("gaas-teardown 2", 2), ("not a teardown line", -signal.SIGALRM)):
+        popen = subprocess.Popen([sys.executable, "-c", die, line], stdout=subprocess.PIPE, text=True)
+        proc = Proc("node", popen)
+        assert proc.take(popen.communicate(timeout=30)[0].strip()) == line.startswith(TEARDOWN)
+        assert popen.returncode == -signal.SIGALRM and proc.code() == want
+    ok = subprocess.Popen([sys.executable, "-c", "raise SystemExit(4)"])
+    ok.wait(timeout=30)
+    assert Proc("node", ok, teardown=0).code() == 4

@@ -24,6 +24,7 @@ from pathlib import Path
 from .core.certified import certify
 from .core.errors import GaasError
 from .ros.exit_report import PREFIX as EXIT_PREFIX
+from .ros.exit_report import TEARDOWN
 from .ros.names import CLOCK
 from .ros.stopping import LAUNCHER, blocked
 from .ros.dds import use_profile
@@ -51,6 +52,23 @@ class Proc:
     lines: list[str] = field(default_factory=list)
     exit: dict[str, object] | None = None    # its exit report (ros/exit_report.py): counts, memory
     pump: threading.Thread | None = None      # reads its output until EOF
+    teardown: int | None = None               # the exit code its teardown line announced (ros/exit_report.py)
+
+    def take(self, line: str) -> bool:
+        """Keep the line if it is its exit report or its teardown line (ros/exit_report.py)."""
+        if line.startswith(EXIT_PREFIX):
+            self.exit = json.loads(line[len(EXIT_PREFIX):])
+        elif line.startswith(TEARDOWN):
+            self.teardown = int(line[len(TEARDOWN):])
+        else:
+            return False
+        return True
+
+    def code(self) -> int | None:
+        """Its exit code, None while it runs. SIGALRM after its teardown line is its teardown watchdog: the
+        DDS teardown hung once everything was done (ros/exit_report.py), so the code is the announced one."""
+        rc = self.popen.poll()
+        return self.teardown if rc == -signal.SIGALRM and self.teardown is not None else rc
 
 
 class Launch:
@@ -140,8 +158,7 @@ class Launch:
             if line.startswith("gaas-governor "):
                 self.governor_summary = json.loads(line.split(" ", 1)[1])
                 continue
-            if line.startswith(EXIT_PREFIX):
-                proc.exit = json.loads(line[len(EXIT_PREFIX):])
+            if proc.take(line):
                 continue
             self._say(f"[{proc.name}] {line}")
 
@@ -154,7 +171,7 @@ class Launch:
             for p in self.procs:
                 if p.name not in waiting:
                     continue
-                if p.popen.poll() == 0 and p.name in LOOP:      # a short run may be over before it was seen
+                if p.code() == 0 and p.name in LOOP:      # a short run may be over before it was seen
                     del waiting[p.name]
                     continue
                 if p.popen.poll() is not None:
@@ -191,7 +208,7 @@ class Launch:
         acknowledges, so they wait only ACK_TIMEOUT). Then SIGTERM, then SIGKILL, if they do not end. The
         recorder first gets on stdin what the nodes published (once they all exited cleanly, acknowledged):
         it finalizes as soon as it has recorded that much (bag/recorder.py)."""
-        deliver = not self.hurry and all(p.popen.poll() in (None, 0) for p in self.procs)
+        deliver = not self.hurry and all(p.code() in (None, 0) for p in self.procs)
         for stage in STOP_ORDER:
             # a loop node that printed its exit report publishes nothing more: it is left to its teardown
             group = [p for p in self.procs if p.name in stage and (p.exit is None or p.name == "recorder")]
@@ -232,7 +249,7 @@ class Launch:
         """What the loop nodes published per topic, once every one of them exited 0 with its exit report and
         every reader acknowledged everything (lockstep: the recorder has it all); else None."""
         loop = [p for p in self.procs if p.name in LOOP]
-        if any(p.popen.poll() not in (None, 0) or p.exit is None or p.exit.get("unacknowledged") for p in loop):
+        if any(p.code() not in (None, 0) or p.exit is None or p.exit.get("unacknowledged") for p in loop):
             return None
         out: dict[str, int] = {}
         for p in loop:
@@ -328,9 +345,14 @@ class Launch:
                 self.observer.close()
             for s, h in previous.items():
                 signal.signal(s, h)
-        failed = [p for p in self.procs if p.popen.returncode != 0]
+        for p in self.procs:
+            if p.code() != p.popen.returncode:
+                print(f"gaas launch: warning: {p.name}: its DDS teardown hung after its run was done (FastDDS "
+                      "busy-spins destroying the participant, eProsima/Fast-DDS#6513) and its watchdog ended it; "
+                      f"exit code {p.code()} as it announced", file=sys.stderr, flush=True)
+        failed = [p for p in self.procs if p.code() != 0]
         for p in failed:
-            print(f"gaas launch: {p.name} exited with code {p.popen.returncode}", file=sys.stderr, flush=True)
+            print(f"gaas launch: {p.name} exited with code {p.code()}", file=sys.stderr, flush=True)
         if failed and code == 0:
             code = 1
         if self.stopping and code == 0:
@@ -387,7 +409,7 @@ class Launch:
             if self.observer.ended is not None:
                 return 0 if self.observer.ended == "run complete" else 1
             for p in self.procs:
-                code = p.popen.poll()
+                code = p.code()
                 if code is None or (code == 0 and p.name in LOOP and p is not plant):
                     continue
                 if p is plant and code == 0:
@@ -410,7 +432,7 @@ class Launch:
         for p in self.procs:
             if p is rec:
                 continue
-            if p.exit is None or p.popen.returncode != 0:
+            if p.exit is None or p.code() != 0:
                 # died, or crashed after its report (e.g. in the DDS teardown): what it sent last may not
                 # have left the process, so its topics cannot be checked
                 unknown |= {self._resolved(t) for t in PUBLISHES.get(p.name, ())}
@@ -440,7 +462,7 @@ class Launch:
                 "memory_mb": {p.name: {"ready": p.exit.get("rss_start_mb"), "end": p.exit.get("rss_end_mb")}
                               for p in self.procs if p.exit},
                 "published": {p.name: p.exit["counts"] for p in self.procs if p.exit},
-                "exit_codes": {p.name: p.popen.returncode for p in self.procs},
+                "exit_codes": {p.name: p.code() for p in self.procs},
                 "wall_time_s": wall, "duration_s": duration,
                 "real_time_factor": duration / wall if duration and wall > 0 else None,
                 "recording": self.record, "recorded_published": self.loss_report() if self.record else None}

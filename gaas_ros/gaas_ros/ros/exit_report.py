@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import faulthandler
 import json
+import math
 import os
+import signal
 import sys
 import threading
 from collections.abc import Iterator
@@ -13,6 +15,7 @@ from contextlib import contextmanager
 from .timeouts import ACK_TIMEOUT, DELIVER_TIMEOUT, SHUTDOWN_GRACE  # noqa: F401  (one place: ros/timeouts.py)
 
 PREFIX = "gaas-exit "
+TEARDOWN = "gaas-teardown "      # then the exit code; printed as the rclpy/DDS teardown starts (bounded_shutdown)
 
 
 def rss_mb() -> float:
@@ -33,23 +36,31 @@ def exit_line(counts: dict[str, int], rss_start: float | None, unacked: list[str
 
 @contextmanager
 def bounded_shutdown(name: str, code: int) -> Iterator[None]:
-    """Around destroy_node / rclpy shutdown, after the exit report: if the teardown hangs (it can, on a
-    loaded machine, and the launcher's SIGKILL would then make a good run a failure), say so and exit with
-    `code` anyway. Everything the process had to say was already said and flushed."""
+    """Around destroy_node / rclpy shutdown, after the exit report: if the teardown hangs (the launcher's
+    SIGKILL would then make a good run a failure), end the process anyway with `code`, announced first on
+    stdout (TEARDOWN): everything it had to say was already said and flushed.
+    A hang that releases the GIL: the timer says so and exits with `code`. A hang that holds it starves
+    every Python thread. FastDDS 2.14 does that: destroying the last node destroys the participant, and
+    DomainParticipant::set_listener(nullptr) busy-spins while a discovery callback of a peer that leaves
+    at the same moment is in flight (eProsima/Fast-DDS#6513; seen in gdb under rcl_node_fini →
+    rmw destroy_participant, in our nodes and in bare rclpy processes alike). Then faulthandler's own
+    thread prints every thread's stack after 2 × SHUTDOWN_GRACE, and SIGALRM, at its default action,
+    ends the process a second later; the launcher reads a SIGALRM after TEARDOWN as `code`."""
     def give_up() -> None:
         print(f"{name}: rclpy shutdown hung for {SHUTDOWN_GRACE:g} s after the exit report; exiting",
               file=sys.stderr, flush=True)
         os._exit(code)
 
+    print(f"{TEARDOWN}{code}", flush=True)
     timer = threading.Timer(SHUTDOWN_GRACE, give_up)
     timer.daemon = True
     timer.start()
-    # The timer needs the GIL; a teardown that hangs holding it (seen once under heavy load: the recorder
-    # was SIGKILLed after printing its exit report) is ended by faulthandler's own thread, which does not,
-    # with every thread's stack on stderr to show where (exit 1: such a hang is a fault).
-    faulthandler.dump_traceback_later(2 * SHUTDOWN_GRACE, exit=True)
+    faulthandler.dump_traceback_later(2 * SHUTDOWN_GRACE, exit=False)
+    signal.signal(signal.SIGALRM, signal.SIG_DFL)
+    signal.alarm(math.ceil(2 * SHUTDOWN_GRACE) + 1)
     try:
         yield
     finally:
+        signal.alarm(0)
         timer.cancel()
         faulthandler.cancel_dump_traceback_later()

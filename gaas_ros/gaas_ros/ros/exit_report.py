@@ -42,10 +42,10 @@ def bounded_shutdown(name: str, code: int) -> Iterator[None]:
     A hang that releases the GIL: the timer says so and exits with `code`. A hang that holds it starves
     every Python thread. FastDDS 2.14 does that: destroying the last node destroys the participant, and
     DomainParticipant::set_listener(nullptr) busy-spins while a discovery callback of a peer that leaves
-    at the same moment is in flight (eProsima/Fast-DDS#6513; seen in gdb under rcl_node_fini →
-    rmw destroy_participant, in our nodes and in bare rclpy processes alike). Then faulthandler's own
-    thread prints every thread's stack after 2 × SHUTDOWN_GRACE, and SIGALRM, at its default action,
-    ends the process a second later; the launcher reads a SIGALRM after TEARDOWN as `code`."""
+    at the same moment is in flight (eProsima/Fast-DDS#6513; gdb of a hung bare rclpy process: under
+    rcl_node_fini → rmw destroy_participant; the recorder once hung alike after its report). Then
+    faulthandler's own thread prints every thread's stack after 2 × SHUTDOWN_GRACE, and SIGALRM, at its
+    default action, ends the process a second later; the launcher reads a SIGALRM after TEARDOWN as `code`."""
     def give_up() -> None:
         print(f"{name}: rclpy shutdown hung for {SHUTDOWN_GRACE:g} s after the exit report; exiting",
               file=sys.stderr, flush=True)

@@ -45,6 +45,19 @@ def test_a_teardown_that_hangs_holding_the_gil_is_ended_with_its_stacks():
     assert r.stdout.splitlines() == ["gaas-exit {}", "gaas-teardown 3"]
 
 
+def test_an_exit_that_hangs_after_the_teardown_is_ended_too():
+    """After the teardown the interpreter exits with SIGINT and SIGTERM ignored (stopping.leave); a hang there
+    (here a non-daemon thread the exit waits for) is ended by the alarm the teardown left armed."""
+    after = HANG.replace("time.sleep(60)", "pass") + (
+        "\nimport threading\nthreading.Thread(target=time.sleep, args=(60,)).start()   # the exit waits for it")
+    start = time.monotonic()
+    r = subprocess.run([sys.executable, "-c", after], capture_output=True, text=True, timeout=60)
+    assert r.returncode == -signal.SIGALRM, r.stderr
+    assert time.monotonic() - start < 30
+    assert "Timeout (0:00:02)!" in r.stderr and "_shutdown" in r.stderr, r.stderr    # threading._shutdown
+    assert r.stdout.splitlines() == ["gaas-exit {}", "gaas-teardown 3"]
+
+
 def test_the_launcher_counts_a_watchdog_ended_teardown_as_the_announced_code():
     """The launcher's view of a process (launcher.Proc.code): SIGALRM after the teardown line is the
     announced code; SIGALRM without it, or any other exit, is what it is."""

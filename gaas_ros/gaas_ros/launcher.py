@@ -65,8 +65,9 @@ class Proc:
         return True
 
     def code(self) -> int | None:
-        """Its exit code, None while it runs. SIGALRM after its teardown line is its teardown watchdog: the
-        DDS teardown hung once everything was done (ros/exit_report.py), so the code is the announced one."""
+        """Its exit code, None while it runs. SIGALRM after its teardown line is its watchdog: the DDS
+        teardown or the interpreter's exit hung once everything was done (ros/exit_report.py), so the code
+        is the announced one."""
         rc = self.popen.poll()
         return self.teardown if rc == -signal.SIGALRM and self.teardown is not None else rc
 
@@ -347,9 +348,9 @@ class Launch:
                 signal.signal(s, h)
         for p in self.procs:
             if p.code() != p.popen.returncode:
-                print(f"gaas launch: warning: {p.name}: its DDS teardown hung after its run was done (FastDDS "
-                      "busy-spins destroying the participant, eProsima/Fast-DDS#6513) and its watchdog ended it; "
-                      f"exit code {p.code()} as it announced", file=sys.stderr, flush=True)
+                print(f"gaas launch: warning: {p.name} hung after its run was done, in its DDS teardown (FastDDS "
+                      "busy-spins destroying the participant, eProsima/Fast-DDS#6513) or its interpreter's exit, "
+                      f"and its watchdog ended it; exit code {p.code()} as it announced", file=sys.stderr, flush=True)
         failed = [p for p in self.procs if p.code() != 0]
         for p in failed:
             print(f"gaas launch: {p.name} exited with code {p.code()}", file=sys.stderr, flush=True)

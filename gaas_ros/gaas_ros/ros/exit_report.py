@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import faulthandler
 import json
-import math
 import os
 import signal
 import sys
@@ -12,7 +11,7 @@ import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-from .timeouts import ACK_TIMEOUT, DELIVER_TIMEOUT, SHUTDOWN_GRACE  # noqa: F401  (one place: ros/timeouts.py)
+from .timeouts import ACK_TIMEOUT, DELIVER_TIMEOUT, EXIT_MARGIN, SHUTDOWN_GRACE  # noqa: F401  (ros/timeouts.py)
 
 PREFIX = "gaas-exit "
 TEARDOWN = "gaas-teardown "      # then the exit code; printed as the rclpy/DDS teardown starts (bounded_shutdown)
@@ -45,7 +44,10 @@ def bounded_shutdown(name: str, code: int) -> Iterator[None]:
     at the same moment is in flight (eProsima/Fast-DDS#6513; gdb of a hung bare rclpy process: under
     rcl_node_fini → rmw destroy_participant; the recorder once hung alike after its report). Then
     faulthandler's own thread prints every thread's stack after 2 × SHUTDOWN_GRACE, and SIGALRM, at its
-    default action, ends the process a second later; the launcher reads a SIGALRM after TEARDOWN as `code`."""
+    default action, ends the process half a second later; the launcher reads a SIGALRM after TEARDOWN as
+    `code`. The interpreter's exit comes next, with SIGINT and SIGTERM ignored (stopping.leave), so the alarm is
+    left armed for it: a process still there EXIT_MARGIN later is ended the same way (stacks half a
+    second before). The caller exits right after this block."""
     def give_up() -> None:
         print(f"{name}: rclpy shutdown hung for {SHUTDOWN_GRACE:g} s after the exit report; exiting",
               file=sys.stderr, flush=True)
@@ -55,12 +57,17 @@ def bounded_shutdown(name: str, code: int) -> Iterator[None]:
     timer = threading.Timer(SHUTDOWN_GRACE, give_up)
     timer.daemon = True
     timer.start()
-    faulthandler.dump_traceback_later(2 * SHUTDOWN_GRACE, exit=False)
-    signal.signal(signal.SIGALRM, signal.SIG_DFL)
-    signal.alarm(math.ceil(2 * SHUTDOWN_GRACE) + 1)
+    watch(2 * SHUTDOWN_GRACE)
     try:
         yield
     finally:
-        signal.alarm(0)
         timer.cancel()
-        faulthandler.cancel_dump_traceback_later()
+        watch(EXIT_MARGIN - 0.5)
+
+
+def watch(stacks_after: float) -> None:
+    """Every thread's stack on stderr after `stacks_after` s, then SIGALRM at its default action (it needs
+    no GIL) half a second later; replaces the watch before."""
+    faulthandler.dump_traceback_later(stacks_after, exit=False)
+    signal.signal(signal.SIGALRM, signal.SIG_DFL)
+    signal.setitimer(signal.ITIMER_REAL, stacks_after + 0.5)

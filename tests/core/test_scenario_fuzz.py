@@ -312,7 +312,11 @@ def test_found_by_fuzzing(base, edit, message):
     (b"\xff\xfename: x\n", r"not UTF-8 text \(byte 0: invalid start byte\)"),
     (b"[" * 5000, r"not valid YAML \("),
     (b"concrete: {A: &x [*x], B: [[1]], C: [[1]]}\n", r"concrete\.A\[0\]\[0\]: expected a number, got a list"),
-], ids=["not-utf8", "5000-brackets", "alias-loop-in-a-matrix"])
+    (b"epsilon: !!float nan\n 0", r"not valid YAML \(line 1, column 10: tag:yaml.org,2002:float 'nan 0': could not "
+                                   r"convert string to float"),      # ValueError from inside PyYAML (CI, session 9)
+    (b"epsilon: !!int x\n", r"not valid YAML \(line 1, column 10: tag:yaml.org,2002:int 'x': invalid literal"),
+    (b"epsilon: !!binary 'not base64!'\n", r"not valid YAML \(line 1, column 10: failed to decode base64"),
+], ids=["not-utf8", "5000-brackets", "alias-loop-in-a-matrix", "tagged-float", "tagged-int", "tagged-binary"])
 def test_files_found_by_fuzzing(tmp_path, raw, message):
     path = tmp_path / "bad.yaml"
     path.write_bytes(raw)

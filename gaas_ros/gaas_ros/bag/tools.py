@@ -13,7 +13,7 @@ import numpy as np
 import yaml
 
 from ..core.errors import InputError
-from ..core.scenario import parse_scenario
+from ..core.scenario import parse_scenario, read_yaml
 from ..ros.introspection import flatten, to_plain
 from ..ros.messages import topic_labels
 from .reader import metadata, records, summary
@@ -150,7 +150,7 @@ def loaded(path: str, scenario: str | None = None) -> dict[str, object]:
         text = meta["scenario"]
     else:
         raise InputError(f"{path}: no embedded scenario; pass --scenario FILE")
-    sc = parse_scenario(yaml.safe_load(text), source=scenario or path)
+    sc = parse_scenario(read_yaml(text, scenario or path), source=scenario or path)
     d = _series(path)
     for need in ("plant/state", "abstract/state", "abstract/input", "plant/input"):
         if not d.get(need):

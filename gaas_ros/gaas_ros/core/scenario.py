@@ -88,16 +88,35 @@ def load_scenario(path: str | Path) -> Scenario:
         raise InputError(f"{path}: cannot read the scenario file ({exc.strerror})") from exc
     except UnicodeDecodeError as exc:
         raise InputError(f"{path}: not UTF-8 text (byte {exc.start}: {exc.reason})") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise InputError(f"{path}: not valid YAML ({_yaml_reason(exc)})") from None
-    except RecursionError:
-        raise InputError(f"{path}: not valid YAML (nested too deeply)") from None
+    data = read_yaml(text, str(path))
     try:
         return parse_scenario(data, source=str(p))
     except InputError as exc:
         raise InputError(f"{path}: {exc}") from None
+
+
+class _Loader(yaml.SafeLoader):
+    """PyYAML's safe loader, whose constructors' own errors (a value its explicit tag cannot build:
+    `!!float nan 0`, `!!int x`, `!!binary` that is not base64) become YAML errors at the value's line."""
+
+    def construct_object(self, node: yaml.Node, deep: bool = False) -> Any:
+        try:
+            return super().construct_object(node, deep)
+        except yaml.YAMLError:
+            raise
+        except (ValueError, TypeError, ArithmeticError) as exc:       # binascii.Error is a ValueError
+            value = f" {node.value!r}" if isinstance(node, yaml.ScalarNode) else ""
+            raise yaml.constructor.ConstructorError(None, None, f"{node.tag}{value}: {exc}", node.start_mark) from None
+
+
+def read_yaml(text: str, source: str) -> Any:
+    """The data of a YAML text, or an InputError naming `source` and where the YAML is wrong."""
+    try:
+        return yaml.load(text, Loader=_Loader)
+    except yaml.YAMLError as exc:
+        raise InputError(f"{source}: not valid YAML ({_yaml_reason(exc)})") from None
+    except RecursionError:
+        raise InputError(f"{source}: not valid YAML (nested too deeply)") from None
 
 
 def _yaml_reason(exc: yaml.YAMLError) -> str:

@@ -97,7 +97,7 @@ def load_scenario(path: str | Path) -> Scenario:
 
 class _Loader(yaml.SafeLoader):
     """PyYAML's safe loader, whose constructors' own errors (a value its explicit tag cannot build:
-    `!!float nan 0`, `!!int x`, `!!binary` that is not base64) become YAML errors at the value's line."""
+    `!!float nan 0`, `!!int x`) become YAML errors at the value's line."""
 
     def construct_object(self, node: yaml.Node, deep: bool = False) -> Any:
         try:

@@ -85,6 +85,7 @@ def bench(quick: bool) -> list[Row]:
     return [Row("start-up to exit: `gaas launch case_study_1.yaml --duration 1 --record` (10 steps), command to "
                 f"exit (s, best / median of {n})", f"{min(launch):.2f} / {pct(launch, 50):.2f}",
                 f"4 bare rclpy processes: start, match one reliable transient-local topic, exchange, exit: "
-                f"{min(bare):.2f} / {pct(bare, 50):.2f}" + (f" ({len(hung)} set(s) redone: a process hung > {HUNG:g} s "
-                "in FastDDS's participant destruction)" if hung else ""), f"{ratio:.1f}× (best), {pct(launch, 50) / pct(bare, 50):.1f}× "
-                "(median)", "≤ 3× the floor")]
+                f"{min(bare):.2f} / {pct(bare, 50):.2f}" + (f" ({len(hung)} set(s) redone: a process hung > "
+                                                             f"{HUNG:g} s in FastDDS's participant destruction)"
+                                                             if hung else ""),
+                f"{ratio:.1f}× (best), {pct(launch, 50) / pct(bare, 50):.1f}× (median)", "≤ 3× the floor")]

@@ -23,8 +23,7 @@ from pathlib import Path
 
 from .core.certified import certify
 from .core.errors import GaasError
-from .ros.exit_report import PREFIX as EXIT_PREFIX
-from .ros.exit_report import TEARDOWN
+from .ros.exit_report import PREFIX as EXIT_PREFIX, TEARDOWN
 from .ros.names import CLOCK
 from .ros.stopping import LAUNCHER, blocked
 from .ros.dds import use_profile

@@ -17,9 +17,9 @@ from paths import CONFIG, ROOT
 from rosproc import Process, Watch, gaas, unique_domain
 
 # who reads each input topic: a rejection names the reader (`gaas_ros: <node>`) and the topic
-INJECTED = ("/plant/state", "/plant/input", "/abstract/state", "/abstract/input", "/abstract/jumps")
 READERS = {"/plant/state": ("interface", "abstract_planner"), "/plant/input": ("plant_simulator",),
            "/abstract/state": ("interface",), "/abstract/input": ("interface",), "/abstract/jumps": ("interface",)}
+INJECTED = tuple(READERS)      # every input topic of the loop
 
 
 def _injector(domain):

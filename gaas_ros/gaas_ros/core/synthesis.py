@@ -144,12 +144,12 @@ def synthesize(problem: Problem, options: SynthesisOptions = SynthesisOptions(),
 
     for a1 in map(float, grid[:0:-1]):
         best = max((pt.value for pt in points.values() if pt is not None), default=-math.inf)
-        if anchor is not None and ceiling(a1) * (1 + PRUNE_SLACK) < best and consistent():
-            ceilings[a1] = ceiling(a1)
-            trace.append((a1, None, f"not solved: rate ≤ {ceiling(a1):.5g} (the SDP's rate at a1 = {a0:.4g} "
+        if anchor is not None and (cap := ceiling(a1)) * (1 + PRUNE_SLACK) < best and consistent():
+            ceilings[a1] = cap
+            trace.append((a1, None, f"not solved: rate ≤ {cap:.5g} (the SDP's rate at a1 = {a0:.4g} "
                                     f"× a1/{a0:.4g}), below the best {best:.5g}"))
             if progress:
-                progress(len(trace), total, f"a1 = {a1:.4g}: not solved, rate ≤ {ceiling(a1):.5g}")
+                progress(len(trace), total, f"a1 = {a1:.4g}: not solved, rate ≤ {cap:.5g}")
         else:
             evaluate(a1)
     values = [evaluate(float(a1)) for a1 in grid]

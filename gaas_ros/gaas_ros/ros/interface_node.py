@@ -85,8 +85,8 @@ class Interface(GaasNode):
         self.statuses = 0                                # /diagnostics messages published
         self.status_due, self.last_level = 0.0, None
         self.ulabels = topic_labels(PLANT_INPUT, self.m)
-        self.names = {PLANT_STATE: topic_labels(PLANT_STATE, self.n), ABSTRACT_STATE: topic_labels(ABSTRACT_STATE, self.nr),
-                      ABSTRACT_INPUT: input_labels(self.mr)}     # as published
+        self.names = {PLANT_STATE: topic_labels(PLANT_STATE, self.n),      # as published
+                      ABSTRACT_STATE: topic_labels(ABSTRACT_STATE, self.nr), ABSTRACT_INPUT: input_labels(self.mr)}
         self.pub_u = None                                # offered once the planner is heard and agrees (check_peers)
         self.pub_v = self.create_publisher(Float64, SIM_FUNCTION, self.qos)
         self.pub_err = self.create_publisher(Float64, OUTPUT_ERROR, self.qos)

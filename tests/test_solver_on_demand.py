@@ -1,6 +1,6 @@
 """cvxpy (0.8 s to import) is loaded only to synthesize: a process that runs on a given certificate,
 as every node does, never loads it, nor core/synthesis.py or core/sdp.py; nor do `gaas verify`,
-`gaas simulate` and `gaas max-step` of such a scenario.
+`gaas simulate`, `gaas compare` (the baseline, one abstract input) and `gaas max-step` of such a scenario.
 
 Each check runs in a fresh interpreter, so nothing imported by the test process counts.
 """
@@ -14,7 +14,7 @@ import sys
 import pytest
 from paths import CONFIG
 
-SOLVER_MODULES = ("cvxpy", "gaas_ros.core.synthesis", "gaas_ros.core.sdp", "gaas_ros.core.minimisers")
+SOLVER_MODULES = ("cvxpy", "gaas_ros.core.synthesis", "gaas_ros.core.sdp")
 
 
 def _run(code: str) -> dict:
@@ -28,17 +28,19 @@ def test_a_given_certificate_is_read_verified_and_run_without_the_solver() -> No
 import json, sys
 from gaas_ros.core.scenario import load_scenario
 from gaas_ros.core.verification import verify
+from gaas_ros.core.baseline import baseline_certificate
 import gaas_ros.ros.interface_node, gaas_ros.ros.planner_node, gaas_ros.ros.plant_node
 import gaas_ros.ros.graph_tools, gaas_ros.bag.recorder, gaas_ros.bag.tools, gaas_ros.launcher
 scenario = load_scenario({str(CONFIG / "case_study_1.yaml")!r})
 problem, cert, rbar_max, synthesis = scenario.resolve()
 report = verify(problem, cert, rbar_max=rbar_max)
+baseline_certificate(problem, cert)                  # the interface's --method baseline
 x0, xhat0, uhat0 = scenario.initial_state()
 import contextlib, io
 from gaas_ros.cli import main
 with contextlib.redirect_stdout(io.StringIO()):
-    for command in ("verify", "simulate", "max-step"):
-        extra = ["--duration", "20"] if command == "simulate" else []
+    for command in ("verify", "simulate", "compare", "max-step"):
+        extra = ["--duration", "20"] if command in ("simulate", "compare") else []
         code = main([command, {str(CONFIG / "case_study_1.yaml")!r}] + extra)
         assert code == 0, (command, code)
 print(json.dumps({{"passed": report.passed, "synthesized": synthesis is not None, "uhat0": list(uhat0),

@@ -48,8 +48,22 @@ PATH_TOKEN = re.compile(r"""\.(?P<field>[A-Za-z_]\w*)
                           |\{(?P<key>[A-Za-z_]\w*)==(?P<literal>"(?:[^"\\]|\\.)*"|-?\d+(?:\.\d+)?)\}""", re.X)
 
 
+# A path may end in one math modifier, applied to the number Foxglove's Plot makes of each value.
+MODIFIERS = {"negative": lambda v: -v, "abs": abs}
+
+
+def split_modifier(path: str) -> tuple[str, str | None]:
+    m = re.fullmatch(r"(.*)\.@(\w+)", path)
+    if not m:
+        return path, None
+    if m[2] not in MODIFIERS:
+        raise ValueError(f"message path {path!r}: modifier @{m[2]} is not one this check knows")
+    return m[1], m[2]
+
+
 def parse_path(path: str) -> tuple[str, list[re.Match]]:
-    """`/topic.field[0]`, `[:]` slices and `{field=="value"}` filters → (topic, tokens)."""
+    """`/topic.field[0]`, `[:]` slices and `{field=="value"}` filters → (topic, tokens); a modifier is ignored."""
+    path = split_modifier(path)[0]
     m = re.match(r"/[^.\[{]*", path)
     if not m:
         raise ValueError(f"message path {path!r} does not start with a topic")
@@ -85,16 +99,8 @@ def path_values(path: str, message: dict) -> list:
             else:
                 out += v[int(t["start"]) if t["start"] else None:int(t["stop"]) if t["stop"] else None]
         values = out
-    return values
-
-
-def is_reference_line(value: str) -> bool:
-    """Foxglove's Plot draws a series whose path is a number as a horizontal line at that value."""
-    try:
-        float(value)
-        return True
-    except ValueError:
-        return False
+    modifier = split_modifier(path)[1]
+    return [MODIFIERS[modifier](float(v)) for v in values] if modifier else values
 
 
 # --- a live run --------------------------------------------------------------------------------------------------
@@ -273,12 +279,8 @@ def test_layout_plots_fields_the_recording_has(foxglove):
     scenario = yaml.safe_load(SCENARIO.read_text())
     fox = foxglove["messages"]
     plotted: dict[str, list[float]] = {}
-    references = []
     for pid, cfg in layout["configById"].items():
         for p in cfg.get("paths", []):
-            if is_reference_line(p["value"]):
-                references.append(float(p["value"]))
-                continue
             topic, tokens = parse_path(p["value"])
             assert topic in fox, f"{pid}: {p['value']!r}: no topic {topic} in the recording"
             per_message = [path_values(p["value"], m) for m in fox[topic]]
@@ -290,9 +292,13 @@ def test_layout_plots_fields_the_recording_has(foxglove):
     # y and ŷ are x[0] and x̂[0] (C = [1 0], Ĉ = [1] in case study 1), as the plant and planner publish them
     assert plotted["/plant/state.position[0]"] == [m["position"][0] for m in fox["/plant/state"]]
     assert plotted["/abstract/state.position[0]"] == [m["position"][0] for m in fox["/abstract/state"]]
-    eps = [v for k, v in plotted.items() if k.startswith("/diagnostics")]
-    assert len(eps) == 1 and set(eps[0]) == {scenario["epsilon"]}            # ε as the interface reports it
-    assert sorted(references) == [-scenario["input_bound"], scenario["input_bound"]]   # ±b
+    # ε and ±b as the interface reports them on /diagnostics, not constants of one scenario
+    relation = '/diagnostics.status[:]{name=="gaas_ros: interface relation"}.values[:]'
+    b = scenario["input_bound"]
+    assert set(plotted[relation + '{key=="epsilon"}.value']) == {scenario["epsilon"]}
+    assert set(plotted[relation + '{key=="input_bound"}.value']) == {b}
+    assert set(plotted[relation + '{key=="input_bound"}.value.@negative']) == {-b}
+    assert len([k for k in plotted if k.startswith("/diagnostics")]) == 3
     for pid, cfg in layout["configById"].items():
         topic = cfg.get("topicToRender") or cfg.get("topicPath")
         if topic is not None:

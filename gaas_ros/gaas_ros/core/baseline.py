@@ -11,16 +11,16 @@ import numpy as np
 
 from . import certificate as cf
 from .certificate import Certificate
+from .minimisers import minimal_baseline_R
 from .systems import Problem
 
 
 def baseline_certificate(problem: Problem, cert: Certificate) -> Certificate:
     """Same M, K, a1, P, Q as `cert`; S = 0 and R = argmin ‖M^{1/2}(BR − PB̂)‖."""
-    from .minimisers import minimal_baseline_R   # cvxpy, only for the baseline
-
     R, _ = minimal_baseline_R(problem, cert)
-    if np.allclose(problem.concrete.B @ R, cert.P @ problem.abstract.B, atol=1e-9):
-        R = np.linalg.lstsq(problem.concrete.B, cert.P @ problem.abstract.B, rcond=None)[0]
+    B, PB = problem.concrete.B, cert.P @ problem.abstract.B
+    if np.allclose(B @ R, PB, atol=1e-9):        # BR = PB̂ solvable: its exact least-norm solution
+        R = np.linalg.lstsq(B, PB, rcond=None)[0]
     return cert.baseline(R)
 
 

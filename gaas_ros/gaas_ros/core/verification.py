@@ -9,6 +9,7 @@ import numpy as np
 from . import certificate as cf
 from .certificate import Certificate
 from .errors import InputError
+from .minimisers import minimal_rbar1, minimal_rbar2
 from .systems import Problem
 
 INPUT_FORMS = ("exact", "paper")
@@ -161,9 +162,6 @@ def _argmin_checks(problem: Problem, cert: Certificate, r1: float, r2: float, to
 
     Informational: the proof of Thm 4.2 needs only r̄1, r̄2 evaluated at the chosen Q, R, S.
     """
-    if r1 > tol or r2 > tol:       # cvxpy: loaded only where a minimisation is needed
-        from .minimisers import minimal_rbar1, minimal_rbar2
-
     out = []
     for name, source, value, best in (
         ("Q minimises ‖M^{1/2}(AP − PÂ + BQ)‖", "eq. (linear QRS select 1)", r1,

@@ -298,7 +298,7 @@ class Interface(GaasNode):
         self.statuses += 1
         message = "; ".join(f[1] for f in faults) or f"relation holds: margin ε − V_g = {self.eps - V:.6g}"
         values = {"method": self.method, "t": t, "V_g": V, "output_error": err, "epsilon": self.eps,
-                  "margin": self.eps - V, **self.monitor.count, **self.count}
+                  "input_bound": self.b, "margin": self.eps - V, **self.monitor.count, **self.count}
         self.pub_diag.publish(diagnostics(t, [status(f"{NAME} relation", level, message, values)]))
 
     def reject(self, reason: str) -> None:

@@ -38,6 +38,18 @@ def test_a_measured_margin_that_cannot_be_governed_exits_2(tmp_path):
     assert gaas("simulate", str(DATA / "fast_plant.yaml")).returncode == 0
 
 
+def test_the_measured_margin_out_of_step_is_refused_with_exit_2():
+    """V_g is measured at the steps: the measured margin needs sampled offline and lockstep live."""
+    sc = str(DATA / "fast_plant.yaml")
+    r = gaas("simulate", sc, "--mode", "continuous")
+    assert r.returncode == 2 and "'measured' needs simulation.mode 'sampled'" in r.stderr, r.stderr
+    r = gaas("launch", sc, "--mode", "realtime", "--duration", "0.1")          # before any node starts
+    assert r.returncode == 2 and "'measured' needs mode 'lockstep'" in r.stderr and "started" not in r.stdout
+    assert "Traceback" not in r.stderr
+    r = gaas("launch", sc, "--mode", "realtime", "--duration", "0.1", "--governor-margin", "apriori")
+    assert r.returncode == 0, r.stdout + r.stderr
+
+
 def test_verify_says_when_the_concrete_system_has_an_invariant_zero_at_zero():
     r = gaas("verify", str(CONFIG / "examples" / "zero_at_zero.yaml"), "--json")
     out = json.loads(r.stdout)

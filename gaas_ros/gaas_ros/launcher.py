@@ -286,6 +286,7 @@ class Launch:
         o = self.governor
         self.governor_options = c.scenario.governor.overridden(o.get("governor"), o.get("governor_margin"),
                                                                o.get("governor_fraction"))
+        self.governor_options.check_mode(self.mode)
         self.loaded = c.scenario
         return c.path
 

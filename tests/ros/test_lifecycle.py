@@ -8,11 +8,12 @@ import time
 
 import yaml
 
-from paths import CONFIG
+from paths import CONFIG, ROOT
 from probe import Probe
 from rosproc import ros2_run, unique_domain
 
 LOOP = ("interface", "abstract_planner", "plant_simulator")
+DATA = ROOT / "tests" / "data"
 
 
 def test_configure_activate_run_and_no_node_subscribes_to_clock():
@@ -83,3 +84,10 @@ def test_autostart_exits_2_on_a_failing_certificate(tmp_path):
     r = gaas(["run", "interface", "--ros-args", "-p", f"scenario:={path}"], unique_domain(), timeout=120)
     assert r.returncode == 2, r.stdout + r.stderr
     assert "the certificate fails" in r.stderr and "Traceback" not in r.stderr + r.stdout
+
+
+def test_autostart_exits_2_on_the_measured_margin_in_realtime():
+    """A node refuses at configure a governor it cannot run soundly (realtime applies û a sample late)."""
+    node = ros2_run("interface", {"scenario": DATA / "fast_plant.yaml", "mode": "realtime"}, unique_domain())
+    assert node.wait(120) == 2, node.output
+    assert "'measured' needs mode 'lockstep'" in node.output and "Traceback" not in node.output

@@ -70,7 +70,8 @@ def test_realtime_checks_jumps_that_come_before_the_first_plant_state():
     domain = unique_domain()
     scenario = ROOT / "gaas_ros" / "config" / "step_commands.yaml"
     node = Process(["-m", "gaas_ros.cli", "run", "interface", "--ros-args", "-p", f"scenario:={scenario}",
-                    "-p", "mode:=realtime", "-p", "foreign_publishers:=accept"], domain, cwd=ROOT)
+                    "-p", "mode:=realtime", "-p", "governor_margin:=apriori", "-p", "foreign_publishers:=accept"],
+                   domain, cwd=ROOT)       # the scenario's measured margin needs lockstep
     ctx, inj, pubs = _injector(domain)
     # the injector poses as the planner: the interface takes abstract samples only from a publisher on its
     # certificate (asked through the publisher's certificate_id parameter, so the injector must answer)
@@ -86,7 +87,7 @@ def test_realtime_checks_jumps_that_come_before_the_first_plant_state():
         while pubs["/abstract/jumps"].get_subscription_count() < 1 and time.monotonic() < end:
             time.sleep(0.05)
         pubs["/abstract/jumps"].publish(msg)
-        time.sleep(1.0)
+        assert node.wait_for("violates Cor. 4.3", 30), node.output          # the interface judged it
     finally:
         code = node.stop()
         executor.shutdown()

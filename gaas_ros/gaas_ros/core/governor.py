@@ -74,6 +74,15 @@ class GovernorOptions:
         """Active with margin `measured`: the planner, the interface and the simulator observe V_g(t_k)."""
         return self.active and self.margin == "measured"
 
+    def check_mode(self, mode: str) -> None:
+        """Margin `measured` needs V_g measured at the steps at which û is applied: offline `sampled`, live
+        `lockstep`. In `continuous` there are no steps; in `realtime` u follows û a sample late, so jumps that
+        the measurement admits can break ε there (docs/governor.md). An InputError names the mode."""
+        if self.measures and mode not in ("sampled", "lockstep"):
+            need = "mode 'lockstep'" if mode == "realtime" else "simulation.mode 'sampled'"
+            raise InputError(f"governor.margin: 'measured' needs {need} (V_g measured at the planner's steps, û "
+                             f"applied at its stamp), not {mode!r}; use margin 'apriori'")
+
     def overridden(self, policy: str | None, margin: str | None, fraction: str | None,
                    where: str = "--governor-fraction") -> "GovernorOptions":
         """These options with the non-empty overrides of a command line or node parameters."""

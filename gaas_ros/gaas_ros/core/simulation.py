@@ -129,9 +129,7 @@ def simulate(problem: Problem, cert: Certificate, controller: Controller, initia
     v0 = cf.simulation_function(cert, x0, xh0, controller.value(initial.t0, xh0))
     gov = None
     if governor is not None and governor.active:
-        if governor.margin == "measured" and options.mode != "sampled":
-            raise InputError("governor.margin: 'measured' needs simulation.mode 'sampled' (V_g is measured at the "
-                             "planner's steps)")
+        governor.check_mode(options.mode)
         gov = Governor(problem, cert, rbar_max, options.step, governor, initial.t0, v0)
     rollout = AbstractRollout(a, controller, initial.t0, xh0, gov)
     monitor = RelationMonitor(problem, cert, rbar_max, options.step, saturate=options.saturate)

@@ -40,7 +40,6 @@ from rclpy.qos import HistoryPolicy  # noqa: E402
 
 from ..core.certified import Certified, Stopped, certify  # noqa: E402
 from ..core.errors import GaasError, InputError  # noqa: E402
-from ..core.governor import GovernorOptions  # noqa: E402
 from ..core.scenario import Scenario  # noqa: E402
 from .exit_report import bounded_shutdown, exit_line, rss_mb  # noqa: E402
 from .lean import EXECUTORS, spin_loop  # noqa: E402
@@ -184,14 +183,9 @@ class GaasNode(LifecycleNode):
         try:
             self.governor = self.scenario.governor.overridden(self.policy, self.margin, self.fraction,
                                                               "governor_fraction")
+            self.governor.check_mode(self.mode)
         except InputError as exc:
             raise GaasError(f"parameter {exc}") from None
-        if self.mode == "realtime" and self.governor.margin == "measured":
-            # The measured margin leaves no slack, and in realtime u follows û a sample late, so jumps it
-            # admits can break ε there (docs/governor.md). Lockstep only.
-            self.get_logger().warning("governor margin measured needs lockstep (û applied at its stamp); "
-                                      "realtime uses the a-priori margin")
-            self.governor = GovernorOptions(self.governor.policy, "apriori", self.governor.jump_fraction)
         self.step = self.step or self.scenario.simulation.step
         self.duration = self.duration or self.scenario.simulation.duration
         self.t0 = self.scenario.initial.t0

@@ -79,7 +79,6 @@ class Interface(GaasNode):
         self.stale_said = -STALE_REPEAT                   # wall time of the last lockstep staleness WARN
         self.last_u: np.ndarray | None = None
         self.done = False
-        self.rt_faults: list[tuple[int, str]] = []
         self.count = dict(rejected=0, stale=0)          # the node's own; the relation's are the monitor's
         self.summary_printed = False
         self.statuses = 0                                # /diagnostics messages published
@@ -173,7 +172,9 @@ class Interface(GaasNode):
             self.latest[topic] = (time.monotonic(), value)
             if topic == ABSTRACT_JUMPS and value:
                 x = self.latest.get(PLANT_STATE, (0.0, None))[1]      # measured with the latest x, if any
-                self.rt_faults += self.levels(self.monitor.check_jumps(value, None if x is None else lambda _t: x))
+                found = self.levels(self.monitor.check_jumps(value, None if x is None else lambda _t: x))
+                if found:               # said at once: the next plant/state may be long in coming, or never come
+                    self.publish_status(stamp * 1e-9, float("nan"), float("nan"), found, True)
             if topic == PLANT_STATE:
                 self.realtime_step(stamp, value)
             return
@@ -227,7 +228,6 @@ class Interface(GaasNode):
         now = time.monotonic()
         if ABSTRACT_STATE not in self.latest or ABSTRACT_INPUT not in self.latest:
             return
-        faults, self.rt_faults = self.rt_faults, []
         t = stamp * 1e-9
         k = self.index_of(stamp)
         self.done = k is not None and k >= self.steps
@@ -239,9 +239,9 @@ class Interface(GaasNode):
             self.pub_u.publish(joint_state(t, u, self.ulabels))
             text = (f"abstract samples are stale: {age:.3f} s old > stale_timeout {self.stale_timeout:g} s; "
                     + ("holding the last valid u" if hold else "applying u = 0"))
-            self.publish_status(t, float("nan"), float("nan"), faults + [(ERROR, text)], True)
+            self.publish_status(t, float("nan"), float("nan"), [(ERROR, text)], True)
             return
-        self.apply(t, x, self.latest[ABSTRACT_STATE][1], self.latest[ABSTRACT_INPUT][1], None, faults)
+        self.apply(t, x, self.latest[ABSTRACT_STATE][1], self.latest[ABSTRACT_INPUT][1], None, [])
 
     def check_plant_alive(self) -> None:
         """plant/state silent for longer than stale_timeout once the run has begun: say so."""

@@ -65,7 +65,7 @@ class Proc:
 
     def code(self) -> int | None:
         """Its exit code, None while it runs. SIGALRM after its teardown line is its watchdog: the DDS
-        teardown or the interpreter's exit hung once everything was done (ros/exit_report.py), so the code
+        teardown or the interpreter's exit hung after everything was done (ros/exit_report.py), so the code
         is the announced one."""
         rc = self.popen.poll()
         return self.teardown if rc == -signal.SIGALRM and self.teardown is not None else rc

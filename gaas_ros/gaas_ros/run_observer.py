@@ -34,7 +34,7 @@ class RunObserver:
         self.ended: str | None = None                # the plant's last word: "run complete" / "run aborted"
         self.certificates: dict[str, str] = {}       # node → certificate_id, from their statuses
         # every entity before the spin thread starts: rclpy's executor is not safe against entities added
-        # from another thread while it waits (the thread died of it under load, and readiness was never seen)
+        # from another thread while it waits (the spin thread can die of it, and readiness would never be seen)
         self.clients = {n: self.node.create_client(GetState, f"{n}/get_state") for n in nodes}
         self.node.create_subscription(DiagnosticArray, DIAGNOSTICS, self.on_diagnostics, control_qos(100, mode))
         self.executor = SingleThreadedExecutor(context=self.context)

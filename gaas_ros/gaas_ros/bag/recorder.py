@@ -188,8 +188,8 @@ class Recorder(Node):
     def check_sequence(self, topic: str, sn: int) -> None:
         """A writer numbers its samples 1, 2, 3, ... (DDS sequence numbers). With one writer on the topic a
         jump means samples never reached this callback although the writer may count them as delivered
-        (issue 13: a recorder stopped for 60 s lost a block that its DDS layer had acknowledged); WARN at
-        once with the range, so a loss is located in time, not only counted at exit."""
+        (the reader's DDS layer acknowledges what it received, not what was taken); WARN at once with the
+        range, so a loss is located in time, not only counted at exit."""
         if self.expect != "lockstep" or not 0 < sn < 1 << 62:   # realtime is best-effort; unnumbered
             return
         last = self.last_sn.get(topic, 0)

@@ -1,10 +1,10 @@
 """The three matrix functions a run needs (exp, null space, generalized symmetric eigenvalues), in numpy alone.
 
-Importing scipy.linalg costs a process about 0.25 s of CPU (scipy 1.16 pulls numpy.testing, numpy.f2py and
-numpy.random in through its array-API layer), and every process of `gaas launch` (the launcher and the
-three nodes) needs only these: verification, the step bounds, the exact zero-order hold and the rollouts.
-Synthesis, LQR and the continuous-time reference still use scipy (imported there); the root finder is
-core/roots.py. tests/core/test_linalg.py checks them against scipy.
+Importing scipy.linalg adds to every process's start-up CPU (scipy 1.16 pulls numpy.testing, numpy.f2py and
+numpy.random in through its array-API layer; BENCHMARKS.md, Start-up), and every process of `gaas launch`
+(the launcher and the three nodes) needs only these: verification, the step bounds, the exact zero-order
+hold and the rollouts. Synthesis, LQR and the continuous-time reference still use scipy (imported there);
+the root finder is core/roots.py. tests/core/test_linalg.py checks them against scipy.
 """
 
 from __future__ import annotations
@@ -55,7 +55,7 @@ def expm(A: np.ndarray) -> np.ndarray:
     from ‖A^k‖^{1/k} (Al-Mohy and Higham, "A new scaling and squaring algorithm for the matrix exponential",
     SIAM J. Matrix Anal. Appl. 31(3), 2009, Alg. 3.1 without the ℓ correction, as scipy's expm): ‖A‖ alone
     over-scales a non-normal A (a rollout's ramp block is nilpotent), and every needless squaring costs
-    accuracy (case study 1's switching times: 4e-14 relative instead of 2e-16)."""
+    accuracy (case study 1's switching times: BENCHMARKS.md, Offline simulation)."""
     A = np.asarray(A, dtype=float)
     if A.ndim != 2 or A.shape[0] != A.shape[1]:
         raise ValueError(f"expm: expected a square matrix, got shape {A.shape}")

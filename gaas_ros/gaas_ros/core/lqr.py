@@ -8,8 +8,8 @@ K is the LQR gain for the weights (CᵀC + δI, ρI) and M = s·X with X the Ric
   s = the least scale with CᵀC ⪯ sX and ε√λmax(K (sX)⁻¹ Kᵀ) ≤ β     (CᵀC ⪯ M; eq. input constraint)
 over a log grid of ρ; P, Q, R, S are the selection's particular solutions. Every candidate goes through
 `verify`, like an SDP optimum; the best by the synthesis objective is returned. No optimality claim:
-where the SDP solves, its optimum is as good up to its a1 resolution (case study 1: 0.2842 against
-the best seed's 0.2845), and it also optimises over the free part of S.
+where the SDP solves, its optimum is as good up to its a1 resolution, and it also optimises over the
+free part of S.
 """
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
 """Brent's root finder, step for step as scipy.optimize.brentq (scipy/optimize/Zeros/brentq.c), so that a
-run's processes need not import scipy.optimize (0.2 s and ~40 MiB, mid-run at the first surface crossing).
+run's processes need not import scipy.optimize (a costly import, and mid-run: at the first surface crossing).
 tests/core/test_roots.py checks that it returns what scipy's does, to the last bit."""
 
 from __future__ import annotations

@@ -10,16 +10,14 @@ SOLVERS = ("CLARABEL", "SCS")
 _OK = (cp.OPTIMAL, cp.OPTIMAL_INACCURATE)
 # Settings tried in turn until one reports a solution. Clarabel's default static regularisation (1e-8)
 # perturbs the KKT system of the synthesis SDP, whose optima span W-eigenvalues from 1 to 1e6: it then
-# stops "almost solved" 20–40 % short of the optimum, a different amount at each a1 (bench/synthesis.py,
-# n = 2: rate 6.4 instead of 9.07 at a1 = 0.3). At 1e-12 the same SDPs solve to "optimal"; the default
-# stays as the fallback for a KKT system that needs it.
+# stops "almost solved" well short of the optimum, by a different amount at each a1. At 1e-12 the same
+# SDPs solve to "optimal"; the default stays as the fallback for a KKT system that needs it.
 # SCS (3.2): with its defaults (data normalisation, adaptive step scale) it stops, on the same SDPs, at
-# iterates whose certificates scatter between neighbouring a1 from "no M ≻ 0" to a third of the optimum
-# (bench/synthesis.py, n = 2: 14 of the 24 grid values below the cliff verify, best 5.69). Without
-# normalisation and with the scale fixed at 1 its iterates settle within 2000 iterations, still short of
-# "optimal" (about 55 % of Clarabel's rate) but at every a1 alike: the verified rate rises with a1 to the
-# cliff as Clarabel's does (24 of 24 verify, best 9.71), so the a1 search can follow it. The defaults stay
-# as the fallback when that reports no solution.
+# iterates whose certificates scatter between neighbouring a1 from "no M ≻ 0" to a fraction of the
+# optimum, so the a1 search sees noise. Without normalisation and with the scale fixed at 1 its iterates
+# settle short of "optimal" but at every a1 alike: the verified rate rises with a1 to the cliff as
+# Clarabel's does, so the a1 search can follow it. The defaults stay as the fallback when that reports
+# no solution. The measurements: docs/synthesis_search.md.
 SETTINGS = {"CLARABEL": ({"static_regularization_constant": 1e-12}, {}),
             "SCS": ({"eps": 1e-9, "max_iters": 20000, "normalize": False, "scale": 1.0, "adaptive_scale": False},
                     {"eps": 1e-9, "max_iters": 20000})}

@@ -64,7 +64,7 @@ A1_XATOL = 0.01             # refinement stops when log a1 is known to ±0.01 (a
 TRUST_RTOL = 0.01           # a verified value more than 1 % off the SDP's marks the solve untrusted
 A1_NEAR = 0.05              # refine every local maximum of the grid within 5 % of the best value
 A1_CLIFF = 10.0             # a drop by this factor between neighbours is a cliff (a rise ∝ a1 over a coarse
-                            # grid step of the bench, 10^0.75, is a factor 5.6; the cliffs drop 100×)
+                            # grid step, e.g. 10^0.75, is a factor 5.6; a cliff drops by orders of magnitude)
 PRUNE_SLACK = 0.05          # an a1 is skipped only if its ceiling is 5 % below the best verified value (a
                             # trusted solve agrees with its verification to TRUST_RTOL = 1 %)
 

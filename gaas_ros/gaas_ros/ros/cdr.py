@@ -1,8 +1,8 @@
 """sensor_msgs/JointState, std_msgs/Float64 and rosgraph_msgs/Clock as CDR bytes, without rosidl objects.
 
 The control loop publishes and takes these serialized (rclpy's publish of bytes, a raw subscription):
-filling a JointState through rosidl's setters costs ~20 µs and rclpy's deserialize ~25 µs a message
-(measured here), this module's encode and decode 4–8 µs.
+filling a JointState through rosidl's setters and rclpy's deserialize cost several times this module's
+encode and decode (docs/ros2.md).
 
 The wire format is what rmw_fastrtps writes (OMG CDR, XCDR1): a 4-byte encapsulation header (00 01 00 00:
 little-endian; 00 00: big-endian, decoded too), then the fields in order, each aligned to its own size

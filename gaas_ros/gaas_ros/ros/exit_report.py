@@ -41,9 +41,9 @@ def bounded_shutdown(name: str, code: int) -> Iterator[None]:
     A hang that releases the GIL: the timer says so and exits with `code`. A hang that holds it starves
     every Python thread. FastDDS 2.14 does that: destroying the last node destroys the participant, and
     DomainParticipant::set_listener(nullptr) busy-spins while a discovery callback of a peer that leaves
-    at the same moment is in flight (eProsima/Fast-DDS#6513; gdb of a hung bare rclpy process: under
-    rcl_node_fini → rmw destroy_participant; the recorder once hung alike after its report). Then
-    faulthandler's own thread prints every thread's stack after 2 × SHUTDOWN_GRACE, and SIGALRM, at its
+    at the same moment is in flight (eProsima/Fast-DDS#6513; it spins under rcl_node_fini → rmw
+    destroy_participant, in the recorder too). Then faulthandler's own thread prints every thread's
+    stack after 2 × SHUTDOWN_GRACE, and SIGALRM, at its
     default action, ends the process half a second later; the launcher reads a SIGALRM after TEARDOWN as
     `code`. The interpreter's exit comes next, with SIGINT and SIGTERM ignored (stopping.leave), so the alarm is
     left armed for it: a process still there EXIT_MARGIN later is ended the same way (stacks half a

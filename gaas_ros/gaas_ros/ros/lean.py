@@ -5,7 +5,7 @@ This is the only module that touches rclpy internals (`rclpy._rclpy_pybind11.Wai
 handles, `take_message`, `call_timer`); tests/ros/test_lean.py fails loudly if an rclpy upgrade
 changes them. Every `SERVICE_PERIOD` the standard executor runs once, so parameter services and
 anything else the node owns keep working; while messages stream in, every `STREAMING_SERVICE_PERIOD`
-(one pass costs ~0.4 ms of CPU: at 50 passes/s it was 10 % of the planner's CPU in a lockstep run).
+(a pass of the standard executor is costly in CPU: docs/ros2.md).
 """
 
 from __future__ import annotations

@@ -83,9 +83,9 @@ class PlantSimulator(GaasNode):
     def ready_subscribers(self) -> int:
         """The plant/state readers that count towards `expected` before t0. Lockstep: the reliable ones in
         the graph, and only once this writer has matched every reader the graph shows. A best-effort probe
-        (a test's Watch, `ros2 topic echo`) is no peer: counted, it let the plant start before the
-        recorder had matched, and the samples written before a late reader matched were not held for it
-        by the keep-all writers (issue 13: a 60 s recorder stall then lost the first ~800 steps)."""
+        (a test's Watch, `ros2 topic echo`) is no peer: counted, it could let the plant start before the
+        recorder had matched, and the keep-all writers do not hold for a late reader the samples written
+        before it matched."""
         matched = self.pub_state.get_subscription_count()
         if self.mode != "lockstep":
             return matched

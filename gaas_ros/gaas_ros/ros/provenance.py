@@ -1,4 +1,4 @@
-"""Who published a sample: only the expected node drives the loop (issue 13).
+"""Who published a sample: only the expected node drives the loop.
 
 A control-loop subscription is guarded: its samples are used only from the publisher that should send
 them, identified through the ROS graph (node name and namespace) and pinned by the publisher GID of its

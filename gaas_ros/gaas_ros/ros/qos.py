@@ -4,13 +4,13 @@ Lockstep: reliable, transient-local, keep-all. Publishers and subscribers both u
 lets a subscriber that matches late (the recorder, the interface at start-up) still receive the first
 messages, so no step is lost while discovery completes. A publisher that wants to reach these nodes
 must offer transient-local too. Keep-all, because a keep-last(depth) writer overwrites what a slow
-reader has not acknowledged yet: pausing the recorder (SIGSTOP) for 1 s lost ~600 messages per topic
-at depth 100. A keep-all writer holds them; once its history is full (FastDDS: 5000 samples) publishing
-fails, and GaasNode's publish waits for the reader instead (the loop is paced by the slowest reader).
+reader has not acknowledged yet: a reader that falls more than `depth` samples behind (a stall, SIGSTOP)
+loses the overwritten ones. A keep-all writer holds them; once its history is full (FastDDS: 5000 samples)
+publishing fails, and GaasNode's publish waits for the reader instead (the loop is paced by the slowest reader).
 Realtime: best-effort, volatile, keep-last(depth) (the sensor-data profile). The loop uses the latest sample; a lost
 one is replaced by the next a period later, where reliable delivery would hold the newer samples
-back until the lost one is repaired (FastDDS repairs at its heartbeat period, seconds: measured
-across network namespaces with 5 % loss, tests/ros/test_netns.py).
+back until the lost one is repaired (FastDDS repairs at its heartbeat period: docs/failures.md,
+tests/ros/test_netns.py).
 """
 
 from __future__ import annotations

@@ -29,7 +29,7 @@ from contextlib import contextmanager
 class Flag:
     """Set once, read anywhere; safe to set from a signal handler at any moment. (threading.Event.set takes
     a lock: a second signal that lands inside the first handler's set() then waits on that lock forever.
-    Seen: a process whose launcher died got one parent-death SIGTERM per exiting launcher thread and hung.)"""
+    Signals can come in a burst: a dying launcher sends one parent-death SIGTERM per exiting thread.)"""
 
     __slots__ = ("_set",)
 

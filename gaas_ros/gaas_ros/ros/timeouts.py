@@ -6,8 +6,8 @@ from those waits, so that it never kills a process that is still delivering.
 
 LINGER = 0.5             # realtime: a node whose run completed keeps spinning this long before its exit report
                          # (lockstep waits for its readers' acknowledgements instead: ros/common.py)
-DELIVER_TIMEOUT = 30.0   # a stopping node waits at most this long for its readers' acknowledgements (the
-                         # recorder working off a backlog: after a 15 s pause it needed more than 3.5 s)
+DELIVER_TIMEOUT = 30.0   # a stopping node waits at most this long for its readers' acknowledgements (a
+                         # recorder working off a backlog after a stall can take longer than ACK_TIMEOUT)
 ACK_TIMEOUT = 3.5        # the same after SIGTERM or a second signal (a dead reader never acknowledges): one
                          # FastDDS heartbeat period (3 s) to repair a lost sample
 SHUTDOWN_GRACE = 2.0     # the rclpy/DDS teardown after the exit report; then the process exits anyway

@@ -262,7 +262,7 @@ def _integrate_segment(problem: Problem, cert: Certificate, rec: _Recorder, seg:
             return np.concatenate([problem.concrete.A @ xx + problem.concrete.B @ u,
                                    a.A @ xh + a.B @ uh, w1, np.zeros(mr)])
 
-        from scipy.integrate import solve_ivp    # here: only the continuous-time reference needs it (0.2 s import)
+        from scipy.integrate import solve_ivp    # here: only the continuous-time reference needs it (a costly import)
 
         sol = solve_ivp(rhs, (seg.t0, seg.t1), z0, method="DOP853", t_eval=times, rtol=1e-11, atol=1e-12)
         states = sol.y.T

@@ -206,10 +206,11 @@ def _plots(args: argparse.Namespace, sc: Any, results: list[Any], with_input: bo
     return [str(p) for p in plot_results(results, args.plot, sc.name, with_input)]
 
 
-def _sim_ok(summary: dict[str, Any]) -> bool:
-    return bool(summary["output_error_within_epsilon"] and summary["V_within_epsilon"]
-                and summary["input_within_bound"] and summary["jumps_apriori_failed"] == 0
-                and summary["rbar_violations"] == 0)
+def _sim_ok(s: dict[str, Any]) -> bool:
+    from .core.monitor import violations
+
+    return not violations(s["epsilon"], s["max_V"], s["max_output_error"], s["jumps_apriori_failed"],
+                          s["rbar_violations"], s["max_input_norm"], s["input_bound"])
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:

@@ -23,6 +23,7 @@ from pathlib import Path
 
 from .core.certified import certify
 from .core.errors import GaasError
+from .core.monitor import violations
 from .ros.exit_report import PREFIX as EXIT_PREFIX, TEARDOWN
 from .ros.names import CLOCK
 from .ros.stopping import LAUNCHER, blocked
@@ -367,20 +368,13 @@ class Launch:
         return code
 
     def violations(self) -> str:
-        """What the interface's summary reports against the guarantee (empty: nothing), as `gaas simulate` judges
-        it: ε exceeded, a jump failed Cor. 4.3, r̄ > r̄max; no summary at all is one too."""
+        """What the interface's summary reports against the guarantee (empty: nothing), judged as `gaas simulate`
+        judges it (core/monitor.violations; ‖u‖ ≤ b holds: the interface clips u at b); no summary is one too."""
         s = self.summary
         if not s:
             return "the interface reported no summary"
-        out = []
-        if s["max_V"] > s["epsilon"] or s["max_output_error"] > s["epsilon"]:
-            out.append(f"ε = {s['epsilon']:g} exceeded (max V_g {s['max_V']:.6g}, max ‖y − ŷ‖ "
-                       f"{s['max_output_error']:.6g})")
-        if s["jumps_failed"]:
-            out.append(f"{s['jumps_failed']} jumps failed Cor. 4.3")
-        if s["rbar_violations"]:
-            out.append(f"r̄ > r̄max at {s['rbar_violations']} steps")
-        return "; ".join(out)
+        return "; ".join(violations(s["epsilon"], s["max_V"], s["max_output_error"], s["jumps_failed"],
+                                    s["rbar_violations"]))
 
     def wait_loop_exit(self) -> None:
         """The planner and the interface end by themselves once the run completed (their own step count). A

@@ -172,3 +172,22 @@ def test_a_step_the_measured_margin_cannot_govern_is_refused():
     # the a-priori margin is not refused (its jump fraction comes from the sampled-data certificate)
     simulate(problem, cert, sc.controller, Initial(*sc.initial_state()[:2]),
              dataclasses.replace(sc.simulation, duration=0.2), rmax, governor=GovernorOptions("spread", "apriori"))
+
+
+def test_rbar_leaves_out_a_term_whose_coefficient_is_zero():
+    from gaas_ros.core import certificate as cf
+
+    assert cf.rbar(0.0, 1.0, 2.0, np.inf, 3.0, 4.0) == 11.0                 # 0 · ∞ does not enter: r̄1 = 0
+    assert np.isinf(cf.rbar(0.5, 1.0, 2.0, np.inf, 3.0, 4.0))                # r̄1 > 0: not bounded
+    rows = cf.rbar(0.0, 1.0, 2.0, np.array([np.inf, 1.0]), np.array([1.0, 2.0]), np.array([0.5, 0.0]))
+    assert rows.tolist() == [2.0, 2.0]
+
+
+def test_one_verdict_names_each_violation():
+    from gaas_ros.core.monitor import violations
+
+    assert violations(0.5, 0.4, 0.3, 0, 0, 0.5, 0.5) == []
+    assert violations(0.5, 0.5000001, 0.3, 0, 0) == ["ε = 0.5 exceeded (max V_g 0.5000001, max ‖y − ŷ‖ 0.3)"]
+    assert violations(0.5, 0.1, 0.6, 0, 0)[0].startswith("ε = 0.5 exceeded")
+    assert violations(0.5, 0.1, 0.1, 2, 3) == ["2 jumps failed Cor. 4.3", "r̄ > r̄max at 3 steps"]
+    assert violations(0.5, 0.1, 0.1, 0, 0, 0.6, 0.5) == ["‖u‖ = 0.6 > b = 0.5"]

@@ -155,8 +155,13 @@ def rbar3(cert: Certificate) -> float:
 
 
 def rbar(r1: float, r2: float, r3: float, xhat_norm, uhat_norm, rate_norm):
-    """r̄(x̂, û, dû/dt) = r̄1‖x̂‖ + r̄2‖û‖ + r̄3‖dû/dt‖ (Thm 4.2 (i)); norms may be arrays."""
-    return r1 * xhat_norm + r2 * uhat_norm + r3 * rate_norm
+    """r̄(x̂, û, dû/dt) = r̄1‖x̂‖ + r̄2‖û‖ + r̄3‖dû/dt‖ (Thm 4.2 (i)); norms may be arrays (of one shape). A term
+    whose r̄i is 0 is 0 even where its norm is not bounded (inf): it does not enter the relation."""
+    total = np.zeros(np.shape(rate_norm)) if np.ndim(rate_norm) else 0.0
+    for r, norm in ((r1, xhat_norm), (r2, uhat_norm), (r3, rate_norm)):
+        if r:
+            total = total + r * norm
+    return total
 
 
 def rate_bound(r1: float, r2: float, r3: float, rbar_max: float,

@@ -55,6 +55,22 @@ class StepReport:
     findings: list[Finding] = field(default_factory=list)
 
 
+def violations(eps: float, max_V: float, max_output_error: float, jumps_failed: int, rbar_violations: int,
+               max_input: float = 0.0, input_bound: float = np.inf) -> list[str]:
+    """What a run's figures report against the guarantee (Thm 4.2: V_g, ‖y − ŷ‖ ≤ ε, r̄ ≤ r̄max; Cor. 4.3;
+    ‖u‖ ≤ b), empty when it holds: the one verdict of `gaas simulate` and `gaas launch --fail-on-violation`."""
+    out = []
+    if max_V > eps or max_output_error > eps:
+        out.append(f"ε = {eps:g} exceeded (max V_g {max_V:.9g}, max ‖y − ŷ‖ {max_output_error:.9g})")
+    if jumps_failed:
+        out.append(f"{jumps_failed} jumps failed Cor. 4.3")
+    if rbar_violations:
+        out.append(f"r̄ > r̄max at {rbar_violations} steps")
+    if max_input > input_bound * (1 + 1e-12):
+        out.append(f"‖u‖ = {max_input:.6g} > b = {input_bound:g}")
+    return out
+
+
 class RelationMonitor:
     """Stateful per-step check of the relation; `step` once per sample, in time order."""
 
@@ -113,8 +129,8 @@ class RelationMonitor:
         return float(self._rbar(bound.xhat, bound.uhat, bound.rate))
 
     def _rbar(self, xhat_sup, uhat_sup, rate_sup):
-        """rbar() on sups that may be arrays (one per row)."""
-        return sum((r * s for r, s in zip(self.r, (xhat_sup, uhat_sup, rate_sup)) if r), np.zeros_like(rate_sup))
+        """r̄ on the interval's sups, which may be arrays (one per row)."""
+        return cf.rbar(*self.r, xhat_sup, uhat_sup, rate_sup)
 
     def samples(self, x: np.ndarray, xhat: np.ndarray, uhat: np.ndarray, rbar: np.ndarray, clipped: np.ndarray
                 ) -> tuple[np.ndarray, np.ndarray, list[Finding]]:

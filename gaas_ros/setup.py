@@ -28,10 +28,10 @@ setup(
     entry_points={
         "console_scripts": [
             "gaas = gaas_ros.cli:main",
-            "abstract_planner = gaas_ros.ros.entry:abstract_planner",
-            "interface = gaas_ros.ros.entry:interface",
-            "plant_simulator = gaas_ros.ros.entry:plant_simulator",
-            "recorder = gaas_ros.ros.entry:recorder",
+            "abstract_planner = gaas_ros.entry:abstract_planner",
+            "interface = gaas_ros.entry:interface",
+            "plant_simulator = gaas_ros.entry:plant_simulator",
+            "recorder = gaas_ros.entry:recorder",
         ],
     },
 )

@@ -82,6 +82,22 @@ def imports() -> list[Import]:
     return out
 
 
+def dynamic_imports() -> list[tuple[str, int, str | None]]:
+    """Every importlib.import_module / __import__ call: (module, line, the name if a literal, else None)."""
+    out = []
+    for name, path in modules().items():
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"), str(path))):
+            if not isinstance(node, ast.Call):
+                continue
+            f = node.func
+            called = f.attr if isinstance(f, ast.Attribute) else f.id if isinstance(f, ast.Name) else None
+            if called in ("import_module", "__import__"):
+                arg = node.args[0] if node.args else None
+                literal = arg.value if isinstance(arg, ast.Constant) and isinstance(arg.value, str) else None
+                out.append((name, node.lineno, literal))
+    return out
+
+
 def internal_graph() -> dict[str, set[str]]:
     known = modules()
     graph: dict[str, set[str]] = {m: set() for m in known}

@@ -35,11 +35,12 @@ def test_a_prompt_teardown_is_left_alone():
 def test_a_teardown_that_hangs_holding_the_gil_is_ended_with_its_stacks():
     """A hang that holds the GIL (a C call that never releases it, as FastDDS's participant destruction can:
     ros/exit_report.py) starves the timer thread: faulthandler's own thread prints every thread's stack
-    after 2 × SHUTDOWN_GRACE, then SIGALRM ends the process; its announced code is on stdout before."""
+    after 2 × SHUTDOWN_GRACE, then libc's own timer thread ends the process with its announced code (no GIL,
+    no signal: `ros2 launch` sees the code too)."""
     gil = HANG.replace("time.sleep(60)", "import re; re.match(r'(a+)+$', 'a' * 64 + 'b')   # holds the GIL")
     start = time.monotonic()
     r = subprocess.run([sys.executable, "-c", gil], capture_output=True, text=True, timeout=60)
-    assert r.returncode == -signal.SIGALRM, r.stderr
+    assert r.returncode == 3, r.stderr
     assert time.monotonic() - start < 30
     assert "Timeout (0:00:04)!" in r.stderr and "File \"<string>\"" in r.stderr, r.stderr
     assert r.stdout.splitlines() == ["gaas-exit {}", "gaas-teardown 3"]
@@ -47,12 +48,12 @@ def test_a_teardown_that_hangs_holding_the_gil_is_ended_with_its_stacks():
 
 def test_an_exit_that_hangs_after_the_teardown_is_ended_too():
     """After the teardown the interpreter exits with SIGINT and SIGTERM ignored (stopping.leave); a hang there
-    (here a non-daemon thread the exit waits for) is ended by the alarm the teardown left armed."""
+    (here a non-daemon thread the exit waits for) is ended by the timer the teardown left armed, with the code."""
     after = HANG.replace("time.sleep(60)", "pass") + (
         "\nimport threading\nthreading.Thread(target=time.sleep, args=(60,)).start()   # the exit waits for it")
     start = time.monotonic()
     r = subprocess.run([sys.executable, "-c", after], capture_output=True, text=True, timeout=60)
-    assert r.returncode == -signal.SIGALRM, r.stderr
+    assert r.returncode == 3, r.stderr
     assert time.monotonic() - start < 30
     assert "Timeout (0:00:02)!" in r.stderr and "_shutdown" in r.stderr, r.stderr    # threading._shutdown
     assert r.stdout.splitlines() == ["gaas-exit {}", "gaas-teardown 3"]

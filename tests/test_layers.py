@@ -8,7 +8,8 @@
   below bag; they import no rclpy, so they sit below ros too;
 * ros: gaas_ros/ros/ (nodes, messages, QoS, graph tools);
 * bag: gaas_ros/bag/ (recorder, reader, tools, recovery);
-* launcher: launcher.py; cli: cli.py. The package's __init__.py files belong to their directory's layer.
+* launcher: launcher.py, run_description.py, run_observer.py and entry.py (the processes' entry points);
+  cli: cli.py. The package's __init__.py files belong to their directory's layer.
 
 Every import counts, at module level and inside functions (a function-level import runs when the
 function is called), except under `if TYPE_CHECKING:`. The graph is read with ast, so nothing is imported.
@@ -30,8 +31,9 @@ def layer(module: str) -> str:
         return "output"
     if len(parts) >= 2 and parts[1] in ("core", "ros", "bag"):
         return parts[1]
-    if module in ("gaas_ros.launcher", "gaas_ros.run_description", "gaas_ros.run_observer"):
-        return "launcher"      # the run description is shared by the launcher and the launch file
+    if module in ("gaas_ros.launcher", "gaas_ros.run_description", "gaas_ros.run_observer", "gaas_ros.entry"):
+        return "launcher"      # the run description is shared by the launcher and the launch file; entry
+                               # starts the nodes (ros) and the recorder (bag)
     if module == "gaas_ros.cli":
         return "cli"
     assert module == "gaas_ros", f"{module}: not assigned to a layer (add it to LAYERS in {__file__})"
@@ -57,6 +59,12 @@ def test_every_module_has_a_layer_and_the_graph_is_not_empty() -> None:
     assert ("gaas_ros.core.lqr", "gaas_ros.core.certificate", False) in imports      # from . import certificate
     assert ("gaas_ros.cli", "gaas_ros.launcher", True) in imports                    # inside a function
     assert ("gaas_ros.bag.reader", "mcap", False) in imports                         # third party
+
+
+def test_no_module_of_the_package_is_imported_by_a_name_computed_at_run_time() -> None:
+    """importlib.import_module with a computed name would hide an edge from this graph; the one such call
+    loads ROS message packages (ros/message_types.py), which are third party."""
+    assert [(m, name) for m, _, name in g.dynamic_imports()] == [("gaas_ros.ros.message_types", None)]
 
 
 def test_the_import_graph_has_no_cycle() -> None:

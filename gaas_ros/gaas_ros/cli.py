@@ -306,7 +306,7 @@ def _input_error(text: str) -> Exception:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from .ros.entry import run_node      # installs the nodes' signal handling (ros/stopping.py) first
+    from .entry import run_node      # installs the nodes' signal handling (ros/stopping.py) first
 
     return run_node(args.node, [args.node, *args.node_args])
 

@@ -129,10 +129,10 @@ class Launch:
         return args
 
     def start(self, name: str, args: list[str]) -> Proc:
-        # python -m gaas_ros.ros.entry NODE: the entry point's signal handlers come before any heavy import,
+        # python -m gaas_ros.entry NODE: the entry point's signal handlers come before any heavy import,
         # and the node starts with SIGINT/SIGTERM blocked until they are installed (ros/stopping.py)
         with blocked():
-            popen = subprocess.Popen([sys.executable, "-m", "gaas_ros.ros.entry", name, *args],
+            popen = subprocess.Popen([sys.executable, "-m", "gaas_ros.entry", name, *args],
                                      stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, bufsize=1,
                                      stdin=subprocess.PIPE if name == "recorder" else None,
                                      env=ros_env({LAUNCHER: str(os.getpid())}), start_new_session=True)

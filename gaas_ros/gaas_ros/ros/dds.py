@@ -2,7 +2,7 @@
 announcements every 200 ms, writers' heartbeat every 50 ms; the XML says why).
 
 FastDDS reads the profile once, when rclpy creates the first participant: `use_profile()` must run
-before that (ros/entry.py for the nodes and the recorder, the launcher's child environment, the run
+before that (entry.py for the nodes and the recorder, the launcher's child environment, the run
 observer, the tests' probes). A profile the user chose (FASTRTPS_DEFAULT_PROFILES_FILE or
 FASTDDS_DEFAULT_PROFILES_FILE) is kept.
 """

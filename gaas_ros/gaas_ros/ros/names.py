@@ -1,4 +1,4 @@
-"""Names of a run: the node processes (and the module of each) and the topics (relative: a namespace pushed
+"""Names of a run: the node processes and the topics (relative: a namespace pushed
 on the nodes applies) with their types. Only strings: the launch file and the entry points import it."""
 
 ABSTRACT_STATE, ABSTRACT_INPUT, ABSTRACT_JUMPS = "abstract/state", "abstract/input", "abstract/jumps"
@@ -14,8 +14,7 @@ TYPES = {
     CLOCK: "rosgraph_msgs/msg/Clock",
 }
 
-NODES = {"abstract_planner": "gaas_ros.ros.planner_node", "interface": "gaas_ros.ros.interface_node",
-         "plant_simulator": "gaas_ros.ros.plant_node", "recorder": "gaas_ros.bag.recorder"}
+NODES = ("abstract_planner", "interface", "plant_simulator", "recorder")     # their mains: entry.py
 
 
 def node_of(endpoint) -> str:

@@ -1,6 +1,6 @@
 """SIGINT/SIGTERM for the node processes: a flag, never an exception, at every moment of their life.
 
-`install()` runs first thing in every node's entry point (ros/entry.py), before rclpy or the scenario
+`install()` runs first thing in every node's entry point (entry.py), before rclpy or the scenario
 code is imported: Python's own SIGINT handler would raise KeyboardInterrupt wherever the signal lands
 (inside an import, inside rclpy's teardown) and an uncaught KeyboardInterrupt ends the process by the
 signal. The node's loop polls STOP; a second signal, or SIGTERM, sets HURRY (shorter waits at exit).

@@ -5,28 +5,42 @@ or the scenario code: a signal during start-up then only asks the node to stop. 
 interpreter's own start-up before this module runs (measured in docs/ros2.md).
 
 A process that `gaas launch` started stops as on SIGTERM when the launcher dies, even by SIGKILL
-(`stopping.follow_launcher`).
+(`stopping.follow_launcher`). This module starts the recorder (bag/) as well as the nodes (ros/), so it
+sits above both, in the launcher's layer.
 """
 
 from __future__ import annotations
 
-from . import dds, stopping
+from typing import Callable
+
+from .ros import dds, stopping
 
 stopping.install()
 stopping.follow_launcher()
 dds.use_profile()     # before rclpy creates the participant: the lockstep lease (ros/dds.py)
 
 
+def _main(name: str) -> Callable[[list[str] | None], int]:
+    """The main function of node `name`, imported only now (after the signal handlers)."""
+    if name == "abstract_planner":
+        from .ros.planner_node import main
+    elif name == "interface":
+        from .ros.interface_node import main
+    elif name == "plant_simulator":
+        from .ros.plant_node import main
+    elif name == "recorder":
+        from .bag.recorder import main
+    else:
+        raise ValueError(f"no node {name!r}: abstract_planner, interface, plant_simulator or recorder")
+    return main
+
+
 def run_node(name: str, argv: list[str] | None = None) -> int:
     """Run node `name` (abstract_planner, interface, plant_simulator, recorder) with `argv` (program name
     first, as sys.argv; None: sys.argv); its exit code."""
-    import importlib
-
-    from .names import NODES
-
     if stopping.STOP.is_set():                    # stopped while Python started: do not even begin
         return stopping.leave(0)
-    main = importlib.import_module(NODES[name]).main
+    main = _main(name)
     if name == "recorder":                        # its main takes the arguments without the program name
         return stopping.leave(main(None if argv is None else argv[1:]))
     return stopping.leave(main(argv))
@@ -48,7 +62,7 @@ def recorder() -> int:
     return run_node("recorder")
 
 
-if __name__ == "__main__":      # python -m gaas_ros.ros.entry NODE [args]: what the launcher starts
+if __name__ == "__main__":      # python -m gaas_ros.entry NODE [args]: what the launcher starts
     import sys
 
     raise SystemExit(run_node(sys.argv[1], sys.argv[1:]))

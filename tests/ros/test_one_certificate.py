@@ -69,3 +69,25 @@ def test_the_interface_refuses_a_planner_on_another_certificate(tmp_path):
         probe.close()
         codes = {n: p.stop(timeout=30) for n, p in procs.items()}
     assert codes == {n: 0 for n in procs}, {n: p.output for n, p in procs.items()}
+
+
+def test_the_plant_refuses_an_interface_on_another_certificate(tmp_path):
+    """The interface and the planner agree with each other on another certificate than the plant's: the
+    interface offers plant/input, and the plant refuses to start with it (an ERROR naming both ids)."""
+    other = yaml.safe_load((CONFIG / "case_study_1.yaml").read_text())
+    other["budget"]["rbar_max"] = 0.05
+    path = tmp_path / "other.yaml"
+    path.write_text(yaml.safe_dump(other))
+    domain = unique_domain()
+    procs = {"interface": ros2_run("interface", {"scenario": path}, domain),
+             "abstract_planner": ros2_run("abstract_planner", {"scenario": path}, domain),
+             "plant_simulator": ros2_run("plant_simulator", {"scenario": CONFIG / "case_study_1.yaml"}, domain)}
+    try:
+        plant = procs["plant_simulator"]
+        assert plant.wait_for("not starting with plant/input from another certificate", 120), plant.output
+        line = next(x for x in plant.lines if "not starting with plant/input" in x)
+        assert "/interface runs certificate" in line, line
+        assert "started:" not in plant.output
+    finally:
+        codes = {n: p.stop(timeout=30) for n, p in procs.items()}
+    assert codes == {n: 0 for n in procs}, {n: p.output for n, p in procs.items()}

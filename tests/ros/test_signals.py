@@ -96,6 +96,12 @@ def test_sigint_the_group_then_each_node_again_through_the_teardown(tmp_path):
     assert codes == {n: 0 for n in procs}, {n: p.output[-2000:] for n, p in procs.items()}
     for name in LOOP:
         assert "gaas-exit " in procs[name].output        # each left its exit report before leaving
+    # the stop is said, not passed off as a completed run: in the log, and on /diagnostics in the recording
+    assert "run stopped by a signal at step" in procs["plant_simulator"].output
+    from gaas_ros.bag.reader import records
+
+    statuses = [st.message for m in records(tmp_path / "run.mcap", ["/diagnostics"]) for st in m.message().status]
+    assert any(m.startswith("run stopped by a signal at step") for m in statuses), statuses
 
 
 @pytest.mark.parametrize("seed", [11, 12, 13])

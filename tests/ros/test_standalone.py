@@ -74,3 +74,18 @@ def test_explicit_use_sim_time_is_honoured():
                 p.stop()
     assert codes == {n: 0 for n in LOOP}, {n: p.output for n, p in procs.items()}
     assert summary(procs["interface"])["steps"] == 11
+    # the parameter is what the user set (and false by default): asked of a node waiting unconfigured
+    from probe import Probe
+
+    domain = unique_domain()
+    nodes = {name: ros2_run("interface", {"scenario": CONFIG / "case_study_1.yaml", "autostart": "false",
+                                          **extra}, domain, args=["--ros-args", "-r", f"__node:={name}"])
+             for name, extra in (("set", {"use_sim_time": "true"}), ("unset", {}))}
+    probe = Probe(domain)
+    try:
+        values = {name: probe.parameter(name, "use_sim_time") for name in nodes}
+    finally:
+        probe.close()
+        for node in nodes.values():
+            node.stop()
+    assert values == {"set": True, "unset": False}, {n: p.output for n, p in nodes.items()}

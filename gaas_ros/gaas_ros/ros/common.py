@@ -205,6 +205,10 @@ class GaasNode(LifecycleNode):
         """This node's part of the run is done (it exits by itself)."""
         return False
 
+    def stopped_early(self) -> None:
+        """Said when a signal ends the node's run before it completed (it still exits 0: a stop it was asked for)."""
+        self.get_logger().warning("stopped by a signal before the run completed")
+
     def peer_certificates(self, topic: str) -> dict[str, str | None]:
         """The certificate_id of every node that publishes `topic` (the graph), asked once through its
         parameter service: None while unanswered, "" when it has none (not a gaas_ros node: a replay, a
@@ -443,6 +447,8 @@ def _run(factory: Callable[[], GaasNode], argv: list[str] | None) -> int:
         loop = spin_loop(node, executor, node.executor_kind)
         while rclpy.ok() and not node.finished and not node.run_complete() and not STOP.is_set():
             loop.spin_once(timeout_sec=0.1)
+        if STOP.is_set() and node.activated and not (node.finished or node.run_complete()):
+            node.stopped_early()
         code = code or node.exit_code
         # Realtime (best-effort: nothing to acknowledge) spins LINGER on, so that the last samples leave;
         # lockstep's reliable writers are waited on instead, until every reader acknowledged (close()).

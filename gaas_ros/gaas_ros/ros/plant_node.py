@@ -270,6 +270,14 @@ class PlantSimulator(GaasNode):
         return (f"latency p50 {np.percentile(lat, 50):.3f} ms, p99 {np.percentile(lat, 99):.3f} ms, "
                 f"max {lat.max():.3f} ms; deadline misses {misses} of {self.k}")
 
+    def stopped_early(self) -> None:
+        """A stop asked for (SIGINT, SIGTERM) before the last step: said in the log and on /diagnostics."""
+        text = f"run stopped by a signal at step {self.k} of {self.steps} (t = {self.time_of(self.k):g})"
+        self.get_logger().warning(text)
+        self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(
+            "gaas_ros: plant_simulator", WARN, text, {"steps": self.k, "rejected": self.rejected,
+                                                       "stale_steps": self.stale_inputs})]))
+
     def finish(self, code: int) -> None:
         if self.started_wall is not None:
             self.loop_s = time.monotonic() - self.started_wall      # the launcher's real-time factor

@@ -3,7 +3,8 @@
 `install()` runs first thing in every node's entry point (entry.py), before rclpy or the scenario
 code is imported: Python's own SIGINT handler would raise KeyboardInterrupt wherever the signal lands
 (inside an import, inside rclpy's teardown) and an uncaught KeyboardInterrupt ends the process by the
-signal. The node's loop polls STOP; a second signal, or SIGTERM, sets HURRY (shorter waits at exit).
+signal. The node's loop polls STOP; a second signal, or SIGTERM, sets HURRY (shorter waits at exit), after
+which both signals are ignored: there is nothing left for one to change.
 `leave()` ignores both signals for the interpreter's own finalization: it restores the default
 handlers (death by the signal) for every signal that had a Python handler, but leaves SIG_IGN alone.
 
@@ -51,14 +52,23 @@ PR_SET_PDEATHSIG = 1               # linux/prctl.h
 
 
 def _on_signal(signum: int, frame: object) -> None:  # noqa: ARG001
-    if signum == signal.SIGTERM or STOP.is_set():
-        HURRY.set()
+    hurry = signum == signal.SIGTERM or STOP.is_set()
     STOP.set()
+    if hurry:
+        HURRY.set()
+        _ignore()       # nothing a further signal could change: a burst then cannot nest handlers without end
+
+
+def _ignore() -> None:
+    for s in SIGNALS:
+        signal.signal(s, signal.SIG_IGN)
 
 
 def install() -> None:
     for s in SIGNALS:
         signal.signal(s, _on_signal)
+    if HURRY.is_set():                                       # installed again after both flags were set
+        _ignore()
     signal.pthread_sigmask(signal.SIG_UNBLOCK, SIGNALS)     # a signal held back since exec arrives now
 
 
@@ -93,6 +103,5 @@ def blocked() -> Iterator[None]:
 
 def leave(code: int) -> int:
     """The process is done (exit report printed, rclpy shut down): ignore further signals until exit."""
-    for s in SIGNALS:
-        signal.signal(s, signal.SIG_IGN)
+    _ignore()
     return code

@@ -1,13 +1,15 @@
 """Issue 11 (4): one description of a run, two front ends. gaas.launch.py declares exactly the run options of
 run_description.py, each with its description, and starts the nodes with the parameters `gaas launch` gives
 them. The launch package is not installable here: the launch file runs against minimal stand-ins of the
-`launch` / `launch_ros` classes it uses, which record what it asks for."""
+`launch` / `launch_ros` classes it uses, which record what it asks for (launch_file(): also for
+tests/ros/test_launch_file_live.py, which starts the nodes it describes)."""
 
 from __future__ import annotations
 
 import runpy
 import sys
 import types
+from dataclasses import dataclass
 
 import pytest
 
@@ -42,7 +44,9 @@ def _stand_ins(monkeypatch, values: dict[str, str]):
 
     kinds = {k: type(k, (Recorded,), {}) for k in ("LaunchDescription", "DeclareLaunchArgument", "EmitEvent",
                                                   "OpaqueFunction", "RegisterEventHandler", "SetEnvironmentVariable",
-                                                  "OnProcessExit", "Shutdown", "Node")}
+                                                  "OnProcessExit", "Shutdown")}
+    # launch_ros's Node is an ExecuteProcess, whose `name` is the process's name (the event handler uses it)
+    kinds["Node"] = type("Node", (Recorded,), {"name": property(lambda self: self.kwargs["executable"])})
     module("launch", LaunchDescription=kinds["LaunchDescription"])
     module("launch.actions", **{k: kinds[k] for k in ("DeclareLaunchArgument", "EmitEvent", "OpaqueFunction",
                                                       "RegisterEventHandler", "SetEnvironmentVariable")})
@@ -56,14 +60,36 @@ def _stand_ins(monkeypatch, values: dict[str, str]):
     return kinds
 
 
-def _describe(monkeypatch, values):
+@dataclass
+class LaunchFile:
+    """What gaas.launch.py asks for, with the launch arguments `values` (stand-in objects, in its order)."""
+    kinds: dict[str, type]          # the stand-in classes by name
+    declared: list                  # DeclareLaunchArgument
+    environment: dict[str, str]     # SetEnvironmentVariable: name → value
+    actions: list                   # what its OpaqueFunction returns: Node and RegisterEventHandler
+    nodes: dict[str, Recorded]      # Node by name, in the order they are started
+
+    def on_exit(self, node) -> object | None:
+        """The on_exit callback of the OnProcessExit handler registered for `node` (None: no handler)."""
+        handlers = [a.args[0] for a in self.actions if isinstance(a, self.kinds["RegisterEventHandler"])]
+        return next((h.kwargs["on_exit"] for h in handlers if h.kwargs["target_action"] is node), None)
+
+
+def launch_file(monkeypatch, values: dict[str, str]) -> LaunchFile:
     kinds = _stand_ins(monkeypatch, values)
     ld = runpy.run_path(str(LAUNCH_FILE))["generate_launch_description"]()
     entities = ld.args[0]
     declared = [e for e in entities if isinstance(e, kinds["DeclareLaunchArgument"])]
+    environment = {e.args[0]: e.args[1] for e in entities if isinstance(e, kinds["SetEnvironmentVariable"])}
     opaque = next(e for e in entities if isinstance(e, kinds["OpaqueFunction"]))
-    nodes = [a for a in opaque.kwargs["function"](None) if isinstance(a, kinds["Node"])]
-    return declared, {n.kwargs["name"]: n for n in nodes}
+    actions = list(opaque.kwargs["function"](None))
+    nodes = [a for a in actions if isinstance(a, kinds["Node"])]
+    return LaunchFile(kinds, declared, environment, actions, {n.kwargs["name"]: n for n in nodes})
+
+
+def _describe(monkeypatch, values):
+    lf = launch_file(monkeypatch, values)
+    return lf.declared, lf.nodes
 
 
 def test_launch_arguments_are_the_run_options_each_with_its_description(monkeypatch):

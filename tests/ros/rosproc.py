@@ -42,6 +42,7 @@ def unique_domain() -> int:
 
 
 def ros_env(domain: int) -> dict[str, str]:
+    """The environment of a process this test process starts in its own way (`python -m …`, the launcher)."""
     env = dict(os.environ)
     env["ROS_DOMAIN_ID"] = str(domain)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = env.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
@@ -49,16 +50,32 @@ def ros_env(domain: int) -> dict[str, str]:
     return use_profile(env)            # the nodes' FastDDS profile (ros/dds.py)
 
 
+def shell_env(domain: int) -> dict[str, str]:
+    """What a user's shell gives `ros2 run`: the environment this test process was started with (its initial
+    block, /proc/self/environ: without what this process set in os.environ since, such as use_profile()'s
+    FastDDS profile above), with the run's ROS_DOMAIN_ID and ROS_AUTOMATIC_DISCOVERY_RANGE (LOCALHOST unless
+    set). No FastDDS profile: the nodes load the package's when none is chosen (gaas_ros/entry.py,
+    dds.use_profile). No PYTHONUNBUFFERED: every line the nodes print for a reader is flushed (print(...,
+    flush=True)) and their logs go through rcutils to stderr, unbuffered, so none waits in a pipe's buffer."""
+    raw = Path("/proc/self/environ").read_bytes()
+    env = dict(os.fsdecode(item).split("=", 1) for item in raw.split(b"\0") if b"=" in item)
+    env["ROS_DOMAIN_ID"] = str(domain)
+    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    return env
+
+
 class Process:
     """A child process whose merged output is collected line by line (`args` after the Python interpreter,
-    or the whole command line with `command`)."""
+    or the whole command line with `command`), in the environment `base` (default: ros_env) updated by `env`."""
 
     def __init__(self, args: list[str], domain: int, cwd: Path | None = None, command: list[str] | None = None,
-                 env: dict[str, str] | None = None, process_group: int | None = None) -> None:
+                 env: dict[str, str] | None = None, process_group: int | None = None,
+                 base: dict[str, str] | None = None) -> None:
         group = {"start_new_session": True} if process_group is None else {"process_group": process_group}
         self.popen = subprocess.Popen(command or [sys.executable, *args], stdout=subprocess.PIPE,
                                       stderr=subprocess.STDOUT, text=True, bufsize=1,
-                                      env={**ros_env(domain), **(env or {})}, cwd=cwd, **group)
+                                      env={**(ros_env(domain) if base is None else base), **(env or {})},
+                                      cwd=cwd, **group)
         self.lines: list[str] = []
         self._thread = threading.Thread(target=self._pump, daemon=True)
         self._thread.start()
@@ -87,6 +104,24 @@ class Process:
         self._thread.join(timeout=5)
         return code
 
+    def interrupt(self, timeout: float) -> int | None:
+        """SIGINT only (by PID), as launch sends it on Shutdown; the exit code, or None if the process still
+        runs `timeout` s later (a hang guard: the caller stops it)."""
+        if self.popen.poll() is None:
+            self.popen.send_signal(signal.SIGINT)
+        try:
+            return self.wait(timeout)
+        except subprocess.TimeoutExpired:
+            return None
+
+    def report(self, prefix: str = "gaas-exit ") -> dict | None:
+        """The JSON of the last line starting with `prefix` (ros/exit_report.py: the exit report; "gaas-summary ":
+        the interface's summary), or None."""
+        import json
+
+        lines = [line for line in self.lines if line.startswith(prefix)]
+        return json.loads(lines[-1][len(prefix):]) if lines else None
+
     def stop(self, timeout: float = 10.0) -> int:
         """SIGINT, then SIGTERM, then SIGKILL (by PID, only this process)."""
         for sig, grace in ((signal.SIGINT, timeout), (signal.SIGTERM, 5.0), (signal.SIGKILL, 5.0)):
@@ -103,11 +138,12 @@ class Process:
 def ros2_run(node: str, params: dict[str, object], domain: int, env: dict[str, str] | None = None,
              process_group: int | None = None, args: list[str] | None = None) -> Process:
     """A node started as `ros2 run gaas_ros NODE --ros-args -p k:=v …` starts it: its console script, beside
-    the interpreter (.venv/bin), with --ros-args only (the recorder: `args` before them)."""
+    the interpreter (.venv/bin), with --ros-args only (the recorder: `args` before them), in a user's shell
+    environment (shell_env; `env` on top)."""
     command = [str(Path(sys.executable).parent / node), *(args or []), "--ros-args"]
     for k, v in params.items():
         command += ["-p", f"{k}:={v}"]
-    return Process([], domain, command=command, env=env, process_group=process_group)
+    return Process([], domain, command=command, env=env, process_group=process_group, base=shell_env(domain))
 
 
 def pid_alive(pid: int) -> bool:

@@ -10,13 +10,15 @@ import re
 import subprocess
 from collections import Counter
 from pathlib import Path
+from typing import NamedTuple
 
 import pytest
 import yaml
 
 from gaas_ros.bag.definitions import SEPARATOR, full_definition, msg_text
+from gaas_ros.run_description import LOOP, parameters, recorder_arguments
 from paths import CONFIG, ROOT
-from rosproc import gaas, unique_domain
+from rosproc import ros2_run, unique_domain
 from test_recording import jump_steps
 
 FOXGLOVE = ROOT / "tests" / "foxglove"
@@ -105,20 +107,47 @@ def path_values(path: str, message: dict) -> list:
 
 # --- a live run --------------------------------------------------------------------------------------------------
 
+class Recording(NamedTuple):
+    bag: Path
+    steps: int                      # the interface's steps (its summary)
+    published: dict[str, int]       # per topic, summed over the three nodes' exit reports
+    recorded: dict[str, int]        # per topic, the recorder's exit report
+
+
 @pytest.fixture(scope="module")
 def recording(tmp_path_factory):
+    """Case study 1 for 20 s, lockstep, recorded: the four console scripts as `ros2 run gaas_ros …` starts them
+    (--ros-args only), with the parameters and recorder arguments gaas.launch.py gives them
+    (run_description.py); each loop node exits by itself, then the recorder gets SIGINT, as the launch file's
+    event handler does."""
     bag = tmp_path_factory.mktemp("foxglove") / "cs1.mcap"
-    r = gaas(["launch", str(SCENARIO), "--duration", "20", "--record", str(bag), "--quiet"], unique_domain())
-    assert r.returncode == 0, r.stdout + r.stderr
-    steps = re.search(r"^\s*steps\s+(\d+)$", r.stdout, re.M)
-    m = re.search(r"recorded / published\s+(\d+) / (\d+) on (\d+) topics \(none lost\)", r.stdout)
-    assert steps and m, r.stdout
-    return bag, int(steps.group(1)), int(m.group(2)), int(m.group(3))
+    values = {"scenario": str(SCENARIO), "duration": "20", "record": str(bag)}
+    domain = unique_domain()
+    procs = {"recorder": ros2_run("recorder", {}, domain, args=recorder_arguments(values))}
+    procs.update({name: ros2_run(name, parameters(values)[name], domain) for name in LOOP})
+    try:
+        codes = {name: procs[name].wait(600) for name in LOOP}     # hang guard only: they end by themselves
+        codes["recorder"] = procs["recorder"].interrupt(600)
+    finally:
+        for p in procs.values():
+            if p.popen.poll() is None:
+                p.stop()
+    out = {n: p.output for n, p in procs.items()}
+    assert codes == {n: 0 for n in procs}, out
+    reports = {n: p.report() for n, p in procs.items()}
+    assert all(reports.values()), out
+    assert all(reports[n]["unacknowledged"] == [] for n in LOOP), reports     # every reader had it all
+    published: dict[str, int] = {}
+    for name in LOOP:
+        for topic, n in reports[name]["counts"].items():
+            published[topic] = published.get(topic, 0) + n
+    return Recording(bag, procs["interface"].report("gaas-summary ")["steps"], published,
+                     reports["recorder"]["counts"])
 
 
 @pytest.fixture(scope="module")
 def foxglove(recording):
-    bag = recording[0]
+    bag = recording.bag
     r = decode(bag, messages=True)
     assert r.returncode == 0, r.stderr
     return json.loads(r.stdout)
@@ -129,7 +158,7 @@ def rosbags_messages(recording):
     from rosbags.highlevel import AnyReader
 
     out: dict[str, list] = {}
-    with AnyReader([recording[0]]) as reader:
+    with AnyReader([recording.bag]) as reader:
         for conn, _, raw in reader.messages():
             out.setdefault(conn.topic, []).append(reader.deserialize(raw, conn.msgtype))
     return out
@@ -154,7 +183,7 @@ def test_foxglove_decodes_every_message_of_every_channel(recording, foxglove):
     from mcap.reader import make_reader
     from mcap_ros2.reader import read_ros2_messages
 
-    bag, steps, published, published_topics = recording
+    bag, steps = recording.bag, recording.steps
     with open(bag, "rb") as f:
         summary = make_reader(f).get_summary()
     channels = {ch.topic: summary.schemas[ch.schema_id].name for ch in summary.channels.values()}
@@ -163,8 +192,10 @@ def test_foxglove_decodes_every_message_of_every_channel(recording, foxglove):
     sent = {t: n for t, n in counts.items() if n}             # the statistics leave out empty channels
     assert sent == foxglove["statistics"]["channelMessageCounts"]
     assert sent == Counter(m.channel.topic for m in read_ros2_messages(str(bag)))
-    assert sum(counts.values()) == published and len(counts) == 9 and len(sent) == published_topics
-    assert all(counts[t] == steps for t in STEP_TOPICS)      # one message per step, 0..200
+    assert len(counts) == 9 and counts == recording.recorded
+    # what the nodes report they published on each recorded topic (their exit reports) is what the file has
+    assert counts == {t: recording.published.get(t, 0) for t in counts}, recording.published
+    assert steps == 201 and all(counts[t] == steps for t in STEP_TOPICS)      # one message per step, 0..200
     assert counts["/abstract/jumps"] == jump_steps(20.0)      # only for the steps with jumps
     assert counts["/diagnostics"] >= 2                        # the interface's first and last at least
 

@@ -27,8 +27,7 @@ from .dds import lease_text
 from .names import NODES, node_of
 from .messages import (ERROR, OK, WARN, MessageError, decode, diagnostics, joint_state, stamp_ns, status, topic_labels,
                        vector)
-
-NAMING_GRACE = 2.0      # s: a reader DDS unmatched is named once the graph drops its node, or after this
+from .timeouts import NAMING_GRACE
 
 
 class PlantSimulator(GaasNode):

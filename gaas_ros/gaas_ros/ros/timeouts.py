@@ -20,3 +20,5 @@ DELIVER_GRACE = DELIVER_TIMEOUT + STOP_GRACE[0]   # launcher, after SIGINT: a no
 SETTLE = 0.3             # launcher: between stop stages, reliable writers repair what is still in flight
 DRAIN = 1.0              # launcher: the recorder keeps listening this long after the loop nodes exited
 EXIT_GRACE = DELIVER_GRACE   # launcher: the planner and interface end by themselves within this after the plant
+NAMING_GRACE = 5.0       # plant: a reader DDS unmatched is named once the ROS graph drops its node (the graph can
+                         # lag the unmatch on a loaded machine), or the run ends after this without its name

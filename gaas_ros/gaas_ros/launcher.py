@@ -28,7 +28,7 @@ from .ros.exit_report import PREFIX as EXIT_PREFIX, TEARDOWN
 from .ros.names import CLOCK
 from .ros.stopping import LAUNCHER, blocked
 from .ros.dds import use_profile
-from .ros.timeouts import DELIVER_GRACE, DRAIN, EXIT_GRACE, SETTLE, STOP_GRACE
+from .ros.timeouts import DELIVER_GRACE, DRAIN, EXIT_GRACE, READY_TIMEOUT, SETTLE, STOP_GRACE, THREAD_JOIN
 from .run_description import LOOP, PUBLISHES, RECORDED, RECORDER_LAST, namespace, parameters, recorder_arguments
 
 RECORDED_TOPICS = [spec.partition(":")[0] for spec in RECORDED]
@@ -75,7 +75,7 @@ class Proc:
 class Launch:
     def __init__(self, scenario: str, mode: str = "lockstep", duration: float | None = None,
                  step: float | None = None, record: str | None = None, namespace: str | None = None,
-                 method: str = "gaas", ready_timeout: float = 60.0, quiet: bool = False,
+                 method: str = "gaas", ready_timeout: float = READY_TIMEOUT, quiet: bool = False,
                  executor: str = "lean", lookahead: int = 1, stale_policy: str = "hold",
                  stale_timeout: float = 0.5, governor: str | None = None, governor_margin: str | None = None,
                  governor_fraction: str | None = None, fail_on_violation: bool = False,
@@ -223,7 +223,7 @@ class Launch:
         for p in self.procs:
             p.popen.wait()
             if p.pump is not None:
-                p.pump.join(timeout=5)            # its last lines (counts, summary) are read
+                p.pump.join(timeout=THREAD_JOIN)  # its last lines (counts, summary) are read
 
     def _stop(self, procs: list[Proc], deliver: bool) -> None:
         alive = [p for p in procs if p.popen.poll() is None]

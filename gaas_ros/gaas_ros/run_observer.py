@@ -18,6 +18,7 @@ from rclpy.executors import SingleThreadedExecutor
 from .ros.dds import use_profile
 from .ros.qos import control_qos
 from .ros.names import DIAGNOSTICS
+from .ros.timeouts import THREAD_JOIN
 
 PLANT_STATUS = "gaas_ros: plant_simulator"
 
@@ -89,7 +90,7 @@ class RunObserver:
 
     def close(self) -> None:
         self.running = False
-        self.thread.join(timeout=2)
+        self.thread.join(timeout=THREAD_JOIN)
         self.executor.shutdown()
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)

@@ -12,7 +12,7 @@ import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-from .timeouts import ACK_TIMEOUT, DELIVER_TIMEOUT, EXIT_MARGIN, SHUTDOWN_GRACE  # noqa: F401  (ros/timeouts.py)
+from .timeouts import ACK_TIMEOUT, DELIVER_TIMEOUT, EXIT_MARGIN, SHUTDOWN_GRACE, STACKS_LEAD  # noqa: F401
 
 PREFIX = "gaas-exit "
 TEARDOWN = "gaas-teardown "      # then the exit code; printed as the rclpy/DDS teardown starts (bounded_shutdown)
@@ -63,7 +63,7 @@ def bounded_shutdown(name: str, code: int) -> Iterator[None]:
         yield
     finally:
         timer.cancel()
-        watch(EXIT_MARGIN - 0.5, code)
+        watch(EXIT_MARGIN - STACKS_LEAD, code)
 
 
 def watch(stacks_after: float, code: int) -> None:
@@ -72,9 +72,9 @@ def watch(stacks_after: float, code: int) -> None:
     `ros2 launch` and launch_test see it too); SIGALRM at its default action where that timer is not
     available. Replaces the watch before."""
     faulthandler.dump_traceback_later(stacks_after, exit=False)
-    if not _NATIVE_EXIT.arm(stacks_after + 0.5, code):
+    if not _NATIVE_EXIT.arm(stacks_after + STACKS_LEAD, code):
         signal.signal(signal.SIGALRM, signal.SIG_DFL)
-        signal.setitimer(signal.ITIMER_REAL, stacks_after + 0.5)
+        signal.setitimer(signal.ITIMER_REAL, stacks_after + STACKS_LEAD)
 
 
 class _NativeExit:

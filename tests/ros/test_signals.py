@@ -159,6 +159,7 @@ STORM_CHILD = """
 import sys, time
 from gaas_ros.ros import stopping
 stopping.install()
+sys.setrecursionlimit(60)          # handlers nested without end would soon overflow it (RecursionError)
 print("ready", flush=True)
 end = time.monotonic() + 4.0
 while time.monotonic() < end:

@@ -3,8 +3,8 @@
 `install()` runs first thing in every node's entry point (entry.py), before rclpy or the scenario
 code is imported: Python's own SIGINT handler would raise KeyboardInterrupt wherever the signal lands
 (inside an import, inside rclpy's teardown) and an uncaught KeyboardInterrupt ends the process by the
-signal. The node's loop polls STOP; a second signal, or SIGTERM, sets HURRY (shorter waits at exit), after
-which both signals are ignored: there is nothing left for one to change.
+signal. The node's loop polls STOP; a second signal, or SIGTERM, sets HURRY (shorter waits at exit); after
+that a signal changes nothing.
 `leave()` ignores both signals for the interpreter's own finalization: it restores the default
 handlers (death by the signal) for every signal that had a Python handler, but leaves SIG_IGN alone.
 
@@ -47,28 +47,25 @@ class Flag:
 STOP = Flag()     # SIGINT or SIGTERM: leave the spin loop (or abandon start-up)
 HURRY = Flag()    # SIGTERM, or a second signal: do not wait long for readers at exit
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
+_SIGTERM = int(signal.SIGTERM)     # a plain int: the handler compares without calling into the enum
 LAUNCHER = "GAAS_LAUNCHER_PID"     # the PID of the launcher that started this process
 PR_SET_PDEATHSIG = 1               # linux/prctl.h
 
 
 def _on_signal(signum: int, frame: object) -> None:  # noqa: ARG001
-    hurry = signum == signal.SIGTERM or STOP.is_set()
-    STOP.set()
-    if hurry:
-        HURRY.set()
-        _ignore()       # nothing a further signal could change: a burst then cannot nest handlers without end
-
-
-def _ignore() -> None:
-    for s in SIGNALS:
-        signal.signal(s, signal.SIG_IGN)
+    # No call in here: Python runs a pending signal's handler at a call (or a loop's jump), so a burst of
+    # signals nests handlers inside any call a handler makes, without end (RecursionError, seen under a
+    # storm of 10⁵ signals/s). Plain stores leave a nested handler nowhere to start but this entry.
+    if HURRY._set:                # nothing a further signal could change
+        return
+    if signum == _SIGTERM or STOP._set:
+        HURRY._set = True
+    STOP._set = True
 
 
 def install() -> None:
     for s in SIGNALS:
         signal.signal(s, _on_signal)
-    if HURRY.is_set():                                       # installed again after both flags were set
-        _ignore()
     signal.pthread_sigmask(signal.SIG_UNBLOCK, SIGNALS)     # a signal held back since exec arrives now
 
 
@@ -103,5 +100,6 @@ def blocked() -> Iterator[None]:
 
 def leave(code: int) -> int:
     """The process is done (exit report printed, rclpy shut down): ignore further signals until exit."""
-    _ignore()
+    for s in SIGNALS:
+        signal.signal(s, signal.SIG_IGN)
     return code

@@ -37,7 +37,7 @@ def _launch(bag, domain: int, duration: float, *extra: str) -> Process:
 def _stall(run: Process, domain: int, victim: str, at: float) -> tuple[float, float, float]:
     """SIGSTOP `victim` mid-run, once the recorder has matched every topic (its last is plant/state: the
     start-up is over) and the plant reached simulated time `at`; SIGCONT STALL seconds later. The
-    simulated times then, halfway and at SIGCONT.
+    simulated times then, halfway and just before SIGCONT.
 
     Start-up is left alone: a plant stopped before the launcher's observer has heard its "running" makes
     the launcher give up after its ready_timeout (60 s), `not ready within 60 s: plant_simulator`."""
@@ -51,9 +51,10 @@ def _stall(run: Process, domain: int, victim: str, at: float) -> tuple[float, fl
             time.sleep(STALL / 2)
             halfway = watch.t             # the probe's view lags the loop a little: compared only from here
             time.sleep(STALL / 2)
+            before = watch.t              # read before SIGCONT: once the victim runs on, the loop steps at once
         finally:
             os.kill(pids[victim], signal.SIGCONT)
-        return stopped, halfway, watch.t
+        return stopped, halfway, before
 
 
 # 300 s: the first jump of û is at t ≈ 290 s, so all 9 topics carry messages. The recorder's stall holds

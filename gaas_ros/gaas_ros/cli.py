@@ -60,7 +60,7 @@ def _synthesis_options(args: argparse.Namespace, base: Any) -> Any:
 
 
 def cmd_synthesize(args: argparse.Namespace) -> int:
-    from .core.synthesis import synthesize
+    from .core.synthesis import PLATEAU_RTOL, synthesize
     from .report import certificate_text, verification_text
 
     sc = _load(args)
@@ -72,6 +72,10 @@ def cmd_synthesize(args: argparse.Namespace) -> int:
     text = "\n".join([f"scenario {sc.name}: synthesized ({opts.objective}, {label} = {res.objective_value:.6g}, "
                       f"{eps}b = {res.problem.input_bound:g})",
                       certificate_text(res.certificate), "", verification_text(v, res.problem.epsilon)])
+    if res.a1_plateau:
+        lo, hi = res.a1_plateau
+        text += (f"\na1 search: a1 in [{lo:.4g}, {hi:.4g}] gives {label} within {PLATEAU_RTOL:.0%} of the best "
+                 f"({res.solves} SDPs; untrusted solves are listed with --json, never followed)")
     if args.output:
         from .core.scenario import write_certified
 
@@ -83,6 +87,7 @@ def cmd_synthesize(args: argparse.Namespace) -> int:
                  "verification": v.to_dict(),
                  "selection": {"pq_exact": res.selection.pq_exact, "sr_exact": res.selection.sr_exact,
                                "invariant_zero_at_zero": res.selection.invariant_zero_at_zero},
+                 "a1_plateau": list(res.a1_plateau) if res.a1_plateau else None,
                  "a1_search": [{"a1": a, "value": val, "status": s} for a, val, s in res.trace]}, text)
     return _verdict(args, v)
 
@@ -118,10 +123,15 @@ def cmd_verify(args: argparse.Namespace) -> int:
     text = f"scenario {sc.name}\n" + certificate_text(cert) + "\n\n" + verification_text(v, problem.epsilon)
     sampled = None
     if v.passed:      # info only; it presumes the continuous certificate
-        sampled = sampled_certificate(problem, cert, rmax, sc.simulation.step, v.bounds.initial_value)
+        from .core.governor import jump_fraction
+
+        v0, step = v.bounds.initial_value, sc.simulation.step
+        f, how = jump_fraction(problem, cert, rmax, step, sc.governor, v0)     # the run's, as the nodes take it
+        sampled = sampled_certificate(problem, cert, rmax, step, v0, f)
         text += (f"\nsampled-data check at simulation.step = {sampled.h:g} (info, docs/sampled_data.md): "
                  f"{'holds' if sampled.holds else 'FAILS'}, bound {sampled.worst_bound:.6g} against ε, jumps may "
-                 f"use {sampled.jump_fraction:g} of the Corollary's allowance (`gaas max-step` for h*)")
+                 f"use {sampled.jump_fraction:.6g} of the Corollary's allowance (the run's jump fraction: {how}; "
+                 f"the largest certified here is {sampled.jump_fraction_certified:.6g}; `gaas max-step` for h*)")
     _emit(args, {"scenario": sc.name, "certificate": cert.to_dict(), "verification": v.to_dict(),
                  "invariant_zero_at_zero": zero, "sampled": sampled.to_dict() if sampled else None}, text)
     return _verdict(args, v)

@@ -33,9 +33,12 @@ def test_lqr_seeds_verify_and_the_sdp_is_as_good(paper_problem):
         _independent_checks(prob, cert, prob.epsilon)
     best_lqr = max(r.bounds.rate_bound for _, _, _, r in found)
     sdp = synthesize(paper_problem, FAST).objective_value
-    # The SDP's feasible set at the seed's a1 holds the seed (and S is free there), so it is as good up to
-    # its a1 resolution (3 %) and margins: measured SDP 0.2842 against the best seed 0.2845.
-    assert best_lqr > 0 and sdp >= best_lqr * 0.99
+    # The SDP's feasible set at the seed's a1 holds the seed (and S is free there) up to its margins, and it
+    # certifies (1 − SAMPLED_ROOM) of the decay rate it finds (room for a ZOH step): so the stated bound is
+    # the seed's rate × (1 − SAMPLED_ROOM), less 1e-4 for the solver (measured 0.284357 against 0.284499).
+    # 0.284216 is what the search gave on Clarabel before it followed untrusted SCS solves (issue 21).
+    assert best_lqr > 0 and sdp >= best_lqr * (1 - synthesis.SAMPLED_ROOM) * (1 - 1e-4)
+    assert sdp >= 0.284216
     print(f"case study 1: admissible ‖dû/dt‖ SDP {sdp:.4g}, best LQR seed {best_lqr:.4g}")
 
 
@@ -58,7 +61,9 @@ def test_an_ill_conditioned_problem_the_sdp_fails_on_gets_a_certificate():
     abstract = LTI([[0]], [[1]], [[1]], "abstract")
     problem = Problem(concrete, abstract, 0.01, 3.0001, xhat_max=10.0, uhat_max=1.0)
     res = synthesize(problem, SynthesisOptions(a1_range=(0.1, 1.0), a1_grid=4, a1_refine=0))
-    assert all(v is None and "not a Lyapunov pair" in s for _, v, s in res.trace)
+    # no solve is trusted: none verifies, or its verified value is far from the SDP's own (never followed)
+    assert all(v is None or "untrusted" in s for _, v, s in res.trace)
+    assert any("not a Lyapunov pair" in s for _, _, s in res.trace)
     assert res.verification.passed and "seeded by LQR" in res.verification.notes[-1]
     _independent_checks(res.problem, res.certificate, res.problem.epsilon)
     assert 0 < res.objective_value < 1e-4          # the rate it admits is tiny, but it is a certificate

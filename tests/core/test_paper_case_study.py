@@ -25,7 +25,8 @@ def test_every_condition_and_bound_of_the_case_study(paper_problem, paper_cert):
     v = verify(paper_problem, paper_cert, rbar_max=0.1)
     assert v.passed
     lyap = v.check("(A+BK)ᵀM + M(A+BK) ≺ −a1 M")
-    assert lyap.passed and lyap.value == pytest.approx(-0.135531, abs=1e-6)
+    # the value is λmax of the pencil (L, M): a1 − (the largest a1 of this M, K), negative where the LMI holds
+    assert lyap.passed and lyap.value == pytest.approx(0.5 - 0.542151, abs=1e-6)
     assert v.check("CᵀC ⪯ M").passed
     b = v.bounds
     assert b.largest_a1 == pytest.approx(0.542151, abs=1e-6)

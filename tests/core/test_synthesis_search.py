@@ -11,6 +11,10 @@ from gaas_ros.core import synthesis
 from gaas_ros.core.synthesis import SynthesisOptions, _refine, synthesize
 
 
+PLATEAU_COST = 8     # SDPs the plateau's two edges may add to the refinement's (bisection to A1_XATOL from the
+                     # nearest evaluated a1 beyond each edge)
+
+
 def _search(f, lo=0.01, hi=10.0, grid=5, refine=7):
     """_refine on a pure function of a1: (best value, number of evaluations)."""
     seen: dict[float, float] = {}
@@ -69,7 +73,7 @@ def test_with_the_sdp_the_search_matches_the_40_point_grid_at_the_cliff():
     values = [v for _, v, _ in grid.trace]
     drop = max(range(len(values) - 1), key=lambda i: values[i] / values[i + 1])
     assert values[drop] > 10 * values[drop + 1]      # the grid sees the cliff
-    assert len(ours.trace) <= 12
+    assert len(ours.trace) <= 12 + PLATEAU_COST
     assert ours.objective_value >= 0.99 * grid.objective_value
     assert ours.verification.passed
     assert not any("untrusted" in s for _, _, s in ours.trace + grid.trace)
@@ -91,16 +95,16 @@ def test_cliffs_anywhere_in_the_range_are_followed_to_their_edge():
 
 
 def test_with_scs_the_search_matches_the_40_point_grid():
-    """Bench family n = 2 (seed 0) with SCS, which stops short of "optimal" at every a1 (core/sdp.py): the
-    search follows the verified rate and is not worse than the 40-point grid of the same solver. (With
-    SCS's default settings: 3.60 against the grid's 5.69.) Every returned certificate passes `verify`."""
+    """Bench family n = 2 (seed 0) with SCS, which stops short of "optimal" at most a1 (core/sdp.py): only
+    the solves it calls optimal steer the search, and it is not worse than the 40-point grid of the same
+    solver. Every returned certificate passes `verify`."""
     problem = random_problem(2, 0)
     ours = synthesize(problem, SynthesisOptions(a1_range=(0.01, 10.0), a1_grid=5, a1_refine=7, solver="scs"))
     grid = synthesize(problem, SynthesisOptions(a1_range=(0.01, 10.0), a1_grid=40, a1_refine=0, solver="scs"))
-    assert len(ours.trace) <= 12
+    assert len(ours.trace) <= 12 + PLATEAU_COST
     assert ours.verification.passed and grid.verification.passed
     assert ours.objective_value >= 0.99 * grid.objective_value
-    assert 3 * ours.solves <= grid.solves + 3      # SDP counts: within one SDP of a third of the grid's
+    assert 2 * ours.solves <= grid.solves          # SDP counts, the plateau's edges included: half the grid's
 
 
 def test_the_ceiling_bounds_every_larger_a1_and_saves_sdps():

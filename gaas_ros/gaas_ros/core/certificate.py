@@ -10,7 +10,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .linalg import generalized_eigvalsh
 from .systems import LTI, Problem, as_matrix, as_positive
 
 
@@ -57,6 +56,59 @@ def sqrtm_psd(M: np.ndarray) -> np.ndarray:
     return (V * np.sqrt(np.clip(w, 0.0, None))) @ V.T
 
 
+@dataclass(frozen=True)
+class Metric:
+    """M ≻ 0 as M = Fᵀ F, F = Lᵀ D⁻¹: D = diag(M)^{-1/2} equilibrates M (D M D has a unit diagonal) and
+    D M D = L Lᵀ (Cholesky). Computed so, what is derived from M rounds alike however the states are scaled
+    (x → T x, T diagonal, changes D and leaves D M D alone); the rounding error, relative, is of the order
+    n u κ with κ = cond(D M D) (docs/verification.md)."""
+
+    d: np.ndarray          # the diagonal of D
+    L: np.ndarray          # Cholesky factor of D M D
+    cond: float            # κ = cond(D M D)
+
+    @classmethod
+    def of(cls, M: np.ndarray) -> "Metric | None":
+        """The factored M, or None when M is not (numerically) positive definite."""
+        M = (np.asarray(M, dtype=float) + np.asarray(M, dtype=float).T) / 2
+        diag = np.diag(M)
+        if not (np.all(np.isfinite(M)) and np.all(diag > 0)):
+            return None
+        d = 1.0 / np.sqrt(diag)
+        Mt = M * np.outer(d, d)
+        lam = np.linalg.eigvalsh(Mt)
+        if not lam.min() > 0:
+            return None
+        try:
+            L = np.linalg.cholesky(Mt)
+        except np.linalg.LinAlgError:
+            return None
+        return cls(d, L, float(lam.max() / lam.min()))
+
+    @property
+    def rounding(self) -> float:
+        """A bound on the relative rounding error of what is computed through the factor: 8 n u κ."""
+        return 8 * len(self.d) * np.finfo(float).eps * self.cond
+
+    def factor(self) -> tuple[np.ndarray, np.ndarray]:
+        """(F, F⁻¹) with M = Fᵀ F: ‖F v‖ = ‖v‖_M and ‖F Z F⁻¹‖ = ‖M^{1/2} Z M^{-1/2}‖."""
+        F = self.L.T / self.d
+        return F, np.linalg.solve(self.L.T, np.eye(len(self.d))) * self.d[:, None]
+
+    def inverse_gain(self, X: np.ndarray) -> float:
+        """λmax(X M⁻¹ Xᵀ) = sup_{vᵀMv ≤ 1} ‖X v‖²."""
+        if not X.size:
+            return 0.0
+        Z = np.linalg.solve(self.L, (X * self.d).T)
+        return float(np.linalg.norm(Z, 2) ** 2)
+
+    def relative_eigvalsh(self, A: np.ndarray) -> np.ndarray:
+        """The eigenvalues of A v = λ M v (A symmetric), ascending."""
+        At = ((A + A.T) / 2) * np.outer(self.d, self.d)
+        Z = np.linalg.solve(self.L, np.linalg.solve(self.L, At).T)
+        return np.linalg.eigvalsh((Z + Z.T) / 2)
+
+
 # --- V_g and u_g ----------------------------------------------------------------------------
 
 # Vectors are rows here: x, x̂, û may be single samples (1-D) or stacks of samples (2-D, one per row).
@@ -94,11 +146,20 @@ def lyapunov_matrix(sys: LTI, cert: Certificate) -> np.ndarray:
     return (L + L.T) / 2
 
 
-def largest_decay_rate(sys: LTI, M: np.ndarray, K: np.ndarray) -> float:
-    """sup{a1 : (A+BK)ᵀM + M(A+BK) ≺ −a1 M}: the smallest generalized eigenvalue of (−L0, M)."""
+def decay_rates(sys: LTI, M: np.ndarray, K: np.ndarray) -> np.ndarray:
+    """The generalized eigenvalues of (−L0, M), L0 = (A+BK)ᵀM + M(A+BK), ascending; the smallest is
+    sup{a1 : (A+BK)ᵀM + M(A+BK) ≺ −a1 M} (eq. linear Lyapunov ineq). Computed through `Metric`, so alike
+    however the states are scaled; raises LinAlgError if M is not positive definite."""
+    metric = Metric.of(M)
+    if metric is None:
+        raise np.linalg.LinAlgError("M is not positive definite")
     Acl = sys.A + sys.B @ K
-    L0 = Acl.T @ M + M @ Acl
-    return float(generalized_eigvalsh(-(L0 + L0.T) / 2, (M + M.T) / 2).min())
+    return metric.relative_eigvalsh(-(Acl.T @ M + M @ Acl))
+
+
+def largest_decay_rate(sys: LTI, M: np.ndarray, K: np.ndarray) -> float:
+    """sup{a1 : (A+BK)ᵀM + M(A+BK) ≺ −a1 M} (eq. linear Lyapunov ineq)."""
+    return float(decay_rates(sys, M, K).min())
 
 
 # --- r̄1, r̄2, r̄3 (Thm 4.2) -----------------------------------------------------------------
@@ -116,8 +177,12 @@ def drift_residual_input(problem: Problem, P: np.ndarray, R: np.ndarray, S: np.n
 
 
 def weighted_norm(M: np.ndarray, Z: np.ndarray) -> float:
-    """‖M^{1/2} Z‖ (spectral norm)."""
-    return float(np.linalg.norm(sqrtm_psd(M) @ Z, 2)) if Z.size else 0.0
+    """‖M^{1/2} Z‖ = √λmax(Zᵀ M Z) (spectral norm): no square root of M, so it rounds alike however the
+    states are scaled (Z → T Z, M → T⁻ᵀ M T⁻¹ leave Zᵀ M Z alone)."""
+    if not Z.size:
+        return 0.0
+    G = Z.T @ M @ Z
+    return math.sqrt(max(float(np.linalg.eigvalsh((G + G.T) / 2).max()), 0.0))
 
 
 def rbar1(problem: Problem, cert: Certificate) -> float:
@@ -136,17 +201,23 @@ def rbar2(problem: Problem, cert: Certificate) -> float:
 
 
 def _rounding_zero(Z: np.ndarray, *products: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
-    """Z = Σ ±X Y, or 0 when every entry is within the rounding error of its own products,
-    |Z_ij| ≤ 64 k u Σ (|X||Y|)_ij (k the inner dimension, u the unit roundoff).
+    """Z = Σ ±X Y, or 0 when it is `within_rounding` of its products.
 
     An exact solution of AP − PÂ + BQ = 0 (or the Remark's system) in floating point leaves ~1e-16;
-    counted as r̄ > 0 it would demand an abstract_bounds entry and put r̄‖·‖ into the budget. The bound is
-    per entry, so a small but real residual next to large terms elsewhere is kept.
+    counted as r̄ > 0 it would demand an abstract_bounds entry and put r̄‖·‖ into the budget.
     """
+    return np.zeros_like(Z) if within_rounding(Z, *products) else Z
+
+
+def within_rounding(Z: np.ndarray, *products: tuple[np.ndarray, np.ndarray]) -> bool:
+    """Whether every entry of Z = Σ ±X Y (minus a constant) is within the rounding error of its own products,
+    |Z_ij| ≤ 64 k u Σ (|X||Y|)_ij (k the inner dimension, u the unit roundoff). The bound is per entry, so a
+    small but real residual next to large terms elsewhere is kept; it scales with X and Y, so a rescaling of
+    the states leaves the answer alone."""
     if not Z.size:
-        return Z
+        return True
     bound = sum(64 * max(1, X.shape[1]) * np.finfo(float).eps * (np.abs(X) @ np.abs(Y)) for X, Y in products)
-    return np.zeros_like(Z) if bool(np.all(np.abs(Z) <= bound)) else Z
+    return bool(np.all(np.abs(Z) <= bound))
 
 
 def rbar3(cert: Certificate) -> float:
@@ -261,12 +332,10 @@ def input_bound_paper(cert: Certificate, epsilon: float, xhat_max: float | None,
 
 def input_bound_exact(cert: Certificate, epsilon: float, xhat_max: float | None, uhat_max: float | None) -> float:
     """sup_{eᵀMe ≤ ε²} ‖Ke‖ + ‖Q‖‖x̂‖max + ‖R‖‖û‖max, with the sup = ε √λmax(K M⁻¹ Kᵀ)."""
-    try:
-        W = np.linalg.inv(cert.M)
-    except np.linalg.LinAlgError:
+    metric = Metric.of(cert.M)
+    if metric is None:
         return np.inf
-    lam = float(np.linalg.eigvalsh(cert.K @ W @ cert.K.T).max())
-    return float(epsilon * np.sqrt(max(lam, 0.0))) + _feedthrough(cert, xhat_max, uhat_max)
+    return float(epsilon * math.sqrt(metric.inverse_gain(cert.K))) + _feedthrough(cert, xhat_max, uhat_max)
 
 
 def _feedthrough(cert: Certificate, xhat_max: float | None, uhat_max: float | None) -> float:

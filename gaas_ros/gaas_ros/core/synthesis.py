@@ -5,6 +5,7 @@ With W = M⁻¹ and Y = K W, for a fixed a1 every condition is an LMI (Schur com
   C W Cᵀ ⪯ I                                           CᵀC ⪯ M  (⟺ [[I, C W], [W Cᵀ, W]] ⪰ 0, p×p only)
   [[β² I, ε Y], [ε Yᵀ, W]] ⪰ 0                          ε √λmax(K M⁻¹ Kᵀ) ≤ β   (exact input bound)
   [[γ I, Sᵀ], [S, W]] ⪰ 0                               r̄3² = ‖M^{1/2} S‖² ≤ γ  (eq. linear bounded var3)
+  s I ⪯ W, tr W ≤ κ s                                   cond(M) ≤ κ (`condition_bound`: what verify can check)
 It is solved in the scaled variables Wn = ε² W, Yn = ε² Y, so that ε itself can be a variable
 (t = ε²) for the objective "minimise ε for a given rate". The a1-dependence is bilinear, hence the
 outer search over a1: a coarse log grid over the whole a1_range, then a bracket search on log a1
@@ -45,12 +46,13 @@ from .sdp import solve_problem, solved
 from .selection import Affine, Selection, select
 from .synthesis_options import OBJECTIVES, SynthesisOptions  # noqa: F401  (public here too)
 from .systems import Problem
-from .verification import Verification, verify
+from .verification import COND_MAX_PER_N, Verification, verify
 
 Progress = Callable[[int, int, str], None]
 
 # Strict inequalities become explicit margins.
 LYAPUNOV_MARGIN = 1e-3      # solve the LMI at a1·(1 + margin): the certificate's a1 holds strictly
+SAMPLED_ROOM = 5e-4         # the certified a1 is (1 − 5e-4) × the decay rate (M, K) has: room for a ZOH step
 SCHUR_MARGIN = 1e-6         # relative slack in CᵀC ⪯ M and in the input bound
 # Bounds (lo, hi) keep the SDP well posed, without PSD cones of their own: the Lyapunov LMI is
 # tightened to ⪯ −lo·ε²·I (with W ⪰ 0 from the Schur cones this makes W ≻ 0, by the inertia
@@ -65,6 +67,9 @@ TRUST_RTOL = 0.01           # a verified value more than 1 % off the SDP's marks
 A1_NEAR = 0.05              # refine every local maximum of the grid within 5 % of the best value
 A1_CLIFF = 10.0             # a drop by this factor between neighbours is a cliff (a rise ∝ a1 over a coarse
                             # grid step, e.g. 10^0.75, is a factor 5.6; a cliff drops by orders of magnitude)
+PLATEAU_RTOL = TRUST_RTOL   # the plateau: the a1 whose trusted value is within 1 % of the best (the resolution at
+                            # which a solve is trusted); its edges are bracketed to A1_XATOL (on a flat top the
+                            # best a1 itself is solver noise, the plateau is not: docs/synthesis_search.md)
 PRUNE_SLACK = 0.05          # an a1 is skipped only if its ceiling is 5 % below the best verified value (a
                             # trusted solve agrees with its verification to TRUST_RTOL = 1 %)
 
@@ -78,6 +83,7 @@ class SynthesisResult:
     selection: Selection
     trace: list[tuple[float, float | None, str]] = field(default_factory=list)   # (a1, value, status)
     solves: int = 0                          # SDPs solved in the search
+    a1_plateau: tuple[float, float] | None = None   # the trusted a1 within PLATEAU_RTOL of the best value
 
 
 @dataclass
@@ -128,8 +134,10 @@ def synthesize(problem: Problem, options: SynthesisOptions = SynthesisOptions(),
             trace.append((a1, None if points[a1] is None else pt.value, pt.status))
             if progress:
                 progress(len(trace), total, f"a1 = {a1:.4g}: " + (
-                    "infeasible" if points[a1] is None else f"{_label(options)} = {pt.value:.5g}"))
-        return None if points[a1] is None else points[a1].value
+                    "infeasible" if points[a1] is None else f"{_label(options)} = {pt.value:.5g}"
+                    + ("" if pt.trusted else " (untrusted, not followed)")))
+        pt = points[a1]
+        return pt.value if pt is not None and pt.trusted else None
 
     # The lowest a1 first: its SDP rate bounds every other a1's (the ceiling, module docstring); then the
     # grid from the highest a1 down, skipping an a1 whose ceiling is below the best by PRUNE_SLACK while no
@@ -140,10 +148,14 @@ def synthesize(problem: Problem, options: SynthesisOptions = SynthesisOptions(),
     ceiling = lambda a1: anchor * a1 / a0  # noqa: E731
 
     def consistent() -> bool:
-        return all(ceiling(a1) * (1 + PRUNE_SLACK) >= pt.value for a1, pt in points.items() if pt is not None)
+        return all(ceiling(a1) * (1 + PRUNE_SLACK) >= pt.value for a1, pt in trusted())
+
+    def trusted() -> list[tuple[float, _Point]]:
+        """The solves that may steer the search and win it (an untrusted one is reported in the trace only)."""
+        return [(a1, pt) for a1, pt in points.items() if pt is not None and pt.trusted]
 
     for a1 in map(float, grid[:0:-1]):
-        best = max((pt.value for pt in points.values() if pt is not None), default=-math.inf)
+        best = max((pt.value for _, pt in trusted()), default=-math.inf)
         if anchor is not None and (cap := ceiling(a1)) * (1 + PRUNE_SLACK) < best and consistent():
             ceilings[a1] = cap
             trace.append((a1, None, f"not solved: rate ≤ {cap:.5g} (the SDP's rate at a1 = {a0:.4g} "
@@ -157,6 +169,11 @@ def synthesize(problem: Problem, options: SynthesisOptions = SynthesisOptions(),
     if not feasible:
         statuses = sorted({s for _, _, s in trace})
         seeded = _lqr_fallback(problem, sel, options, beta, trace, search.solves)
+        if seeded is None and (verified := [pt for pt in points.values() if pt is not None]):
+            return _result(problem, max(verified, key=lambda pt: sign * pt.value), options, sel, trace, search,
+                           "no solve of the a1 search was trusted and no LQR-seeded certificate verifies: this "
+                           "certificate is the best verified one of an untrusted solve (sound, as verified, but "
+                           "not known to be near the optimum)")
         if seeded is None:
             raise InfeasibleError(
                 f"no certificate found for a1 in [{lo:g}, {hi:g}] ({options.a1_grid} log-spaced values; solver "
@@ -169,7 +186,22 @@ def synthesize(problem: Problem, options: SynthesisOptions = SynthesisOptions(),
         for a1 in list(ceilings):
             del ceilings[a1]
             evaluate(a1)
-    winner = max((pt for pt in points.values() if pt is not None), key=lambda pt: sign * pt.value)
+    plateau = None
+    if options.a1_refine > 0 and trusted():
+        # On a flat top the best a1 moves with the solver's scatter (and so with the BLAS kernel); the plateau
+        # of a1 within PLATEAU_RTOL of the best does much less: it is reported.
+        a_best = max(trusted(), key=lambda item: sign * item[1].value)[0]
+        plateau = tuple(_edge(score, sorted(set(points) | set(ceilings)), a_best, side, PLATEAU_RTOL)
+                        for side in (-1, 1))
+    winner = max((pt for _, pt in trusted()), key=lambda pt: sign * pt.value)
+    result = _result(problem, winner, options, sel, trace, search)
+    result.a1_plateau = plateau
+    return result
+
+
+def _result(problem: Problem, winner: _Point, options: SynthesisOptions, sel: Selection, trace: list,
+            search: _Search, note: str | None = None) -> SynthesisResult:
+    """The winner re-verified as the synthesis result."""
     final_problem = problem.with_epsilon(winner.epsilon)
     rmax = cf.drift_budget(winner.a1, winner.epsilon, options.drift_fraction)
     report = verify(final_problem, winner.cert, rbar_max=rmax)
@@ -177,8 +209,8 @@ def synthesize(problem: Problem, options: SynthesisOptions = SynthesisOptions(),
         failed = "; ".join(f"{c.name}: {c.detail}" for c in report.checks if c.in_verdict and not c.passed)
         raise InfeasibleError(f"the SDP solution at a1 = {winner.a1:g} ({winner.status}) failed re-verification: "
                               f"{failed}")
-    report.notes.extend(sel.notes)
-    value = report.bounds.rate_bound if maximise else winner.epsilon
+    report.notes.extend(sel.notes + ([note] if note else []))
+    value = report.bounds.rate_bound if options.objective == "max_rate" else winner.epsilon
     return SynthesisResult(winner.cert, final_problem, report, float(value), sel, trace, search.solves)
 
 
@@ -234,7 +266,7 @@ def _param(aff: Affine, theta: cp.Variable | None) -> cp.Expression | np.ndarray
 
 def _solve_at(problem: Problem, sel: Selection, a1: float, opt: SynthesisOptions, search: _Search) -> _Point:
     """One SDP at fixed a1 (with the W bounds in turn); value nan when no certificate verifies."""
-    tried = []
+    tried, untrusted = [], []
     ladder = LADDER if opt.solver is None else ((WIDE, opt.solver.upper()), (TIGHT, opt.solver.upper()))
     for box, solver in ladder:
         search.solves += 1
@@ -244,10 +276,13 @@ def _solve_at(problem: Problem, sel: Selection, a1: float, opt: SynthesisOptions
             search.solves += 1
             pt = _solve_in_box(problem, sel, a1, opt, box, solver, True)
         assert pt is not None
-        if not np.isnan(pt.value):
+        if not np.isnan(pt.value) and pt.trusted:
             return pt
-        tried.append(pt.status)
-    return _Point(a1, float("nan"), None, problem.epsilon, "; ".join(dict.fromkeys(tried)))
+        (untrusted if not np.isnan(pt.value) else tried).append(pt)
+    if untrusted:                            # verified, but no rung of the ladder trusted: reported, never followed
+        sign = 1.0 if opt.objective == "max_rate" else -1.0
+        return max(untrusted, key=lambda pt: sign * pt.value)
+    return _Point(a1, float("nan"), None, problem.epsilon, "; ".join(dict.fromkeys(pt.status for pt in tried)))
 
 
 def _solve_in_box(problem: Problem, sel: Selection, a1: float, opt: SynthesisOptions,
@@ -267,10 +302,13 @@ def _solve_in_box(problem: Problem, sel: Selection, a1: float, opt: SynthesisOpt
     S, R, Q = _param(S_aff, th_sr), _param(R_aff, th_sr), _param(sel.Q, th_q)
     t = cp.Variable(nonneg=True) if opt.objective == "min_epsilon" else problem.epsilon ** 2
     half = opt.drift_fraction * a1 / 2          # the budget  r̄1 X + r̄2 U + r̄3 ρ ≤ half · ε
+    floor = cp.Variable(nonneg=True)            # λmin(Wn) ≥ floor and tr Wn ≤ κ·floor: cond(M) ≤ κ
     cons = [
         c.A @ Wn + Wn @ c.A.T + c.B @ Yn + Yn.T @ c.B.T + a1 * (1 + LYAPUNOV_MARGIN) * Wn << -box[0] * t * np.eye(n),
         cp.trace(Wn) <= box[1] * t * n,
         c.C @ Wn @ c.C.T << t * (1 - SCHUR_MARGIN) * np.eye(p),
+        Wn >> floor * np.eye(n),
+        cp.trace(Wn) <= condition_bound(n) * floor,
     ]
     if input_cone:
         cons.append(cp.bmat([[beta ** 2 * np.eye(m), Yn], [Yn.T, Wn]]) >> 0)
@@ -322,9 +360,11 @@ def _solve_in_box(problem: Problem, sel: Selection, a1: float, opt: SynthesisOpt
     value = lambda X: X.value if isinstance(X, cp.Expression) else X  # noqa: E731
     if np.linalg.eigvalsh(M).min() <= 0:
         return _Point(a1, float("nan"), None, eps, f"{status} but M = (Wn/ε²)⁻¹ is not positive definite")
-    # Solver tolerances in W-coordinates can eat the margin once mapped to M: certify the decay rate
-    # (M, K) really has, never more than the a1 asked for.
-    a1 = min(a1, (1 - 1e-6) * cf.largest_decay_rate(c, M, K))
+    # Certify the decay rate (M, K) really has (solver tolerances in W-coordinates can eat the margin once
+    # mapped to M), less SAMPLED_ROOM, and at most the a1·(1 + margin) the LMI was solved at: the held loop
+    # contracts at the real rate, so that room is what a zero-order-hold step may spend (docs/sampled_data.md);
+    # at the full budget none would be left.
+    a1 = min(a1 * (1 + LYAPUNOV_MARGIN), (1 - SAMPLED_ROOM) * cf.largest_decay_rate(c, M, K))
     if a1 <= 0:
         return _Point(a1, float("nan"), None, eps, f"{status} but (M, K) is not a Lyapunov pair")
     cert = Certificate(M, K, a1, sel.P, np.asarray(value(Q)), np.asarray(value(R)), np.asarray(value(S)))
@@ -353,6 +393,12 @@ def _solve_in_box(problem: Problem, sel: Selection, a1: float, opt: SynthesisOpt
     why = ("solver inaccurate" if not status.endswith(":" + cp.OPTIMAL)
            else f"verified {val:.5g}, SDP {claim:.5g}")
     return _Point(a1, float(val), cert, eps, f"{status} (untrusted: {why})", trusted=False)
+
+
+def condition_bound(n: int) -> float:
+    """The largest cond(M) the SDP admits: verify refuses cond(D M D) > COND_MAX_PER_N / n (its checks would
+    not resolve η), and cond(D M D) ≤ n cond(M) for D = diag(M)^{-1/2} (van der Sluis), so cond(M) ≤ that / n."""
+    return COND_MAX_PER_N / n ** 2
 
 
 def _input_gain(Yn: np.ndarray, Wn: np.ndarray) -> float:
@@ -429,6 +475,33 @@ def _refine(score: Callable[[float], float], grid: list[float], budget: int) -> 
         else:
             b[:] = [zl, x, zc, fl, fx, fc] if fx > fc else [x, zc, zr, fx, fc, fr]
         b.append(parabolic)
+
+
+def _edge(score: Callable[[float], float], evaluated: list[float], a_best: float, side: int, rtol: float
+          ) -> float:
+    """The farthest a1 on one side of a_best (side −1: below, +1: above) whose score is within rtol of
+    score(a_best), contiguously, bracketed to A1_XATOL on log a1 by bisection. `score` is cached, −inf where
+    no trusted certificate is: such a1 are stepped over while the evaluated points are walked (up to a
+    trusted value outside), and count as outside in the bisection. At the end of the range the edge stays."""
+    best = score(a_best)
+    inside = lambda f: f >= best - rtol * abs(best)  # noqa: E731
+    ahead = sorted((a for a in evaluated if (a - a_best) * side > 0), key=lambda a: abs(math.log(a / a_best)))
+    a_in = a_best
+    for a in ahead:
+        f = score(a)
+        if np.isfinite(f) and not inside(f):
+            break
+        if np.isfinite(f):
+            a_in = a
+    beyond = [a for a in ahead if (a - a_in) * side > 0]
+    a_out = min(beyond, key=lambda a: abs(math.log(a / a_in))) if beyond else None
+    while a_out is not None and abs(math.log(a_out / a_in)) > A1_XATOL:
+        mid = math.sqrt(a_in * a_out)
+        if inside(score(mid)):
+            a_in = mid
+        else:
+            a_out = mid
+    return a_in
 
 
 def _bisect_right(zl: float, zc: float, zr: float, fl: float, fc: float, fr: float) -> bool:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -13,8 +14,10 @@ from .minimisers import minimal_rbar1, minimal_rbar2
 from .systems import Problem
 
 INPUT_FORMS = ("exact", "paper")
-STRICT_RTOL = 1e-12     # M ≻ 0: λmin(M) > 1e-12 λmax(M)
-LMI_RTOL = 1e-9         # the Lyapunov LMI must hold for some a1' > a1 (1 + 1e-9)
+ETA_MAX = 1e-6          # PASS needs the proven ‖y − ŷ‖ ≤ ε(1 + η) with η ≤ ETA_MAX (docs/verification.md)
+ROUNDING_SHARE = 0.1    # the checks' own rounding (Metric.rounding) may take at most this share of ETA_MAX
+LMI_RTOL = 1e-9         # the Lyapunov LMI must hold for some a1' > a1 (1 + 1e-9), beyond its rounding
+COND_MAX_PER_N = ROUNDING_SHARE * ETA_MAX / (8 * float(np.finfo(float).eps))   # κ(DMD) ≤ this / n
 
 
 @dataclass(frozen=True)
@@ -46,6 +49,8 @@ class Bounds:
     input_form: str                # which of the two the verdict used
     initial_value: float | None    # V_g(x0, x̂0, û0)
     jump_norm_allowance_at_t0: float | None  # (ε − ω(t0))/r̄3
+    eta: float = 0.0               # proven: ‖y − ŷ‖ ≤ ε(1 + η) (check "‖y − ŷ‖ ≤ ε(1 + η)")
+    condition: float = 1.0         # κ = cond(D M D), D = diag(M)^{-1/2}
 
     def admissible_jump(self, tau: float, t0: float, epsilon: float, a1: float) -> float:
         """Cor. 4.3 for a first jump at τ: the ‖M^{1/2}Sδ‖ allowed is ε − ω(τ)."""
@@ -88,33 +93,34 @@ def verify(problem: Problem, cert: Certificate, rbar_max: float | None = None, i
     c, a, eps, b = problem.concrete, problem.abstract, problem.epsilon, problem.input_bound
     checks: list[Check] = []
 
-    def scale(*arrays: np.ndarray) -> float:
-        return tol * max([1.0] + [float(np.abs(x).max()) for x in arrays if x.size])
-
-    def equal(name: str, source: str, lhs: np.ndarray, rhs: np.ndarray) -> None:
-        err = float(np.abs(lhs - rhs).max()) if lhs.size else 0.0
-        t = scale(lhs, rhs)
-        checks.append(Check(name, source, err <= t, err, t, f"max |difference| = {err:.3g}"))
-
-    equal("CP = Ĉ", "Assumption 4.1", c.C @ cert.P, a.C)
-    equal("CS = 0", "Assumption 4.1", c.C @ cert.S, np.zeros((c.p, a.m)))
-    equal("M = Mᵀ", "Assumption 4.1", cert.M, cert.M.T)
+    asym = _asymmetry(cert.M)
+    checks.append(Check("M = Mᵀ", "Assumption 4.1", asym <= tol, asym, tol,
+                        f"max |M_ij − M_ji| / √(M_ii M_jj) = {asym:.3g}"))
     M = (cert.M + cert.M.T) / 2
-    # Strict inequalities are scale-free: M ≻ 0 needs cond(M) < 1e12, the LMI needs a1 below the
-    # largest decay rate of (M, K) by a relative 1e-9 (beyond the rounding of the eigenvalues).
-    eig = np.linalg.eigvalsh(M)
-    lam_min, lam_max = float(eig.min()), float(eig.max())
-    strict = STRICT_RTOL * max(abs(lam_max), 1e-300)
-    checks.append(Check("M ≻ 0", "Assumption 4.1", lam_min > strict, lam_min, strict, f"λmin(M) = {lam_min:.6g}"))
-    t = scale(M)
-    cc = float(np.linalg.eigvalsh(M - c.C.T @ c.C).min())
-    checks.append(Check("CᵀC ⪯ M", "Assumption 4.1", cc >= -t, cc, t, f"λmin(M − CᵀC) = {cc:.6g}"))
-    lyap = float(np.linalg.eigvalsh(cf.lyapunov_matrix(c, cert)).max())
-    a1_max = cf.largest_decay_rate(c, M, cert.K) if lam_min > 0 else -np.inf
-    margin = LMI_RTOL * cert.a1
-    checks.append(Check("(A+BK)ᵀM + M(A+BK) ≺ −a1 M", "eq. (linear Lyapunov ineq)",
-                        bool(lyap < 0 and a1_max - cert.a1 > margin), lyap, margin,
-                        f"worst eigenvalue {lyap:.6g} at a1 = {cert.a1:g}; holds for every a1 < {a1_max:.6g}"))
+    metric = cf.Metric.of(M)
+    cond_max = COND_MAX_PER_N / c.n
+    checks.append(_definite(M, metric, cond_max))
+    rounding = metric.rounding if metric is not None else np.inf
+    # ‖y − ŷ‖ = ‖C e + (CP − Ĉ) x̂ + CS û‖ ≤ √λmax(C M⁻¹ Cᵀ) V_g + ‖CP − Ĉ‖‖x̂‖ + ‖CS‖‖û‖ (proof of Thm 4.2)
+    gain = math.sqrt(metric.inverse_gain(c.C)) if metric is not None else np.inf
+    eta_c = gain - 1.0
+    checks.append(Check("CᵀC ⪯ M", "Assumption 4.1", eta_c <= ETA_MAX, eta_c, ETA_MAX,
+                        f"‖C e‖ ≤ {gain:.9g}·V_g: λmax(M^-½ CᵀC M^-½) = {gain ** 2:.9g}" if metric is not None else
+                        "M is not positive definite"))
+    share_p = _output_share(checks, "CP = Ĉ", c.C @ cert.P - a.C, (c.C, cert.P), problem.xhat_max, "x̂",
+                            "xhat_max", eps)
+    share_s = _output_share(checks, "CS = 0", c.C @ cert.S, (c.C, cert.S), problem.uhat_max, "û", "uhat_max", eps)
+
+    if metric is not None:
+        rates = cf.decay_rates(c, M, cert.K)
+        a1_max = float(rates.min())
+        margin = max(LMI_RTOL * cert.a1, rounding * float(np.abs(rates).max()))
+    else:
+        a1_max, margin = -np.inf, LMI_RTOL * cert.a1
+    checks.append(Check("(A+BK)ᵀM + M(A+BK) ≺ −a1 M", "eq. (linear Lyapunov ineq)", a1_max - cert.a1 > margin,
+                        cert.a1 - a1_max, margin,
+                        f"λmax of ((A+BK)ᵀM + M(A+BK) + a1 M, M) = {cert.a1 - a1_max:.6g} at a1 = {cert.a1:g}; "
+                        f"holds for every a1 < {a1_max:.6g}"))
 
     r1, r2, r3 = cf.rbar1(problem, cert), cf.rbar2(problem, cert), cf.rbar3(cert)
     checks.extend(_argmin_checks(problem, cert, r1, r2, tol))
@@ -123,7 +129,7 @@ def verify(problem: Problem, cert: Certificate, rbar_max: float | None = None, i
     source = "given" if rbar_max is not None else "full budget a1·ε/2"
     rmax = full if rbar_max is None else _nonneg(rbar_max)
     drift = cf.drift_level(rmax, cert.a1)
-    checks.append(Check("2 r̄max / a1 ≤ ε", "Thm 4.2 (i)", drift <= eps * (1 + tol), drift, eps * tol,
+    checks.append(Check("2 r̄max / a1 ≤ ε", "Thm 4.2 (i)", drift <= eps * (1 + ETA_MAX), drift, eps * ETA_MAX,
                         f"2·{rmax:.6g}/{cert.a1:g} = {drift:.6g} against ε = {eps:g}"))
     rate = cf.rate_bound(r1, r2, r3, rmax, problem.xhat_max, problem.uhat_max)
     rate_full = cf.rate_bound(r1, r2, r3, full, problem.xhat_max, problem.uhat_max)
@@ -137,7 +143,7 @@ def verify(problem: Problem, cert: Certificate, rbar_max: float | None = None, i
     used = exact if input_form == "exact" else paper
     label = ("exact: ε√λmax(K M⁻¹ Kᵀ) + ‖Q‖‖x̂‖max + ‖R‖‖û‖max" if input_form == "exact"
              else "paper: ‖K‖ε/√λmin(M) + ‖Q‖‖x̂‖max + ‖R‖‖û‖max")
-    checks.append(Check("‖u‖ ≤ b", "eq. (input constraint)", used <= b * (1 + tol), used, b * tol,
+    checks.append(Check("‖u‖ ≤ b", "eq. (input constraint)", used <= b * (1 + ETA_MAX), used, b * ETA_MAX,
                         f"{label} = {used:.6g} against b = {b:g} (paper bound {paper:.6g}, exact {exact:.6g})"))
 
     v0 = allowance0 = None
@@ -146,9 +152,60 @@ def verify(problem: Problem, cert: Certificate, rbar_max: float | None = None, i
         checks.append(Check("V_g(x0, x̂0, û0) ≤ ε", "Thm 4.2 (iii)", v0 <= eps, v0, 0.0,
                             f"V_g at t0 = {v0:.6g}"))
         allowance0 = cf.jump_norm_allowance(v0, eps, r3)
+    # V_g ≤ max(ε, 2 r̄max/a1) (Thm 4.2), so ‖y − ŷ‖ ≤ ε(1 + η) with η below, rounding included.
+    eta = (max(drift / eps, 1.0) * gain - 1.0) + share_p + share_s + rounding
+    checks.append(Check("‖y − ŷ‖ ≤ ε(1 + η)", "Thm 4.2 (ii)", bool(eta <= ETA_MAX), float(eta), ETA_MAX,
+                        f"proven: ‖y − ŷ‖ ≤ {eps * (1 + eta):.9g} = ε(1 + η), η = {eta:.3g} (CᵀC ⪯ M "
+                        f"{eta_c:.3g}, CP = Ĉ {share_p:.3g}, CS = 0 {share_s:.3g}, rounding {rounding:.3g})"))
     bounds = Bounds(r1, r2, r3, rmax, source, drift, eps - drift, rate, rate_full,
-                    cf.jump_norm_allowance(drift, eps, r3), a1_max, paper, exact, input_form, v0, allowance0)
+                    cf.jump_norm_allowance(drift, eps, r3), a1_max, paper, exact, input_form, v0, allowance0,
+                    float(eta), float(metric.cond if metric is not None else np.inf))
     return Verification(checks, bounds)
+
+
+def _asymmetry(M: np.ndarray) -> float:
+    """max |M_ij − M_ji| / √(|M_ii M_jj|), alike however the states are scaled."""
+    d = np.sqrt(np.abs(np.diag(M)))
+    scale = np.outer(d, d)
+    diff = np.abs(M - M.T)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rel = np.where(diff == 0, 0.0, diff / scale)
+    return float(rel.max()) if rel.size else 0.0
+
+
+def _definite(M: np.ndarray, metric: cf.Metric | None, cond_max: float) -> Check:
+    """M ≻ 0, and well enough conditioned that the other checks mean what they print (docs/verification.md)."""
+    if metric is None:
+        lam = float(np.linalg.eigvalsh(M).min()) if np.all(np.isfinite(M)) else np.nan
+        return Check("M ≻ 0", "Assumption 4.1", False, np.inf, cond_max,
+                     f"M is not positive definite (λmin(M) = {lam:.6g})")
+    ok = metric.cond <= cond_max
+    detail = f"cond(D M D) = {metric.cond:.6g} with D = diag(M)^-½"
+    if not ok:
+        detail += (f" > {cond_max:.3g}: too ill-conditioned to check in floating point (the checks' rounding, "
+                   f"8 n u κ = {metric.rounding:.3g}, would exceed {ROUNDING_SHARE:g}·η max = "
+                   f"{ROUNDING_SHARE * ETA_MAX:.3g} of the guarantee)")
+    return Check("M ≻ 0", "Assumption 4.1", ok, metric.cond, cond_max, detail)
+
+
+def _output_share(checks: list[Check], name: str, Z: np.ndarray, product: tuple[np.ndarray, np.ndarray],
+                  bound: float | None, symbol: str, key: str, eps: float) -> float:
+    """Append the check of CP = Ĉ or CS = 0 by its effect on ‖y − ŷ‖ over the abstract domain, relative to ε:
+    ‖Z‖·sup‖v‖/ε (Z = CP − Ĉ, v = x̂; or Z = CS, v = û); a residual within the rounding of C·X is exact.
+    Returns that share (inf when Z ≠ 0 and the domain bound is missing)."""
+    exact = cf.within_rounding(Z, product)
+    norm = 0.0 if exact else float(np.linalg.norm(Z, 2))
+    if exact:
+        share, detail = 0.0, "exact to rounding"
+    elif bound is None:
+        share, detail = np.inf, (f"‖{name.split(' ')[0]}{' − Ĉ' if name.startswith('CP') else ''}‖ = {norm:.3g}, and "
+                                 f"abstract_bounds.{key} is not given: its effect ‖·‖‖{symbol}‖ on ‖y − ŷ‖ is "
+                                 "not bounded")
+    else:
+        share = norm * bound / eps
+        detail = (f"residual norm {norm:.3g}: adds up to {norm:.3g}·{key} = {share:.3g}·ε to ‖y − ŷ‖")
+    checks.append(Check(name, "Assumption 4.1", share <= ETA_MAX, share, ETA_MAX, detail))
+    return share
 
 
 def _nonneg(value: float) -> float:

@@ -172,7 +172,7 @@ def test_verdict_and_bounds_do_not_depend_on_the_units_of_the_states(name, ks):
 @settings(max_examples=25, deadline=None)
 @given(st.sampled_from(sorted(CASES)), st.integers(-6, 6))
 def test_verdict_and_bounds_do_not_depend_on_the_units_of_the_outputs(name, k):
-    """C, Ĉ, ε → cC, cĈ, cε and M → c²M: V_g, r̄1..3, r̄max (= a1ε/2 or given, then scaled) scale by c, so the
+    """C, Ĉ, ε → cC, cĈ, cε and M → c²M: V_g, r̄1..3, r̄max (a1ε/2 or given, then scaled) scale by c, so the
     rate bound, the input bound ε√λmax(K M⁻¹ Kᵀ), the jump allowance ‖δ‖ and η do not change."""
     problem, cert, rmax, initial, _ = CASES[name]
     s = 10.0 ** k

@@ -101,7 +101,7 @@ FAULTS = [
     ("M-not-positive-definite", "verify", data(lambda d: d["certificate"].update(M=[[1, 0], [0, -1]])), 1,
      "check failed", ["M ≻ 0 (Assumption 4.1): M is not positive definite (λmin(M) = -1)"]),
     ("K-breaks-the-Lyapunov-inequality", "verify", data(lambda d: d["certificate"].update(K=[[1.0, 1.0]])), 1,
-     "check failed", ["(A+BK)ᵀM + M(A+BK) ≺ −a1 M (eq. (linear Lyapunov ineq)): worst eigenvalue"]),
+     "check failed", ["(A+BK)ᵀM + M(A+BK) ≺ −a1 M (eq. (linear Lyapunov ineq)): λmax of ((A+BK)ᵀM + M(A+BK) + a1 M, M) ="]),
     ("a1-too-large", "verify", data(lambda d: d["certificate"].update(a1=0.6)), 1, "check failed",
      ["(A+BK)ᵀM + M(A+BK) ≺ −a1 M", "holds for every a1 < 0.542"]),
     ("infeasible-tiny-input-bound", "synthesize", data(_unstable_with_tiny_b, SYN), 3, "infeasible",

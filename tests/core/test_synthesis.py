@@ -5,7 +5,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from gaas_ros.core import certificate as cf
+from gaas_ros.core import certificate as cf, synthesis
 from gaas_ros.core.controllers import Profile
 from gaas_ros.core.errors import InfeasibleError, InputError
 from gaas_ros.core.selection import invariant_zero_at_zero, select
@@ -162,3 +162,16 @@ def test_a_small_real_residual_is_not_taken_for_rounding():
                 1.0, 1.0)
     cert = Certificate.build(p, np.eye(2), [[0, 0]], 0.1, [[1], [1]], [[-1e6]], [[0]], [[0], [0]])
     assert cf.rbar1(p, cert) == pytest.approx(np.sqrt(2) * 1e-7, rel=1e-6)
+
+
+def test_an_unbounded_rate_certifies_the_decay_rate_its_pair_has():
+    """S = 0 and r̄1 = r̄2 = 0 (an oscillator abstracted by itself): every rate is admissible at every a1, so
+    the a1 searched for says nothing; the certificate's a1 is the decay rate of its (M, K), not the bottom
+    of the range (it was 0.01 where (M, K) support 0.699)."""
+    c = LTI([[0, 1], [-1, 0]], [[0], [1]], [[1, 0]], "concrete")
+    a = LTI([[0, 1], [-1, 0]], [[0], [1]], [[1, 0]], "abstract")
+    res = synthesize(Problem(c, a, 0.2, 2.0, xhat_max=1.0, uhat_max=1.0), SynthesisOptions(a1_range=(0.01, 100)))
+    assert res.objective_value == np.inf and not np.any(res.certificate.S)
+    real = cf.largest_decay_rate(c, res.certificate.M, res.certificate.K)
+    assert res.certificate.a1 == pytest.approx(real * (1 - synthesis.SAMPLED_ROOM), rel=1e-9)
+    assert res.certificate.a1 > 10 * 0.01 and res.verification.passed

@@ -31,6 +31,7 @@ Once needed at one a1 it stays in for the rest of the search.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Callable
@@ -187,7 +188,7 @@ def synthesize(problem: Problem, options: SynthesisOptions = SynthesisOptions(),
             del ceilings[a1]
             evaluate(a1)
     plateau = None
-    if options.a1_refine > 0 and trusted():
+    if options.a1_refine > 0 and trusted() and all(math.isfinite(pt.value) for _, pt in trusted()):
         # On a flat top the best a1 moves with the solver's scatter (and so with the BLAS kernel); the plateau
         # of a1 within PLATEAU_RTOL of the best does much less: it is reported.
         a_best = max(trusted(), key=lambda item: sign * item[1].value)[0]
@@ -364,10 +365,16 @@ def _solve_in_box(problem: Problem, sel: Selection, a1: float, opt: SynthesisOpt
     # mapped to M), less SAMPLED_ROOM, and at most the a1·(1 + margin) the LMI was solved at: the held loop
     # contracts at the real rate, so that room is what a zero-order-hold step may spend (docs/sampled_data.md);
     # at the full budget none would be left.
-    a1 = min(a1 * (1 + LYAPUNOV_MARGIN), (1 - SAMPLED_ROOM) * cf.largest_decay_rate(c, M, K))
+    a1_real = (1 - SAMPLED_ROOM) * cf.largest_decay_rate(c, M, K)
+    a1 = min(a1 * (1 + LYAPUNOV_MARGIN), a1_real)
     if a1 <= 0:
         return _Point(a1, float("nan"), None, eps, f"{status} but (M, K) is not a Lyapunov pair")
     cert = Certificate(M, K, a1, sel.P, np.asarray(value(Q)), np.asarray(value(R)), np.asarray(value(S)))
+    if not (cf.rbar1(problem, cert) or cf.rbar2(problem, cert) or cf.rbar3(cert)):
+        # r̄ = 0: every rate is admissible at any a1, and the a1 searched for says nothing of (M, K); certify
+        # the decay rate it has (the lowest a1 of the range would otherwise stick, however fast it decays)
+        cert = dataclasses.replace(cert, a1=a1_real)
+        a1 = a1_real
     if opt.objective == "min_epsilon":     # (0 when r̄1 = r̄2 = r̄3 = 0: keep the SDP's ε, any ε > 0 would do)
         eps = min(eps, cf.least_epsilon(problem, cert, float(opt.rate), opt.drift_fraction)) or eps
     prob = problem.with_epsilon(eps)

@@ -175,3 +175,18 @@ def test_an_unbounded_rate_certifies_the_decay_rate_its_pair_has():
     real = cf.largest_decay_rate(c, res.certificate.M, res.certificate.K)
     assert res.certificate.a1 == pytest.approx(real * (1 - synthesis.SAMPLED_ROOM), rel=1e-9)
     assert res.certificate.a1 > 10 * 0.01 and res.verification.passed
+
+
+@pytest.mark.parametrize("b, polished", [(100.0, True), (3.0, False)])
+def test_q_is_the_papers_minimiser_at_the_final_m_where_it_fits_the_input_bound(b, polished):
+    """Velocity output (r̄1 > 0): the SDP picks Q with its W-variables; at the final M the paper's minimiser
+    (eq. linear QRS select 1) replaces it where that verifies. At b = 3 it does not fit ‖u‖ ≤ b (‖Q‖ x̂max
+    enters it), and the informational check says why."""
+    c = LTI([[0, 1], [0, -1]], [[0], [1]], [[0, 1]], "concrete")
+    a = LTI([[0]], [[1]], [[1]], "abstract")
+    res = synthesize(Problem(c, a, 0.5, b, xhat_max=0.02, uhat_max=1.0))
+    check = res.verification.check("Q minimises ‖M^{1/2}(AP − PÂ + BQ)‖")
+    assert res.verification.passed and res.verification.bounds.rbar1 > 0
+    assert check.passed == polished
+    if not polished:
+        assert "may not fit the input bound" in check.detail

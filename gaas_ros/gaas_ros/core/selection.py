@@ -97,7 +97,8 @@ def select(problem: Problem) -> Selection:
     if pq_exact:
         P = _unvec(z[: n * nr], (n, nr))
         Q = Affine(_unvec(z[n * nr:], (m, nr)))
-        notes.append("P, Q solve A P − P Â + B Q = 0 with C P = Ĉ exactly (r̄1 = 0)")
+        notes.append("P, Q solve A P − P Â + B Q = 0 with C P = Ĉ to a relative 1e-9 (r̄1 as verified: 0, or "
+                     "what the solve leaves in floating point)")
     else:
         P, Q = _closest_pq(problem)
         notes.append("A P − P Â + B Q = 0 with C P = Ĉ has no solution: P minimises ‖A P − P Â + B Q‖ "
@@ -115,7 +116,8 @@ def select(problem: Problem) -> Selection:
         S0, R0 = _unvec(z[:ns], (n, mr)), _unvec(z[ns:], (m, mr))
         sb = tuple(_unvec(v[:ns], (n, mr)) for v in null.T)
         rb = tuple(_unvec(v[ns:], (m, mr)) for v in null.T)
-        notes.append("R, S solve the Remark's system [A B; C 0][S; R] = [P B̂; 0] exactly (r̄2 = 0)"
+        notes.append("R, S solve the Remark's system [A B; C 0][S; R] = [P B̂; 0] to a relative 1e-9 (r̄2 as verified: "
+                     "0, or what the solve leaves in floating point)"
                      + (f"; {len(sb)}-dimensional family of solutions, S picked by the SDP" if sb else ""))
     else:
         # Any S with C S = 0 and any R; eq. (linear QRS select 2) picks them with M.

@@ -210,9 +210,28 @@ def _result(problem: Problem, winner: _Point, options: SynthesisOptions, sel: Se
         failed = "; ".join(f"{c.name}: {c.detail}" for c in report.checks if c.in_verdict and not c.passed)
         raise InfeasibleError(f"the SDP solution at a1 = {winner.a1:g} ({winner.status}) failed re-verification: "
                               f"{failed}")
+    cert, report = _polished_q(final_problem, winner.cert, report, rmax)
     report.notes.extend(sel.notes + ([note] if note else []))
     value = report.bounds.rate_bound if options.objective == "max_rate" else winner.epsilon
-    return SynthesisResult(winner.cert, final_problem, report, float(value), sel, trace, search.solves)
+    return SynthesisResult(cert, final_problem, report, float(value), sel, trace, search.solves)
+
+
+def _polished_q(problem: Problem, cert: Certificate, report: Verification, rmax: float
+                ) -> tuple[Certificate, Verification]:
+    """Q replaced by the paper's minimiser at the final M (eq. linear QRS select 1) where that verifies and
+    admits at least the same rate: the SDP picks Q with its W-variables under ‖Q‖ ≤ the particular
+    solution's, so at the final M another Q may leave less r̄1."""
+    if report.bounds.rbar1 == 0:
+        return cert, report
+    from .minimisers import least_spectral
+
+    c, a = problem.concrete, problem.abstract
+    Q, _ = least_spectral(cert.M, c.B, cert.P @ a.A - c.A @ cert.P, "r̄1's Q")
+    polished = dataclasses.replace(cert, Q=Q)
+    other = verify(problem, polished, rbar_max=rmax)
+    if other.passed and other.bounds.rate_bound >= report.bounds.rate_bound:
+        return polished, other
+    return cert, report
 
 
 def _lqr_fallback(problem: Problem, sel: Selection, options: SynthesisOptions, beta: float,

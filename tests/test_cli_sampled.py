@@ -59,3 +59,19 @@ def test_verify_reports_the_sampled_check_at_the_scenario_step():
     assert r.returncode == 0, r.stderr
     s = json.loads(r.stdout)["sampled"]
     assert s["h"] == load_scenario(CASE1).simulation.step and s["holds"] and s["worst_bound"] <= 0.5
+
+
+def test_the_launcher_warns_for_the_runs_own_jump_fraction(tmp_path, capsys):
+    """The step warning checks the fraction the planner and the interface use (core/governor.jump_fraction): with
+    the governor off and `auto` that is the largest f certified at h = 0.1 (no warning); a given f = 1 is
+    certified at no step of case study 1, so the same step warns and names it."""
+    for options, warns in (({"governor": "off"}, False), ({"governor": "off", "governor_fraction": "1"}, True),
+                           ({"governor_fraction": "0.75"}, False), ({"governor_fraction": "0.9"}, True)):
+        launch = Launch(CASE1, **options)
+        launch.certified_scenario(str(tmp_path))
+        launch.warn_step(0.1)
+        err = capsys.readouterr().err
+        assert bool(err) == warns, (options, err)
+        if warns:
+            f = float(options["governor_fraction"])
+            assert f"at f = {f:g};" in err and f"use the jump fraction f = {f:g}, given" in err

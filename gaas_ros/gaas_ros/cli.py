@@ -130,7 +130,7 @@ def cmd_verify(args: argparse.Namespace) -> int:
         sampled = sampled_certificate(problem, cert, rmax, step, v0, f)
         text += (f"\nsampled-data check at simulation.step = {sampled.h:g} (info, docs/sampled_data.md): "
                  f"{'holds' if sampled.holds else 'FAILS'}, bound {sampled.worst_bound:.6g} against ε, jumps may "
-                 f"use {sampled.jump_fraction:.6g} of the Corollary's allowance (the run's jump fraction: {how}; "
+                 f"use {sampled.jump_fraction:.6g} of the Corollary's allowance (the run's jump fraction, {how}; "
                  f"the largest certified here is {sampled.jump_fraction_certified:.6g}; `gaas max-step` for h*)")
     _emit(args, {"scenario": sc.name, "certificate": cert.to_dict(), "verification": v.to_dict(),
                  "invariant_zero_at_zero": zero, "sampled": sampled.to_dict() if sampled else None}, text)

@@ -387,12 +387,18 @@ class Launch:
             time.sleep(0.02)
 
     def warn_step(self, step: float) -> None:
-        """Warn (stderr, not refuse) when the step is larger than the sampled-data certificate admits."""
+        """Warn (stderr, not refuse) when the step is larger than the sampled-data certificate admits for the
+        run's jump fraction (core/governor.jump_fraction, which the planner and the interface use too); h* in
+        the text is for the smallest fraction the run could take (`auto`: 0, any f certified)."""
+        from .core.governor import jump_fraction
         from .core.sampled import step_warning
 
-        text = step_warning(*self.step_check, step, self.governor_options.fraction_to_certify())
+        problem, cert, rmax, v0 = self.step_check
+        f, how = jump_fraction(problem, cert, rmax, step, self.governor_options, v0)
+        text = step_warning(problem, cert, rmax, v0, step, f, self.governor_options.fraction_to_certify())
         if text:
-            print(f"gaas launch: warning: {text}", file=sys.stderr, flush=True)
+            print(f"gaas launch: warning: {text}; the planner and the interface use the jump fraction "
+                  f"f = {f:.3g}, {how}", file=sys.stderr, flush=True)
 
     def supervise(self, plant: Proc) -> int:
         """Until the plant announces the end of the run on /diagnostics (or exits): 0 when it completed. A
@@ -470,7 +476,8 @@ class Launch:
                       f"({'within' if s['max_output_error'] <= s['epsilon'] else 'EXCEEDS'} ε)"),
                      ("min margin ε − V_g", f"{s['min_margin']:.6g}" if s.get("min_margin") is not None else "-"),
                      ("jumps checked / passed / failed", f"{s['jumps']} / {s['jumps'] - s['jumps_failed']} / "
-                      f"{s['jumps_failed']} (measured failures: {s['jumps_measured_failed']})"),
+                      f"{s['jumps_failed']} (measured failures: {s['jumps_measured_failed']})"
+                      + (f", a-priori at jump fraction f = {s['jump_fraction']:.3g}" if "jump_fraction" in s else "")),
                      ("undeclared jumps", s.get("undeclared_jumps", 0)),
                      ("r̄ > r̄max at steps", s["rbar_violations"]), ("saturated steps", s["saturated"]),
                      ("rejected messages", s["rejected"]), ("steps", s["steps"]),

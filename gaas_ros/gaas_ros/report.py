@@ -95,6 +95,7 @@ def simulation_text(results: list[SimulationResult]) -> str:
             ("max ‖dû/dt‖ (sampled: over each interval)", "max_rate"), ("max r̄(t)", "max_rbar"),
             ("r̄max", "rbar_max"), ("samples with r̄ > r̄max", "rbar_violations"), ("jumps", "jumps"),
             ("undeclared jumps", "undeclared_jumps"),
+            ("jump fraction f of the a-priori check", "monitor_jump_fraction"),
             ("jumps passed (a-priori, propagated ω)", "jumps_apriori_passed"),
             ("jumps failed (a-priori, propagated ω)", "jumps_apriori_failed"),
             ("jumps passed by the literal Corollary", "jumps_literal_passed"),
@@ -118,7 +119,9 @@ def jumps_text(result: SimulationResult, limit: int = 12) -> str:
     if not rows:
         return f"{result.label}: no jumps of û"
     more = f"\n… {len(result.jumps) - limit} more" if len(result.jumps) > limit else ""
-    return f"jumps of û ({result.label}):\n" + table(
+    f = result.jumps[0].fraction
+    judged = "" if f == 1 else f", judged at jump fraction f = {f:.6g} of ε − ω(τ⁻)"
+    return f"jumps of û ({result.label}{judged}):\n" + table(
         rows, ["τ", "δ", "‖M^½Sδ‖", "ω literal", "ω propagated", "V_g(τ⁻)", "V_g(τ⁺)", "a-priori", "literal"]) + more
 
 

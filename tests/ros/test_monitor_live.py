@@ -8,6 +8,7 @@ import json
 import time
 
 import numpy as np
+import pytest
 
 from gaas_ros.bag.reader import records
 from gaas_ros.bag.tools import info_text, loaded
@@ -56,9 +57,13 @@ def test_a_burst_between_samples_is_flagged_live(tmp_path):
     np.testing.assert_allclose(loaded(str(bag))["V"], off.V, atol=1e-9)
 
 
-def test_realtime_checks_jumps_that_come_before_the_first_plant_state():
-    """A jump on abstract/jumps before any plant/state: checked a-priori (ω from the scenario's V_g(t0)) and
-    counted, not dropped."""
+STEP_COMMANDS = ROOT / "gaas_ros" / "config" / "step_commands.yaml"
+
+
+def realtime_interface_judges(jumps, expect, *params):
+    """A realtime interface on step_commands (margin apriori: its measured margin needs lockstep) that gets the
+    jumps on abstract/jumps (stamp 0.1) before any plant/state; its output once `expect` is seen, and its
+    gaas-summary."""
     from gaas_ros.ros.messages import jumps_message
 
     import threading
@@ -68,26 +73,26 @@ def test_realtime_checks_jumps_that_come_before_the_first_plant_state():
     from gaas_ros.core.certified import certify
 
     domain = unique_domain()
-    scenario = ROOT / "gaas_ros" / "config" / "step_commands.yaml"
-    node = Process(["-m", "gaas_ros.cli", "run", "interface", "--ros-args", "-p", f"scenario:={scenario}",
-                    "-p", "mode:=realtime", "-p", "governor_margin:=apriori", "-p", "foreign_publishers:=accept"],
-                   domain, cwd=ROOT)       # the scenario's measured margin needs lockstep
+    args = [x for p in ("mode:=realtime", "governor_margin:=apriori", "foreign_publishers:=accept", *params)
+            for x in ("-p", p)]
+    node = Process(["-m", "gaas_ros.cli", "run", "interface", "--ros-args", "-p", f"scenario:={STEP_COMMANDS}",
+                    *args], domain, cwd=ROOT)
     ctx, inj, pubs = _injector(domain)
     # the injector poses as the planner: the interface takes abstract samples only from a publisher on its
     # certificate (asked through the publisher's certificate_id parameter, so the injector must answer)
-    inj.declare_parameter("certificate_id", certify(scenario).id)
+    inj.declare_parameter("certificate_id", certify(STEP_COMMANDS).id)
     executor = SingleThreadedExecutor(context=ctx)
     executor.add_node(inj)
     spinning = threading.Thread(target=executor.spin, daemon=True)
     spinning.start()
     try:
         assert node.wait_for("abstract inputs matched", 90), node.output
-        msg: bytes = jumps_message(0.1, [(0.05, np.zeros(1), np.array([-2.0]), np.array([40.1]))])
+        msg: bytes = jumps_message(0.1, jumps)
         end = time.monotonic() + 30
         while pubs["/abstract/jumps"].get_subscription_count() < 1 and time.monotonic() < end:
             time.sleep(0.05)
         pubs["/abstract/jumps"].publish(msg)
-        assert node.wait_for("violates Cor. 4.3", 30), node.output          # the interface judged it
+        assert node.wait_for(expect, 30), node.output          # the interface judged it
     finally:
         code = node.stop()
         executor.shutdown()
@@ -96,5 +101,38 @@ def test_realtime_checks_jumps_that_come_before_the_first_plant_state():
         rclpy.try_shutdown(context=ctx)
     assert code == 0, node.output
     line = next(x for x in node.lines if x.startswith("gaas-summary "))
-    s = json.loads(line.split(" ", 1)[1])
+    return node.output, json.loads(line.split(" ", 1)[1])
+
+
+def test_realtime_checks_jumps_that_come_before_the_first_plant_state():
+    """A jump on abstract/jumps before any plant/state: checked a-priori (ω from the scenario's V_g(t0)) and
+    counted, not dropped."""
+    _, s = realtime_interface_judges([(0.05, np.zeros(1), np.array([-2.0]), np.array([40.1]))], "violates Cor. 4.3")
     assert s["jumps"] == 1 and s["jumps_failed"] == 1 and s["steps"] == 0, s
+
+
+def test_live_jumps_are_judged_at_the_runs_jump_fraction():
+    """u is held over each step live, so the interface judges a jump against the fraction its step is certified
+    for (core/governor.jump_fraction, `auto`: the largest at h = 0.1), not the Corollary's f = 1: a jump at 0.99
+    × ε − ω(τ⁻) fails, naming the fraction; with governor_fraction:=1 the same jump passes."""
+    from gaas_ros.core import certificate as cf
+    from gaas_ros.core.certified import certify
+    from gaas_ros.core.governor import GovernorOptions, jump_fraction
+    from gaas_ros.core.jumps import JumpMonitor
+
+    c, sc = certify(STEP_COMMANDS), load_scenario(STEP_COMMANDS)
+    v0 = cf.simulation_function(c.cert, *sc.initial_state())
+    eps, tau = c.problem.epsilon, 0.05
+    f = jump_fraction(c.problem, c.cert, c.rbar_max, 0.1, GovernorOptions("spread", "apriori"), v0)[0]
+    assert 0 < f < 0.9
+    size = 0.99 * (eps - JumpMonitor(c.cert, eps, c.rbar_max, sc.initial.t0, v0).omega(tau))
+    u1 = np.array([-size / cf.rbar3(c.cert)])
+    # the jump at 0.99 of its allowance, then one far beyond any (it fails either way: the run's end marker)
+    jumps = [(tau, np.zeros(1), u1, np.array([40.1])), (0.06, u1, u1 - 2.0, np.array([40.1]))]
+    out, s = realtime_interface_judges(jumps, "jump at τ = 0.06 violates")
+    assert s["jumps"] == 2 and s["jumps_failed"] == 2 and s["jump_fraction"] == pytest.approx(f), s
+    assert f"jump at τ = 0.05 violates Cor. 4.3 at jump fraction f = {f:.6g}" in out
+    assert "0.99 of the Corollary's allowance" in out and "docs/sampled_data.md" in out
+    out, s = realtime_interface_judges(jumps, "jump at τ = 0.06 violates", "governor_fraction:=1.0")
+    assert s["jumps"] == 2 and s["jumps_failed"] == 1 and s["jump_fraction"] == 1.0, s
+    assert "jump at τ = 0.05" not in out and "jumps judged at jump fraction f = 1 " in out

@@ -19,17 +19,18 @@ the held loop (sampled.StepBounds: within the step G V + c + J Σσ ≤ ε, and 
 ρ V + c + J Σσ (+ σ at a step) within (ε − c)/G). So a jump is never released that the measurement cannot
 afford, between samples too; a step at which even no jumps keep that bound within ε is refused up front.
 
-Jump fraction f (docs/sampled_data.md §6): jumps are admitted with ‖M^{1/2}Sδ‖ ≤ f (ε − ω_f(τ⁻)), ω_f
+Jump fraction f (docs/sampled_data.md §1): jumps are admitted with ‖M^{1/2}Sδ‖ ≤ f (ε − ω_f(τ⁻)), ω_f
 propagated with S/f (the propagated Corollary with S/f). f = 1 is Cor. 4.3 for the continuous
 interface; the nodes hold u over each step, and the sampled-data certificate (core/sampled.py)
 keeps V_g ≤ ε between samples too for f up to the largest it certifies at h. `auto` (default) takes
 that f at the planner's step, or f = 1 with a note when h certifies none (or with margin `measured`,
-which the sampled certificate does not cover).
+which the sampled certificate does not cover). `jump_fraction` decides f for the whole run: the
+interface's monitor judges every jump at the same f (core/jumps.py), so it never fails a governed jump.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -90,10 +91,10 @@ class GovernorOptions:
         return GovernorOptions(policy or self.policy, margin or self.margin, f)
 
     def fraction_to_certify(self) -> float:
-        """The jump fraction the sampled-data check at the step must hold for: 0 with `auto` (the governor then
-        takes whatever is certified), the number given, 1 (the whole allowance the interface admits) with the
-        governor off or the measured margin."""
-        if not self.active or self.measures:
+        """The smallest jump fraction a run at some step can take (jump_fraction): 0 with `auto` (the run then
+        takes whatever is certified), the number given, 1 with the measured margin of an active governor. The
+        step h* for it is the largest step at which the run's own fraction is certified."""
+        if self.measures:
             return 1.0
         return 0.0 if self.jump_fraction == "auto" else float(self.jump_fraction)
 
@@ -151,15 +152,21 @@ def fraction_from_text(text: str, where: str) -> float | str:
 
 def jump_fraction(problem: Problem, cert: Certificate, rbar_max: float, step: float, options: GovernorOptions,
                   v0: float) -> tuple[float, str]:
-    """(f, how it was chosen): the option's number, or for `auto` the sampled certificate's largest f at h."""
+    """(f, how it was chosen): THE jump fraction of a run whose input is held over steps h (the one place that
+    decides it). The governor admits jumps at f, the interface node (lockstep and realtime) and `gaas simulate
+    --mode sampled` judge every jump at f (core/monitor.py), and `gaas launch` and `gaas verify` run the
+    sampled-data check at h for f. The option's number; with the measured margin of an active governor 1; for
+    `auto`, with the governor on or off, the largest f the sampled-data certificate admits at h (capped at 1),
+    or 1 (the Corollary, with a note) when h admits none. (`gaas simulate --mode continuous` applies u = u_g at
+    every instant: its monitor keeps f = 1, its governor this f, docs/monitor.md.)"""
     f = options.jump_fraction
     if f != "auto":
         return float(f), "given"
-    if options.margin == "measured":
-        return 1.0, "1: the measured margin is outside the sampled-data certificate"
+    if options.measures:
+        return 1.0, "the Corollary's: the measured margin is outside the sampled-data certificate"
     best = sampled_certificate(problem, cert, rbar_max, step, v0).jump_fraction_certified
     if not best >= 0:
-        return 1.0, (f"1 (Cor. 4.3): the sampled-data certificate admits no jumps at h = {step:g} s "
+        return 1.0, (f"the Corollary's: the sampled-data certificate admits no jumps at h = {step:g} s "
                      "(`gaas max-step`)")
     return min(float(best), 1.0), f"the largest the sampled-data certificate admits at h = {step:g} s"
 
@@ -185,8 +192,7 @@ class Governor:
         r = (cf.rbar1(problem, cert), cf.rbar2(problem, cert), cf.rbar3(cert))
         self.rate_bound = cf.rate_bound(*r, rbar_max, problem.xhat_max, problem.uhat_max)
         self.fraction, self.note = jump_fraction(problem, cert, rbar_max, step, options, v0)
-        scaled = replace(cert, S=cert.S / self.fraction) if self.fraction > 0 else cert
-        self.monitor = JumpMonitor(scaled, problem.epsilon, rbar_max, t0, v0)     # ω_f: the chain with S/f
+        self.monitor = JumpMonitor(cert, problem.epsilon, rbar_max, t0, v0, self.fraction)   # ω_f: the interface's rule
         self.t0 = float(t0)
         self.held = None
         if options.measures:

@@ -3,11 +3,17 @@
 At each step t_k the monitor gets the samples x_k, x̂_k, û_k = û(t_k⁺), the interval's worst case
 (rollout.IntervalBound: sup ‖dû/dt‖, sup ‖x̂‖, sup ‖û‖ over (t_{k−1}, t_k]) and the declared jumps of
 û in (t_{k−1}, t_k]. It computes u_k = u_g (saturated at b if asked), V_g, ‖y − ŷ‖ and r̄, checks
-every jump a-priori (Cor. 4.3 with ω propagated from the last jump, core/jumps.py) and measured
-(V_g(τ⁻) + ‖M^{1/2}Sδ‖ ≤ ε, x(τ) from the exact ZOH solution under the held u_{k−1}), detects a change
+every jump a-priori (Cor. 4.3 with ω propagated from the last jump, at the run's jump fraction f,
+core/jumps.py) and measured (V_g(τ⁻) + ‖M^{1/2}Sδ‖ ≤ ε, x(τ) from the exact ZOH solution under the held
+u_{k−1}), detects a change
 of û that the declared jumps and the interval's rate cannot explain (an undeclared jump, checked as a
 jump at t_k), and keeps the counters. Because `gaas simulate` and the interface node both call it,
 live and offline report the same counts by construction (docs/monitor.md).
+
+The jump fraction f: under the zero-order hold (offline sampled mode, the interface node in lockstep and
+realtime) a jump passes only if ‖M^{1/2}Sδ‖ ≤ f (ε − ω_f(τ⁻)), f the fraction the step h is certified for
+(core/governor.jump_fraction: the run's one fraction, also the governor's and the launcher's step check);
+offline continuous mode applies u = u_g at every instant and keeps the Corollary's f = 1.
 """
 
 from __future__ import annotations
@@ -20,7 +26,7 @@ import numpy as np
 
 from . import certificate as cf
 from .certificate import Certificate
-from .jumps import JumpCheck, JumpMonitor
+from .jumps import CONTINUOUS, JumpCheck, JumpMonitor, checked_jump_fraction
 from .rollout import IntervalBound, Jump
 from .systems import Problem, zoh
 
@@ -74,9 +80,10 @@ def violations(eps: float, max_V: float, max_output_error: float, jumps_failed: 
 class RelationMonitor:
     """Stateful per-step check of the relation; `step` once per sample, in time order."""
 
-    def __init__(self, problem: Problem, cert: Certificate, rbar_max: float, step: float, saturate: bool = True
-                 ) -> None:
+    def __init__(self, problem: Problem, cert: Certificate, rbar_max: float, step: float, saturate: bool = True,
+                 jump_fraction: float = CONTINUOUS) -> None:
         self.problem, self.cert, self.rmax, self.h, self.saturate = problem, cert, float(rbar_max), float(step), saturate
+        self.fraction = checked_jump_fraction(jump_fraction)    # f of the a-priori jump check (core/jumps.py)
         self.eps, self.b = problem.epsilon, problem.input_bound
         self.r = (cf.rbar1(problem, cert), cf.rbar2(problem, cert), cf.rbar3(cert))
         self.rbar_limit = self.rmax * (1 + RBAR_TOL) + 1e-15     # r̄ above this is a violation
@@ -93,7 +100,7 @@ class RelationMonitor:
 
     def start(self, t0: float, v0: float) -> None:
         """ω starts from V_g(t0) = v0 (Cor. 4.3)."""
-        self.jumps = JumpMonitor(self.cert, self.eps, self.rmax, t0, v0)
+        self.jumps = JumpMonitor(self.cert, self.eps, self.rmax, t0, v0, self.fraction)
 
     @property
     def checks(self) -> list[JumpCheck]:
@@ -236,15 +243,27 @@ class RelationMonitor:
         out: list[Finding] = []
         if not j.apriori_ok:
             self.count["jumps_failed"] += 1
-            out.append((ERROR, f"jump at τ = {j.t:.9g} violates Cor. 4.3 (ω propagated): ‖M^½Sδ‖ = {j.size:.6g} "
-                               f"> ε − ω(τ⁻) = {j.allowance:.6g}"))
+            out.append((ERROR, self._failed_text(j)))
         if j.measured_ok is False:
             self.count["jumps_measured_failed"] += 1
             out.append((ERROR, f"jump at τ = {j.t:.9g}: V_g(τ⁻) + ‖M^½Sδ‖ = {j.v_minus + j.size:.6g} > "
                                f"ε = {self.eps:g}"))
         return out
 
+    def _failed_text(self, j: JumpCheck) -> str:
+        """Why a jump failed the a-priori check; below f = 1 with the fraction and what it stands for."""
+        if j.fraction == CONTINUOUS:
+            return (f"jump at τ = {j.t:.9g} violates Cor. 4.3 (ω propagated): ‖M^½Sδ‖ = {j.size:.6g} "
+                    f"> ε − ω(τ⁻) = {j.allowance:.6g}")
+        room = self.eps - j.omega                                   # the Corollary's allowance ε − ω(τ⁻)
+        share = j.size / room if room > 0 else np.inf
+        return (f"jump at τ = {j.t:.9g} violates Cor. 4.3 at jump fraction f = {j.fraction:.6g} (ω propagated with "
+                f"S/f): ‖M^½Sδ‖ = {j.size:.6g} is {share:.3g} of the Corollary's allowance ε − ω(τ⁻) = {room:.6g}, "
+                f"more than f (ε − ω(τ⁻)) = {j.allowance:.6g}; the zero-order hold at h = {self.h:g} s is covered only "
+                "for jumps using up to f of it (the sampled-data certificate, docs/sampled_data.md §1)")
+
     def summary(self) -> dict[str, object]:
-        """The counters, max V_g, max ‖y − ŷ‖ and min ε − V_g (None before the first step)."""
+        """The counters, max V_g, max ‖y − ŷ‖, min ε − V_g (None before the first step) and the jump fraction."""
         return {**self.count, "max_V": self.max_V, "max_output_error": self.max_output_error,
-                "min_margin": float(self.min_margin) if np.isfinite(self.min_margin) else None}
+                "min_margin": float(self.min_margin) if np.isfinite(self.min_margin) else None,
+                "jump_fraction": self.fraction}

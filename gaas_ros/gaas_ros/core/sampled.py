@@ -17,7 +17,8 @@ from .linalg import null_space
 from .systems import Problem, zoh
 
 GRID = 64                    # subintervals per step for the rigorous sup / integral bounds (S5)
-DEFAULT_JUMP_FRACTION = 0.5  # jumps may use half of the Corollary's allowance ε − ω(τ⁻) (docs/sampled_data.md §6)
+DEFAULT_JUMP_FRACTION = 0.5  # `gaas max-step`: jumps may use half of the Corollary's allowance ε − ω(τ⁻)
+                             # (docs/sampled_data.md §1); a run's own f is core/governor.jump_fraction
 
 
 @dataclass(frozen=True)
@@ -356,15 +357,18 @@ def max_step(problem: Problem, cert: Certificate, rbar_max: float, v0: float,
 
 
 def step_warning(problem: Problem, cert: Certificate, rbar_max: float, v0: float, step: float,
-                 jump_fraction: float = DEFAULT_JUMP_FRACTION) -> str | None:
-    """One line for `gaas launch` when the sampled check fails at `step` (None when it holds); fast: one check,
-    and a coarse max_step only when it fails."""
+                 jump_fraction: float = DEFAULT_JUMP_FRACTION, hint_fraction: float | None = None) -> str | None:
+    """One line for `gaas launch` when the sampled check fails at `step` for the run's `jump_fraction` (None when
+    it holds); h* in the text is for `hint_fraction` (default: the same; `auto` runs give 0, the smallest they
+    can take). Fast: one check, and a coarse max_step only when it fails."""
     at = sampled_certificate(problem, cert, rbar_max, step, v0, jump_fraction)
     if at.holds:
         return None
-    m = max_step(problem, cert, rbar_max, v0, jump_fraction, lo=min(1e-4, step / 2), hi=max(10.0, 2 * step),
+    hint = jump_fraction if hint_fraction is None else hint_fraction
+    m = max_step(problem, cert, rbar_max, v0, hint, lo=min(1e-4, step / 2), hi=max(10.0, 2 * step),
                  tol=1e-2, scan=16)
     cert_h = "no step is certified" if m.h_star is None else f"the certified step is h* = {m.h_star:.4g} s"
     return (f"the step h = {step:g} s is larger than the sampled-data certificate admits ({cert_h}, jumps using "
-            f"up to {jump_fraction:g} of the Corollary's allowance): ε is not guaranteed between or at samples "
-            f"(bound {at.worst_bound:.4g} > ε = {problem.epsilon:g}; `gaas max-step` shows the figures)")
+            f"up to {hint:g} of the Corollary's allowance): ε is not guaranteed between or at samples "
+            f"(bound {at.worst_bound:.4g} > ε = {problem.epsilon:g} at f = {jump_fraction:g}; `gaas max-step` "
+            "shows the figures)")

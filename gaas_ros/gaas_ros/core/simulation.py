@@ -5,7 +5,8 @@
 * sampled: u_k = u_g(x_k, x̂_k, û_k) held over [t_k, t_k + h) (zero-order hold), the concrete system
   integrated exactly; the abstract side is exact in continuous time. This is what the ROS lockstep
   run computes, and every step is judged by the same core/monitor.RelationMonitor as the interface
-  node judges it (r̄ on the interval's sups, the declared jumps, undeclared jumps, the counters).
+  node judges it (r̄ on the interval's sups, the declared jumps, undeclared jumps, the counters), with
+  jumps judged at the run's jump fraction f (governor.jump_fraction); continuous mode keeps f = 1.
 """
 
 from __future__ import annotations
@@ -19,8 +20,8 @@ from . import certificate as cf
 from .certificate import Certificate
 from .controllers import Controller, Mode
 from .errors import InputError
-from .governor import Governor, GovernorOptions, Limit
-from .jumps import JumpCheck
+from .governor import Governor, GovernorOptions, Limit, jump_fraction
+from .jumps import CONTINUOUS, JumpCheck
 from .linalg import expm
 from .monitor import RelationMonitor, StepReport
 from .rollout import (AbstractRollout, Event, IntervalBound, Segment, interval_bound, mode_matrix, segment_sups,
@@ -110,7 +111,7 @@ class SimulationResult:
             "jumps_apriori_failed": sum(not c.apriori_ok for c in j),
             "jumps_literal_passed": sum(c.literal_ok for c in j),
             "jumps_measured_failed": sum(c.measured_ok is False for c in j),
-            "undeclared_jumps": m["undeclared_jumps"],
+            "undeclared_jumps": m["undeclared_jumps"], "monitor_jump_fraction": m["jump_fraction"],
             **(self.governor or {"governor": "off"}),
         }
 
@@ -132,7 +133,8 @@ def simulate(problem: Problem, cert: Certificate, controller: Controller, initia
         governor.check_mode(options.mode)
         gov = Governor(problem, cert, rbar_max, options.step, governor, initial.t0, v0)
     rollout = AbstractRollout(a, controller, initial.t0, xh0, gov)
-    monitor = RelationMonitor(problem, cert, rbar_max, options.step, saturate=options.saturate)
+    monitor = RelationMonitor(problem, cert, rbar_max, options.step, saturate=options.saturate,
+                              jump_fraction=monitor_fraction(problem, cert, rbar_max, options, governor, v0, gov))
     monitor.start(initial.t0, v0)
     t_end = initial.t0 + options.duration
     rec = _Recorder(problem, monitor, progress, initial.t0, t_end, label)
@@ -145,6 +147,18 @@ def simulate(problem: Problem, cert: Certificate, controller: Controller, initia
     if gov is not None:
         out.governor, out.limits = gov.summary(rollout.t), gov.limits
     return out
+
+
+def monitor_fraction(problem: Problem, cert: Certificate, rbar_max: float, options: SimOptions,
+                     governor: GovernorOptions | None, v0: float, gov: Governor | None = None) -> float:
+    """The jump fraction the monitor judges jumps at: in sampled mode (u held over each step, as live) the run's
+    (governor.jump_fraction: the governor's own f, or with the governor off the f its options give at the
+    step); in continuous mode (u = u_g at every instant) the Corollary's f = 1."""
+    if options.mode == "continuous":
+        return CONTINUOUS
+    if gov is not None:
+        return gov.fraction
+    return jump_fraction(problem, cert, rbar_max, options.step, governor or GovernorOptions("off"), v0)[0]
 
 
 class _Recorder:

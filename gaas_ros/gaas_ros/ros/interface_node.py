@@ -2,8 +2,10 @@
 
 Lockstep step k waits for plant/state, abstract/state and abstract/input stamped t_k, and for
 abstract/jumps of t_k when abstract/input says the step has jumps; then core/monitor.RelationMonitor
-judges the step (jumps a-priori and measured, undeclared jumps, r̄ on the interval's sups, V_g, ‖y − ŷ‖,
-saturation, the counters) exactly as `gaas simulate` does, and this node publishes u_k (saturated at
+judges the step (jumps a-priori at the run's jump fraction f and measured, undeclared jumps, r̄ on the
+interval's sups, V_g, ‖y − ŷ‖, saturation, the counters) exactly as `gaas simulate --mode sampled` does
+(u is held over each step in both modes, so f is the one the step is certified for, core/governor.py
+jump_fraction, the planner's governor's too), and this node publishes u_k (saturated at
 b), V_g, ‖y − ŷ‖ and /diagnostics. Realtime: the same on every plant/state with the latest abstract
 samples and a staleness check; jumps are checked as they arrive (a-priori from the scenario's V_g(t0)
 when no plant/state has come yet).
@@ -26,6 +28,7 @@ from std_msgs.msg import Float64
 from ..core import certificate as cf
 from ..core.baseline import baseline_certificate, baseline_rbar_max
 from ..core.errors import GaasError
+from ..core.governor import jump_fraction
 from ..core.monitor import ERROR as FOUND_ERROR
 from ..core.monitor import Finding, RelationMonitor
 from .common import (ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, OUTPUT_ERROR, PLANT_INPUT, PLANT_STATE,
@@ -69,7 +72,15 @@ class Interface(GaasNode):
         self.eps, self.b = problem.epsilon, problem.input_bound
         c, a = problem.concrete, problem.abstract
         self.n, self.m, self.nr, self.mr = c.n, c.m, a.n, a.m
-        self.monitor = RelationMonitor(problem, cert, rmax, self.step, saturate=True)   # every per-step check
+        # u is held over each step (lockstep and realtime): jumps are judged at the run's jump fraction, the one
+        # the planner's governor admits them at (computed as the planner computes it, on the gAAS certificate)
+        run = self.certified
+        self.judged_fraction, how = jump_fraction(run.problem, run.cert, run.rbar_max, self.step, self.governor,
+                                                  cf.simulation_function(run.cert, *sc.initial_state()))
+        self.get_logger().info(f"jumps judged at jump fraction f = {self.judged_fraction:.6g} of the Corollary's "
+                               f"allowance ({how})")
+        self.monitor = RelationMonitor(problem, cert, rmax, self.step, saturate=True,        # every per-step check
+                                       jump_fraction=self.judged_fraction)
         if self.mode == "realtime":      # jumps may come before the first plant/state: ω from the scenario's V_g(t0)
             self.monitor.start(self.t0, cf.simulation_function(cert, *sc.initial_state()))
         self.pending: dict[int, dict[str, object]] = {}

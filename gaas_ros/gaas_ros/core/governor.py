@@ -34,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import certificate as cf
+from . import certificate as cf, jumps
 from .certificate import Certificate
 from .controllers import Mode
 from .errors import InputError
@@ -134,10 +134,8 @@ def intent_rate_bound(problem: Problem, mode: Mode) -> float:
 
 
 def checked_fraction(f: object, where: str) -> float:
-    """A jump fraction f in [0, 1] (not a bool, not nan), or an InputError naming `where`."""
-    if isinstance(f, bool) or not isinstance(f, (int, float)) or not 0 <= f <= 1:
-        raise InputError(f"{where}: expected 'auto' or a number in [0, 1], got {f!r}")
-    return float(f)
+    """A jump fraction f in [0, 1] (not a bool, not nan), or an InputError naming `where` ('auto' allowed there)."""
+    return jumps.checked_fraction(f, where, auto=True)
 
 
 def fraction_from_text(text: str, where: str) -> float | str:

@@ -45,10 +45,12 @@ class JumpCheck:
         return asdict(self)
 
 
-def checked_jump_fraction(f: object) -> float:
-    """f in [0, 1] as a float, or an InputError (bools and nan refused)."""
+def checked_fraction(f: object, where: str = "jump fraction", auto: bool = False) -> float:
+    """A jump fraction f in [0, 1] as a float (not a bool, not nan), or an InputError naming `where` (and saying
+    that 'auto' is allowed there too, when it is)."""
     if isinstance(f, bool) or not isinstance(f, (int, float, np.floating)) or not 0 <= f <= 1:
-        raise InputError(f"jump fraction: expected a number in [0, 1], got {f!r}")
+        allowed_text = "'auto' or a number" if auto else "a number"
+        raise InputError(f"{where}: expected {allowed_text} in [0, 1], got {f!r}")
     return float(f)
 
 
@@ -63,7 +65,7 @@ class JumpMonitor:
     def __init__(self, cert: Certificate, epsilon: float, rbar_max: float, t0: float, v0: float,
                  fraction: float = CONTINUOUS) -> None:
         self.cert, self.eps, self.rmax = cert, float(epsilon), float(rbar_max)
-        self.fraction = checked_jump_fraction(fraction)
+        self.fraction = checked_fraction(fraction)
         self.t0, self.v0 = float(t0), float(v0)
         self.t_ref, self.v_ref = self.t0, self.v0
         self.checks: list[JumpCheck] = []

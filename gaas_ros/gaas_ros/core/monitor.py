@@ -26,7 +26,7 @@ import numpy as np
 
 from . import certificate as cf
 from .certificate import Certificate
-from .jumps import CONTINUOUS, JumpCheck, JumpMonitor, checked_jump_fraction
+from .jumps import CONTINUOUS, JumpCheck, JumpMonitor, checked_fraction
 from .rollout import IntervalBound, Jump
 from .systems import Problem, zoh
 
@@ -83,7 +83,7 @@ class RelationMonitor:
     def __init__(self, problem: Problem, cert: Certificate, rbar_max: float, step: float, saturate: bool = True,
                  jump_fraction: float = CONTINUOUS) -> None:
         self.problem, self.cert, self.rmax, self.h, self.saturate = problem, cert, float(rbar_max), float(step), saturate
-        self.fraction = checked_jump_fraction(jump_fraction)    # f of the a-priori jump check (core/jumps.py)
+        self.fraction = checked_fraction(jump_fraction)    # f of the a-priori jump check (core/jumps.py)
         self.eps, self.b = problem.epsilon, problem.input_bound
         self.r = (cf.rbar1(problem, cert), cf.rbar2(problem, cert), cf.rbar3(cert))
         self.rbar_limit = self.rmax * (1 + RBAR_TOL) + 1e-15     # r̄ above this is a violation

@@ -102,7 +102,7 @@ def _abstract_speed(problem: Problem) -> float:
 
 def _jump_map(cert: Certificate) -> tuple[np.ndarray | None, str | None]:
     """(M^{1/2}S)^+, or None when a jump in ker S moves R û (the held input lags it, V_g does not see it) (S9)."""
-    MS = cf.sqrtm_psd(cert.M) @ cert.S
+    MS = cf.Metric.of(cert.M).factor()[0] @ cert.S        # ‖F S δ‖ = ‖M^{1/2} S δ‖
     pinv = np.linalg.pinv(MS)
     kernel = null_space(MS) if MS.size else np.eye(cert.S.shape[1])
     if kernel.size and np.linalg.norm(cert.R @ kernel, 2) > 1e-12 * max(1.0, np.linalg.norm(cert.R, 2)):
@@ -114,9 +114,7 @@ def _jump_map(cert: Certificate) -> tuple[np.ndarray | None, str | None]:
 
 def _step(problem: Problem, cert: Certificate, rbar_max: float, rate: float, h: float, n_grid: int) -> _Step:
     c = problem.concrete
-    M = (cert.M + cert.M.T) / 2
-    Mh = cf.sqrtm_psd(M)
-    Mhi = np.linalg.inv(Mh)
+    Mh, Mhi = cf.Metric.of(cert.M).factor()      # M = FᵀF: ‖v‖_M = ‖F v‖, ‖Z‖_M = ‖F Z F⁻¹‖, alike in any state units
     mu = log_norm(Mh, Mhi, c.A)
     dt = h / n_grid
     Phi, Gam = flow(c.A, c.B, h, n_grid)

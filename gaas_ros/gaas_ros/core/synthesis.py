@@ -12,8 +12,9 @@ outer search over a1: a coarse log grid over the whole a1_range, then a bracket 
 around every local maximum of the grid within A1_NEAR of the best (`_refine`). The objective is not
 unimodal: it rises with a1 while the W bound holds the optimum, collapses at a cliff, and solver
 tolerances add a few percent of scatter; a solve whose status is not "optimal" or whose verified value
-differs from the SDP's own by more than TRUST_RTOL is marked untrusted in the trace (its certificate
-still verified, so still eligible).
+differs from the SDP's own by more than TRUST_RTOL is untrusted: listed in the trace, it neither steers
+the search nor gives the ceiling nor wins (the ladder of W bounds and solvers goes on past it). On a flat
+top the plateau of a1 within PLATEAU_RTOL of the best is reported (`_edge`).
 A ceiling saves SDPs without losing the optimum (max_rate without r̄1, r̄2): raising a1 only adds
 a1·W ⪰ 0 to the Lyapunov LMI, so the feasible set shrinks as a1 grows and the SDP's least g cannot
 fall: the rate a1ε/(2√g) at a1 is at most rate(a0)·a1/a0, a0 the grid's lowest a1 (solved first;

@@ -50,8 +50,8 @@ def test_every_kernel_gives_the_same_certificate(scenario):
     plateaus = [r["a1_plateau"] for r in runs.values()]
     assert all(p is not None for p in plateaus)
     # The plateau's edges are bisected to ±A1_XATOL in log a1. The lower edge, on the rising side, is the same
-    # on every kernel to twice that. The upper edge may be where the solver stops saying "optimal", which can
-    # move with the kernel (measured: the same to 1 % on every shipped scenario): within 25 %.
+    # on every kernel to twice that. The upper edge may be where the solver stops saying "optimal" (the
+    # flagship: 11.5 under Haswell, 12.7 under Sandybridge), which moves with the kernel: within 25 %.
     for side, spread in ((0, 2 * A1_XATOL + 1e-12), (1, math.log(1.25))):
         logs = [math.log(p[side]) for p in plateaus]
         assert max(logs) - min(logs) <= spread, plateaus

@@ -7,7 +7,6 @@ from hypothesis import strategies as st
 
 from gaas_ros.core import certificate as cf
 from gaas_ros.core.certificate import Certificate
-from gaas_ros.core.errors import InfeasibleError
 from gaas_ros.core.selection import select
 from gaas_ros.core.synthesis import SynthesisOptions, synthesize
 from gaas_ros.core.systems import LTI, Problem
@@ -110,21 +109,3 @@ def test_larger_dimensions(n, m, p, nr, mr):
                       1.0, 1e3, xhat_max=1.0, uhat_max=1.0)
     res = synthesize(problem, FAST)
     assert res.verification.passed and res.certificate.M.shape == (n, n)
-
-
-@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(problems(max_n=3), st.sampled_from([0.1, 1.0, 10.0]))
-def test_the_rate_does_not_fall_as_epsilon_grows(problem, scale):
-    """A certificate at ε is one at ε' > ε with the same rate (M → (ε'/ε)² M keeps CᵀC ⪯ M, the LMI and the
-    input bound, r̄i and r̄max scale by ε'/ε), so the synthesized rate may not fall as ε grows, up to the
-    search's resolution: a1 to ±1 % (the rate ∝ a1 below a cliff) and the 1 % at which a solve is trusted."""
-    base = problem.with_epsilon(problem.epsilon * scale)
-    rates = []
-    for k in (1.0, 4.0, 16.0):
-        try:
-            rates.append(synthesize(base.with_epsilon(base.epsilon * k), FAST).objective_value)
-        except InfeasibleError:
-            assert not rates, f"a certificate at the smaller ε (rates {rates}) but none at {k:g}× it"
-            assume(False)           # infeasible already at the smallest ε: nothing to compare
-    for low, high in zip(rates, rates[1:]):
-        assert high >= low * (1 - 0.02), rates

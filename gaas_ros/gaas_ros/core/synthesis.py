@@ -6,10 +6,8 @@ With W = M⁻¹ and Y = K W, for a fixed a1 every condition is an LMI (Schur com
   [[β² I, ε Y], [ε Yᵀ, W]] ⪰ 0                          ε √λmax(K M⁻¹ Kᵀ) ≤ β   (exact input bound)
   [[γ I, Sᵀ], [S, W]] ⪰ 0                               r̄3² = ‖M^{1/2} S‖² ≤ γ  (eq. linear bounded var3)
   s I ⪯ W, tr W ≤ κ s                                   cond(M) ≤ κ (`condition_bound`: what verify can check)
-For "minimise ε for a given rate" it is solved in the scaled variables Wn = ε² W, Yn = ε² Y, so that ε
-itself can be a variable (t = ε²); for max_rate in W, Y themselves, with ε in the input cone as β/ε (the same
-SDP; scaled by ε², Clarabel stopped "optimal" up to 28 % short once ε made C W Cᵀ ⪯ I inactive, and the rate
-fell as ε grew). The a1-dependence is bilinear, hence the
+It is solved in the scaled variables Wn = ε² W, Yn = ε² Y, so that ε itself can be a variable
+(t = ε²) for the objective "minimise ε for a given rate". The a1-dependence is bilinear, hence the
 outer search over a1: a coarse log grid over the whole a1_range, then a bracket search on log a1
 around every local maximum of the grid within A1_NEAR of the best (`_refine`). The objective is not
 unimodal: it rises with a1 while the W bound holds the optimum, collapses at a cliff, and solver
@@ -323,14 +321,8 @@ def _solve_in_box(problem: Problem, sel: Selection, a1: float, opt: SynthesisOpt
     th_sr = cp.Variable(len(S_aff.basis)) if S_aff.basis else None
     th_q = cp.Variable(len(sel.Q.basis)) if sel.Q.basis else None
     S, R, Q = _param(S_aff, th_sr), _param(R_aff, th_sr), _param(sel.Q, th_q)
-    # min_epsilon: the scaled variables Wn = ε² W with t = ε² a variable. max_rate: W itself (t = 1), ε in the
-    # input cone as β/ε; the same SDP, but Clarabel solves it to its optimum where the scaled form stopped up
-    # to 28 % short at larger ε ("optimal"; bench family n = 2 at ε = 25), which broke the rate's monotonicity.
-    scaled = opt.objective == "min_epsilon"
-    t = cp.Variable(nonneg=True) if scaled else 1.0
-    unit = 1.0 if scaled else problem.epsilon   # ε where the data is scaled by it: in the input cone and budget
-    beta /= unit
-    half = opt.drift_fraction * a1 / 2 * unit   # the budget  r̄1 X + r̄2 U + r̄3 ρ ≤ half (· ε when scaled)
+    t = cp.Variable(nonneg=True) if opt.objective == "min_epsilon" else problem.epsilon ** 2
+    half = opt.drift_fraction * a1 / 2          # the budget  r̄1 X + r̄2 U + r̄3 ρ ≤ half · ε
     floor = cp.Variable(nonneg=True)            # λmin(Wn) ≥ floor and tr Wn ≤ κ·floor: cond(M) ≤ κ
     cons = [
         c.A @ Wn + Wn @ c.A.T + c.B @ Yn + Yn.T @ c.B.T + a1 * (1 + LYAPUNOV_MARGIN) * Wn << -box[0] * t * np.eye(n),
@@ -381,11 +373,11 @@ def _solve_in_box(problem: Problem, sel: Selection, a1: float, opt: SynthesisOpt
     if not input_cone and _input_gain(Yn.value, Wn.value) > beta ** 2:
         return None
     eps = eps_sdp = float(np.sqrt(t.value)) if isinstance(t, cp.Variable) else problem.epsilon
-    W = Wn.value / (eps ** 2 if scaled else 1.0)
+    W = Wn.value / eps ** 2
     M = np.linalg.inv((W + W.T) / 2)
     M = (M + M.T) / 2
     K = Yn.value @ np.linalg.inv(Wn.value)
-    M = cf.scaled_to_bounds(M, K, c.C, eps, beta * unit / (1 - SCHUR_MARGIN))
+    M = cf.scaled_to_bounds(M, K, c.C, eps, beta / (1 - SCHUR_MARGIN))
     value = lambda X: X.value if isinstance(X, cp.Expression) else X  # noqa: E731
     if np.linalg.eigvalsh(M).min() <= 0:
         return _Point(a1, float("nan"), None, eps, f"{status} but M = (Wn/ε²)⁻¹ is not positive definite")

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from gaas_ros.core.linalg import expm, generalized_eigvalsh, null_space
+from gaas_ros.core.certificate import Metric
+from gaas_ros.core.linalg import expm, null_space
 from gaas_ros.core.scenario import load_scenario
 from paths import ROOT
 
@@ -67,9 +68,9 @@ def test_generalized_eigenvalues_agree_with_scipy_and_refuse_an_indefinite_b():
     rng = np.random.default_rng(7)
     A, B = rng.standard_normal((2, 5, 5))
     a, b = A + A.T, B @ B.T + 0.1 * np.eye(5)
-    assert np.allclose(generalized_eigvalsh(a, b), sla.eigh(a, b, eigvals_only=True), rtol=1e-12, atol=1e-12)
-    with pytest.raises(np.linalg.LinAlgError):
-        generalized_eigvalsh(a, -b)
+    metric = Metric.of(b)
+    assert np.allclose(metric.relative_eigvalsh(a), sla.eigh(a, b, eigvals_only=True), rtol=1e-12, atol=1e-12)
+    assert Metric.of(-b) is None
 
 
 def test_the_processes_of_a_run_import_neither_scipy_nor_cvxpy():

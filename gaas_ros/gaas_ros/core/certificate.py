@@ -310,9 +310,10 @@ def jump_size(cert: Certificate, delta: np.ndarray) -> float:
     return weighted_norm(cert.M, cert.S @ delta.reshape(-1, 1))
 
 
-def jump_allowed(size: float, omega: float, epsilon: float) -> bool:
-    """δᵀSᵀMSδ ≤ (ε − ω(τ))² with ε − ω(τ) ≥ 0 (eq. jump set restrict, in its sound square-root form)."""
-    return omega <= epsilon and size <= epsilon - omega
+def jump_allowed(size: float, omega: float, epsilon: float, fraction: float = 1.0) -> bool:
+    """δᵀSᵀMSδ ≤ (ε − ω(τ))² with ε − ω(τ) ≥ 0 (eq. jump set restrict, in its sound square-root form); with a
+    jump fraction f < 1, ‖M^{1/2}Sδ‖ ≤ f (ε − ω) (the zero-order hold's class, docs/sampled_data.md §1)."""
+    return omega <= epsilon and size <= fraction * (epsilon - omega)
 
 
 def jump_norm_allowance(omega: float, epsilon: float, r3: float) -> float:

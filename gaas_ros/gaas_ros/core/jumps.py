@@ -54,11 +54,6 @@ def checked_fraction(f: object, where: str = "jump fraction", auto: bool = False
     return float(f)
 
 
-def allowed(size: float, omega: float, epsilon: float, fraction: float) -> bool:
-    """‖M^{1/2}Sδ‖ ≤ f (ε − ω) with ω ≤ ε (for f = 1 certificate.jump_allowed, eq. jump set restrict)."""
-    return omega <= epsilon and size <= fraction * (epsilon - omega)
-
-
 class JumpMonitor:
     """Stateful a-priori and measured checks of every jump, in time order, at jump fraction `fraction`."""
 
@@ -86,8 +81,8 @@ class JumpMonitor:
         literal = cf.decay_bound(t, self.t0, self.v0, self.cert.a1, self.rmax)
         measured = None if v_minus is None else bool(v_minus + size <= self.eps)
         result = JumpCheck(float(t), [float(d) for d in np.ravel(delta)], size, literal, omega,
-                           f * (self.eps - omega), allowed(size, omega, self.eps, f),
-                           allowed(size, literal, self.eps, f), v_minus, v_plus, measured, f)
+                           f * (self.eps - omega), cf.jump_allowed(size, omega, self.eps, f),
+                           cf.jump_allowed(size, literal, self.eps, f), v_minus, v_plus, measured, f)
         self.t_ref, self.v_ref = float(t), omega + self.raised(size)   # V̄(τ⁺) = ω(τ⁻) + ‖M^{1/2} S δ‖ / f
         self.checks.append(result)
         return result

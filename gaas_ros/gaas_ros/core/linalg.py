@@ -1,4 +1,5 @@
-"""The three matrix functions a run needs (exp, null space, generalized symmetric eigenvalues), in numpy alone.
+"""Two matrix functions a run needs (exp, null space), in numpy alone (the generalized symmetric eigenvalues
+of (A, M) are certificate.Metric's, through its equilibrated factor).
 
 Importing scipy.linalg adds to every process's start-up CPU (scipy 1.16 pulls numpy.testing, numpy.f2py and
 numpy.random in through its array-API layer; BENCHMARKS.md, Start-up), and every process of `gaas launch`
@@ -122,12 +123,3 @@ def null_space(A: np.ndarray, rcond: float | None = None) -> np.ndarray:
         rcond = np.finfo(float).eps * max(A.shape)
     rank = int(np.sum(s > np.amax(s, initial=0.0) * rcond))
     return vh[rank:, :].T.conj()
-
-
-def generalized_eigvalsh(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """The eigenvalues λ of a v = λ b v, a symmetric and b symmetric positive definite, ascending (as
-    scipy.linalg.eigh(a, b, eigvals_only=True)): those of L⁻¹ a L⁻ᵀ with b = L Lᵀ. Raises LinAlgError if b
-    is not positive definite."""
-    L = np.linalg.cholesky(np.asarray(b, dtype=float))
-    C = np.linalg.solve(L, np.linalg.solve(L, np.asarray(a, dtype=float)).T)
-    return np.linalg.eigvalsh((C + C.T) / 2)

@@ -34,10 +34,15 @@ def least_spectral(M: np.ndarray, G: np.ndarray, T: np.ndarray, what: str) -> tu
     return X, float(np.linalg.norm(Mh @ (G @ X - T), 2))
 
 
+def minimal_q(problem: Problem, cert: Certificate) -> tuple[np.ndarray, float]:
+    """argmin_Q ‖M^{1/2}(AP − PÂ + BQ)‖ and the minimum (eq. linear QRS select 1)."""
+    c, a = problem.concrete, problem.abstract
+    return least_spectral(cert.M, c.B, cert.P @ a.A - c.A @ cert.P, "r̄1's Q")
+
+
 def minimal_rbar1(problem: Problem, cert: Certificate) -> float:
     """min_Q ‖M^{1/2}(AP − PÂ + BQ)‖ (eq. linear bounded var1)."""
-    c, a = problem.concrete, problem.abstract
-    return least_spectral(cert.M, c.B, cert.P @ a.A - c.A @ cert.P, "r̄1's Q")[1]
+    return minimal_q(problem, cert)[1]
 
 
 def minimal_rbar2(problem: Problem, cert: Certificate) -> float:

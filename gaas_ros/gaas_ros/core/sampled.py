@@ -100,9 +100,10 @@ def _abstract_speed(problem: Problem) -> float:
                            problem.xhat_max, problem.uhat_max)
 
 
-def _jump_map(cert: Certificate) -> tuple[np.ndarray | None, str | None]:
-    """(M^{1/2}S)^+, or None when a jump in ker S moves R û (the held input lags it, V_g does not see it) (S9)."""
-    MS = cf.Metric.of(cert.M).factor()[0] @ cert.S        # ‖F S δ‖ = ‖M^{1/2} S δ‖
+def _jump_map(cert: Certificate, F: np.ndarray) -> tuple[np.ndarray | None, str | None]:
+    """(F S)^+ (M = FᵀF, so ‖F S δ‖ = ‖M^{1/2} S δ‖), or None when a jump in ker S moves R û (the held input lags
+    it, V_g does not see it) (S9)."""
+    MS = F @ cert.S
     pinv = np.linalg.pinv(MS)
     kernel = null_space(MS) if MS.size else np.eye(cert.S.shape[1])
     if kernel.size and np.linalg.norm(cert.R @ kernel, 2) > 1e-12 * max(1.0, np.linalg.norm(cert.R, 2)):
@@ -137,7 +138,7 @@ def _step(problem: Problem, cert: Certificate, rbar_max: float, rate: float, h: 
             continue
         tau = np.linspace(0.0, h, n_grid + 1)
         c_hold += speed * upper_integral(mX * (h - tau), dt, mu)               # ∫ (h−τ)‖M^{1/2}e^{Aτ}BX‖ (S7)
-    pinv, why = _jump_map(cert)
+    pinv, why = _jump_map(cert, Mh)
     if pinv is None:
         J = np.inf
         notes.append(why)

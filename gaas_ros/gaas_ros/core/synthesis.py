@@ -224,10 +224,9 @@ def _polished_q(problem: Problem, cert: Certificate, report: Verification, rmax:
     solution's, so at the final M another Q may leave less r̄1."""
     if report.bounds.rbar1 == 0:
         return cert, report
-    from .minimisers import least_spectral
+    from .minimisers import minimal_q
 
-    c, a = problem.concrete, problem.abstract
-    Q, _ = least_spectral(cert.M, c.B, cert.P @ a.A - c.A @ cert.P, "r̄1's Q")
+    Q, _ = minimal_q(problem, cert)
     polished = dataclasses.replace(cert, Q=Q)
     other = verify(problem, polished, rbar_max=rmax)
     if other.passed and other.bounds.rate_bound >= report.bounds.rate_bound:

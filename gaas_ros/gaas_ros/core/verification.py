@@ -10,7 +10,7 @@ import numpy as np
 from . import certificate as cf
 from .certificate import Certificate
 from .errors import InputError
-from .minimisers import least_spectral, minimal_rbar1, minimal_rbar2
+from .minimisers import minimal_q, minimal_rbar1, minimal_rbar2
 from .systems import Problem
 
 INPUT_FORMS = ("exact", "paper")
@@ -232,8 +232,7 @@ def _argmin_checks(problem: Problem, cert: Certificate, r1: float, r2: float, to
         ok = gap <= max(t, 1e-6 * max(1.0, value))
         detail = f"value {value:.6g}, minimum {m:.6g}"
         if not ok and name.startswith("Q"):
-            Q, _ = least_spectral(cert.M, problem.concrete.B, cert.P @ problem.abstract.A - problem.concrete.A @ cert.P,
-                                  "r̄1's Q")
+            Q, _ = minimal_q(problem, cert)
             detail += (f" at ‖Q‖ = {np.linalg.norm(Q, 2):.6g} against the certificate's {np.linalg.norm(cert.Q, 2):.6g}"
                        " (‖Q‖ x̂max enters ‖u‖ ≤ b: the minimiser may not fit the input bound)")
         out.append(Check(name, source, ok, gap, t, detail, in_verdict=False))

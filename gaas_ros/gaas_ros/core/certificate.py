@@ -225,6 +225,23 @@ def rbar3(cert: Certificate) -> float:
     return weighted_norm(cert.M, cert.S)
 
 
+def rbar_w(problem: Problem, cert: Certificate) -> float:
+    """r̄_w = ‖M^{1/2} E‖: dV_g/dt gains at most r̄_w‖w‖ from x' = Ax + Bu + Ew (docs/robustness.md, (R2));
+    0 without a declared disturbance."""
+    d = problem.disturbance
+    return weighted_norm(cert.M, d.E) if d is not None else 0.0
+
+
+def disturbance_drift(problem: Problem, cert: Certificate) -> float:
+    """r̄_w·w̄: the share of r̄max the declared disturbance takes (docs/robustness.md, (R3))."""
+    return rbar_w(problem, cert) * problem.w_bar if problem.w_bar else 0.0
+
+
+def signal_budget(problem: Problem, cert: Certificate, rbar_max: float) -> float:
+    """r̄max − r̄_w·w̄: what is left of r̄max for r̄(x̂, û, dû/dt) (docs/robustness.md, (R3))."""
+    return rbar_max - disturbance_drift(problem, cert)
+
+
 def rbar(r1: float, r2: float, r3: float, xhat_norm, uhat_norm, rate_norm):
     """r̄(x̂, û, dû/dt) = r̄1‖x̂‖ + r̄2‖û‖ + r̄3‖dû/dt‖ (Thm 4.2 (i)); norms may be arrays (of one shape). A term
     whose r̄i is 0 is 0 even where its norm is not bounded (inf): it does not enter the relation."""
@@ -246,6 +263,16 @@ def rate_bound(r1: float, r2: float, r3: float, rbar_max: float,
     if room < 0:
         return -np.inf
     return np.inf if r3 == 0 else room / r3
+
+
+def largest_disturbance(r1: float, r2: float, r3: float, rw: float, rbar_max: float, rate: float,
+                        xhat_max: float | None, uhat_max: float | None) -> float:
+    """The largest w̄ with r̄1‖x̂‖ + r̄2‖û‖ + r̄3 ρ + r̄_w w̄ ≤ r̄max on the abstract domain (docs/robustness.md
+    (R3)): inf when r̄_w = 0, -inf when the rest alone exceeds r̄max."""
+    room = rbar_max - domain_drift(r1, r2, xhat_max, uhat_max) - (r3 * rate if r3 else 0.0)
+    if room < 0:
+        return -np.inf
+    return np.inf if rw == 0 else room / rw
 
 
 def domain_drift(r1: float, r2: float, xhat_max: float | None, uhat_max: float | None) -> float:
@@ -271,12 +298,14 @@ def drift_level(rbar_max: float, a1: float) -> float:
 
 
 def least_epsilon(problem: Problem, cert: Certificate, rate: float, fraction: float) -> float:
-    """The least ε whose budget f·a1 ε / 2 covers r̄1‖x̂‖max + r̄2‖û‖max + r̄3 ρ at this (M, K, a1) (Thm 4.2 (i)).
+    """The least ε whose budget f·a1 ε / 2 covers r̄1‖x̂‖max + r̄2‖û‖max + r̄_w w̄ + r̄3 ρ at this (M, K, a1)
+    (Thm 4.2 (i), docs/robustness.md (R3)).
 
     M, K and the other conditions do not depend on ε, and ‖u‖ ≤ b only gets easier as ε shrinks;
     0 when r̄1 = r̄2 = r̄3 = 0 (every ε > 0 would do).
     """
     drift = domain_drift(rbar1(problem, cert), rbar2(problem, cert), problem.xhat_max, problem.uhat_max)
+    drift += disturbance_drift(problem, cert)
     return drift_level(drift + rbar3(cert) * rate, fraction * cert.a1) * (1 + 1e-9)
 
 

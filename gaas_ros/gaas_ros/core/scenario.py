@@ -25,7 +25,8 @@ from .governor import MARGINS, POLICIES, GovernorOptions, checked_fraction
 from .selection import select
 from .simulation import Initial, SimOptions
 from .synthesis_options import OBJECTIVES, SynthesisOptions
-from .systems import LTI, Problem, as_vector
+from .disturbance import Signal, parse_signal
+from .systems import LTI, Disturbance, Problem, as_vector
 from .verification import INPUT_FORMS
 
 if TYPE_CHECKING:
@@ -47,6 +48,7 @@ class Scenario:
     simulation: SimOptions
     source: str
     governor: GovernorOptions = GovernorOptions()
+    disturbance_signal: Signal | None = None     # w(t) of runs; None: w = 0 (docs/robustness.md)
 
     def initial_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(x0, x̂0, û0) with û0 from the controller (initial.uhat, if given, was checked against it)."""
@@ -147,7 +149,9 @@ def parse_scenario(data: Any, source: str = "<dict>") -> Scenario:
         xhat_max = bounds.get("xhat_max", positive, None)
         uhat_max = bounds.get("uhat_max", positive, None)
         bounds.done()
-    problem = Problem(concrete, abstract, epsilon, b, xhat_max, uhat_max)
+    dist_map = top.get("disturbance", lambda v, k: KeyMap(v, k), None)
+    disturbance, signal = _disturbance(dist_map, concrete.n) if dist_map is not None else (None, None)
+    problem = Problem(concrete, abstract, epsilon, b, xhat_max, uhat_max, disturbance)
     budget = top.get("budget", lambda v, k: KeyMap(v, k), None)
     rbar_max = None
     if budget is not None:
@@ -185,7 +189,17 @@ def parse_scenario(data: Any, source: str = "<dict>") -> Scenario:
     governor = top.get("governor", _governor, GovernorOptions())
     top.done()
     return Scenario(name, description, problem, cert, syn, rbar_max, input_form, controller, initial, uhat0,
-                    options, source, governor)
+                    options, source, governor, signal)
+
+
+def _disturbance(m: KeyMap, n: int) -> tuple[Disturbance, Signal | None]:
+    """`disturbance: {E, bound, noise, signal}`: E defaults to I (n×n), noise to 0, no signal means w = 0."""
+    E = m.get("E", numbers, None)
+    dist = Disturbance(np.eye(n) if E is None else E, m.get("bound", number), m.get("noise", number, 0.0))
+    dist = dist.checked(n)
+    signal = m.get("signal", lambda v, k: parse_signal(v, k, dist.n_w), None)
+    m.done()
+    return dist, signal
 
 
 def _policy(v: Any, path: str) -> str:

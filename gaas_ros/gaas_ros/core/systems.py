@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -96,6 +97,27 @@ class LTI:
 
 
 @dataclass(frozen=True)
+class Disturbance:
+    """The declared mismatch: the plant is x' = A x + B u + E w with ‖w(t)‖ ≤ bound (docs/robustness.md);
+    `noise` bounds the error ‖ν‖ of each measurement of x (the residual test of the assumption monitor)."""
+
+    E: np.ndarray
+    bound: float
+    noise: float = 0.0
+
+    def checked(self, n: int) -> Disturbance:
+        E = as_matrix(self.E, "disturbance.E", (n, None))
+        if E.shape[1] == 0:
+            raise InputError("disturbance.E: expected at least one column, got an empty matrix")
+        return Disturbance(E, as_positive(self.bound, "disturbance.bound", allow_zero=True),
+                           as_positive(self.noise, "disturbance.noise", allow_zero=True))
+
+    @property
+    def n_w(self) -> int:
+        return self.E.shape[1]
+
+
+@dataclass(frozen=True)
 class Problem:
     """A concrete system, its abstraction, the precision ε and the input bound b (U ⊇ B_m(b)).
 
@@ -109,6 +131,7 @@ class Problem:
     input_bound: float
     xhat_max: float | None = None
     uhat_max: float | None = None
+    disturbance: Disturbance | None = None   # None: the plant is its model (w = 0)
 
     def __post_init__(self) -> None:
         c, a = self.concrete, self.abstract
@@ -127,10 +150,22 @@ class Problem:
             value = getattr(self, key)
             if value is not None:
                 object.__setattr__(self, key, as_positive(value, f"abstract_bounds.{key}", allow_zero=True))
+        if self.disturbance is not None:
+            object.__setattr__(self, "disturbance", self.disturbance.checked(c.n))
+
+    @property
+    def w_bar(self) -> float:
+        """w̄, the declared bound on ‖w‖ (0 without a disturbance)."""
+        return self.disturbance.bound if self.disturbance is not None else 0.0
 
     def with_epsilon(self, epsilon: float) -> Problem:
         """The same problem with precision ε (synthesis may certify a smaller ε than asked)."""
-        return Problem(self.concrete, self.abstract, epsilon, self.input_bound, self.xhat_max, self.uhat_max)
+        return dataclasses.replace(self, epsilon=epsilon)
+
+    def with_disturbance_bound(self, bound: float) -> Problem:
+        """The same problem with w̄ = bound (E the declared one, or I when none is declared)."""
+        d = self.disturbance or Disturbance(np.eye(self.concrete.n), 0.0)
+        return dataclasses.replace(self, disturbance=dataclasses.replace(d, bound=bound))
 
 
 def zoh(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:

@@ -51,6 +51,11 @@ class Bounds:
     jump_norm_allowance_at_t0: float | None  # (ε − ω(t0))/r̄3
     eta: float = 0.0               # proven: ‖y − ŷ‖ ≤ ε(1 + η) (check "‖y − ŷ‖ ≤ ε(1 + η)")
     condition: float = 1.0         # κ = cond(D M D), D = diag(M)^{-1/2}
+    rbar_w: float = 0.0            # ‖M^{1/2} E‖ (docs/robustness.md); 0 without a disturbance
+    w_bar: float = 0.0             # the declared bound on ‖w‖
+    disturbance_drift: float = 0.0  # r̄_w w̄, its share of r̄max
+    w_bar_max_held: float = math.inf     # the largest w̄ tolerated with û held constant (dû/dt = 0)
+    w_bar_max_at_rate: float | None = None   # ... at the scenario's rate (`rate` of verify), if given
 
     def admissible_jump(self, tau: float, t0: float, epsilon: float, a1: float) -> float:
         """Cor. 4.3 for a first jump at τ: the ‖M^{1/2}Sδ‖ allowed is ε − ω(τ)."""
@@ -85,8 +90,11 @@ class Verification:
 
 
 def verify(problem: Problem, cert: Certificate, rbar_max: float | None = None, input_form: str = "exact",
-           initial: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None, tol: float = 1e-7) -> Verification:
-    """Check (M, K, a1, P, Q, R, S) against Assumption 4.1 and Thm 4.2 in plain numpy."""
+           initial: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None, tol: float = 1e-7,
+           rate: float | None = None) -> Verification:
+    """Check (M, K, a1, P, Q, R, S) against Assumption 4.1 and Thm 4.2 in plain numpy; with a declared
+    disturbance, against its budget too (docs/robustness.md). `rate`: the ‖dû/dt‖ the scenario's abstract
+    controller keeps to, for the largest w̄ at that rate."""
     if input_form not in INPUT_FORMS:
         raise InputError(f"input_form: expected one of {INPUT_FORMS}, got {input_form!r}")
     cert = Certificate.build(problem, cert.M, cert.K, cert.a1, cert.P, cert.Q, cert.R, cert.S)
@@ -131,12 +139,24 @@ def verify(problem: Problem, cert: Certificate, rbar_max: float | None = None, i
     drift = cf.drift_level(rmax, cert.a1)
     checks.append(Check("2 r̄max / a1 ≤ ε", "Thm 4.2 (i)", drift <= eps * (1 + ETA_MAX), drift, eps * ETA_MAX,
                         f"2·{rmax:.6g}/{cert.a1:g} = {drift:.6g} against ε = {eps:g}"))
-    rate = cf.rate_bound(r1, r2, r3, rmax, problem.xhat_max, problem.uhat_max)
-    rate_full = cf.rate_bound(r1, r2, r3, full, problem.xhat_max, problem.uhat_max)
+    rw, dist = cf.rbar_w(problem, cert), cf.disturbance_drift(problem, cert)
+    rate_bound = cf.rate_bound(r1, r2, r3, rmax - dist, problem.xhat_max, problem.uhat_max)
+    rate_full = cf.rate_bound(r1, r2, r3, full - dist, problem.xhat_max, problem.uhat_max)
     room = rmax - cf.domain_drift(r1, r2, problem.xhat_max, problem.uhat_max)
     checks.append(Check("r̄1‖x̂‖ + r̄2‖û‖ ≤ r̄max", "Thm 4.2 (i)", room >= 0, room, 0.0,
                         f"r̄max − r̄1‖x̂‖max − r̄2‖û‖max = {room:.6g} left for r̄3‖dû/dt‖" if room >= 0 else
                         "r̄1‖x̂‖ + r̄2‖û‖ may exceed r̄max on the abstract domain (or a domain bound is missing)"))
+    held = cf.largest_disturbance(r1, r2, r3, rw, rmax, 0.0, problem.xhat_max, problem.uhat_max)
+    at_rate = (None if rate is None else
+               cf.largest_disturbance(r1, r2, r3, rw, rmax, rate, problem.xhat_max, problem.uhat_max))
+    if problem.disturbance is not None:
+        left = room - dist
+        shares = (f"drift r̄1‖x̂‖max + r̄2‖û‖max = {rmax - room:.6g}, disturbance r̄_w w̄ = {rw:.6g}·"
+                  f"{problem.w_bar:g} = {dist:.6g}, left for r̄3‖dû/dt‖ {left:.6g} (of r̄max = {rmax:.6g}; "
+                  f"jumps: ε − 2r̄max/a1 = {eps - cf.drift_level(rmax, cert.a1):.6g})")
+        checks.append(Check("r̄1‖x̂‖ + r̄2‖û‖ + r̄_w w̄ ≤ r̄max", "Thm 4.2 (i) with Ew (docs/robustness.md)",
+                            bool(left >= 0), float(left), 0.0, shares + (f"; tolerates w̄ ≤ {held:.6g} with û "
+                                                                        "held" if left >= 0 else "")))
 
     paper = cf.input_bound_paper(cert, eps, problem.xhat_max, problem.uhat_max)
     exact = cf.input_bound_exact(cert, eps, problem.xhat_max, problem.uhat_max)
@@ -157,9 +177,10 @@ def verify(problem: Problem, cert: Certificate, rbar_max: float | None = None, i
     checks.append(Check("‖y − ŷ‖ ≤ ε(1 + η)", "Thm 4.2 (ii)", bool(eta <= ETA_MAX), float(eta), ETA_MAX,
                         f"proven: ‖y − ŷ‖ ≤ {eps * (1 + eta):.9g} = ε(1 + η), η = {eta:.3g} (CᵀC ⪯ M "
                         f"{eta_c:.3g}, CP = Ĉ {share_p:.3g}, CS = 0 {share_s:.3g}, rounding {rounding:.3g})"))
-    bounds = Bounds(r1, r2, r3, rmax, source, drift, eps - drift, rate, rate_full,
+    bounds = Bounds(r1, r2, r3, rmax, source, drift, eps - drift, rate_bound, rate_full,
                     cf.jump_norm_allowance(drift, eps, r3), a1_max, paper, exact, input_form, v0, allowance0,
-                    float(eta), float(metric.cond if metric is not None else np.inf))
+                    float(eta), float(metric.cond if metric is not None else np.inf),
+                    rw, problem.w_bar, dist, held, at_rate)
     return Verification(checks, bounds)
 
 

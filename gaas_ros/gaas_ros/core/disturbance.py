@@ -1,0 +1,130 @@
+"""The declared mismatch w of x' = A x + B u + E w: the signals that drive runs with it, and the residual
+test of the assumption ‖w‖ ≤ w̄ (docs/robustness.md)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .fields import KeyMap, choice, integer, numbers, positive
+from .sampled import flow, log_norm, upper_integral
+from .systems import Disturbance, as_vector
+
+SIGNALS = ("constant", "sinusoid", "random", "worst_case")
+GRID = 64                 # subintervals of a step for the upper integral of β(h) (docs/robustness.md, (R5))
+MISMATCH_RTOL = 1e-9      # relative: a residual beyond its bound (1 + 1e-9) proves ‖w‖ > w̄ (rounding of r_k)
+
+
+@dataclass(frozen=True)
+class Signal:
+    """w(t) for a run: `constant` (value), `sinusoid` (amplitude·sin 2πft), `random` (piecewise constant on
+    [kT, (k+1)T), uniform in the ball ‖w‖ ≤ w̄, from `seed`), `worst_case` (w̄ EᵀMe/‖EᵀMe‖, the w that
+    maximises dV_g/dt). `scale` multiplies every kind, so a run can be pushed past w̄ on purpose."""
+
+    kind: str
+    value: np.ndarray | None = None
+    amplitude: np.ndarray | None = None
+    frequency: float = 0.0
+    seed: int = 0
+    period: float = 0.0
+    scale: float = 1.0
+
+    @property
+    def state_dependent(self) -> bool:
+        return self.kind == "worst_case"
+
+    def at(self, t: float, dist: Disturbance, M: np.ndarray | None = None, e: np.ndarray | None = None
+           ) -> np.ndarray:
+        """w(t); worst_case needs M and the tracking error e = x − P x̂ − S û (w = 0 where EᵀMe = 0)."""
+        n_w = dist.n_w
+        if self.kind == "constant":
+            w = self.value
+        elif self.kind == "sinusoid":
+            w = self.amplitude * np.sin(2 * np.pi * self.frequency * t)
+        elif self.kind == "random":
+            k = int(np.floor(t / self.period + 1e-12))
+            rng = np.random.default_rng([self.seed, max(k, 0)])
+            d = rng.normal(size=n_w)
+            w = d / np.linalg.norm(d) * dist.bound * rng.uniform() ** (1.0 / n_w)
+        else:
+            if M is None or e is None:
+                raise ValueError("worst_case: w depends on the state (M and e are needed)")
+            g = dist.E.T @ (M @ e)
+            norm = float(np.linalg.norm(g))
+            w = g / norm * dist.bound if norm > 0 else np.zeros(n_w)
+        return self.scale * np.asarray(w, dtype=float)
+
+    def breaks(self, t0: float, t1: float) -> list[float]:
+        """The times in (t0, t1) where a piecewise-constant signal changes (random: multiples of T)."""
+        if self.kind != "random":
+            return []
+        k0, k1 = int(np.floor(t0 / self.period)) + 1, int(np.ceil(t1 / self.period))
+        return [k * self.period for k in range(k0, k1) if t0 < k * self.period < t1]
+
+
+def parse_signal(v: Any, path: str, n_w: int) -> Signal:
+    """`disturbance.signal`: one of SIGNALS with its keys (see Signal)."""
+    m = KeyMap(v, path)
+    kind = m.get("type", choice(SIGNALS))
+    scale = m.get("scale", lambda x, k: positive(x, k), 1.0)
+    vec = lambda x, k: as_vector(numbers(x, k), k, n_w)  # noqa: E731
+    if kind == "constant":
+        sig = Signal(kind, value=m.get("value", vec), scale=scale)
+    elif kind == "sinusoid":
+        sig = Signal(kind, amplitude=m.get("amplitude", vec), frequency=m.get("frequency", positive), scale=scale)
+    elif kind == "random":
+        sig = Signal(kind, seed=m.get("seed", integer, 0), period=m.get("period", positive), scale=scale)
+    else:
+        sig = Signal(kind, scale=scale)
+    m.done()
+    return sig
+
+
+def residual_gain(M: np.ndarray, A: np.ndarray, E: np.ndarray, h: float, n_grid: int = GRID) -> float:
+    """β(h) ≥ ∫_0^h ‖M^{1/2} e^{Aσ} E‖ dσ (docs/robustness.md, (R5)): the upper Riemann sum on n_grid
+    subintervals with ‖M^{1/2} e^{A(σ+δ)} E‖ ≤ e^{μ_M(A) δ} ‖M^{1/2} e^{Aσ} E‖."""
+    w, V = np.linalg.eigh((M + M.T) / 2)
+    Mh, Mhi = (V * np.sqrt(w)) @ V.T, (V / np.sqrt(w)) @ V.T
+    Phi, _ = flow(A, np.zeros((A.shape[0], 1)), h, n_grid)
+    values = np.array([np.linalg.norm(Mh @ P @ E, 2) for P in Phi])
+    return upper_integral(values, h / n_grid, log_norm(Mh, Mhi, A))
+
+
+@dataclass(frozen=True)
+class ResidualTest:
+    """The assumption monitor's test for one step of length h: r_k = x_{k+1} − Φ x_k − Γ u_k is what w did
+    over the step, and ‖w‖ ≤ w̄ gives ‖M^{1/2} r_k‖ ≤ β(h) w̄ + ν̄ (‖M^{1/2}‖ + ‖M^{1/2} Φ‖) with ‖ν‖ ≤ ν̄ the
+    measurement noise (docs/robustness.md, (R5), (R6))."""
+
+    Phi: np.ndarray
+    Gamma: np.ndarray
+    Mh: np.ndarray
+    beta: float
+    noise_term: float
+    bound: float           # β w̄ + noise term: the largest ‖M^{1/2} r_k‖ the assumption allows
+
+    @staticmethod
+    def build(A: np.ndarray, B: np.ndarray, M: np.ndarray, dist: Disturbance, h: float) -> ResidualTest:
+        from .systems import zoh
+
+        Phi, Gamma = zoh(A, B, h)
+        w, V = np.linalg.eigh((M + M.T) / 2)
+        Mh = (V * np.sqrt(w)) @ V.T
+        beta = residual_gain(M, A, dist.E, h)
+        noise = dist.noise * (float(np.linalg.norm(Mh, 2)) + float(np.linalg.norm(Mh @ Phi, 2)))
+        return ResidualTest(Phi, Gamma, Mh, beta, noise, beta * dist.bound + noise)
+
+    def residual(self, x0: np.ndarray, u: np.ndarray, x1: np.ndarray) -> float:
+        """‖M^{1/2} r_k‖."""
+        return float(np.linalg.norm(self.Mh @ (x1 - self.Phi @ x0 - self.Gamma @ u)))
+
+    def mismatch(self, residual: float) -> float:
+        """The smallest w̄ consistent with the residual: (‖M^{1/2} r_k‖ − noise term)⁺ / β(h)."""
+        return max(residual - self.noise_term, 0.0) / self.beta if self.beta > 0 else (
+            0.0 if residual <= self.noise_term else np.inf)
+
+    def exceeded(self, residual: float) -> bool:
+        """True when the residual proves ‖w‖ > w̄ on this step."""
+        return residual > self.bound * (1 + MISMATCH_RTOL) + 1e-15

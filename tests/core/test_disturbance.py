@@ -149,3 +149,13 @@ def _zoh_input(A: np.ndarray, B: np.ndarray, h: float) -> np.ndarray:
     big = np.zeros((n + m, n + m))
     big[:n, :n], big[:n, n:] = A, B
     return expm(big * h)[:n, n:]
+
+
+def test_the_baseline_absorbs_the_disturbance_too():
+    from gaas_ros.core.baseline import baseline_certificate, baseline_epsilon
+
+    problem, cert, _ = verified({"bound": 0.01})
+    plain, *_ = verified(None)
+    cert_b = baseline_certificate(problem, cert)
+    grows = cf.drift_level(cf.rbar_w(problem, cert_b) * 0.01, cert_b.a1)
+    assert baseline_epsilon(problem, cert_b) == pytest.approx(baseline_epsilon(plain, cert_b) + grows, rel=1e-12)

@@ -25,8 +25,10 @@ def baseline_certificate(problem: Problem, cert: Certificate) -> Certificate:
 
 
 def baseline_rbar_max(problem: Problem, cert_b: Certificate) -> float:
-    """r̄1 ‖x̂‖max + r̄2 ‖û‖max: the drift the baseline must absorb (inf if a needed bound is missing)."""
-    return cf.domain_drift(cf.rbar1(problem, cert_b), cf.rbar2(problem, cert_b), problem.xhat_max, problem.uhat_max)
+    """r̄1 ‖x̂‖max + r̄2 ‖û‖max (+ r̄_w w̄ under a declared disturbance, docs/robustness.md): the drift the
+    baseline must absorb (inf if a needed bound is missing)."""
+    drift = cf.domain_drift(cf.rbar1(problem, cert_b), cf.rbar2(problem, cert_b), problem.xhat_max, problem.uhat_max)
+    return drift + cf.disturbance_drift(problem, cert_b)
 
 
 def baseline_epsilon(problem: Problem, cert_b: Certificate) -> float:

@@ -11,7 +11,8 @@ the withheld d); the governor applies the largest admissible part α δ, α = mi
   then over [t_k, t_{k+1}] by a ramp at the rate the certificate leaves: the intent's own rate
   ‖dû_int/dt‖ ≤ ‖GÂ‖ x̂max + ‖GB̂‖ ûmax + ‖u1‖ in its mode û_int = G x̂ + u0 + u1 s, so a ramp of
   ‖ḋ‖ ≤ rate_bound − that keeps ‖dû/dt‖ within the rate bound of Thm 4.2 (i) (a ramp uses the r̄
-  budget, which ω already assumes is spent, so it does not raise ω).
+  budget, which ω already assumes is spent, so it does not raise ω). Under a declared disturbance
+  ‖w‖ ≤ w̄ the rate bound is that of r̄max − r̄_w w̄ (docs/robustness.md (R3)); ω keeps r̄max.
 
 With margin `measured` the room is also bounded by what the measured V_g(t_k) leaves: the allowance
 is ε minus the LARGER of the a-priori ω(τ⁻) and the bound propagated from the last measurement through
@@ -188,7 +189,10 @@ class Governor:
         self.problem, self.cert, self.options, self.step = problem, cert, options, float(step)
         self.eps = problem.epsilon
         r = (cf.rbar1(problem, cert), cf.rbar2(problem, cert), cf.rbar3(cert))
-        self.rate_bound = cf.rate_bound(*r, rbar_max, problem.xhat_max, problem.uhat_max)
+        # the abstract signals' share of r̄max: r̄max − r̄_w w̄ under a declared disturbance (docs/robustness.md (R3));
+        # ω, and with it the jump room, keeps r̄max
+        self.rate_bound = cf.rate_bound(*r, cf.signal_budget(problem, cert, rbar_max), problem.xhat_max,
+                                        problem.uhat_max)
         self.fraction, self.note = jump_fraction(problem, cert, rbar_max, step, options, v0)
         self.monitor = JumpMonitor(cert, problem.epsilon, rbar_max, t0, v0, self.fraction)   # ω_f: the interface's rule
         self.t0 = float(t0)

@@ -1,7 +1,8 @@
 """Sampled-data certificate: V_g ≤ ε for the zero-order-hold loop at step h, between samples too.
 
-The derivation, with every step and the equation numbers (S1)–(S14) cited below, is in
-docs/sampled_data.md. Norms: ‖v‖_M = ‖M^{1/2} v‖ and, for a map of the error, ‖Z‖_M = ‖M^{1/2} Z M^{-1/2}‖.
+The derivation, with every step and the equation numbers (S1)–(S15) cited below, is in
+docs/sampled_data.md; a declared disturbance x' = Ax + Bu + Ew, ‖w‖ ≤ w̄ (docs/robustness.md) enters c(h)
+only (S15), and the abstract signals' rate is that of r̄max − r̄_w w̄ (R3). Norms: ‖v‖_M = ‖M^{1/2} v‖ and, for a map of the error, ‖Z‖_M = ‖M^{1/2} Z M^{-1/2}‖.
 """
 
 from __future__ import annotations
@@ -27,14 +28,14 @@ class SampledCertificate:
     epsilon: float
     contraction: float              # ρ = ‖Φ + ΓK‖_M (S3)
     intersample_gain: float         # G ≥ sup_{s ≤ h} ‖Φ(s) + Γ(s)K‖_M (S6)
-    intersample_drift: float        # c(h): what w and the held input add over one step (S7)
+    intersample_drift: float        # c(h): what w, the held input and a declared Ew add over one step (S7, S15)
     jump_gain: float                # J ≥ sup_{θ ≤ h} ‖M^{1/2}(Φ(θ)S + Γ(θ)R)(M^{1/2}S)^+‖ (S9)
     jump_envelope: float            # κ = G J e^{2λh} (S10)
     decay_rate: float               # λ ≤ −ln(ρ)/h used in the jump envelope (S10)
     sampled_drift_level: float      # V∞ = c(h)/(1 − ρ), at samples (S4)
     drift_level: float              # G V∞ + c(h), between samples: the analogue of 2 r̄max/a1 (S8)
     continuous_drift_level: float   # 2 r̄max / a1 (Thm 4.2)
-    rate_bound: float               # ‖dû/dt‖ admitted (Thm 4.2 (i), same as the continuous certificate)
+    rate_bound: float               # ‖dû/dt‖ admitted (Thm 4.2 (i) with r̄max − r̄_w w̄, as the continuous certificate)
     jump_fraction: float            # f: jumps admitted with ‖M^{1/2}Sδ‖ ≤ f (ε − ω(τ⁻)) (S11)
     jump_fraction_certified: float  # the largest f this h certifies (S14); -inf if none
     worst_bound: float              # W: sup_t of the bound on V_g (S13)
@@ -125,7 +126,18 @@ def _step(problem: Problem, cert: Certificate, rbar_max: float, rate: float, h: 
     G = sup_bound(g, dt, mu, induced_norm(Mh, Mhi, c.B @ cert.K))              # (S6)
     notes: list[str] = []
     m0 = np.array([induced_norm(Mh, Mhi, P) for P in Phi])                     # ‖e^{Aτ}‖_M
-    c_drift = rbar_max * upper_integral(m0, dt, mu)                            # r̄max ∫‖e^{Aτ}‖_M (S7)
+    w_bar = problem.w_bar
+    if w_bar:       # the abstract signals keep r̄max − r̄_w w̄ (R3); w adds w̄ ∫‖M^{1/2}e^{Aτ}E‖ ≤ w̄ β(h) (S15)
+        budget = cf.signal_budget(problem, cert, rbar_max)
+        mE = np.array([float(np.linalg.norm(Mh @ P @ problem.disturbance.E, 2)) for P in Phi])
+        c_drift = budget * upper_integral(m0, dt, mu) + w_bar * upper_integral(mE, dt, mu)
+        if rate == -np.inf:
+            c_drift = np.inf
+            notes.append(f"the disturbance's share r̄_w w̄ = {cf.disturbance_drift(problem, cert):.6g} leaves "
+                         f"r̄max − r̄_w w̄ = {budget:.6g}, less than r̄1‖x̂‖ + r̄2‖û‖ needs on the abstract domain "
+                         "(docs/robustness.md (R3))")
+    else:
+        c_drift = rbar_max * upper_integral(m0, dt, mu)                        # r̄max ∫‖e^{Aτ}‖_M (S7)
     c_hold = 0.0
     for X, speed, what in ((cert.Q, _abstract_speed(problem), "‖dx̂/dt‖ (abstract_bounds.xhat_max / uhat_max)"),
                            (cert.R, rate, "‖dû/dt‖ (r̄3 = 0: the rate is not bounded)")):
@@ -134,6 +146,8 @@ def _step(problem: Problem, cert: Certificate, rbar_max: float, rate: float, h: 
         mX = np.array([float(np.linalg.norm(Mh @ P @ c.B @ X, 2)) for P in Phi])
         if not np.isfinite(speed):
             c_hold = np.inf
+            if w_bar and speed == -np.inf:
+                continue                       # the disturbance took the rate's budget: said above
             notes.append(f"the held input lags x̂, û by Q, R; that needs a bound on {what}, which is missing")
             continue
         tau = np.linspace(0.0, h, n_grid + 1)
@@ -176,9 +190,10 @@ class StepBounds:
 
 
 def step_bounds(problem: Problem, cert: Certificate, rbar_max: float, h: float, n_grid: int = GRID) -> StepBounds:
-    """ρ, G, c(h), J of the held loop at step h (S3, S6, S7, S9)."""
+    """ρ, G, c(h), J of the held loop at step h (S3, S6, S7, S9; with a declared disturbance S15)."""
     r = (cf.rbar1(problem, cert), cf.rbar2(problem, cert), cf.rbar3(cert))
-    st = _step(problem, cert, rbar_max, cf.rate_bound(*r, rbar_max, problem.xhat_max, problem.uhat_max), h, n_grid)
+    rate = cf.rate_bound(*r, cf.signal_budget(problem, cert, rbar_max), problem.xhat_max, problem.uhat_max)
+    st = _step(problem, cert, rbar_max, rate, h, n_grid)
     return StepBounds(float(h), st.rho, st.G, st.c, st.J, st.notes)
 
 
@@ -263,8 +278,8 @@ def sampled_certificate(problem: Problem, cert: Certificate, rbar_max: float, h:
         raise InputError(f"--jump-fraction: expected a number in [0, 1], got {jump_fraction}")
     eps, a = problem.epsilon, cert.a1 / 2.0
     r1, r2, r3 = cf.rbar1(problem, cert), cf.rbar2(problem, cert), cf.rbar3(cert)
-    rate = cf.rate_bound(r1, r2, r3, rbar_max, problem.xhat_max, problem.uhat_max)
-    L = cf.drift_level(rbar_max, cert.a1)
+    rate = cf.rate_bound(r1, r2, r3, cf.signal_budget(problem, cert, rbar_max), problem.xhat_max, problem.uhat_max)
+    L = cf.drift_level(rbar_max, cert.a1)     # ω and the jump room keep r̄max (docs/robustness.md (R3))
     if not np.linalg.eigvalsh((cert.M + cert.M.T) / 2).min() > 0:
         base = dict(h=float(h), epsilon=eps, contraction=np.inf, intersample_gain=np.inf, intersample_drift=np.inf,
                     jump_gain=np.inf, continuous_drift_level=L, rate_bound=rate, jump_fraction=float(jump_fraction))
@@ -275,7 +290,9 @@ def sampled_certificate(problem: Problem, cert: Certificate, rbar_max: float, h:
                 jump_gain=st.J, continuous_drift_level=L, rate_bound=rate, jump_fraction=float(jump_fraction))
     if rate == -np.inf or L > eps or v0 > eps:
         notes.append("the continuous certificate's own conditions fail (2 r̄max/a1 ≤ ε, r̄ ≤ r̄max on the domain, "
-                     "V_g(t0) ≤ ε): `gaas verify` names them")
+                     "V_g(t0) ≤ ε): `gaas verify` names them" if not problem.w_bar else
+                     "the continuous certificate's own conditions fail (2 r̄max/a1 ≤ ε, r̄ + r̄_w w̄ ≤ r̄max on the "
+                     "domain, V_g(t0) ≤ ε; docs/robustness.md (R3)): `gaas verify` names them")
         return _failed(base, "drift", notes)
     if not st.rho < 1.0 or not np.isfinite(st.c):          # (also a non-finite ρ from an overflowing e^{Ah})
         if not st.rho < 1.0:

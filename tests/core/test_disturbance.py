@@ -159,3 +159,15 @@ def test_the_baseline_absorbs_the_disturbance_too():
     cert_b = baseline_certificate(problem, cert)
     grows = cf.drift_level(cf.rbar_w(problem, cert_b) * 0.01, cert_b.a1)
     assert baseline_epsilon(problem, cert_b) == pytest.approx(baseline_epsilon(plain, cert_b) + grows, rel=1e-12)
+
+
+def test_rounding_alone_never_proves_a_mismatch():
+    problem, cert, _ = verified({"bound": 0.0})
+    c, h = problem.concrete, 0.1
+    test = ResidualTest.build(c.A, c.B, cert.M, problem.disturbance, h)
+    x0, u = np.array([40.0, -0.3]), np.array([0.2])
+    half = ResidualTest.build(c.A, c.B, cert.M, problem.disturbance, h / 2)
+    x1 = half.Phi @ (half.Phi @ x0 + half.Gamma @ u) + half.Gamma @ u      # the same step as two halves, w = 0
+    r = test.residual(x0, u, x1)
+    assert not test.exceeded(r, test.rounding(x0, u, x1))
+    assert test.exceeded(r + 10 * test.rounding(x0, u, x1), test.rounding(x0, u, x1))

@@ -268,7 +268,7 @@ def rate_bound(r1: float, r2: float, r3: float, rbar_max: float,
 def largest_disturbance(r1: float, r2: float, r3: float, rw: float, rbar_max: float, rate: float,
                         xhat_max: float | None, uhat_max: float | None) -> float:
     """The largest w̄ with r̄1‖x̂‖ + r̄2‖û‖ + r̄3 ρ + r̄_w w̄ ≤ r̄max on the abstract domain (docs/robustness.md
-    (R3)): inf when r̄_w = 0, -inf when the rest alone exceeds r̄max."""
+    (R4)): inf when r̄_w = 0, -inf when the rest alone exceeds r̄max."""
     room = rbar_max - domain_drift(r1, r2, xhat_max, uhat_max) - (r3 * rate if r3 else 0.0)
     if room < 0:
         return -np.inf

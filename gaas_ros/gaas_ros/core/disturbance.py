@@ -120,11 +120,17 @@ class ResidualTest:
         """‖M^{1/2} r_k‖."""
         return float(np.linalg.norm(self.Mh @ (x1 - self.Phi @ x0 - self.Gamma @ u)))
 
+    def rounding(self, x0: np.ndarray, u: np.ndarray, x1: np.ndarray) -> float:
+        """What floating point alone may leave in ‖M^{1/2} r_k‖: 64 u ‖M^{1/2}‖ (‖x_{k+1}‖ + ‖Φx_k‖ + ‖Γu_k‖), u the
+        unit roundoff (the step integrated in other pieces than Φ, Γ: a residual of 1e-14 at ‖x‖ = 40)."""
+        size = float(np.linalg.norm(x1) + np.linalg.norm(self.Phi @ x0) + np.linalg.norm(self.Gamma @ u))
+        return 64 * float(np.finfo(float).eps) * float(np.linalg.norm(self.Mh, 2)) * size
+
     def mismatch(self, residual: float) -> float:
         """The smallest w̄ consistent with the residual: (‖M^{1/2} r_k‖ − noise term)⁺ / β(h)."""
         return max(residual - self.noise_term, 0.0) / self.beta if self.beta > 0 else (
             0.0 if residual <= self.noise_term else np.inf)
 
-    def exceeded(self, residual: float) -> bool:
-        """True when the residual proves ‖w‖ > w̄ on this step."""
-        return residual > self.bound * (1 + MISMATCH_RTOL) + 1e-15
+    def exceeded(self, residual: float, rounding: float = 0.0) -> bool:
+        """True when the residual proves ‖w‖ > w̄ on this step (`rounding`: `self.rounding(x0, u, x1)`)."""
+        return residual > self.bound * (1 + MISMATCH_RTOL) + rounding + 1e-15

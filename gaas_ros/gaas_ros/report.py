@@ -107,6 +107,13 @@ def simulation_text(results: list[SimulationResult]) -> str:
     for s in sums:
         if s.get("governor_margin"):
             s["governor"] = f"{s['governor']} ({s['governor_margin']})"
+        if "mismatch_steps" in s:         # a declared disturbance: the assumption test (docs/robustness.md, (R5))
+            first = s["mismatch_first_t"]
+            s["mismatch_row"] = f"{s['mismatch_steps']}" + ("" if first is None else f" (first at t = {first:.6g})")
+    if any("mismatch_steps" in s for s in sums):
+        keys += [("declared w̄", "w_bar"), ("r̄max − r̄_w w̄ (r̄ judged against it)", "signal_budget"),
+                 ("mismatch beyond w̄ at steps", "mismatch_row"), ("max realized mismatch (smallest w̄ consistent)",
+                                                                   "max_mismatch"), ("verdict", "verdict")]
     rows = [[label] + [s.get(k, "-") for s in sums] for label, k in keys]
     return table(rows, ["simulation (" + results[0].mode + f", ε = {results[0].epsilon:g})"]
                  + [s["label"] for s in sums])

@@ -10,6 +10,11 @@ of û that the declared jumps and the interval's rate cannot explain (an undecla
 jump at t_k), and keeps the counters. Because `gaas simulate` and the interface node both call it,
 live and offline report the same counts by construction (docs/monitor.md).
 
+With a declared disturbance (x' = A x + B u + E w, ‖w‖ ≤ w̄) r̄ is judged against what w leaves of r̄max,
+r̄ ≤ r̄max − r̄_w w̄ (certificate.signal_budget), and each step x_{k−1} → x_k under the held u_{k−1} is
+tested against the assumption: ‖M^{1/2} r_k‖ ≤ β(h) w̄ + noise term (disturbance.ResidualTest,
+docs/robustness.md, (R5)). A step beyond it proves ‖w‖ > w̄: from its t_k on the guarantee is void.
+
 The jump fraction f: under the zero-order hold (offline sampled mode, the interface node in lockstep and
 realtime) a jump passes only if ‖M^{1/2}Sδ‖ ≤ f (ε − ω_f(τ⁻)), f the fraction the step h is certified for
 (core/governor.jump_fraction: the run's one fraction, also the governor's and the launcher's step check);
@@ -26,6 +31,7 @@ import numpy as np
 
 from . import certificate as cf
 from .certificate import Certificate
+from .disturbance import ResidualTest
 from .jumps import CONTINUOUS, JumpCheck, JumpMonitor, checked_fraction
 from .rollout import IntervalBound, Jump
 from .systems import Problem, zoh
@@ -35,6 +41,7 @@ Finding = tuple[str, str]                                   # (WARN | ERROR, tex
 COUNTERS = ("steps", "jumps", "jumps_failed", "jumps_measured_failed", "jumps_literal_passed", "rbar_violations",
             "rbar_unbounded", "saturated", "undeclared_jumps")
 RBAR_TOL = 1e-9          # relative: r̄ > r̄max (1 + RBAR_TOL) + 1e-15 is a violation (rounding of the norms)
+RESIDUAL_ROUNDING = 1e-12  # relative to ‖M^½‖(‖x_k‖ + ‖predicted x_k‖): a residual below it is rounding (w̄ = 0)
 UNDECLARED_TOL = 1e-6    # relative: ‖Δû − Σδ‖ > h sup‖dû/dt‖ (1 + UNDECLARED_TOL) + rounding is an undeclared jump
 
 
@@ -61,11 +68,35 @@ class StepReport:
     findings: list[Finding] = field(default_factory=list)
 
 
+@dataclass(frozen=True)
+class AssumptionStep:
+    """The assumption test of step k (x_{k−1} → x_k): ‖M^{1/2} r_k‖ against β(h) w̄ + noise term, and the
+    realized mismatch, the smallest w̄ consistent with r_k (docs/robustness.md, (R5))."""
+
+    step: int            # k, the index of the sample t_k that ends the step
+    t: float             # t_k
+    residual: float      # ‖M^{1/2} r_k‖
+    bound: float         # β(h) w̄ + noise term
+    mismatch: float      # smallest w̄ consistent with r_k
+    exceeded: bool       # r_k proves ‖w‖ > w̄
+
+    @property
+    def text(self) -> str:
+        """A one-line diagnostic naming the step and both numbers."""
+        rel, what = (">", "‖w‖ > w̄ proven") if self.exceeded else ("≤", "consistent with ‖w‖ ≤ w̄")
+        return (f"step {self.step} (t = {self.t:.9g}): ‖M^½r_k‖ = {self.residual:.6g} {rel} β(h)w̄ + noise = "
+                f"{self.bound:.6g}, {what} (realized mismatch {self.mismatch:.6g})")
+
+
 def violations(eps: float, max_V: float, max_output_error: float, jumps_failed: int, rbar_violations: int,
-               max_input: float = 0.0, input_bound: float = np.inf) -> list[str]:
+               max_input: float = 0.0, input_bound: float = np.inf, void_from: float | None = None) -> list[str]:
     """What a run's figures report against the guarantee (Thm 4.2: V_g, ‖y − ŷ‖ ≤ ε, r̄ ≤ r̄max; Cor. 4.3;
-    ‖u‖ ≤ b), empty when it holds: the one verdict of `gaas simulate` and `gaas launch --fail-on-violation`."""
+    ‖u‖ ≤ b; `void_from`: the t_k of the first step that proved ‖w‖ > w̄), empty when it holds: the one verdict
+    of `gaas simulate` and `gaas launch --fail-on-violation`."""
     out = []
+    if void_from is not None:
+        out.append(f"guarantee void from t = {void_from:.9g}: ‖w‖ > w̄ proven by the residual test "
+                   "(docs/robustness.md, (R5))")
     if max_V > eps or max_output_error > eps:
         out.append(f"ε = {eps:g} exceeded (max V_g {max_V:.9g}, max ‖y − ŷ‖ {max_output_error:.9g})")
     if jumps_failed:
@@ -81,12 +112,21 @@ class RelationMonitor:
     """Stateful per-step check of the relation; `step` once per sample, in time order."""
 
     def __init__(self, problem: Problem, cert: Certificate, rbar_max: float, step: float, saturate: bool = True,
-                 jump_fraction: float = CONTINUOUS) -> None:
+                 jump_fraction: float = CONTINUOUS, record_assumption: bool = False) -> None:
         self.problem, self.cert, self.rmax, self.h, self.saturate = problem, cert, float(rbar_max), float(step), saturate
         self.fraction = checked_fraction(jump_fraction)    # f of the a-priori jump check (core/jumps.py)
         self.eps, self.b = problem.epsilon, problem.input_bound
         self.r = (cf.rbar1(problem, cert), cf.rbar2(problem, cert), cf.rbar3(cert))
-        self.rbar_limit = self.rmax * (1 + RBAR_TOL) + 1e-15     # r̄ above this is a violation
+        self.dist = problem.disturbance
+        self.budget = cf.signal_budget(problem, cert, self.rmax)  # r̄max − r̄_w w̄ (= r̄max without a disturbance)
+        self.rbar_limit = self.budget * (1 + RBAR_TOL) + 1e-15    # r̄ above this is a violation
+        self.tests: dict[tuple[float, bytes], ResidualTest] = {}  # per (step length, A): the residual test
+        self.mismatch_steps = 0
+        self.max_mismatch = 0.0
+        self.first_mismatch: AssumptionStep | None = None
+        self.last: AssumptionStep | None = None
+        self.assumption_steps = 0
+        self.assumption: list[AssumptionStep] | None = [] if record_assumption else None   # every tested step
         self.jumps: JumpMonitor | None = None
         self.prev: tuple[float, np.ndarray, np.ndarray, np.ndarray] | None = None     # t, x, u, û of the last step
         self.count = dict.fromkeys(COUNTERS, 0)
@@ -163,8 +203,9 @@ class RelationMonitor:
             out.append((WARN, "the planner cannot bound ‖dû/dt‖ (or ‖x̂‖, ‖û‖) over the interval: r̄ ≤ r̄max is "
                               "not checked between samples"))
         if over:
-            out.append((ERROR, f"r̄(x̂, û, dû/dt) = {worst_rbar:.6g} > r̄max = {self.rmax:.6g} over the interval "
-                               "(Thm 4.2 (i))"))
+            limit = (f"r̄max = {self.rmax:.6g}" if self.dist is None else
+                     f"r̄max − r̄_w w̄ = {self.budget:.6g}")
+            out.append((ERROR, f"r̄(x̂, û, dû/dt) = {worst_rbar:.6g} > {limit} over the interval (Thm 4.2 (i))"))
         if saturated:
             out.append((WARN, f"u_g saturated at b = {self.b:g}"))
         if V > self.eps:
@@ -179,8 +220,9 @@ class RelationMonitor:
              bound: IntervalBound | None, jumps: list[Jump] | None,
              u: tuple[np.ndarray, bool] | None = None) -> StepReport:
         """Step k. `bound` None: the degenerate interval of t_k⁺ (the first step). `jumps` None: the jumps were
-        checked as they came (realtime) and consecutive samples are not compared. `u`: (u_k, clipped) if the
-        caller computed it already with `input`."""
+        checked as they came (realtime) and consecutive samples are not compared (nor tested against ‖w‖ ≤ w̄:
+        the hold between them is not known). `u`: (u_k, clipped) if the caller computed it already with `input`.
+        With a declared disturbance, x_{k−1} → x_k under the held u_{k−1} is tested first (`assume`)."""
         findings: list[Finding] = []
         if not self.started:
             self.start(t, cf.simulation_function(self.cert, x, xhat, uhat))
@@ -189,6 +231,8 @@ class RelationMonitor:
         if jumps is not None and self.prev is not None:
             findings += self.check_jumps(jumps, self.x_at)
             findings += self._undeclared(t, x, xhat, uhat, bound, jumps)
+            if self.dist is not None:
+                findings += self.assume(t, x)
         u_k, clipped = self.input(x, xhat, uhat) if u is None else u
         rb = self.rbar(bound)
         V = cf.simulation_function(self.cert, x, xhat, uhat)
@@ -215,9 +259,72 @@ class RelationMonitor:
         if np.any(residual > undeclared_limit(allowed, np.linalg.norm(uhat, axis=1))):
             return None
         rb = self._rbar(sups[:, 1], sups[:, 2], sups[:, 0])
+        if self.dist is not None:                          # row i: x_{i−1} → x_i under the held u_{i−1}
+            x0, u0 = np.vstack([self.prev[1], x[:-1]]), np.vstack([self.prev[2], u[:-1]])
+            for i in range(len(t)):
+                h = float(t[i] - (t[i - 1] if i else self.prev[0]))
+                self.assume(float(t[i]), x[i], (h, x0[i], u0[i]), self.count["steps"] + i)
         V, err, _ = self.samples(x, xhat, uhat, rb, np.zeros(len(t), dtype=bool))
         self.prev = (float(t[-1]), np.asarray(x[-1], dtype=float), u[-1], np.asarray(uhat[-1], dtype=float))
         return u, V, err, rb
+
+    # --- the assumption ‖w‖ ≤ w̄ (docs/robustness.md, (R5)) ----------------------------------------
+    def residual_test(self, h: float, A: np.ndarray | None = None) -> ResidualTest:
+        """The test of a step of length h (built once per length; the nominal step h for lengths within 1e-9 of
+        it). `A`: the closed loop's x-block when u is not held (offline continuous mode), else the plant's A."""
+        c = self.problem.concrete
+        A = c.A if A is None else A
+        if abs(h - self.h) <= 1e-9 * self.h:
+            h = self.h
+        key = (h, A.tobytes())
+        if key not in self.tests:
+            if len(self.tests) > 256:
+                self.tests.clear()
+            self.tests[key] = ResidualTest.build(A, c.B, self.cert.M, self.dist, h)
+        return self.tests[key]
+
+    def assume(self, t: float, x: np.ndarray, held: tuple[float, np.ndarray, np.ndarray] | None = None,
+               step: int | None = None) -> list[Finding]:
+        """Test the step to (t, x) from `held` = (h, x_{k−1}, u_{k−1}) (default: the last step's t, x, u) under
+        the plant's ZOH; `step`: k (default: the sample about to be counted)."""
+        if held is None:
+            t_prev, x0, u0, _ = self.prev
+            held = (t - t_prev, x0, u0)
+        h, x0, u0 = held
+        test = self.residual_test(h)
+        return self.judge_residual(t, x, test.Phi @ x0 + test.Gamma @ u0, test, step)
+
+    def judge_residual(self, t: float, x: np.ndarray, predicted: np.ndarray, test: ResidualTest,
+                       step: int | None = None) -> list[Finding]:
+        """Count the step to (t, x) whose w = 0 prediction is `predicted`: r_k = x − predicted (docs/robustness.md,
+        (R5)); the first step beyond the bound is an ERROR finding, later ones are counted."""
+        residual = _norm(test.Mh @ (x - predicted))
+        exceeded = test.exceeded(residual) and residual > RESIDUAL_ROUNDING * float(np.linalg.norm(test.Mh, 2)) * (
+            _norm(x) + _norm(predicted))
+        k = self.count["steps"] if step is None else step
+        a = AssumptionStep(k, float(t), residual, test.bound, test.mismatch(residual), exceeded)
+        self.last = a
+        self.assumption_steps += 1
+        if self.assumption is not None:
+            self.assumption.append(a)
+        self.max_mismatch = max(self.max_mismatch, a.mismatch)
+        if not exceeded:
+            return []
+        self.mismatch_steps += 1
+        if self.first_mismatch is not None:
+            return []
+        self.first_mismatch = a
+        return [(ERROR, f"mismatch beyond w̄ = {self.dist.bound:g} at {a.text}: the guarantee is void from "
+                        f"t = {a.t:.9g} (docs/robustness.md, (R5))")]
+
+    def last_assumption(self) -> AssumptionStep | None:
+        """The last tested step (mismatch, exceeded, `.text`), for a node to publish; None before one."""
+        return self.last
+
+    @property
+    def void_from(self) -> float | None:
+        """t_k of the first step that proved ‖w‖ > w̄ (None: none did)."""
+        return self.first_mismatch.t if self.first_mismatch is not None else None
 
     def _undeclared(self, t: float, x: np.ndarray, xhat: np.ndarray, uhat: np.ndarray, bound: IntervalBound,
                     jumps: list[Jump]) -> list[Finding]:
@@ -263,7 +370,24 @@ class RelationMonitor:
                 "for jumps using up to f of it (the sampled-data certificate, docs/sampled_data.md §1)")
 
     def summary(self) -> dict[str, object]:
-        """The counters, max V_g, max ‖y − ŷ‖, min ε − V_g (None before the first step) and the jump fraction."""
-        return {**self.count, "max_V": self.max_V, "max_output_error": self.max_output_error,
-                "min_margin": float(self.min_margin) if np.isfinite(self.min_margin) else None,
-                "jump_fraction": self.fraction}
+        """The counters, max V_g, max ‖y − ŷ‖, min ε − V_g (None before the first step) and the jump fraction;
+        with a declared disturbance also the assumption test's figures and the verdict."""
+        out = {**self.count, "max_V": self.max_V, "max_output_error": self.max_output_error,
+               "min_margin": float(self.min_margin) if np.isfinite(self.min_margin) else None,
+               "jump_fraction": self.fraction}
+        return out if self.dist is None else {**out, **self.disturbance_summary()}
+
+    def disturbance_summary(self) -> dict[str, object]:
+        """w̄, r̄max − r̄_w w̄, the steps beyond w̄ (the first's step and t), the largest realized mismatch and the
+        verdict: "void from t = …" from the first step beyond w̄ on."""
+        first = self.first_mismatch
+        if first is not None:
+            verdict = f"guarantee void from t = {first.t:.9g} (‖w‖ > w̄ proven at step {first.step})"
+        elif self.max_V <= self.eps and self.max_output_error <= self.eps:
+            verdict = "within ε"
+        else:
+            verdict = "ε exceeded"
+        return {"w_bar": self.dist.bound, "signal_budget": self.budget, "assumption_steps": self.assumption_steps,
+                "mismatch_steps": self.mismatch_steps, "mismatch_first_step": None if first is None else first.step,
+                "mismatch_first_t": None if first is None else first.t, "max_mismatch": self.max_mismatch,
+                "verdict": verdict}

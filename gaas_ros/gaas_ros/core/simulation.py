@@ -7,6 +7,12 @@
   run computes, and every step is judged by the same core/monitor.RelationMonitor as the interface
   node judges it (r̄ on the interval's sups, the declared jumps, undeclared jumps, the counters), with
   jumps judged at the run's jump fraction f (governor.jump_fraction); continuous mode keeps f = 1.
+
+A disturbance signal (core/disturbance.Signal, the plant x' = A x + B u + E w, docs/robustness.md) drives the
+plant when given: in sampled mode w_k = w(t_k) is held over each step like u_k (the ZOH of [B E]); in continuous
+mode w is held on pieces [t_i, t_{i+1}): exact for piecewise-constant w (constant; random, split at its breaks),
+while sinusoid and worst_case are evaluated at t_i and held for one hold step min(output_step, step). The
+monitor tests every step (piece) against ‖w‖ ≤ w̄ ((R5)). Without a signal the run is the w = 0 one, unchanged.
 """
 
 from __future__ import annotations
@@ -19,6 +25,7 @@ import numpy as np
 from . import certificate as cf
 from .certificate import Certificate
 from .controllers import Controller, Mode
+from .disturbance import Signal
 from .errors import InputError
 from .governor import Governor, GovernorOptions, Limit, jump_fraction
 from .jumps import CONTINUOUS, JumpCheck
@@ -29,6 +36,8 @@ from .rollout import (AbstractRollout, Event, IntervalBound, Segment, interval_b
 from .systems import Problem, as_positive, as_vector, zoh
 
 MODES = ("continuous", "sampled")
+DISTURBANCE_KEYS = ("w_bar", "signal_budget", "mismatch_steps", "mismatch_first_step", "mismatch_first_t",
+                    "max_mismatch", "verdict")    # in the summary only when a disturbance is declared
 
 
 @dataclass(frozen=True)
@@ -88,6 +97,7 @@ class SimulationResult:
     governor: dict[str, object] | None = None      # Governor.summary() when one was active
     limits: list[Limit] = field(default_factory=list)
     monitor: dict[str, object] = field(default_factory=dict)   # RelationMonitor.summary(): the counters
+    assumption: np.ndarray | None = None   # with a disturbance: rows (t_k, ‖M^½r_k‖, bound, realized mismatch)
 
     def summary(self) -> dict[str, object]:
         j, m = self.jumps, self.monitor
@@ -113,18 +123,23 @@ class SimulationResult:
             "jumps_measured_failed": sum(c.measured_ok is False for c in j),
             "undeclared_jumps": m["undeclared_jumps"], "monitor_jump_fraction": m["jump_fraction"],
             **(self.governor or {"governor": "off"}),
+            **{k: m[k] for k in DISTURBANCE_KEYS if k in m},
         }
 
 
 def simulate(problem: Problem, cert: Certificate, controller: Controller, initial: Initial,
              options: SimOptions, rbar_max: float, label: str = "gaas",
              progress: Callable[[int, int, str], None] | None = None,
-             governor: GovernorOptions | None = None) -> SimulationResult:
+             governor: GovernorOptions | None = None, signal: Signal | None = None) -> SimulationResult:
     """Simulate the loop from `initial` for options.duration; `progress(done, 100, text)` if given.
 
     With an active `governor` the abstract planner limits û's jumps (core/governor.py) with its planner
-    step = options.step; margin `measured` needs the sampled mode (V_g measured at the steps)."""
+    step = options.step; margin `measured` needs the sampled mode (V_g measured at the steps). `signal`: the
+    disturbance w(t) driving the plant (Scenario.disturbance_signal; None: w = 0), needs problem.disturbance."""
     c, a = problem.concrete, problem.abstract
+    if signal is not None and problem.disturbance is None:
+        raise InputError("disturbance.signal: a signal needs a declared disturbance (E, bound)")
+    drive = _Drive(problem, cert, signal) if signal is not None else None
     x0 = as_vector(initial.x, "initial.x", c.n)
     xh0 = as_vector(initial.xhat, "initial.xhat", a.n)
     v0 = cf.simulation_function(cert, x0, xh0, controller.value(initial.t0, xh0))
@@ -134,16 +149,20 @@ def simulate(problem: Problem, cert: Certificate, controller: Controller, initia
         gov = Governor(problem, cert, rbar_max, options.step, governor, initial.t0, v0)
     rollout = AbstractRollout(a, controller, initial.t0, xh0, gov)
     monitor = RelationMonitor(problem, cert, rbar_max, options.step, saturate=options.saturate,
-                              jump_fraction=monitor_fraction(problem, cert, rbar_max, options, governor, v0, gov))
+                              jump_fraction=monitor_fraction(problem, cert, rbar_max, options, governor, v0, gov),
+                              record_assumption=problem.disturbance is not None)
     monitor.start(initial.t0, v0)
     t_end = initial.t0 + options.duration
     rec = _Recorder(problem, monitor, progress, initial.t0, t_end, label)
     if options.mode == "continuous":
-        _run_continuous(problem, cert, rollout, monitor, rec, x0, t_end, options)
+        _run_continuous(problem, cert, rollout, monitor, rec, x0, t_end, options, drive)
     else:
-        _run_sampled(problem, rollout, monitor, rec, x0, t_end, options)
+        _run_sampled(problem, rollout, monitor, rec, x0, t_end, options, drive)
     out = rec.result(label, options.mode, problem, rbar_max, monitor.checks)
     out.monitor = monitor.summary()
+    if problem.disturbance is not None:
+        out.assumption = np.array([(s.t, s.residual, s.bound, s.mismatch) for s in monitor.assumption]
+                                  ).reshape(-1, 4)
     if gov is not None:
         out.governor, out.limits = gov.summary(rollout.t), gov.limits
     return out
@@ -159,6 +178,35 @@ def monitor_fraction(problem: Problem, cert: Certificate, rbar_max: float, optio
     if gov is not None:
         return gov.fraction
     return jump_fraction(problem, cert, rbar_max, options.step, governor or GovernorOptions("off"), v0)[0]
+
+
+class _Drive:
+    """w(t) of a run and E: the signal evaluated on the state (worst_case needs e = x − P x̂ − S û)."""
+
+    def __init__(self, problem: Problem, cert: Certificate, signal: Signal) -> None:
+        self.dist, self.signal, self.cert = problem.disturbance, signal, cert
+        self.E = self.dist.E
+        self.held: tuple[int, np.ndarray] | None = None     # random: (k, w) of the last period [kT, (k+1)T)
+
+    def at(self, t: float, x: np.ndarray, xhat: np.ndarray, uhat: np.ndarray) -> np.ndarray:
+        s = self.signal
+        if s.kind == "random":                              # drawn once per period (its generator is costly)
+            k = int(np.floor(t / s.period + 1e-12))
+            if self.held is None or self.held[0] != k:
+                self.held = (k, s.at(t, self.dist))
+            return self.held[1]
+        e = x - self.cert.P @ xhat - self.cert.S @ uhat if s.state_dependent else None
+        return s.at(t, self.dist, self.cert.M, e)
+
+    def holds(self, t0: float, t1: float, step: float) -> np.ndarray:
+        """The piece boundaries in (t0, t1): the signal's own breaks, or the hold grid for a signal that varies
+        continuously (sinusoid, worst_case); none for a constant."""
+        if self.signal.kind == "constant":
+            return np.zeros(0)
+        if self.signal.kind == "random":
+            return np.array(self.signal.breaks(t0, t1))
+        grid = np.arange(np.floor(t0 / step) + 1, np.ceil(t1 / step)) * step
+        return grid[(grid > t0) & (grid < t1)]
 
 
 class _Recorder:
@@ -236,14 +284,16 @@ def _coupled_matrix(problem: Problem, cert: Certificate, mode: Mode) -> np.ndarr
 
 
 def _run_continuous(problem: Problem, cert: Certificate, rollout: AbstractRollout, monitor: RelationMonitor,
-                    rec: _Recorder, x0: np.ndarray, t_end: float, opt: SimOptions) -> None:
+                    rec: _Recorder, x0: np.ndarray, t_end: float, opt: SimOptions, drive: _Drive | None = None
+                    ) -> None:
     x = x0.copy()
     rec.add(rollout.t, x, rollout.xhat, rollout.uhat, rollout.rate())
     segments, events = rollout.advance(t_end)
     pending = iter(events)
     ev = next(pending, None)
     for i, seg in enumerate(segments):
-        x = _integrate_segment(problem, cert, rec, seg, x, opt)
+        x = (_integrate_segment(problem, cert, rec, seg, x, opt) if drive is None else
+             _integrate_disturbed(problem, cert, rec, seg, x, opt, drive))
         rec.report(seg.t1)
         if ev is not None and ev.t == seg.t1:
             xe = x
@@ -296,16 +346,87 @@ def _integrate_segment(problem: Problem, cert: Certificate, rec: _Recorder, seg:
     return unpack(states[-1])[0].copy()
 
 
+def _integrate_disturbed(problem: Problem, cert: Certificate, rec: _Recorder, seg: Segment, x: np.ndarray,
+                        opt: SimOptions, drive: _Drive) -> np.ndarray:
+    """_integrate_segment with w held on pieces (drive.holds), recording the same samples. Unsaturated, each
+    piece is exact, z(t_{i+1}) = e^{Fτ} z(t_i) + ∫_0^τ e^{Fσ} dσ [E; 0] w_i, and tested by the monitor against the
+    closed loop's x-block A + B L_x (F is block triangular: x̂, û do not depend on x) (docs/robustness.md, (R5))."""
+    n, nr, mr = problem.concrete.n, problem.abstract.n, problem.abstract.m
+    mon = rec.monitor
+    hold = min(opt.output_step, opt.step)
+    out = np.arange(np.floor(seg.t0 / opt.output_step) + 1, np.ceil(seg.t1 / opt.output_step)) * opt.output_step
+    out = out[(out > seg.t0) & (out < seg.t1)]
+    rec_t = np.append(out, seg.t1)
+    holds = drive.holds(seg.t0, seg.t1, hold)
+    near = np.abs(holds[:, None] - np.append(rec_t, seg.t0)[None, :]).min(axis=1, initial=np.inf) <= 1e-9 * hold
+    pts = np.union1d(rec_t, holds[~near])             # a hold point at a recorded sample is that sample
+    recorded = set(rec_t.tolist())
+    z = np.concatenate([x, seg.xhat0, seg.mode.u0, seg.mode.u1])
+    N, nw = z.size, drive.E.shape[1]
+    F = _coupled_matrix(problem, cert, seg.mode)
+    Fa = np.zeros((N + nw,) * 2)
+    Fa[:N, :N], Fa[:n, N:] = F, drive.E
+    A_cl = F[:n, :n]
+    cache: dict[float, np.ndarray] = {}
+    t = seg.t0
+    for tt in pts:
+        xx, xh, w0 = z[:n], z[n:n + nr], z[n + nr:n + nr + mr]
+        uh = seg.mode.G @ xh + w0
+        w = drive.at(t, xx, xh, uh)
+        tau = float(tt - t)
+        if mon.saturate:
+            z = _saturated_piece(problem, rec, seg, z, w, t, float(tt), drive)
+        else:
+            if tau not in cache:
+                if len(cache) > 64:
+                    cache.clear()
+                cache[tau] = expm(Fa * tau)
+            X = cache[tau]
+            predicted = X[:N, :N] @ z
+            z = predicted + X[:N, N:] @ w
+            if mon.dist is not None:
+                mon.judge_residual(float(tt), z[:n], predicted[:n], mon.residual_test(tau, A_cl),
+                                   mon.assumption_steps + 1)     # continuous mode: k counts the pieces
+        t = float(tt)
+        if tt in recorded:
+            xx, xh, w0 = z[:n], z[n:n + nr], z[n + nr:n + nr + mr]
+            uh = seg.mode.G @ xh + w0
+            rec.add(t, xx, xh, uh, _mode_rate(problem, seg.mode, xh, uh))
+    return z[:n].copy()
+
+
+def _saturated_piece(problem: Problem, rec: _Recorder, seg: Segment, z: np.ndarray, w: np.ndarray, t0: float,
+                     t1: float, drive: _Drive) -> np.ndarray:
+    """One piece of the saturated loop (u = sat u_g is not linear: integrated numerically, not tested)."""
+    from scipy.integrate import solve_ivp
+
+    n, nr, mr = problem.concrete.n, problem.abstract.n, problem.abstract.m
+    a, c = problem.abstract, problem.concrete
+    Ew = drive.E @ w
+
+    def rhs(_t: float, zz: np.ndarray) -> np.ndarray:
+        xx, xh, w0, w1 = zz[:n], zz[n:n + nr], zz[n + nr:n + nr + mr], zz[n + nr + mr:]
+        uh = seg.mode.G @ xh + w0
+        u, _ = rec.monitor.input(xx, xh, uh)
+        return np.concatenate([c.A @ xx + c.B @ u + Ew, a.A @ xh + a.B @ uh, w1, np.zeros(mr)])
+
+    return solve_ivp(rhs, (t0, t1), z, method="DOP853", rtol=1e-11, atol=1e-12).y[:, -1]
+
+
 BLOCK = 1024  # sampled mode: steps propagated at once between events (powers of the one-step map)
 
 
 def _run_sampled(problem: Problem, rollout: AbstractRollout, monitor: RelationMonitor, rec: _Recorder,
-                 x0: np.ndarray, t_end: float, opt: SimOptions) -> None:
+                 x0: np.ndarray, t_end: float, opt: SimOptions, drive: _Drive | None = None) -> None:
     """Exact ZOH stepping, each step judged by the monitor as the interface judges it (the planner's interval
     bound and declared jumps, u from the monitor). Between events, where the loop is linear and u is not
-    clipped, whole blocks of steps come from precomputed powers of the one-step map."""
+    clipped, whole blocks of steps come from precomputed powers of the one-step map. With a disturbance
+    signal every step is single: w_k = w(t_k) held with u_k, x_{k+1} = Φ x_k + Γ u_k + Γ_w w_k."""
     c = problem.concrete
     Phi, Gam = zoh(c.A, c.B, opt.step)
+    if drive is not None:
+        Phi, GamBE = zoh(c.A, np.hstack([c.B, drive.E]), opt.step)
+        Gam, Gam_w = GamBE[:, :c.m], GamBE[:, c.m:]
     steps = int(round((t_end - rollout.t) / opt.step))
     t0 = rollout.t
     x = x0.copy()
@@ -317,14 +438,20 @@ def _run_sampled(problem: Problem, rollout: AbstractRollout, monitor: RelationMo
     gov = rollout.governor
     measured = gov is not None and gov.options.measures
     while k < steps:
-        m, x, u = _sampled_block(problem, rollout, monitor, rec, x, u, t0, k, steps, opt, Phi, Gam, powers)
+        m = 0
+        if drive is None:
+            m, x, u = _sampled_block(problem, rollout, monitor, rec, x, u, t0, k, steps, opt, Phi, Gam, powers)
         if m == 0:
             if measured:             # the planner sees V_g(t_k) on plant/state t_k before it computes step k+1
                 gov.observe(rollout.t, cf.simulation_function(monitor.cert, x, rollout.xhat, rollout.uhat))
+            t_k, xhat_k, uhat_k = rollout.t, rollout.xhat, rollout.uhat
             segments, events = rollout.advance(t0 + (k + 1) * opt.step)
             rec.events += events
             bound = interval_bound(problem.abstract, segments)
-            x = Phi @ x + Gam @ u
+            x_next = Phi @ x + Gam @ u
+            if drive is not None:            # w_k from the state at t_k (x̂, û before the advance: at t_k⁺)
+                x_next = x_next + Gam_w @ drive.at(t_k, x, xhat_k, uhat_k)
+            x = x_next
             r = monitor.step(rollout.t, x, rollout.xhat, rollout.uhat, rollout.rate(), bound, step_jumps(events))
             rec.add_step(r, x, rollout.xhat, rollout.uhat, rollout.rate(), bound.rate)
             u = r.u

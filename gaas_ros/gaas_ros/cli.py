@@ -59,6 +59,27 @@ def _synthesis_options(args: argparse.Namespace, base: Any) -> Any:
     return dataclasses.replace(opts, **changes)
 
 
+def _disturbance_text(problem: Any, v: Any, rate: float | None) -> str:
+    """The disturbance's bounds (docs/robustness.md), only when the scenario declares one ("" otherwise);
+    `rate`: the ‖dû/dt‖ verify was given for the largest w̄ at a rate."""
+    if problem.disturbance is None:
+        return ""
+    from .report import table
+
+    b = v.bounds
+    rows = [["r̄_w = ‖M^½ E‖", b.rbar_w], ["declared w̄ (‖w‖ ≤ w̄)", b.w_bar],
+            ["its share r̄_w w̄ of r̄max", b.disturbance_drift], ["largest w̄ tolerated with û held", b.w_bar_max_held]]
+    if b.w_bar_max_at_rate is not None:
+        rows.append([f"largest w̄ tolerated at ‖dû/dt‖ = {rate:g}", b.w_bar_max_at_rate])
+    return "\n\n" + table(rows, ["disturbance x' = Ax + Bu + Ew (docs/robustness.md)", "value"])
+
+
+def _synthesis_label(opts: Any) -> str:
+    if opts.objective == "max_disturbance":
+        return f"largest w̄ at ‖dû/dt‖ = {opts.rate:g}"
+    return "admissible ‖dû/dt‖" if opts.objective == "max_rate" else "ε"
+
+
 def cmd_synthesize(args: argparse.Namespace) -> int:
     from .core.synthesis import PLATEAU_RTOL, synthesize
     from .report import certificate_text, verification_text
@@ -67,13 +88,15 @@ def cmd_synthesize(args: argparse.Namespace) -> int:
     opts = _synthesis_options(args, sc.synthesis)
     res = synthesize(sc.problem, opts, _progress(not args.json))
     v = res.verification
-    label = "admissible ‖dû/dt‖" if opts.objective == "max_rate" else "ε"
+    label = _synthesis_label(opts)
     eps = "" if opts.objective == "min_epsilon" else f"ε = {res.problem.epsilon:.6g}, "
     text = "\n".join([f"scenario {sc.name}: synthesized ({opts.objective}, {label} = {res.objective_value:.6g}, "
                       f"{eps}b = {res.problem.input_bound:g})",
                       certificate_text(res.certificate), "", verification_text(v, res.problem.epsilon)])
+    text += _disturbance_text(res.problem, v, opts.rate if opts.objective == "max_disturbance" else None)
     if res.a1_plateau:
         lo, hi = res.a1_plateau
+        label = "w̄" if opts.objective == "max_disturbance" else label
         text += (f"\na1 search: a1 in [{lo:.4g}, {hi:.4g}] gives {label} within {PLATEAU_RTOL:.0%} of the best "
                  f"({res.solves} SDPs; untrusted solves are listed with --json, never followed)")
     if args.output:
@@ -82,13 +105,18 @@ def cmd_synthesize(args: argparse.Namespace) -> int:
         write_certified(sc.source, res.problem, res.certificate, args.output,
                         v.bounds.rbar_max if opts.drift_fraction < 1 else None)
         text += f"\nwrote {args.output}"
-    _emit(args, {"scenario": sc.name, "objective": opts.objective, "objective_value": res.objective_value,
-                 "epsilon": res.problem.epsilon, "certificate": res.certificate.to_dict(),
-                 "verification": v.to_dict(),
-                 "selection": {"pq_exact": res.selection.pq_exact, "sr_exact": res.selection.sr_exact,
-                               "invariant_zero_at_zero": res.selection.invariant_zero_at_zero},
-                 "a1_plateau": list(res.a1_plateau) if res.a1_plateau else None,
-                 "a1_search": [{"a1": a, "value": val, "status": s} for a, val, s in res.trace]}, text)
+    payload = {"scenario": sc.name, "objective": opts.objective, "objective_value": res.objective_value,
+               "epsilon": res.problem.epsilon, "certificate": res.certificate.to_dict(),
+               "verification": v.to_dict(),
+               "selection": {"pq_exact": res.selection.pq_exact, "sr_exact": res.selection.sr_exact,
+                             "invariant_zero_at_zero": res.selection.invariant_zero_at_zero},
+               "a1_plateau": list(res.a1_plateau) if res.a1_plateau else None,
+               "a1_search": [{"a1": a, "value": val, "status": s} for a, val, s in res.trace]}
+    if res.problem.disturbance is not None:      # the w̄ certified (max_disturbance) or declared
+        payload["w_bar"] = res.problem.w_bar
+        if opts.objective == "max_disturbance":
+            payload["rate"] = opts.rate
+    _emit(args, payload, text)
     return _verdict(args, v)
 
 
@@ -99,7 +127,9 @@ def _verified(sc: Any, args: argparse.Namespace) -> tuple[Any, Any, float, Any, 
     if getattr(args, "rbar_max", None) is not None:
         rmax = args.rbar_max
     form = getattr(args, "input_form", None) or sc.input_form
-    v = verify(problem, cert, rbar_max=rmax, input_form=form, initial=sc.initial_state())
+    # with a disturbance, the largest w̄ at the synthesis rate too (none is given without one: output unchanged)
+    rate = sc.synthesis.rate if problem.disturbance is not None and sc.synthesis is not None else None
+    v = verify(problem, cert, rbar_max=rmax, input_form=form, initial=sc.initial_state(), rate=rate)
     if syn is not None:
         v.notes.insert(0, "certificate synthesized from the scenario's synthesis options")
         v.notes.extend(syn.selection.notes)
@@ -120,7 +150,8 @@ def cmd_verify(args: argparse.Namespace) -> int:
         v.notes.append("the concrete system has an invariant zero at zero ([A B; C 0] loses rank at s = 0): the "
                        "Remark's system [A B; C 0][S; R] = [P B̂; 0] may have no exact solution, then r̄2 > 0 "
                        "and the drift budget must cover r̄2‖û‖ (config/examples/zero_at_zero.yaml)")
-    text = f"scenario {sc.name}\n" + certificate_text(cert) + "\n\n" + verification_text(v, problem.epsilon)
+    text = (f"scenario {sc.name}\n" + certificate_text(cert) + "\n\n" + verification_text(v, problem.epsilon)
+            + _disturbance_text(problem, v, sc.synthesis.rate if sc.synthesis is not None else None))
     sampled = None
     if v.passed:      # info only; it presumes the continuous certificate
         from .core.governor import jump_fraction
@@ -395,8 +426,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("synthesize", help="synthesize (M, K, a1) and P, Q, R, S, then verify")
     common(s)
-    s.add_argument("--objective", choices=("max_rate", "min_epsilon"))
-    s.add_argument("--rate", type=float, help="for min_epsilon: the ‖dû/dt‖ to admit")
+    s.add_argument("--objective", choices=("max_rate", "min_epsilon", "max_disturbance"),
+                   help="max_disturbance: the largest w̄ (‖w‖ ≤ w̄, x' = Ax + Bu + Ew) at --rate")
+    s.add_argument("--rate", type=float, help="for min_epsilon and max_disturbance: the ‖dû/dt‖ to admit")
     s.add_argument("--drift-fraction", type=float, help="r̄max = fraction · a1 ε / 2 (the rest is for jumps)")
     s.add_argument("--a1-range", type=float, nargs=2, metavar=("LOW", "HIGH"))
     s.add_argument("--solver", choices=("clarabel", "scs"))

@@ -27,10 +27,13 @@ RHOS = np.geomspace(1e-4, 1e4, 33)      # input weights tried
 
 
 def lqr_certificates(problem: Problem, sel: Selection, beta: float, drift_fraction: float, rate: float | None,
-                     a1_range: tuple[float, float]) -> list[tuple[float, Certificate, Problem, Verification]]:
+                     a1_range: tuple[float, float], disturbance_at: float | None = None
+                     ) -> list[tuple[float, Certificate, Problem, Verification]]:
     """(ρ, certificate, problem with its ε, verification) for every ρ whose certificate verifies; ε is the
-    problem's, or for a given `rate` (min_epsilon) the least ε whose drift budget covers it. a1 is the
-    pair's decay rate capped at the search's upper end; a pair slower than its lower end is skipped."""
+    problem's, or for a given `rate` (min_epsilon) the least ε whose drift budget covers it. With
+    `disturbance_at` (max_disturbance: that rate) the problem carries the largest w̄ the certificate tolerates
+    at that rate (docs/robustness.md), and a candidate tolerating none is skipped. a1 is the pair's decay
+    rate capped at the search's upper end; a pair slower than its lower end is skipped."""
     c = problem.concrete
     CtC = c.C.T @ c.C
     weight = CtC + 1e-6 * (1.0 + np.linalg.norm(CtC, 2)) * np.eye(c.n)
@@ -53,7 +56,15 @@ def lqr_certificates(problem: Problem, sel: Selection, beta: float, drift_fracti
         if rate is not None:
             eps = cf.least_epsilon(problem, cert, rate, drift_fraction) or eps
         prob = problem.with_epsilon(eps)
-        report = verify(prob, cert, rbar_max=cf.drift_budget(a1, eps, drift_fraction))
-        if report.passed:
+        rmax = cf.drift_budget(a1, eps, drift_fraction)
+        if disturbance_at is not None:
+            w = cf.largest_disturbance(cf.rbar1(prob, cert), cf.rbar2(prob, cert), cf.rbar3(cert),
+                                       cf.rbar_w(prob.with_disturbance_bound(0.0), cert), rmax,
+                                       disturbance_at * (1 + 1e-9), prob.xhat_max, prob.uhat_max)
+            if not (np.isfinite(w) and w > 0):
+                continue
+            prob = prob.with_disturbance_bound(w)
+        report = verify(prob, cert, rbar_max=rmax, rate=disturbance_at)
+        if report.passed and (disturbance_at is None or report.bounds.rate_bound >= disturbance_at):
             found.append((float(rho), cert, prob, report))
     return found

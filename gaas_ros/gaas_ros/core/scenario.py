@@ -71,10 +71,12 @@ class Scenario:
 
 def write_certified(source: str | Path, problem: Problem, cert: Certificate, output: str | Path,
                     rbar_max: float | None = None) -> None:
-    """Copy the scenario file with `cert` (and its ε, and r̄max if given) in place of the synthesis options."""
+    """Copy the scenario file with `cert` (and its ε and w̄, and r̄max if given) in place of the synthesis options."""
     data = yaml.safe_load(Path(source).read_text())
     data.pop("synthesis", None)
     data["epsilon"] = float(problem.epsilon)
+    if problem.disturbance is not None:   # its w̄ (max_disturbance certifies one; E, if not given, is I)
+        data["disturbance"] = {**(data.get("disturbance") or {}), "bound": float(problem.w_bar)}
     if rbar_max is not None:        # synthesis.drift_fraction < 1: keep the room it left for jumps
         data["budget"] = {"rbar_max": float(rbar_max)}
     data["certificate"] = cert.to_dict()

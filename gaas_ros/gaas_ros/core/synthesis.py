@@ -28,6 +28,13 @@ Cost: Clarabel's KKT system holds a dense block of size k(k+1)/2 for every k×k 
 without it first, and only if that optimum violates the bound is the SDP solved again with it (an
 exact relaxation: an optimum that satisfies the dropped constraint is optimal for the full SDP).
 Once needed at one a1 it stays in for the rest of the search.
+
+A declared disturbance (x' = Ax + Bu + Ew, ‖w‖ ≤ w̄) adds r̄_w w̄ to the drift, r̄_w = ‖M^{1/2}E‖ = ε‖Mn^{1/2}E‖
+(docs/robustness.md): one more bounded square of the budget, with weight w̄, like r̄1 (weight x̂max) and
+r̄2 (weight ûmax); max_rate and min_epsilon then leave r̄_w w̄ of r̄max to it. The objective max_disturbance
+is the largest w̄ at a given rate: the squares of r̄1, r̄2 and r̄3 (weight ρ = rate) are fixed, the weight of
+the E-square (E the declared one, or I) is the variable (`_bisect_weight`); its value is the largest w̄ the
+verified certificate tolerates at that rate, and the result's problem carries that w̄.
 """
 
 from __future__ import annotations
@@ -81,7 +88,7 @@ class SynthesisResult:
     certificate: Certificate
     problem: Problem
     verification: Verification
-    objective_value: float                   # admissible ‖dû/dt‖ (max_rate) or ε (min_epsilon)
+    objective_value: float                   # admissible ‖dû/dt‖ (max_rate), ε (min_epsilon) or w̄ (max_disturbance)
     selection: Selection
     trace: list[tuple[float, float | None, str]] = field(default_factory=list)   # (a1, value, status)
     solves: int = 0                          # SDPs solved in the search
@@ -108,6 +115,11 @@ class _Point:
 def synthesize(problem: Problem, options: SynthesisOptions = SynthesisOptions(),
                progress: Progress | None = None) -> SynthesisResult:
     """Search a1, solve the SDP at each, re-verify the best certificate with `verify`."""
+    if options.objective == "max_disturbance":   # w̄ is what is sought: the declared bound (if any) is not used
+        problem = problem.with_disturbance_bound(0.0)
+        if not np.any(problem.disturbance.E):
+            raise InputError("disturbance.E: E = 0, so w enters nowhere and every w̄ is tolerated; "
+                             "max_disturbance needs E ≠ 0")
     sel = select(problem)
     _check_domain_bounds(problem, sel)
     _, _, beta = _feedthrough_limits(problem, sel)
@@ -123,8 +135,7 @@ def synthesize(problem: Problem, options: SynthesisOptions = SynthesisOptions(),
     points: dict[float, _Point | None] = {}
     ceilings: dict[float, float] = {}         # a1 not solved -> its ceiling (stands in for its value)
     search = _Search()
-    maximise = options.objective == "max_rate"
-    sign = 1.0 if maximise else -1.0          # the search maximises sign · value
+    sign = _sign(options)                     # the search maximises sign · value
 
     def evaluate(a1: float) -> float | None:
         """The objective at a1 (its ceiling if it was not solved), None when no certificate verifies there."""
@@ -201,34 +212,49 @@ def synthesize(problem: Problem, options: SynthesisOptions = SynthesisOptions(),
     return result
 
 
+def _sign(options: SynthesisOptions) -> float:
+    """+1 where the objective is maximised (max_rate, max_disturbance), −1 where minimised (min_epsilon)."""
+    return -1.0 if options.objective == "min_epsilon" else 1.0
+
+
+def _w_rate(options: SynthesisOptions) -> float | None:
+    """The rate at which max_disturbance seeks w̄ (verify's `rate`), None for the other objectives."""
+    return float(options.rate) if options.objective == "max_disturbance" else None
+
+
 def _result(problem: Problem, winner: _Point, options: SynthesisOptions, sel: Selection, trace: list,
             search: _Search, note: str | None = None) -> SynthesisResult:
-    """The winner re-verified as the synthesis result."""
+    """The winner re-verified as the synthesis result (max_disturbance: on the problem with its w̄)."""
     final_problem = problem.with_epsilon(winner.epsilon)
+    if options.objective == "max_disturbance":
+        final_problem = final_problem.with_disturbance_bound(winner.value)
     rmax = cf.drift_budget(winner.a1, winner.epsilon, options.drift_fraction)
-    report = verify(final_problem, winner.cert, rbar_max=rmax)
-    if not report.passed:
+    rate = _w_rate(options)
+    report = verify(final_problem, winner.cert, rbar_max=rmax, rate=rate)
+    if not report.passed or (rate is not None and not report.bounds.rate_bound >= rate):
         failed = "; ".join(f"{c.name}: {c.detail}" for c in report.checks if c.in_verdict and not c.passed)
         raise InfeasibleError(f"the SDP solution at a1 = {winner.a1:g} ({winner.status}) failed re-verification: "
-                              f"{failed}")
-    cert, report = _polished_q(final_problem, winner.cert, report, rmax)
+                              f"{failed or f'admits ‖dû/dt‖ ≤ {report.bounds.rate_bound:.6g} < {rate:g}'}")
+    cert, report = _polished_q(final_problem, winner.cert, report, rmax, rate)
     report.notes.extend(sel.notes + ([note] if note else []))
-    value = report.bounds.rate_bound if options.objective == "max_rate" else winner.epsilon
+    value = {"max_rate": report.bounds.rate_bound, "min_epsilon": winner.epsilon,
+             "max_disturbance": final_problem.w_bar}[options.objective]
     return SynthesisResult(cert, final_problem, report, float(value), sel, trace, search.solves)
 
 
-def _polished_q(problem: Problem, cert: Certificate, report: Verification, rmax: float
-                ) -> tuple[Certificate, Verification]:
+def _polished_q(problem: Problem, cert: Certificate, report: Verification, rmax: float,
+                rate: float | None = None) -> tuple[Certificate, Verification]:
     """Q replaced by the paper's minimiser at the final M (eq. linear QRS select 1) where that verifies and
     admits at least the same rate: the SDP picks Q with its W-variables under ‖Q‖ ≤ the particular
-    solution's, so at the final M another Q may leave less r̄1."""
+    solution's, so at the final M another Q may leave less r̄1. (At the problem's w̄ a larger rate bound is a
+    larger w̄ at `rate` too.)"""
     if report.bounds.rbar1 == 0:
         return cert, report
     from .minimisers import minimal_q
 
     Q, _ = minimal_q(problem, cert)
     polished = dataclasses.replace(cert, Q=Q)
-    other = verify(problem, polished, rbar_max=rmax)
+    other = verify(problem, polished, rbar_max=rmax, rate=rate)
     if other.passed and other.bounds.rate_bound >= report.bounds.rate_bound:
         return polished, other
     return cert, report
@@ -238,21 +264,24 @@ def _lqr_fallback(problem: Problem, sel: Selection, options: SynthesisOptions, b
                   trace: list, solves: int) -> SynthesisResult | None:
     """The best verified LQR-seeded certificate (core/lqr.py), when no SDP of the search gave one."""
     rate = options.rate if options.objective == "min_epsilon" else None
-    found = lqr_certificates(problem, sel, beta * (1 - SCHUR_MARGIN), options.drift_fraction, rate, options.a1_range)
+    found = lqr_certificates(problem, sel, beta * (1 - SCHUR_MARGIN), options.drift_fraction, rate, options.a1_range,
+                             disturbance_at=_w_rate(options))
     if not found:
         return None
-    value = (lambda f: f[3].bounds.rate_bound) if rate is None else (lambda f: -f[2].epsilon)  # noqa: E731
+    value = {"max_rate": lambda f: f[3].bounds.rate_bound, "min_epsilon": lambda f: -f[2].epsilon,
+             "max_disturbance": lambda f: f[2].w_bar}[options.objective]
     rho, cert, prob, report = max(found, key=value)
     statuses = ", ".join(sorted({s for _, _, s in trace}))
     report.notes.extend(sel.notes)
     report.notes.append(f"the SDP failed at every a1 ({statuses}): this certificate is seeded by LQR (weights "
                         f"CᵀC + δI and ρ = {rho:.3g}; M its Riccati solution, scaled), then verified; not an optimum")
-    return SynthesisResult(cert, prob, report, float(report.bounds.rate_bound if rate is None else prob.epsilon),
-                           sel, trace, solves)
+    objective = {"max_rate": report.bounds.rate_bound, "min_epsilon": prob.epsilon,
+                 "max_disturbance": prob.w_bar}[options.objective]
+    return SynthesisResult(cert, prob, report, float(objective), sel, trace, solves)
 
 
 def _label(options: SynthesisOptions) -> str:
-    return "‖dû/dt‖ bound" if options.objective == "max_rate" else "ε"
+    return {"max_rate": "‖dû/dt‖ bound", "min_epsilon": "ε", "max_disturbance": "w̄"}[options.objective]
 
 
 def _check_domain_bounds(problem: Problem, sel: Selection) -> None:
@@ -300,8 +329,7 @@ def _solve_at(problem: Problem, sel: Selection, a1: float, opt: SynthesisOptions
             return pt
         (untrusted if not np.isnan(pt.value) else tried).append(pt)
     if untrusted:                            # verified, but no rung of the ladder trusted: reported, never followed
-        sign = 1.0 if opt.objective == "max_rate" else -1.0
-        return max(untrusted, key=lambda pt: sign * pt.value)
+        return max(untrusted, key=lambda pt: _sign(opt) * pt.value)
     return _Point(a1, float("nan"), None, problem.epsilon, "; ".join(dict.fromkeys(pt.status for pt in tried)))
 
 
@@ -350,9 +378,17 @@ def _solve_in_box(problem: Problem, sel: Selection, a1: float, opt: SynthesisOpt
     if not sel.sr_exact:
         squares.append(bounded_square(cf.drift_residual_input(problem, sel.P, R, S), mr))
         weights.append(problem.uhat_max)
+    if problem.w_bar > 0:                   # r̄_w w̄ = ε w̄ ‖Mn^{1/2} E‖ (docs/robustness.md)
+        squares.append(bounded_square(problem.disturbance.E, problem.disturbance.n_w))
+        weights.append(problem.w_bar)
+
+    built: dict[tuple[int, ...], cp.Problem] = {}   # by the objects: a parametrised one is compiled once (DPP)
 
     def run(extra: list, objective: cp.Expression) -> str:
-        return solve_problem(cp.Problem(cp.Minimize(objective), cons + extra), solver)
+        key = (id(objective), *map(id, extra))      # (the problem keeps them alive: the ids stay theirs)
+        if key not in built:
+            built[key] = cp.Problem(cp.Minimize(objective), cons + extra)
+        return solve_problem(built[key], solver)
 
     if opt.objective == "min_epsilon":
         rho = float(opt.rate)
@@ -363,10 +399,14 @@ def _solve_in_box(problem: Problem, sel: Selection, a1: float, opt: SynthesisOpt
         else:
             extra = [g <= (half / rho) ** 2]
         status = run(extra, t)
+    elif opt.objective == "max_disturbance":  # r̄1, r̄2, r̄3·rate fixed; sought: the weight w̄ of ‖Mn^{1/2} E‖²
+        s_w = bounded_square(problem.disturbance.E, problem.disturbance.n_w)
+        status, w_sdp = _bisect_weight(run, weights + [float(opt.rate)], squares + [g], s_w, half,
+                                       "r̄1‖x̂‖ + r̄2‖û‖ + r̄3·rate")
     elif not squares:
         status = run([], g)
     else:
-        status, rho_sdp = _bisect_rate(run, weights, squares, g, half)
+        status, rho_sdp = _bisect_weight(run, weights, squares, g, half, "r̄1‖x̂‖ + r̄2‖û‖ + r̄_w w̄")
     if not solved(status):
         return _Point(a1, float("nan"), None, problem.epsilon, status)
     if not input_cone and _input_gain(Yn.value, Wn.value) > beta ** 2:
@@ -398,15 +438,25 @@ def _solve_in_box(problem: Problem, sel: Selection, a1: float, opt: SynthesisOpt
         eps = min(eps, cf.least_epsilon(problem, cert, float(opt.rate), opt.drift_fraction)) or eps
     prob = problem.with_epsilon(eps)
     rmax = cf.drift_budget(a1, eps, opt.drift_fraction)
-    rep = verify(prob, cert, rbar_max=rmax)
-    if not rep.passed:
-        failed = ", ".join(c.name for c in rep.checks if c.in_verdict and not c.passed)
+    rate = _w_rate(opt)
+    if rate is not None:                 # the largest w̄ this certificate tolerates at (just above) the rate
+        w = cf.largest_disturbance(cf.rbar1(prob, cert), cf.rbar2(prob, cert), cf.rbar3(cert), cf.rbar_w(prob, cert),
+                                   rmax, rate * (1 + 1e-9), prob.xhat_max, prob.uhat_max)
+        if not (np.isfinite(w) and w > 0):
+            return _Point(a1, float("nan"), cert, eps, f"{status} but r̄1‖x̂‖ + r̄2‖û‖ + r̄3·rate use up r̄max")
+        prob = prob.with_disturbance_bound(w)
+    rep = verify(prob, cert, rbar_max=rmax, rate=rate)
+    if not rep.passed or (rate is not None and not rep.bounds.rate_bound >= rate):
+        failed = ", ".join(c.name for c in rep.checks if c.in_verdict and not c.passed) or "the rate"
         return _Point(a1, float("nan"), cert, eps, f"{status} but re-verification failed ({failed})")
-    val = rep.bounds.rate_bound if opt.objective == "max_rate" else eps
+    val = {"max_rate": rep.bounds.rate_bound, "min_epsilon": eps, "max_disturbance": prob.w_bar}[opt.objective]
     # The SDP's own value of the objective: the verified one must agree with it (up to the exact
-    # r̄1, r̄2 where the SDP bounds them by Cauchy–Schwarz, which can only be better).
+    # r̄1, r̄2, r̄_w where the SDP bounds them by Cauchy–Schwarz, which can only be better).
     if opt.objective == "min_epsilon":
         claim, worse, better = float(np.sqrt(t.value)), val > eps_sdp * (1 + TRUST_RTOL), False
+    elif opt.objective == "max_disturbance":
+        claim = w_sdp
+        worse, better = val < claim * (1 - TRUST_RTOL), False
     elif squares:
         claim = rho_sdp
         worse, better = val < claim * (1 - TRUST_RTOL), False
@@ -437,26 +487,28 @@ def _input_gain(Yn: np.ndarray, Wn: np.ndarray) -> float:
     return float(np.linalg.eigvalsh(Z.T @ Z).max()) if Z.size else 0.0
 
 
-def _bisect_rate(run: Callable[[list, cp.Expression], str], weights: list[float], squares: list[cp.Variable],
-                 g: cp.Variable, half: float, iters: int = 24) -> tuple[str, float]:
-    """Largest ρ with (Σw + ρ)(Σ w_i s_i + ρ g) ≤ half² feasible (max_rate when r̄1 or r̄2 > 0): (status, ρ)."""
+def _bisect_weight(run: Callable[[list, cp.Expression], str], weights: list[float], squares: list[cp.Variable],
+                   g: cp.Variable, half: float, fixed: str, iters: int = 24) -> tuple[str, float]:
+    """Largest weight ρ of the square g with (Σw + ρ)(Σ w_i s_i + ρ g) ≤ half² feasible, the fixed terms w_i s_i
+    given: (status, ρ). max_rate when r̄1, r̄2 or r̄_w w̄ > 0 (g of r̄3, ρ the rate); max_disturbance (g of r̄_w,
+    ρ = w̄, the rate's term fixed)."""
     base = sum(w * s for w, s in zip(weights, squares))
     status = run([], base)
     if not solved(status) or (sum(weights)) * base.value > half ** 2:
-        return "infeasible:r̄1‖x̂‖ + r̄2‖û‖ alone exceed the budget", 0.0
+        return f"infeasible:{fixed} alone exceed the budget", 0.0
+    rho = cp.Parameter(nonneg=True)
+    probe = base + rho * g                  # one problem for every ρ tried
+
+    def fits(value: float) -> bool:
+        rho.value = value
+        return solved(run([], probe)) and (sum(weights) + value) * (base.value + value * g.value) <= half ** 2
+
     lo, hi = 0.0, 1.0
-    while hi < 1e9:
-        st = run([], base + hi * g)
-        if not solved(st) or (sum(weights) + hi) * (base.value + hi * g.value) > half ** 2:
-            break
+    while hi < 1e9 and fits(hi):
         lo, hi = hi, hi * 4
     for _ in range(iters):
         mid = (lo + hi) / 2
-        st = run([], base + mid * g)
-        if solved(st) and (sum(weights) + mid) * (base.value + mid * g.value) <= half ** 2:
-            lo = mid
-        else:
-            hi = mid
+        lo, hi = (mid, hi) if fits(mid) else (lo, mid)
     return run([(sum(weights) + lo) * (base + lo * g) <= half ** 2], base + lo * g), lo
 
 

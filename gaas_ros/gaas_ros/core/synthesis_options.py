@@ -8,13 +8,14 @@ from dataclasses import dataclass
 
 from .errors import InputError
 
-OBJECTIVES = ("max_rate", "min_epsilon")
+OBJECTIVES = ("max_rate", "min_epsilon", "max_disturbance")
+RATE_OBJECTIVES = ("min_epsilon", "max_disturbance")    # those that need `rate`
 
 
 @dataclass(frozen=True)
 class SynthesisOptions:
     objective: str = "max_rate"
-    rate: float | None = None                # for min_epsilon: the ‖dû/dt‖ to admit
+    rate: float | None = None                # for min_epsilon and max_disturbance: the ‖dû/dt‖ to admit
     drift_fraction: float = 1.0              # r̄max = fraction · a1 ε / 2; the rest of ε is left for jumps
     a1_range: tuple[float, float] = (1e-3, 1e2)
     a1_grid: int = 9                         # coarse log grid over a1_range
@@ -25,8 +26,10 @@ class SynthesisOptions:
     def __post_init__(self) -> None:
         if self.objective not in OBJECTIVES:
             raise InputError(f"synthesis.objective: expected one of {OBJECTIVES}, got {self.objective!r}")
-        if self.objective == "min_epsilon" and (self.rate is None or not self.rate > 0):
-            raise InputError("synthesis.rate: min_epsilon needs a positive rate bound ‖dû/dt‖ to admit")
+        if self.objective in RATE_OBJECTIVES and (self.rate is None or not self.rate > 0):
+            raise InputError(f"synthesis.rate: {self.objective} needs a positive rate bound ‖dû/dt‖ to admit"
+                             + (" (the largest w̄ is found at that rate)" if self.objective == "max_disturbance"
+                                else ""))
         if not 0 < self.drift_fraction <= 1:
             raise InputError(f"synthesis.drift_fraction: expected a number in (0, 1], got {self.drift_fraction}")
         lo, hi = self.a1_range

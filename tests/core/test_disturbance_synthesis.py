@@ -18,6 +18,7 @@ from gaas_ros.core.verification import verify
 
 CASE_1 = Path(__file__).resolve().parents[2] / "gaas_ros" / "config" / "case_study_1_synthesis.yaml"
 FAST = SynthesisOptions(a1_range=(0.5, 8.0), a1_grid=3, a1_refine=2)
+CHEAP = SynthesisOptions(a1_range=(1.5, 2.0), a1_grid=2, a1_refine=0)   # two SDPs: where the value is not tested
 DISTURBANCE_CHECK = "r̄1‖x̂‖ + r̄2‖û‖ + r̄_w w̄ ≤ r̄max"
 RATE = 0.25
 W_BAR = 0.01
@@ -97,10 +98,10 @@ def test_max_disturbance_needs_a_rate():
         SynthesisOptions(objective="max_disturbance")
 
 
-def test_max_disturbance_ignores_the_declared_bound(case_1, most_w):
-    res = synthesize(case_1.problem.with_disturbance_bound(5.0),
-                     replace(FAST, objective="max_disturbance", rate=RATE))
-    assert res.objective_value == most_w.objective_value
+def test_max_disturbance_ignores_the_declared_bound(case_1):
+    opts = replace(CHEAP, objective="max_disturbance", rate=RATE)
+    declared = synthesize(case_1.problem.with_disturbance_bound(5.0), opts)
+    assert declared.objective_value == synthesize(case_1.problem, opts).objective_value > 0
 
 
 def test_min_epsilon_grows_with_the_disturbance(paper_problem):
@@ -121,3 +122,38 @@ def test_lqr_seeds_for_max_disturbance(case_1):
     for _, cert, prob, report in found:
         assert prob.w_bar > 0 and report.passed and report.bounds.rate_bound >= 0.1
         assert report.bounds.w_bar_max_at_rate == pytest.approx(prob.w_bar, rel=1e-6)
+
+
+def test_lqr_fallback_certifies_its_w_bar(case_1):
+    problem = case_1.problem.with_disturbance_bound(0.0)
+    sel = select(problem)
+    _, _, beta = synthesis._feedthrough_limits(problem, sel)
+    opts = replace(FAST, objective="max_disturbance", rate=0.1)
+    res = synthesis._lqr_fallback(problem, sel, opts, beta, [(1.0, None, "CLARABEL:numerical_error")], 0)
+    assert res is not None and "seeded by LQR" in res.verification.notes[-1]
+    assert res.objective_value == res.problem.w_bar > 0
+    v = verify(res.problem, res.certificate, rbar_max=res.verification.bounds.rbar_max, rate=0.1)
+    assert v.passed and v.bounds.rate_bound >= 0.1
+
+
+def test_gaas_synthesize_max_disturbance(tmp_path, capsys):
+    import yaml
+
+    from gaas_ros import cli
+
+    data = yaml.safe_load(CASE_1.read_text())
+    data["synthesis"].update(a1_range=list(CHEAP.a1_range), a1_grid=CHEAP.a1_grid, a1_refine=CHEAP.a1_refine)
+    src, out = tmp_path / "case_1.yaml", tmp_path / "certified.yaml"
+    src.write_text(yaml.safe_dump(data))
+    code = cli.main(["synthesize", str(src), "--objective", "max_disturbance", "--rate", str(RATE), "-o", str(out)])
+    text = capsys.readouterr().out
+    assert code == 0 and "largest w̄ at ‖dû/dt‖ = 0.25 = " in text
+    assert "largest w̄ tolerated at ‖dû/dt‖ = 0.25" in text and "r̄_w = ‖M^½ E‖" in text
+    w = load_scenario(out).problem.w_bar
+    assert w > 0 and f"{w:.6g}" in text.splitlines()[0]
+    assert cli.main(["verify", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert DISTURBANCE_CHECK in text and "declared w̄ (‖w‖ ≤ w̄)" in text
+    assert cli.main(["verify", str(CASE_1.with_name("case_study_1.yaml"))]) == 0      # none declared: no rows
+    text = capsys.readouterr().out
+    assert "r̄_w" not in text and DISTURBANCE_CHECK not in text

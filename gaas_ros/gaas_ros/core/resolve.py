@@ -12,6 +12,6 @@ from .systems import Problem
 
 def synthesized(problem: Problem, options: SynthesisOptions, progress: Callable[[int, int, str], None] | None = None
                 ) -> tuple[Problem, Certificate, float, SynthesisResult]:
-    """(problem with the certified ε, certificate, r̄max, the synthesis result)."""
+    """(problem with the certified ε (max_disturbance: and w̄), certificate, r̄max, the synthesis result)."""
     result = synthesize(problem, options, progress)
     return result.problem, result.certificate, result.verification.bounds.rbar_max, result

@@ -15,7 +15,7 @@ tolerances add a few percent of scatter; a solve whose status is not "optimal" o
 differs from the SDP's own by more than TRUST_RTOL is untrusted: listed in the trace, it neither steers
 the search nor gives the ceiling nor wins (the ladder of W bounds and solvers goes on past it). On a flat
 top the plateau of a1 within PLATEAU_RTOL of the best is reported (`_edge`).
-A ceiling saves SDPs without losing the optimum (max_rate without r̄1, r̄2): raising a1 only adds
+A ceiling saves SDPs without losing the optimum (max_rate without r̄1, r̄2, r̄_w w̄): raising a1 only adds
 a1·W ⪰ 0 to the Lyapunov LMI, so the feasible set shrinks as a1 grows and the SDP's least g cannot
 fall: the rate a1ε/(2√g) at a1 is at most rate(a0)·a1/a0, a0 the grid's lowest a1 (solved first;
 trusted, with the wide bounds). The rest of the grid is solved from its highest a1 down, and an a1
@@ -27,7 +27,8 @@ Cost: Clarabel's KKT system holds a dense block of size k(k+1)/2 for every k×k 
 (n + m) and (n + m_r) Schur cones dominate. The input-bound cone is therefore added lazily: solved
 without it first, and only if that optimum violates the bound is the SDP solved again with it (an
 exact relaxation: an optimum that satisfies the dropped constraint is optimal for the full SDP).
-Once needed at one a1 it stays in for the rest of the search.
+Once needed at one a1 it stays in for the rest of the search. A bisection over a weight (`_bisect_weight`)
+re-solves one problem whose weight is a cvxpy Parameter: compiled once per a1, not at every step.
 
 A declared disturbance (x' = Ax + Bu + Ew, ‖w‖ ≤ w̄) adds r̄_w w̄ to the drift, r̄_w = ‖M^{1/2}E‖ = ε‖Mn^{1/2}E‖
 (docs/robustness.md): one more bounded square of the budget, with weight w̄, like r̄1 (weight x̂max) and

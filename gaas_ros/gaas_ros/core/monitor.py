@@ -41,7 +41,6 @@ Finding = tuple[str, str]                                   # (WARN | ERROR, tex
 COUNTERS = ("steps", "jumps", "jumps_failed", "jumps_measured_failed", "jumps_literal_passed", "rbar_violations",
             "rbar_unbounded", "saturated", "undeclared_jumps")
 RBAR_TOL = 1e-9          # relative: r̄ > r̄max (1 + RBAR_TOL) + 1e-15 is a violation (rounding of the norms)
-RESIDUAL_ROUNDING = 1e-12  # relative to ‖M^½‖(‖x_k‖ + ‖predicted x_k‖): a residual below it is rounding (w̄ = 0)
 UNDECLARED_TOL = 1e-6    # relative: ‖Δû − Σδ‖ > h sup‖dû/dt‖ (1 + UNDECLARED_TOL) + rounding is an undeclared jump
 
 
@@ -292,15 +291,20 @@ class RelationMonitor:
             held = (t - t_prev, x0, u0)
         h, x0, u0 = held
         test = self.residual_test(h)
-        return self.judge_residual(t, x, test.Phi @ x0 + test.Gamma @ u0, test, step)
+        return self.judge_residual(t, x, test.Phi @ x0 + test.Gamma @ u0, test, step,
+                                   lambda: test.rounding(x0, u0, x))
 
     def judge_residual(self, t: float, x: np.ndarray, predicted: np.ndarray, test: ResidualTest,
-                       step: int | None = None) -> list[Finding]:
+                       step: int | None = None, rounding: Callable[[], float] | None = None) -> list[Finding]:
         """Count the step to (t, x) whose w = 0 prediction is `predicted`: r_k = x − predicted (docs/robustness.md,
-        (R5)); the first step beyond the bound is an ERROR finding, later ones are counted."""
+        (R5)); the first step beyond the bound is an ERROR finding, later ones are counted. `rounding`: what
+        floating point may leave in ‖M^{1/2} r_k‖ (default 64 u ‖M^{1/2}‖ (‖x‖ + ‖predicted‖), u the unit
+        roundoff), computed only for a residual beyond the bound."""
         residual = _norm(test.Mh @ (x - predicted))
-        exceeded = test.exceeded(residual) and residual > RESIDUAL_ROUNDING * float(np.linalg.norm(test.Mh, 2)) * (
-            _norm(x) + _norm(predicted))
+        if rounding is None:
+            rounding = lambda: 64 * float(np.finfo(float).eps) * float(np.linalg.norm(test.Mh, 2)) * (  # noqa: E731
+                _norm(x) + _norm(predicted))
+        exceeded = test.exceeded(residual) and test.exceeded(residual, rounding())
         k = self.count["steps"] if step is None else step
         a = AssumptionStep(k, float(t), residual, test.bound, test.mismatch(residual), exceeded)
         self.last = a

@@ -134,3 +134,21 @@ def test_monitor_step_value_for_a_node(w_bar):
     assert "step 2" in a.text and f"{a.residual:.6g}" in a.text and f"{a.bound:.6g}" in a.text
     assert any(lvl == "error" and "void from t = 0.2" in text for lvl, text in r2.findings)
     assert mon.summary()["mismatch_steps"] == 1 and mon.void_from == pytest.approx(0.2)
+
+
+def test_continuous_pieces_are_exact(w_bar):
+    """Continuous mode with a constant w: the exact pieces (matrix exponential of the loop with [E; 0] w) equal
+    a DOP853 integration of x' = A x + B u_g + E w (the saturated path, no sample clipped), and each piece's
+    realized mismatch is at most ‖w‖."""
+    dist = {"E": E, "bound": w_bar, "signal": {"type": "constant", "value": [0.999 * w_bar]}}
+    exact = run(dist, "continuous", 30.0)
+    sc = case_study(dist)
+    problem, cert, rmax, _ = sc.resolve()
+    opts = dataclasses.replace(sc.simulation, mode="continuous", duration=30.0, saturate=True)
+    ode = simulate(problem, cert, sc.controller, Initial(*sc.initial_state()[:2]), opts, rmax,
+                   signal=sc.disturbance_signal)
+    assert not ode.saturated.any() and np.array_equal(exact.t, ode.t)
+    assert np.allclose(exact.x, ode.x, rtol=0, atol=1e-8)
+    assert exact.assumption.shape[0] == exact.t.size - 1
+    assert np.all(exact.assumption[:, 3] <= 0.999 * w_bar * (1 + 1e-9))
+    assert np.all(exact.assumption[:, 3] >= 0.95 * w_bar)    # 0.98 ‖w‖: β(h) is an upper sum, w lies along E

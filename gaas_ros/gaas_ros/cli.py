@@ -223,14 +223,17 @@ def _run(sc: Any, args: argparse.Namespace, with_baseline: bool) -> tuple[Any, l
     from .core.verification import verify
 
     problem, cert, rmax, v, init, opts, gov = _sim_inputs(sc, args)
-    results = [simulate(problem, cert, sc.controller, init, opts, rmax, "gaas", _progress(not args.json), gov)]
+    signal = sc.disturbance_signal
+    results = [simulate(problem, cert, sc.controller, init, opts, rmax, "gaas", _progress(not args.json), gov,
+                        signal)]
     baseline = None
     if with_baseline:
         cert_b = baseline_certificate(problem, cert)
         rmax_b = baseline_rbar_max(problem, cert_b)
         baseline = (cert_b, verify(problem, cert_b, rbar_max=rmax_b, input_form=v.bounds.input_form,
                                    initial=sc.initial_state()))
-        results.append(simulate(problem, cert_b, sc.controller, init, opts, rmax_b, "baseline", governor=gov))
+        results.append(simulate(problem, cert_b, sc.controller, init, opts, rmax_b, "baseline", governor=gov,
+                                signal=signal))
     return (problem, cert, v), results, baseline
 
 
@@ -251,7 +254,7 @@ def _sim_ok(s: dict[str, Any]) -> bool:
     from .core.monitor import violations
 
     return not violations(s["epsilon"], s["max_V"], s["max_output_error"], s["jumps_apriori_failed"],
-                          s["rbar_violations"], s["max_input_norm"], s["input_bound"])
+                          s["rbar_violations"], s["max_input_norm"], s["input_bound"], s.get("mismatch_first_t"))
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
@@ -308,7 +311,7 @@ def _compare_governors(args: argparse.Namespace) -> int:
     sc = _load(args)
     problem, cert, rmax, v, init, opts, chosen = _sim_inputs(sc, args)
     results = [simulate(problem, cert, sc.controller, init, opts, rmax, f"governor {p}", _progress(not args.json),
-                        GovernorOptions(p, chosen.margin)) for p in POLICIES]
+                        GovernorOptions(p, chosen.margin), sc.disturbance_signal) for p in POLICIES]
     plots = _plots(args, sc, results, with_input=True)
     text = "\n".join([f"scenario {sc.name}: the abstract planner's jump governor, off / clip / spread "
                       f"(margin {chosen.margin})", simulation_text(results), "", jumps_text(results[0]), "",

@@ -288,6 +288,8 @@ class Launch:
         self.governor_options = c.scenario.governor.overridden(o.get("governor"), o.get("governor_margin"),
                                                                o.get("governor_fraction"))
         self.governor_options.check_mode(self.mode)
+        if c.scenario.disturbance_signal is not None:
+            c.scenario.disturbance_signal.check_live()
         self.loaded = c.scenario
         return c.path
 
@@ -374,7 +376,7 @@ class Launch:
         if not s:
             return "the interface reported no summary"
         return "; ".join(violations(s["epsilon"], s["max_V"], s["max_output_error"], s["jumps_failed"],
-                                    s["rbar_violations"]))
+                                    s["rbar_violations"], void_from=s.get("mismatch_first_t")))
 
     def wait_loop_exit(self) -> None:
         """The planner and the interface end by themselves once the run completed (their own step count). A
@@ -482,6 +484,13 @@ class Launch:
                      ("r̄ > r̄max at steps", s["rbar_violations"]), ("saturated steps", s["saturated"]),
                      ("rejected messages", s["rejected"]), ("steps", s["steps"]),
                      ("diagnostics published", s["statuses"])]
+            if "mismatch_steps" in s:      # a declared disturbance: the assumption test (docs/robustness.md, (R5))
+                first = s["mismatch_first_t"]
+                rows += [("declared w̄", f"{s['w_bar']:g}"),
+                         ("mismatch beyond w̄ at steps", f"{s['mismatch_steps']}"
+                          + ("" if first is None else f" (first at t = {first:.6g})")),
+                         ("max realized mismatch", f"{s['max_mismatch']:.6g} (the smallest w̄ consistent)"),
+                         ("verdict", s["verdict"])]
         g = self.governor_summary
         rows += [("governor", "off" if g is None else
                   f"{g['governor']} ({g['governor_margin']} margin, f = {g['jump_fraction']:.3g}): "

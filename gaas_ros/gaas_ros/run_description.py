@@ -9,12 +9,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .ros.names import (ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, CLOCK, DIAGNOSTICS, NODES, OUTPUT_ERROR,
-                        PLANT_INPUT, PLANT_STATE, SIM_FUNCTION, TYPES)
+from .ros.names import (ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, CLOCK, DIAGNOSTICS, MODEL_MISMATCH, NODES,
+                        OUTPUT_ERROR, PLANT_INPUT, PLANT_STATE, SIM_FUNCTION, TYPES)
 
 LOOP = ("abstract_planner", "interface", "plant_simulator")      # the three nodes of the loop
 PUBLISHES = {"abstract_planner": (ABSTRACT_STATE, ABSTRACT_INPUT, ABSTRACT_JUMPS, DIAGNOSTICS),
-             "interface": (PLANT_INPUT, SIM_FUNCTION, OUTPUT_ERROR, DIAGNOSTICS),
+             "interface": (PLANT_INPUT, SIM_FUNCTION, OUTPUT_ERROR, MODEL_MISMATCH, DIAGNOSTICS),
              "plant_simulator": (PLANT_STATE, CLOCK, DIAGNOSTICS)}
 RECORDED = [f"{topic}:{TYPES[topic]}" for topic in TYPES]      # every topic of the loop (/clock: lockstep only)
 RECORDER_LAST = PLANT_STATE     # the recorder subscribes to it last: the plant starts once it has all readers

@@ -142,7 +142,7 @@ def interface_values(inputs: list, values: list) -> dict[float, float]:
 
 def loaded(path: str, scenario: str | None = None) -> dict[str, object]:
     """Arrays of a recorded run: t, x, x̂, û, u, V, ‖y − ŷ‖ (nan at a step without one), y, ŷ, jump times,
-    failed jump times."""
+    failed jump times, and the realized model mismatch per step (None when no disturbance was declared)."""
     meta = metadata(path)
     if scenario:
         text = Path(scenario).read_text()
@@ -162,16 +162,17 @@ def loaded(path: str, scenario: str | None = None) -> dict[str, object]:
     pick = lambda table: np.array([table[round(tt, 9)] for tt in t])  # noqa: E731
     x, xhat, uhat, u = pick(xs), pick(xh), pick(uh), pick(us)
     mine = [pm for pm in d["plant/input"] if list(pm[1].name) == list(topic_labels("plant/input", c.m))]
-    V, err = (interface_values(mine, d.get(topic, [])) for topic in ("interface/simulation_function",
-                                                                        "interface/output_error"))
-    V, err = (np.array([table.get(round(tt, 9), np.nan) for tt in t]) for table in (V, err))
+    V, err, mismatch = (interface_values(mine, d.get(topic, [])) for topic in (
+        "interface/simulation_function", "interface/output_error", "interface/model_mismatch"))
+    V, err, mismatch = (np.array([table.get(round(tt, 9), np.nan) for tt in t]) for table in (V, err, mismatch))
     jumps = [float(m.position[i]) for _, m in d.get("abstract/jumps", []) for i, n in enumerate(m.name)
              if n.endswith(".tau")]
     failed = sorted({float(tau) for _, arr in d.get("diagnostics", []) for st in arr.status if st.level[0] >= 2
                      for tau in FAILED_JUMP.findall(st.message)})      # one per jump (a-priori and measured)
     return {"scenario": sc, "meta": meta, "t": t, "x": x, "xhat": xhat, "uhat": uhat, "u": u, "V": V,
             "output_error": err, "y": x @ sc.problem.concrete.C.T, "yhat": xhat @ sc.problem.abstract.C.T,
-            "jumps": jumps, "failed_jumps": failed}
+            "jumps": jumps, "failed_jumps": failed,
+            "mismatch": mismatch if d.get("interface/model_mismatch") else None}
 
 
 def plot(path: str, outdir: str, scenario: str | None = None) -> list[Path]:
@@ -185,7 +186,8 @@ def plot(path: str, outdir: str, scenario: str | None = None) -> list[Path]:
     sc, t = r["scenario"], r["t"]
     eps, b = sc.problem.epsilon, sc.problem.input_bound
     method = r["meta"].get("method", "gaas")
-    fig, ax = plt.subplots(4, 1, figsize=(8, 10), sharex=True)
+    mismatch = r["mismatch"]
+    fig, ax = plt.subplots(4 if mismatch is None else 5, 1, figsize=(8, 10 if mismatch is None else 12), sharex=True)
     idx = lambda k, i: "" if r[k].shape[1] == 1 else str(i + 1)  # noqa: E731  (components, as plotting.py labels them)
     for i in range(r["y"].shape[1]):
         ax[0].plot(t, r["y"][:, i], label=f"y{idx('y', i)}", lw=1.6)
@@ -203,7 +205,12 @@ def plot(path: str, outdir: str, scenario: str | None = None) -> list[Path]:
     for i in range(r["uhat"].shape[1]):
         ax[3].plot(t, r["uhat"][:, i], label=f"û{idx('uhat', i)}")
     ax[3].set_ylabel("û")
-    ax[3].set_xlabel("t [s]")
+    if mismatch is not None:        # beside its declared bound: above it the guarantee is void (docs/robustness.md)
+        w_bar = sc.problem.w_bar
+        ax[4].step(t, mismatch, where="pre", label=f"realized mismatch (max {np.nanmax(mismatch):.4g})")
+        ax[4].axhline(w_bar, color="r", ls="--", label=f"w̄ = {w_bar:g}")
+        ax[4].set_ylabel("mismatch")
+    ax[-1].set_xlabel("t [s]")
     from ..plotting import marked_jumps
 
     marks = marked_jumps(r["jumps"], [any(abs(tau - f) < 1e-6 for f in r["failed_jumps"]) for tau in r["jumps"]])

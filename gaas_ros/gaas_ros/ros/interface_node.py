@@ -33,6 +33,7 @@ from ..core.monitor import ERROR as FOUND_ERROR
 from ..core.monitor import Finding, RelationMonitor
 from .common import (ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, OUTPUT_ERROR, PLANT_INPUT, PLANT_STATE,
                      SIM_FUNCTION, GaasNode, run)
+from .names import MODEL_MISMATCH
 from .cdr import JointSample, float64
 from .messages import (ERROR, OK, WARN, AbstractInput, MessageError, decode, diagnostics, input_labels, joint_state,
                        parse_input, parse_jumps, status, topic_labels, vector)
@@ -100,6 +101,9 @@ class Interface(GaasNode):
         self.pub_u = None                                # offered once the planner is heard and agrees (check_peers)
         self.pub_v = self.create_publisher(Float64, SIM_FUNCTION, self.qos)
         self.pub_err = self.create_publisher(Float64, OUTPUT_ERROR, self.qos)
+        # the realized mismatch of each tested step, the smallest w̄ its residual is consistent with (docs/robustness.md)
+        self.pub_mismatch = (self.create_publisher(Float64, MODEL_MISMATCH, self.qos)
+                             if problem.disturbance is not None else None)
         self.unnamed: set[str] = set()                   # abstract publishers without a certificate_id (reported)
         self.refusing = ""                               # why abstract samples are refused ("" : accepted)
         self.held: list[tuple[str, bytes]] = []          # samples that came before plant/input was offered
@@ -290,6 +294,8 @@ class Interface(GaasNode):
         r = self.monitor.step(t, x, xhat, inp.uhat, inp.rate, inp.bound, jumps, (u, clipped))
         self.pub_v.publish(float64(r.V))
         self.pub_err.publish(float64(r.output_error))
+        if self.pub_mismatch is not None and (a := self.monitor.last_assumption()) is not None and a.t == t:
+            self.pub_mismatch.publish(float64(a.mismatch))
         if finite:
             self.last_u = u
         self.publish_status(t, r.V, r.output_error, faults + self.levels(r.findings), final)

@@ -54,6 +54,14 @@ class PlantSimulator(GaasNode):
         c = self.scenario.problem.concrete
         self.sys = c
         self.Phi, self.Gam = zoh(c.A, c.B, self.step)
+        # the declared disturbance's signal: w_k = w(t_k) held over the step with u_k, x_{k+1} = Φx_k + Γu_k + Γ_w w_k,
+        # as `gaas simulate --mode sampled` (docs/robustness.md)
+        self.signal, self.Gam_w = self.scenario.disturbance_signal, None
+        if self.signal is not None:
+            self.signal.check_live()
+            E = self.scenario.problem.disturbance.E
+            self.Phi, GamBE = zoh(c.A, np.hstack([c.B, E]), self.step)
+            self.Gam, self.Gam_w = GamBE[:, :c.m], GamBE[:, c.m:]
         self.x = self.scenario.initial.x.copy()
         self.u = np.zeros(c.m)                   # realtime: held until the first input arrives
         self.u_k = -1                            # realtime: the step of the input in force
@@ -183,15 +191,21 @@ class PlantSimulator(GaasNode):
             self.get_logger().info(f"{PLANT_INPUT} for t = {self.time_of(self.k):g} came after "
                                    f"{time.monotonic() - self.last_step_wall:.1f} s; going on")
             self.wait_said = 0.0
-        self.x = self.Phi @ self.x + self.Gam @ u
-        self.k += 1
+        self.advance(u)
         self.publish_step()
+
+    def advance(self, u: np.ndarray) -> None:
+        """x_{k+1} = Φ x_k + Γ u_k (+ Γ_w w(t_k) under a disturbance signal)."""
+        x = self.Phi @ self.x + self.Gam @ u
+        if self.Gam_w is not None:
+            x = x + self.Gam_w @ self.signal.at(self.time_of(self.k), self.scenario.problem.disturbance)
+        self.x = x
+        self.k += 1
 
     def realtime_tick(self) -> None:
         if self.finished:
             return
-        self.x = self.Phi @ self.x + self.Gam @ self.u
-        self.k += 1
+        self.advance(self.u)
         self.publish_step()
         now = time.monotonic()
         age = now - (self.input_wall or self.started_wall)

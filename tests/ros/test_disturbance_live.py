@@ -1,0 +1,74 @@
+"""A declared disturbance live: the plant applies the signal as `gaas simulate --mode sampled` does, the interface's
+assumption monitor counts what the offline one counts, publishes the realized mismatch on
+interface/model_mismatch, and --fail-on-violation says the guarantee is void (docs/robustness.md)."""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+import yaml
+
+from gaas_ros.bag.reader import records
+from gaas_ros.bag.tools import loaded
+from gaas_ros.core.scenario import load_scenario
+from gaas_ros.core.simulation import Initial, SimOptions, simulate
+
+from paths import ROOT
+from rosproc import gaas, unique_domain
+from test_lockstep import assert_equal_trajectories, assert_same_counts, launch
+
+CASE1 = yaml.safe_load((ROOT / "gaas_ros" / "config" / "case_study_1.yaml").read_text())
+
+
+def scenario(tmp_path, signal: dict, bound: float = 0.01):
+    data = {**CASE1, "disturbance": {"bound": bound, "signal": signal},
+            "simulation": {**CASE1["simulation"], "duration": 30.0}}
+    path = tmp_path / "disturbed.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def offline(path):
+    sc = load_scenario(path)
+    problem, cert, rmax, _ = sc.resolve()
+    x0, xh0, _ = sc.initial_state()
+    opts = SimOptions(duration=sc.simulation.duration, mode="sampled", step=sc.simulation.step, saturate=True)
+    return simulate(problem, cert, sc.controller, Initial(x0, xh0), opts, rmax, governor=sc.governor,
+                    signal=sc.disturbance_signal)
+
+
+@pytest.mark.parametrize("signal, void", [
+    ({"type": "random", "seed": 3, "period": 0.5, "scale": 0.999}, False),
+    ({"type": "sinusoid", "amplitude": [0.007, 0.007], "frequency": 0.05, "scale": 0.999}, False),
+    ({"type": "random", "seed": 3, "period": 0.5, "scale": 3.0}, True),
+])
+def test_live_lockstep_counts_the_mismatch_as_offline(tmp_path, signal, void):
+    path = scenario(tmp_path, signal)
+    r, bag = launch(tmp_path, path, "--fail-on-violation")
+    off = offline(path)
+    s = off.monitor
+    assert (s["mismatch_steps"] > 0) is void and (s["mismatch_first_t"] is not None) is void
+    assert r.returncode == (1 if void else 0), r.stdout + r.stderr
+    assert_same_counts(r.stdout, off)
+    live = int(re.search(r"mismatch beyond w̄ at steps\s+(\d+)", r.stdout).group(1))
+    assert live == s["mismatch_steps"]
+    assert ("guarantee void from t = 0.1" in r.stdout) is void
+    if void:
+        assert "--fail-on-violation: guarantee void from t = 0.1" in r.stderr
+    rec = loaded(str(bag))
+    assert_equal_trajectories(rec, off)
+    # the realized mismatch of every step, recorded, equals the offline monitor's (docs/robustness.md, (R6))
+    np.testing.assert_allclose(rec["mismatch"][1:], off.assumption[:, 3], rtol=1e-6, atol=1e-12)
+    assert float(np.nanmax(rec["mismatch"])) == pytest.approx(s["max_mismatch"], rel=1e-6)
+    if void:
+        errors = [st.message for m in records(bag, ["/diagnostics"]) for st in m.message().status if st.level[0] == 2]
+        assert any("mismatch beyond w̄ = 0.01 at step 1" in e for e in errors)
+
+
+def test_a_worst_case_signal_is_refused_live_with_the_reason(tmp_path):
+    path = scenario(tmp_path, {"type": "worst_case"})
+    r = gaas(["launch", str(path), "--quiet"], unique_domain())
+    assert r.returncode != 0
+    assert "worst_case depends on x̂ and û, which the plant does not read" in r.stdout + r.stderr

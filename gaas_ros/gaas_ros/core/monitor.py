@@ -125,7 +125,6 @@ class RelationMonitor:
         self.first_mismatch: AssumptionStep | None = None
         self.last: AssumptionStep | None = None
         self.assumption_steps = 0
-        self.w_held: np.ndarray | None = None     # w over the step now judged, if known (offline): x_at uses it
         self.assumption: list[AssumptionStep] | None = [] if record_assumption else None   # every tested step
         self.jumps: JumpMonitor | None = None
         self.prev: tuple[float, np.ndarray, np.ndarray, np.ndarray] | None = None     # t, x, u, û of the last step
@@ -147,15 +146,10 @@ class RelationMonitor:
         return self.jumps.checks if self.jumps is not None else []
 
     def x_at(self, tau: float) -> np.ndarray:
-        """x(τ) for τ in (t_{k−1}, t_k] under the held u_{k−1}: the exact ZOH solution, as the plant integrates
-        (with the held w_{k−1} when the caller knows it: `w_held`, offline runs with a disturbance signal)."""
+        """x(τ) for τ in (t_{k−1}, t_k] under the held u_{k−1}: the exact ZOH solution, as the plant integrates."""
         t, x, u, _ = self.prev
-        c = self.problem.concrete
-        if self.w_held is None:
-            Phi, Gam = zoh(c.A, c.B, tau - t)
-            return Phi @ x + Gam @ u
-        Phi, Gam = zoh(c.A, np.hstack([c.B, self.dist.E]), tau - t)
-        return Phi @ x + Gam @ np.concatenate([u, self.w_held])
+        Phi, Gam = zoh(self.problem.concrete.A, self.problem.concrete.B, tau - t)
+        return Phi @ x + Gam @ u
 
     # --- the parts of a step ----------------------------------------------------------------------
     def input(self, x: np.ndarray, xhat: np.ndarray, uhat: np.ndarray) -> tuple[np.ndarray, bool]:

@@ -450,8 +450,7 @@ def _run_sampled(problem: Problem, rollout: AbstractRollout, monitor: RelationMo
             bound = interval_bound(problem.abstract, segments)
             x_next = Phi @ x + Gam @ u
             if drive is not None:            # w_k from the state at t_k (x̂, û before the advance: at t_k⁺)
-                monitor.w_held = drive.at(t_k, x, xhat_k, uhat_k)     # x(τ) of a jump inside the step uses it
-                x_next = x_next + Gam_w @ monitor.w_held
+                x_next = x_next + Gam_w @ drive.at(t_k, x, xhat_k, uhat_k)
             x = x_next
             r = monitor.step(rollout.t, x, rollout.xhat, rollout.uhat, rollout.rate(), bound, step_jumps(events))
             rec.add_step(r, x, rollout.xhat, rollout.uhat, rollout.rate(), bound.rate)

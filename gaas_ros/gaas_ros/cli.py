@@ -329,12 +329,15 @@ def cmd_launch(args: argparse.Namespace) -> int:
         raise _input_error("--plot needs --record FILE.mcap (the figures are drawn from the recording)")
     if not 0.001 <= args.stale_timeout <= 3600:
         raise _input_error(f"--stale-timeout: expected seconds in [0.001, 3600], got {args.stale_timeout:g}")
+    if args.disturbance_scale is not None and not 0 < args.disturbance_scale <= 1e6:
+        raise _input_error(f"--disturbance-scale: expected a factor in (0, 1e6], got {args.disturbance_scale:g}")
     code = Launch(args.scenario, mode=args.mode, duration=args.duration, step=args.step, record=args.record,
                   namespace=args.namespace, method=args.method, quiet=args.quiet, executor=args.executor,
                   lookahead=args.lookahead, stale_policy=args.stale_policy, stale_timeout=args.stale_timeout,
                   governor=args.governor, governor_margin=args.governor_margin,
                   governor_fraction=args.governor_fraction, fail_on_violation=args.fail_on_violation,
-                  json_output=args.json, foreign_publishers=args.foreign_publishers).run()
+                  json_output=args.json, foreign_publishers=args.foreign_publishers,
+                  disturbance_scale=args.disturbance_scale).run()
     if args.plot and code == 0:
         from .bag.tools import plot
 
@@ -491,8 +494,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--foreign-publishers", choices=("refuse", "accept"), default="refuse",
                    help="refuse (default): the loop uses a topic's samples only from the node that should publish "
                    "them; accept: from any publisher (fault injection)")
+    s.add_argument("--disturbance-scale", type=float, metavar="K",
+                   help="multiply the scenario's disturbance signal by K > 0 (e.g. 3: past w̄ on purpose)")
     s.add_argument("--fail-on-violation", action="store_true",
-                   help="exit 1 when the interface reports ε exceeded, a failed jump or r̄ > r̄max (as `gaas simulate`)")
+                   help="exit 1 when the interface reports ε exceeded, a failed jump, r̄ > r̄max or a mismatch beyond "
+                   "w̄ (as `gaas simulate`)")
     s.add_argument("--json", action="store_true",
                    help="print the summary as one JSON object on stdout (the nodes' output goes to stderr)")
     _governor_args(s)

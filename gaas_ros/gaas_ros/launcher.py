@@ -79,12 +79,14 @@ class Launch:
                  executor: str = "lean", lookahead: int = 1, stale_policy: str = "hold",
                  stale_timeout: float = 0.5, governor: str | None = None, governor_margin: str | None = None,
                  governor_fraction: str | None = None, fail_on_violation: bool = False,
-                 json_output: bool = False, foreign_publishers: str = "refuse") -> None:
+                 json_output: bool = False, foreign_publishers: str = "refuse",
+                 disturbance_scale: float | None = None) -> None:
         self.scenario_path, self.mode, self.duration, self.step = scenario, mode, duration, step
         self.record, self.namespace, self.method = record, namespace, method
         self.ready_timeout, self.quiet, self.executor, self.lookahead = ready_timeout, quiet, executor, lookahead
         self.json_output = json_output
         self.foreign_publishers = foreign_publishers
+        self.disturbance_scale = disturbance_scale
         self.stale = {"stale_policy": stale_policy, "stale_timeout": float(stale_timeout)}
         self.governor = {k: v for k, v in (("governor", governor), ("governor_margin", governor_margin),
                                            ("governor_fraction", governor_fraction)) if v}
@@ -104,7 +106,7 @@ class Launch:
         return {"scenario": scenario or self.scenario_path, "mode": self.mode, "method": self.method,
                 "record": self.record, "duration": self.duration, "step": self.step, **self.governor,
                 "namespace": self.namespace, "executor": self.executor, "lookahead": self.lookahead, **self.stale,
-                "foreign_publishers": self.foreign_publishers}
+                "foreign_publishers": self.foreign_publishers, "disturbance_scale": self.disturbance_scale}
 
     def commands(self, scenario: str, step: float | None = None) -> dict[str, list[str]]:
         """The arguments of each process (after the executable): the loop nodes' --ros-args, the recorder's."""

@@ -54,6 +54,8 @@ OPTIONS = (
            "should publish them | accept: from any publisher (fault injection)", LOOP),
     Option("stale_policy", "hold", "realtime, stale abstract samples: hold (the last valid u) | zero (u = 0)",
            ("interface",)),
+    Option("disturbance_scale", "", "multiplies the scenario's disturbance signal, e.g. 3 to push the run past w̄ "
+           "on purpose (empty: the signal's own scale)", ("plant_simulator",), float),
 )
 OPTION_NAMES = tuple(o.name for o in OPTIONS)
 

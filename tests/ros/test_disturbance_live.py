@@ -4,6 +4,7 @@ interface/model_mismatch, and --fail-on-violation says the guarantee is void (do
 
 from __future__ import annotations
 
+import json
 import re
 
 import numpy as np
@@ -62,9 +63,25 @@ def test_live_lockstep_counts_the_mismatch_as_offline(tmp_path, signal, void):
     # the realized mismatch of every step, recorded, equals the offline monitor's (docs/robustness.md, (R6))
     np.testing.assert_allclose(rec["mismatch"][1:], off.assumption[:, 3], rtol=1e-6, atol=1e-12)
     assert float(np.nanmax(rec["mismatch"])) == pytest.approx(s["max_mismatch"], rel=1e-6)
+    statuses = [st for m in records(bag, ["/diagnostics"]) for st in m.message().status
+                if st.name == "gaas_ros: interface relation"]
+    # the Foxglove layout's mismatch panel plots interface/model_mismatch.data beside the w_bar the interface reports
+    assert {float(kv.value) for st in statuses for kv in st.values if kv.key == "w_bar"} == {0.01}
+    layout = json.loads((ROOT / "gaas_ros" / "config" / "foxglove_layout.json").read_text())
+    assert [p["value"].split(".")[0] for p in layout["configById"]["Plot!mismatch"]["paths"]] == [
+        "/interface/model_mismatch", "/diagnostics"]
     if void:
-        errors = [st.message for m in records(bag, ["/diagnostics"]) for st in m.message().status if st.level[0] == 2]
+        errors = [st.message for st in statuses if st.level[0] == 2]
         assert any("mismatch beyond w̄ = 0.01 at step 1" in e for e in errors)
+
+
+def test_disturbance_scale_pushes_a_live_run_past_the_bound(tmp_path):
+    path = scenario(tmp_path, {"type": "random", "seed": 3, "period": 0.5, "scale": 0.999})
+    r, _ = launch(tmp_path, path, "--disturbance-scale", "3.003003003003003", "--fail-on-violation")
+    assert r.returncode == 1 and "guarantee void from t = 0.1" in r.stdout, r.stdout + r.stderr
+    scaled = scenario(tmp_path, {"type": "random", "seed": 3, "period": 0.5, "scale": 3.0})
+    live = int(re.search(r"mismatch beyond w̄ at steps\s+(\d+)", r.stdout).group(1))
+    assert live == offline(scaled).monitor["mismatch_steps"]
 
 
 def test_a_worst_case_signal_is_refused_live_with_the_reason(tmp_path):

@@ -290,6 +290,9 @@ def _layout_leaves(node) -> list[str]:
     return _layout_leaves(node["first"]) + _layout_leaves(node["second"])
 
 
+DISTURBANCE_PANEL = "Plot!mismatch"     # its topic and its /diagnostics key exist only with a declared disturbance
+
+
 def test_layout_is_a_foxglove_layout():
     layout = json.loads(LAYOUT.read_text())
     assert set(layout) >= {"configById", "layout", "globalVariables", "userNodes", "playbackConfig"}
@@ -297,7 +300,7 @@ def test_layout_is_a_foxglove_layout():
     assert sorted(leaves) == sorted(layout["configById"])       # every panel placed once, none missing
     types = Counter(pid.split("!")[0] for pid in leaves)
     assert set(types) <= PANEL_TYPES, set(types) - PANEL_TYPES
-    assert types["Plot"] == 5 and types["DiagnosticSummary"] == 1 and types["DiagnosticStatusPanel"] == 1
+    assert types["Plot"] == 6 and types["DiagnosticSummary"] == 1 and types["DiagnosticStatusPanel"] == 1
     for pid, cfg in layout["configById"].items():
         if pid.startswith("Plot!"):
             assert cfg["xAxisVal"] == "timestamp" and cfg["paths"], pid
@@ -311,6 +314,8 @@ def test_layout_plots_fields_the_recording_has(foxglove):
     fox = foxglove["messages"]
     plotted: dict[str, list[float]] = {}
     for pid, cfg in layout["configById"].items():
+        if pid == DISTURBANCE_PANEL:    # case study 1 declares no disturbance: tests/ros/test_disturbance_live.py
+            continue
         for p in cfg.get("paths", []):
             topic, tokens = parse_path(p["value"])
             assert topic in fox, f"{pid}: {p['value']!r}: no topic {topic} in the recording"

@@ -101,9 +101,10 @@ class Interface(GaasNode):
         self.pub_u = None                                # offered once the planner is heard and agrees (check_peers)
         self.pub_v = self.create_publisher(Float64, SIM_FUNCTION, self.qos)
         self.pub_err = self.create_publisher(Float64, OUTPUT_ERROR, self.qos)
-        # the realized mismatch of each tested step, the smallest w̄ its residual is consistent with (docs/robustness.md)
-        self.pub_mismatch = (self.create_publisher(Float64, MODEL_MISMATCH, self.qos)
-                             if problem.disturbance is not None else None)
+        # the realized mismatch of each tested step, the smallest w̄ its residual is consistent with (docs/robustness.md);
+        # offered always (a recorder matches every loop topic before the plant starts), written only with a disturbance
+        self.pub_mismatch = self.create_publisher(Float64, MODEL_MISMATCH, self.qos)
+        self.assumed = problem.disturbance is not None
         self.unnamed: set[str] = set()                   # abstract publishers without a certificate_id (reported)
         self.refusing = ""                               # why abstract samples are refused ("" : accepted)
         self.held: list[tuple[str, bytes]] = []          # samples that came before plant/input was offered
@@ -294,7 +295,7 @@ class Interface(GaasNode):
         r = self.monitor.step(t, x, xhat, inp.uhat, inp.rate, inp.bound, jumps, (u, clipped))
         self.pub_v.publish(float64(r.V))
         self.pub_err.publish(float64(r.output_error))
-        if self.pub_mismatch is not None and (a := self.monitor.last_assumption()) is not None and a.t == t:
+        if self.assumed and (a := self.monitor.last_assumption()) is not None and a.t == t:
             self.pub_mismatch.publish(float64(a.mismatch))
         if finite:
             self.last_u = u
@@ -316,6 +317,10 @@ class Interface(GaasNode):
         message = "; ".join(f[1] for f in faults) or f"relation holds: margin ε − V_g = {self.eps - V:.6g}"
         values = {"method": self.method, "t": t, "V_g": V, "output_error": err, "epsilon": self.eps,
                   "input_bound": self.b, "margin": self.eps - V, **self.monitor.count, **self.count}
+        if self.assumed:                       # the assumption test beside its bound (docs/robustness.md, (R6))
+            last = self.monitor.last_assumption()
+            values.update(w_bar=self.problem.w_bar, model_mismatch=last.mismatch if last else 0.0,
+                          mismatch_steps=self.monitor.mismatch_steps)
         self.pub_diag.publish(diagnostics(t, [status(f"{NAME} relation", level, message, values)]))
 
     def reject(self, reason: str) -> None:

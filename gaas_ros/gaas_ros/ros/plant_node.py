@@ -11,6 +11,7 @@ start and end are OK statuses on /diagnostics ("running", "run complete").
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import numpy as np
@@ -46,6 +47,9 @@ class PlantSimulator(GaasNode):
         self.stale_timeout = self._param("stale_timeout", 0.5, "realtime: seconds without plant/input that "
                                          "are reported (the last u is held)", ParameterType.PARAMETER_DOUBLE,
                                          floating=(0.001, 3600.0))
+        self.disturbance_scale = self._param("disturbance_scale", 0.0, "multiplies the scenario's disturbance "
+                                             "signal (0: the signal's own scale)", ParameterType.PARAMETER_DOUBLE,
+                                             floating=(0.0, 1e6))
 
     def configure(self) -> None:
         super().configure()
@@ -59,6 +63,8 @@ class PlantSimulator(GaasNode):
         self.signal, self.Gam_w = self.scenario.disturbance_signal, None
         if self.signal is not None:
             self.signal.check_live()
+            if self.disturbance_scale:
+                self.signal = dataclasses.replace(self.signal, scale=self.signal.scale * self.disturbance_scale)
             E = self.scenario.problem.disturbance.E
             self.Phi, GamBE = zoh(c.A, np.hstack([c.B, E]), self.step)
             self.Gam, self.Gam_w = GamBE[:, :c.m], GamBE[:, c.m:]

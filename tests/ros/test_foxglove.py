@@ -192,7 +192,8 @@ def test_foxglove_decodes_every_message_of_every_channel(recording, foxglove):
     sent = {t: n for t, n in counts.items() if n}             # the statistics leave out empty channels
     assert sent == foxglove["statistics"]["channelMessageCounts"]
     assert sent == Counter(m.channel.topic for m in read_ros2_messages(str(bag)))
-    assert len(counts) == 9 and counts == recording.recorded
+    assert len(counts) == 10 and counts == recording.recorded      # interface/model_mismatch empty: no disturbance
+    assert counts["/interface/model_mismatch"] == 0
     # what the nodes report they published on each recorded topic (their exit reports) is what the file has
     assert counts == {t: recording.published.get(t, 0) for t in counts}, recording.published
     assert steps == 201 and all(counts[t] == steps for t in STEP_TOPICS)      # one message per step, 0..200

@@ -16,8 +16,9 @@ TOPICS = {"/abstract/state": "sensor_msgs/msg/JointState", "/abstract/input": "s
           "/abstract/jumps": "sensor_msgs/msg/JointState", "/plant/state": "sensor_msgs/msg/JointState",
           "/plant/input": "sensor_msgs/msg/JointState", "/interface/simulation_function": "std_msgs/msg/Float64",
           "/interface/output_error": "std_msgs/msg/Float64", "/diagnostics": "diagnostic_msgs/msg/DiagnosticArray",
-          "/clock": "rosgraph_msgs/msg/Clock"}
+          "/clock": "rosgraph_msgs/msg/Clock", "/interface/model_mismatch": "std_msgs/msg/Float64"}
 JUMPS = "/abstract/jumps"      # published only for a step with jumps (docs/monitor.md)
+MISMATCH = "/interface/model_mismatch"   # only with a declared disturbance (docs/robustness.md): empty here
 
 
 def jump_steps(duration, h=0.1):
@@ -49,9 +50,9 @@ def test_mcap_ros2_support_reads_every_topic(recording):
     for m in read_ros2_messages(str(bag)):
         counts[m.channel.topic] += 1
         types[m.channel.topic] = m.schema.name
-    assert types == {t: v for t, v in TOPICS.items() if t != JUMPS or jumps}    # (a reader of messages)
+    assert types == {t: v for t, v in TOPICS.items() if (t != JUMPS or jumps) and t != MISMATCH}   # (of messages)
     for topic in TOPICS:
-        want = {"/diagnostics": diagnostics, JUMPS: jumps}.get(topic, n)
+        want = {"/diagnostics": diagnostics, JUMPS: jumps, MISMATCH: 0}.get(topic, n)
         assert counts[topic] == want, topic
 
 
@@ -66,7 +67,7 @@ def test_rosbags_reads_and_deserializes_everything(recording):
         for conn, _, raw in reader.messages():
             assert reader.deserialize(raw, conn.msgtype) is not None
             total += 1
-        assert total == n * (len(TOPICS) - 2) + jumps + diagnostics
+        assert total == n * (len(TOPICS) - 3) + jumps + diagnostics
         assert "offered_qos_profiles" in conns["/plant/state"].ext.offered_qos_profiles or \
             conns["/plant/state"].ext.offered_qos_profiles is not None
 
@@ -80,7 +81,7 @@ def test_mcap_structure_is_rosbag2_like(recording):
         header = reader.get_header()
         s = reader.get_summary()
     assert header.profile == "ros2"
-    assert s.statistics.message_count == n * (len(TOPICS) - 2) + jumps + diagnostics
+    assert s.statistics.message_count == n * (len(TOPICS) - 3) + jumps + diagnostics
     assert all(ch.message_encoding == "cdr" and "offered_qos_profiles" in ch.metadata for ch in s.channels.values())
     assert all(sc.encoding == "ros2msg" for sc in s.schemas.values())
     js = next(sc for sc in s.schemas.values() if sc.name == "sensor_msgs/msg/JointState").data.decode()

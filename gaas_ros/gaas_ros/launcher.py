@@ -23,7 +23,7 @@ from pathlib import Path
 
 from .core.certified import certify
 from .core.errors import GaasError
-from .core.monitor import violations
+from .core.monitor import mismatch_count, violations
 from .ros.exit_report import PREFIX as EXIT_PREFIX, TEARDOWN
 from .ros.names import CLOCK
 from .ros.stopping import LAUNCHER, blocked
@@ -487,10 +487,7 @@ class Launch:
                      ("rejected messages", s["rejected"]), ("steps", s["steps"]),
                      ("diagnostics published", s["statuses"])]
             if "mismatch_steps" in s:      # a declared disturbance: the assumption test (docs/robustness.md, (R5))
-                first = s["mismatch_first_t"]
-                rows += [("declared w̄", f"{s['w_bar']:g}"),
-                         ("mismatch beyond w̄ at steps", f"{s['mismatch_steps']}"
-                          + ("" if first is None else f" (first at t = {first:.6g})")),
+                rows += [("declared w̄", f"{s['w_bar']:g}"), ("mismatch beyond w̄ at steps", mismatch_count(s)),
                          ("max realized mismatch", f"{s['max_mismatch']:.6g} (the smallest w̄ consistent)"),
                          ("verdict", s["verdict"])]
         g = self.governor_summary

@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 
 from .core.certificate import Certificate
+from .core.monitor import mismatch_count
 from .core.sampled import MaxStep, SampledCertificate
 from .core.simulation import SimulationResult
 from .core.verification import Verification
@@ -108,8 +109,7 @@ def simulation_text(results: list[SimulationResult]) -> str:
         if s.get("governor_margin"):
             s["governor"] = f"{s['governor']} ({s['governor_margin']})"
         if "mismatch_steps" in s:         # a declared disturbance: the assumption test (docs/robustness.md, (R5))
-            first = s["mismatch_first_t"]
-            s["mismatch_row"] = f"{s['mismatch_steps']}" + ("" if first is None else f" (first at t = {first:.6g})")
+            s["mismatch_row"] = mismatch_count(s)
     if any("mismatch_steps" in s for s in sums):
         keys += [("declared w̄", "w_bar"), ("r̄max − r̄_w w̄ (r̄ judged against it)", "signal_budget"),
                  ("mismatch beyond w̄ at steps", "mismatch_row"), ("max realized mismatch (smallest w̄ consistent)",

@@ -169,5 +169,6 @@ def test_rounding_alone_never_proves_a_mismatch():
     half = ResidualTest.build(c.A, c.B, cert.M, problem.disturbance, h / 2)
     x1 = half.Phi @ (half.Phi @ x0 + half.Gamma @ u) + half.Gamma @ u      # the same step as two halves, w = 0
     r = test.residual(x0, u, x1)
-    assert not test.exceeded(r, test.rounding(x0, u, x1))
-    assert test.exceeded(r + 10 * test.rounding(x0, u, x1), test.rounding(x0, u, x1))
+    rounding = test.rounding(x1, test.Phi @ x0, test.Gamma @ u)
+    assert not test.exceeded(r, rounding)
+    assert test.exceeded(r + 10 * rounding, rounding)

@@ -275,6 +275,14 @@ def largest_disturbance(r1: float, r2: float, r3: float, rw: float, rbar_max: fl
     return np.inf if rw == 0 else room / rw
 
 
+def tolerated_disturbance(problem: Problem, cert: Certificate, rbar_max: float, rate: float) -> float:
+    """The largest w̄ this certificate tolerates at (just above, by 1e-9: its verified rate bound stays ≥ `rate`
+    after rounding) the rate, E the declared one or I (max_disturbance; docs/robustness.md (R4))."""
+    rw = rbar_w(problem.with_disturbance_bound(0.0), cert)
+    return largest_disturbance(rbar1(problem, cert), rbar2(problem, cert), rbar3(cert), rw, rbar_max,
+                               rate * (1 + 1e-9), problem.xhat_max, problem.uhat_max)
+
+
 def domain_drift(r1: float, r2: float, xhat_max: float | None, uhat_max: float | None) -> float:
     """sup of r̄1‖x̂‖ + r̄2‖û‖ on the abstract domain (Thm 4.2 (i)); inf if a needed bound is missing."""
     return _domain_term(r1, xhat_max) + _domain_term(r2, uhat_max)

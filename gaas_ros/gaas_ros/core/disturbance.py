@@ -10,8 +10,9 @@ import numpy as np
 
 from .errors import InputError
 from .fields import KeyMap, choice, integer, numbers, positive
-from .sampled import flow, log_norm, upper_integral
-from .systems import Disturbance, as_vector
+from . import certificate as cf
+from .sampled import flow, gain_integral, log_norm
+from .systems import Disturbance, as_vector, zoh
 
 SIGNALS = ("constant", "sinusoid", "random", "worst_case")
 GRID = 64                 # subintervals of a step for the upper integral of β(h) (docs/robustness.md, (R5))
@@ -89,14 +90,30 @@ def parse_signal(v: Any, path: str, n_w: int) -> Signal:
     return sig
 
 
+def held_step(A: np.ndarray, B: np.ndarray, E: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(Φ, Γ, Γ_w) of x_{k+1} = Φ x_k + Γ u_k + Γ_w w_k, u_k and w_k held over the step (the zero-order hold of
+    [B E]): the plant node's step and `gaas simulate --mode sampled`'s, so that live equals offline."""
+    Phi, G = zoh(A, np.hstack([B, E]), h)
+    return Phi, G[:, :B.shape[1]], G[:, B.shape[1]:]
+
+
 def residual_gain(M: np.ndarray, A: np.ndarray, E: np.ndarray, h: float, n_grid: int = GRID) -> float:
     """β(h) ≥ ∫_0^h ‖M^{1/2} e^{Aσ} E‖ dσ (docs/robustness.md, (R5)): the upper Riemann sum on n_grid
     subintervals with ‖M^{1/2} e^{A(σ+δ)} E‖ ≤ e^{μ_M(A) δ} ‖M^{1/2} e^{Aσ} E‖."""
-    w, V = np.linalg.eigh((M + M.T) / 2)
-    Mh, Mhi = (V * np.sqrt(w)) @ V.T, (V / np.sqrt(w)) @ V.T
+    return _beta(*_factor(M), A, E, h, n_grid)
+
+
+def _factor(M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(F, F⁻¹) with M = FᵀF, the factor every M-norm of the project is computed with (certificate.Metric)."""
+    metric = cf.Metric.of(M)
+    if metric is None:
+        raise InputError("the residual test needs M ≻ 0 (a verified certificate)")
+    return metric.factor()
+
+
+def _beta(F: np.ndarray, Fi: np.ndarray, A: np.ndarray, E: np.ndarray, h: float, n_grid: int) -> float:
     Phi, _ = flow(A, np.zeros((A.shape[0], 1)), h, n_grid)
-    values = np.array([np.linalg.norm(Mh @ P @ E, 2) for P in Phi])
-    return upper_integral(values, h / n_grid, log_norm(Mh, Mhi, A))
+    return gain_integral(F, Phi, E, h / n_grid, log_norm(F, Fi, A))
 
 
 @dataclass(frozen=True)
@@ -107,30 +124,28 @@ class ResidualTest:
 
     Phi: np.ndarray
     Gamma: np.ndarray
-    Mh: np.ndarray
+    Mh: np.ndarray         # F with M = FᵀF: ‖F v‖ = ‖M^{1/2} v‖
     beta: float
     noise_term: float
     bound: float           # β w̄ + noise term: the largest ‖M^{1/2} r_k‖ the assumption allows
 
     @staticmethod
     def build(A: np.ndarray, B: np.ndarray, M: np.ndarray, dist: Disturbance, h: float) -> ResidualTest:
-        from .systems import zoh
-
         Phi, Gamma = zoh(A, B, h)
-        w, V = np.linalg.eigh((M + M.T) / 2)
-        Mh = (V * np.sqrt(w)) @ V.T
-        beta = residual_gain(M, A, dist.E, h)
-        noise = dist.noise * (float(np.linalg.norm(Mh, 2)) + float(np.linalg.norm(Mh @ Phi, 2)))
-        return ResidualTest(Phi, Gamma, Mh, beta, noise, beta * dist.bound + noise)
+        F, Fi = _factor(M)
+        beta = _beta(F, Fi, A, dist.E, h, GRID)
+        noise = dist.noise * (float(np.linalg.norm(F, 2)) + float(np.linalg.norm(F @ Phi, 2)))
+        return ResidualTest(Phi, Gamma, F, beta, noise, beta * dist.bound + noise)
 
     def residual(self, x0: np.ndarray, u: np.ndarray, x1: np.ndarray) -> float:
         """‖M^{1/2} r_k‖."""
         return float(np.linalg.norm(self.Mh @ (x1 - self.Phi @ x0 - self.Gamma @ u)))
 
-    def rounding(self, x0: np.ndarray, u: np.ndarray, x1: np.ndarray) -> float:
-        """What floating point alone may leave in ‖M^{1/2} r_k‖: 64 u ‖M^{1/2}‖ (‖x_{k+1}‖ + ‖Φx_k‖ + ‖Γu_k‖), u the
-        unit roundoff (the step integrated in other pieces than Φ, Γ: a residual of 1e-14 at ‖x‖ = 40)."""
-        size = float(np.linalg.norm(x1) + np.linalg.norm(self.Phi @ x0) + np.linalg.norm(self.Gamma @ u))
+    def rounding(self, *terms: np.ndarray) -> float:
+        """What floating point alone may leave in ‖M^{1/2} r_k‖ for r_k = the difference of `terms` (x_{k+1}, Φx_k,
+        Γu_k): 64 u ‖M^{1/2}‖ Σ‖term‖, u the unit roundoff (the step integrated in other pieces than Φ, Γ: a
+        residual of 1e-14 at ‖x‖ = 40)."""
+        size = sum(float(np.linalg.norm(v)) for v in terms)
         return 64 * float(np.finfo(float).eps) * float(np.linalg.norm(self.Mh, 2)) * size
 
     def mismatch(self, residual: float) -> float:
@@ -139,5 +154,5 @@ class ResidualTest:
             0.0 if residual <= self.noise_term else np.inf)
 
     def exceeded(self, residual: float, rounding: float = 0.0) -> bool:
-        """True when the residual proves ‖w‖ > w̄ on this step (`rounding`: `self.rounding(x0, u, x1)`)."""
+        """True when the residual proves ‖w‖ > w̄ on this step (`rounding`: `self.rounding(x1, Φx0, Γu)`)."""
         return residual > self.bound * (1 + MISMATCH_RTOL) + rounding + 1e-15

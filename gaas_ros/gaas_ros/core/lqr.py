@@ -58,9 +58,7 @@ def lqr_certificates(problem: Problem, sel: Selection, beta: float, drift_fracti
         prob = problem.with_epsilon(eps)
         rmax = cf.drift_budget(a1, eps, drift_fraction)
         if disturbance_at is not None:
-            w = cf.largest_disturbance(cf.rbar1(prob, cert), cf.rbar2(prob, cert), cf.rbar3(cert),
-                                       cf.rbar_w(prob.with_disturbance_bound(0.0), cert), rmax,
-                                       disturbance_at * (1 + 1e-9), prob.xhat_max, prob.uhat_max)
+            w = cf.tolerated_disturbance(prob, cert, rmax, disturbance_at)
             if not (np.isfinite(w) and w > 0):
                 continue
             prob = prob.with_disturbance_bound(w)

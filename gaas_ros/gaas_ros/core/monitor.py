@@ -87,6 +87,12 @@ class AssumptionStep:
                 f"{self.bound:.6g}, {what} (realized mismatch {self.mismatch:.6g})")
 
 
+def mismatch_count(summary: dict[str, object]) -> str:
+    """The steps beyond w̄ of a run's summary as `gaas simulate` and `gaas launch` print them: 'N (first at t = …)'."""
+    first = summary["mismatch_first_t"]
+    return f"{summary['mismatch_steps']}" + ("" if first is None else f" (first at t = {first:.6g})")
+
+
 def violations(eps: float, max_V: float, max_output_error: float, jumps_failed: int, rbar_violations: int,
                max_input: float = 0.0, input_bound: float = np.inf, void_from: float | None = None) -> list[str]:
     """What a run's figures report against the guarantee (Thm 4.2: V_g, ‖y − ŷ‖ ≤ ε, r̄ ≤ r̄max; Cor. 4.3;
@@ -291,19 +297,18 @@ class RelationMonitor:
             held = (t - t_prev, x0, u0)
         h, x0, u0 = held
         test = self.residual_test(h)
-        return self.judge_residual(t, x, test.Phi @ x0 + test.Gamma @ u0, test, step,
-                                   lambda: test.rounding(x0, u0, x))
+        held_x, held_u = test.Phi @ x0, test.Gamma @ u0
+        return self.judge_residual(t, x, held_x + held_u, test, step, lambda: test.rounding(x, held_x, held_u))
 
     def judge_residual(self, t: float, x: np.ndarray, predicted: np.ndarray, test: ResidualTest,
                        step: int | None = None, rounding: Callable[[], float] | None = None) -> list[Finding]:
         """Count the step to (t, x) whose w = 0 prediction is `predicted`: r_k = x − predicted (docs/robustness.md,
         (R5)); the first step beyond the bound is an ERROR finding, later ones are counted. `rounding`: what
-        floating point may leave in ‖M^{1/2} r_k‖ (default 64 u ‖M^{1/2}‖ (‖x‖ + ‖predicted‖), u the unit
-        roundoff), computed only for a residual beyond the bound."""
+        floating point may leave in ‖M^{1/2} r_k‖ (default `test.rounding(x, predicted)`), computed only for a
+        residual beyond the bound."""
         residual = _norm(test.Mh @ (x - predicted))
         if rounding is None:
-            rounding = lambda: 64 * float(np.finfo(float).eps) * float(np.linalg.norm(test.Mh, 2)) * (  # noqa: E731
-                _norm(x) + _norm(predicted))
+            rounding = lambda: test.rounding(x, predicted)  # noqa: E731
         exceeded = test.exceeded(residual) and test.exceeded(residual, rounding())
         k = self.count["steps"] if step is None else step
         a = AssumptionStep(k, float(t), residual, test.bound, test.mismatch(residual), exceeded)

@@ -73,6 +73,12 @@ def upper_integral(values: np.ndarray, dt: float, mu: float) -> float:
     return float(np.exp(max(mu, 0.0) * dt) * dt * values[:-1].sum())
 
 
+def gain_integral(Mh: np.ndarray, Phi: np.ndarray, Z: np.ndarray, dt: float, mu: float) -> float:
+    """Upper integral of ‖M^{1/2} e^{Aτ} Z‖ over the grid of Φ(τ_j) = e^{Aτ_j} (S5); for Z = E it is β(h) of a
+    declared disturbance (docs/robustness.md, (R5))."""
+    return upper_integral(np.array([float(np.linalg.norm(Mh @ P @ Z, 2)) for P in Phi]), dt, mu)
+
+
 def flow(A: np.ndarray, B: np.ndarray, h: float, n_grid: int) -> tuple[np.ndarray, np.ndarray]:
     """Φ(s_j) = e^{A s_j} and Γ(s_j) = ∫_0^{s_j} e^{Aσ} dσ B on s_j = j h / n_grid, exactly (ZOH) (S2)."""
     Pd, Gd = zoh(A, B, h / n_grid)
@@ -129,8 +135,7 @@ def _step(problem: Problem, cert: Certificate, rbar_max: float, rate: float, h: 
     w_bar = problem.w_bar
     if w_bar:       # the abstract signals keep r̄max − r̄_w w̄ (R3); w adds w̄ ∫‖M^{1/2}e^{Aτ}E‖ ≤ w̄ β(h) (S15)
         budget = cf.signal_budget(problem, cert, rbar_max)
-        mE = np.array([float(np.linalg.norm(Mh @ P @ problem.disturbance.E, 2)) for P in Phi])
-        c_drift = budget * upper_integral(m0, dt, mu) + w_bar * upper_integral(mE, dt, mu)
+        c_drift = budget * upper_integral(m0, dt, mu) + w_bar * gain_integral(Mh, Phi, problem.disturbance.E, dt, mu)
         if rate == -np.inf:
             c_drift = np.inf
             notes.append(f"the disturbance's share r̄_w w̄ = {cf.disturbance_drift(problem, cert):.6g} leaves "
@@ -289,10 +294,9 @@ def sampled_certificate(problem: Problem, cert: Certificate, rbar_max: float, h:
     base = dict(h=float(h), epsilon=eps, contraction=st.rho, intersample_gain=st.G, intersample_drift=st.c,
                 jump_gain=st.J, continuous_drift_level=L, rate_bound=rate, jump_fraction=float(jump_fraction))
     if rate == -np.inf or L > eps or v0 > eps:
-        notes.append("the continuous certificate's own conditions fail (2 r̄max/a1 ≤ ε, r̄ ≤ r̄max on the domain, "
-                     "V_g(t0) ≤ ε): `gaas verify` names them" if not problem.w_bar else
-                     "the continuous certificate's own conditions fail (2 r̄max/a1 ≤ ε, r̄ + r̄_w w̄ ≤ r̄max on the "
-                     "domain, V_g(t0) ≤ ε; docs/robustness.md (R3)): `gaas verify` names them")
+        drift, cite = ("r̄ ≤ r̄max", "") if not problem.w_bar else ("r̄ + r̄_w w̄ ≤ r̄max", "; docs/robustness.md (R3)")
+        notes.append(f"the continuous certificate's own conditions fail (2 r̄max/a1 ≤ ε, {drift} on the domain, "
+                     f"V_g(t0) ≤ ε{cite}): `gaas verify` names them")
         return _failed(base, "drift", notes)
     if not st.rho < 1.0 or not np.isfinite(st.c):          # (also a non-finite ρ from an overflowing e^{Ah})
         if not st.rho < 1.0:

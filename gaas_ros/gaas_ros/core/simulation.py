@@ -25,7 +25,7 @@ import numpy as np
 from . import certificate as cf
 from .certificate import Certificate
 from .controllers import Controller, Mode
-from .disturbance import Signal
+from .disturbance import Signal, held_step
 from .errors import InputError
 from .governor import Governor, GovernorOptions, Limit, jump_fraction
 from .jumps import CONTINUOUS, JumpCheck
@@ -425,8 +425,7 @@ def _run_sampled(problem: Problem, rollout: AbstractRollout, monitor: RelationMo
     c = problem.concrete
     Phi, Gam = zoh(c.A, c.B, opt.step)
     if drive is not None:
-        Phi, GamBE = zoh(c.A, np.hstack([c.B, drive.E]), opt.step)
-        Gam, Gam_w = GamBE[:, :c.m], GamBE[:, c.m:]
+        Phi, Gam, Gam_w = held_step(c.A, c.B, drive.E, opt.step)
     steps = int(round((t_end - rollout.t) / opt.step))
     t0 = rollout.t
     x = x0.copy()

@@ -441,8 +441,7 @@ def _solve_in_box(problem: Problem, sel: Selection, a1: float, opt: SynthesisOpt
     rmax = cf.drift_budget(a1, eps, opt.drift_fraction)
     rate = _w_rate(opt)
     if rate is not None:                 # the largest w̄ this certificate tolerates at (just above) the rate
-        w = cf.largest_disturbance(cf.rbar1(prob, cert), cf.rbar2(prob, cert), cf.rbar3(cert), cf.rbar_w(prob, cert),
-                                   rmax, rate * (1 + 1e-9), prob.xhat_max, prob.uhat_max)
+        w = cf.tolerated_disturbance(prob, cert, rmax, rate)
         if not (np.isfinite(w) and w > 0):
             return _Point(a1, float("nan"), cert, eps, f"{status} but r̄1‖x̂‖ + r̄2‖û‖ + r̄3·rate use up r̄max")
         prob = prob.with_disturbance_bound(w)

@@ -21,6 +21,7 @@ from rclpy.qos import ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
+from ..core.disturbance import held_step
 from ..core.systems import zoh
 from .cdr import clock
 from .common import CLOCK, PLANT_INPUT, PLANT_STATE, GaasNode, run
@@ -65,9 +66,7 @@ class PlantSimulator(GaasNode):
             self.signal.check_live()
             if self.disturbance_scale:
                 self.signal = dataclasses.replace(self.signal, scale=self.signal.scale * self.disturbance_scale)
-            E = self.scenario.problem.disturbance.E
-            self.Phi, GamBE = zoh(c.A, np.hstack([c.B, E]), self.step)
-            self.Gam, self.Gam_w = GamBE[:, :c.m], GamBE[:, c.m:]
+            self.Phi, self.Gam, self.Gam_w = held_step(c.A, c.B, self.scenario.problem.disturbance.E, self.step)
         self.x = self.scenario.initial.x.copy()
         self.u = np.zeros(c.m)                   # realtime: held until the first input arrives
         self.u_k = -1                            # realtime: the step of the input in force

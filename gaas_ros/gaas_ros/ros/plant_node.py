@@ -251,7 +251,8 @@ class PlantSimulator(GaasNode):
             self.short_since = self.short_since or time.monotonic()
             if time.monotonic() - self.short_since < NAMING_GRACE:
                 return
-        gone = "; ".join(f"{p} (on {t})" for p, t in left.items()) or "a reader"
+        gone = ("; ".join(f"{p} (on {t})" for p, t in left.items())
+                or f"a reader (the ROS graph still lists {', '.join(sorted(now)) or 'none'})")
         text = (f"{gone} left the run at t = {self.time_of(self.k):g} ({subs}/{self.expected} readers of "
                 f"{PLANT_STATE} matched): it exited, was killed, or was silent for longer than the DDS "
                 f"participant lease ({lease_text()}); ending the run")

@@ -20,8 +20,9 @@ DELIVER_GRACE = DELIVER_TIMEOUT + STOP_GRACE[0]   # launcher, after SIGINT: a no
 SETTLE = 0.3             # launcher: between stop stages, reliable writers repair what is still in flight
 DRAIN = 1.0              # launcher: the recorder keeps listening this long after the loop nodes exited
 EXIT_GRACE = DELIVER_GRACE   # launcher: the planner and interface end by themselves within this after the plant
-NAMING_GRACE = 5.0       # plant: a reader DDS unmatched is named once the ROS graph drops its node (the graph can
-                         # lag the unmatch on a loaded machine), or the run ends after this without its name
+NAMING_GRACE = 30.0      # plant: a reader DDS unmatched is named once the ROS graph drops its node (the graph
+                         # lagged the unmatch by more than 5 s beside 2 CPU burners), or the run ends after this
+                         # naming the readers the graph still lists
 STACKS_LEAD = 0.5        # a hung teardown or exit prints every stack this long before it is ended (exit_report)
 READY_TIMEOUT = 60.0     # launcher: every process ready (lifecycle active, recorder subscribed) within this
 THREAD_JOIN = 5.0        # launcher, observer: a helper thread (output reader, spin thread) ends within this

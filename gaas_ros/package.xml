@@ -27,6 +27,7 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-cvxpy-pip</exec_depend>  <!-- pip: cvxpy, with its solvers clarabel and scs -->
+  <exec_depend>python3-mujoco-pip</exec_depend>  <!-- pip: mujoco (the MuJoCo plant, gaas linearize); no apt package -->
   <!-- Python: no rosdistro key; defined in rosdep.yaml next to this file (see README) -->
   <exec_depend>python3-mcap-pip</exec_depend>
   <exec_depend>python3-zstandard</exec_depend>

@@ -13,13 +13,15 @@ setup(
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/config", glob("config/*.yaml") + glob("config/*.json") + glob("config/*.xml")),
         ("share/" + package_name + "/config/examples", glob("config/examples/*.yaml")),
+        ("share/" + package_name + "/config/models", glob("config/models/*.xml")),    # MJCF of the MuJoCo plants
         ("share/" + package_name + "/launch", glob("launch/*.py")),
     ],
     # rclpy and the message packages come from ROS (a real install) or the pinned wheels
     # (requirements.txt); they are deliberately not pip requirements of the package.
-    # clarabel and scs are the SDP solvers cvxpy is asked for by name; zstandard compresses the MCAP chunks.
+    # clarabel and scs are the SDP solvers cvxpy is asked for by name; zstandard compresses the MCAP chunks;
+    # mujoco steps the MuJoCo plant (plant: {type: mujoco}) and linearizes its models (gaas linearize).
     install_requires=["setuptools", "numpy", "scipy", "cvxpy", "clarabel", "scs", "pyyaml", "matplotlib",
-                      "mcap", "zstandard"],
+                      "mcap", "zstandard", "mujoco"],
     zip_safe=True,
     maintainer="gaas_ros developers",
     maintainer_email="gaas_ros@example.invalid",

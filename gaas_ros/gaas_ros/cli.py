@@ -322,6 +322,46 @@ def _compare_governors(args: argparse.Namespace) -> int:
     return _verdict(args, v, v.passed and _sim_ok(results[POLICIES.index(chosen.policy)].summary()))
 
 
+def cmd_linearize(args: argparse.Namespace) -> int:
+    """A, B of a MuJoCo model about an operating point, the mismatch estimate w̄, a scenario skeleton (docs/mujoco.md)."""
+    import numpy as np
+    import yaml
+
+    from .core import linearize as lin
+    from .core.errors import InputError
+    from .report import table
+
+    f = lin.Dynamics(args.model, tuple(args.state), tuple(args.input), args.qpos, args.qvel, args.ctrl)
+    A, B = lin.linearize(f)
+    C = (lin.parse_matrix(args.output_C, "--output-C", f.n) if args.output_C is not None
+         else np.eye(f.n)[:1])            # default: the first joint's qpos
+    widths = np.broadcast_to(np.asarray(args.box, float), (f.n,)) if len(args.box) in (1, f.n) else None
+    if widths is None or np.any(widths < 0) or not np.all(np.isfinite(widths)):
+        raise InputError(f"--box: expected 1 or {f.n} non-negative half-widths, got {args.box}")
+    if not args.margin >= 1:
+        raise InputError(f"--margin: expected a safety factor ≥ 1, got {args.margin}")
+    sampled = lin.mismatch_estimate(f, A, B, widths, args.input_bound, args.samples, args.seed)
+    w_bar = args.margin * sampled
+    out = Path(args.output)
+    data = lin.scenario_skeleton(f, A, B, C, w_bar, args.epsilon, args.input_bound, args.step, out)
+    header = (f"# gaas linearize {Path(args.model).name}: A, B by central differences of qacc (mj_forward) at the "
+              f"operating point x0 = {f.x0.tolist()}, u0 = {f.u0.tolist()}.\n"
+              f"# disturbance.bound = {args.margin:g} × {sampled:.6g}, the largest ‖f(x, u) − A x − B u‖ over "
+              f"{args.samples} samples of the box x0 ± {widths.tolist()} (and its vertices) with ‖u − u0‖ ≤ "
+              f"{args.input_bound:g}.\n# An estimate, not a proof: the assumption monitor tests it on every step of "
+              f"a run (docs/mujoco.md).\n")
+    out.write_text(header + yaml.safe_dump(data, sort_keys=False, allow_unicode=True))
+    text = "\n".join([f"{f.path.name}: x = {', '.join(f.joints)} (qpos, then qvel), u = {', '.join(f.actuators)}",
+                      table([[f"A[{i}]", "  ".join(f"{v: .6g}" for v in row)] for i, row in enumerate(A)]
+                            + [[f"B[{i}]", "  ".join(f"{v: .6g}" for v in row)] for i, row in enumerate(B)],
+                            ["continuous-time model (central differences)", "row"]),
+                      f"largest sampled mismatch ‖f − Ax − Bu‖ = {sampled:.6g}; declared w̄ = {w_bar:.6g} "
+                      f"(× {args.margin:g})", f"wrote {out}"])
+    _emit(args, {"A": A, "B": B, "C": C, "x0": f.x0, "u0": f.u0, "sampled_mismatch": sampled, "w_bar": w_bar,
+                 "margin": args.margin, "output": str(out)}, text)
+    return EXIT_OK
+
+
 def cmd_launch(args: argparse.Namespace) -> int:
     from .launcher import Launch
 
@@ -471,6 +511,28 @@ def build_parser() -> argparse.ArgumentParser:
             s.add_argument("--against", choices=("baseline", "governor"), default="baseline",
                            help="baseline: gAAS beside Girard & Pappas 2009; governor: off, clip and spread")
         s.set_defaults(func=func)
+
+    s = sub.add_parser("linearize", help="linearize a MuJoCo model and write a scenario skeleton with a w̄ estimate")
+    s.add_argument("model", help="MJCF model file (.xml)")
+    s.add_argument("--state", nargs="+", required=True, metavar="JOINT",
+                   help="hinge/slide joints of x: x = their qpos, then their qvel, in this order")
+    s.add_argument("--input", nargs="+", required=True, metavar="ACTUATOR", help="actuators of u, in this order")
+    s.add_argument("--qpos", type=float, nargs="+", help="operating point: all nq qpos (default: keyframe 0, else qpos0)")
+    s.add_argument("--qvel", type=float, nargs="+", help="operating point: all nv qvel (default: keyframe 0, else 0)")
+    s.add_argument("--ctrl", type=float, nargs="+", help="operating point: all nu ctrl (default: keyframe 0, else 0)")
+    s.add_argument("--output-C", metavar="ROWS", help="output matrix C as YAML rows, e.g. '[[1, 0, 0, 0]]' "
+                   "(default: the first joint's qpos)")
+    s.add_argument("--epsilon", type=float, default=0.1, help="the scenario's ε (default 0.1)")
+    s.add_argument("--input-bound", type=float, default=10.0, help="b: ‖u‖ ≤ b, also the sampled u (default 10)")
+    s.add_argument("--box", type=float, nargs="+", default=[0.1], metavar="H",
+                   help="half-widths of the sampled state box around x0 (1 or n values; default 0.1)")
+    s.add_argument("--samples", type=int, default=4000, help="sampled (x, u) pairs (default 4000)")
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--margin", type=float, default=1.5, help="w̄ = margin × the largest sampled mismatch (default 1.5)")
+    s.add_argument("--step", type=float, default=0.01, help="the scenario's control step h (default 0.01)")
+    s.add_argument("--output", "-o", required=True, help="scenario skeleton to write (YAML)")
+    s.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
+    s.set_defaults(func=cmd_linearize)
 
     s = sub.add_parser("launch", help="run planner, interface, plant (and recorder) as ROS 2 processes")
     s.add_argument("scenario")

@@ -8,6 +8,7 @@ without the solver stack.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable
@@ -26,7 +27,8 @@ from .selection import select
 from .simulation import Initial, SimOptions
 from .synthesis_options import OBJECTIVES, SynthesisOptions
 from .disturbance import Signal, parse_signal
-from .systems import LTI, Disturbance, Problem, as_vector
+from .plants import PLANT_TYPES, PlantSpec, Push, actuator_ids, joint_ids, load_model
+from .systems import LTI, Disturbance, Problem, as_positive, as_vector
 from .verification import INPUT_FORMS
 
 if TYPE_CHECKING:
@@ -49,6 +51,7 @@ class Scenario:
     source: str
     governor: GovernorOptions = GovernorOptions()
     disturbance_signal: Signal | None = None     # w(t) of runs; None: w = 0 (docs/robustness.md)
+    plant: PlantSpec = PlantSpec()               # what the runs step: the LTI model or MuJoCo (docs/mujoco.md)
 
     def initial_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(x0, x̂0, û0) with û0 from the controller (initial.uhat, if given, was checked against it)."""
@@ -79,8 +82,21 @@ def write_certified(source: str | Path, problem: Problem, cert: Certificate, out
         data["disturbance"] = {**(data.get("disturbance") or {}), "bound": float(problem.w_bar)}
     if rbar_max is not None:        # synthesis.drift_fraction < 1: keep the room it left for jumps
         data["budget"] = {"rbar_max": float(rbar_max)}
+    _relocate_model(data, Path(source), Path(output))
     data["certificate"] = cert.to_dict()
     Path(output).write_text(yaml.safe_dump(data, sort_keys=False, allow_unicode=True))
+
+
+def _relocate_model(data: dict, source: Path, output: Path) -> None:
+    """A relative plant.model names a file next to the source scenario: keep it named from the output's folder."""
+    plant = data.get("plant")
+    if not isinstance(plant, dict) or not isinstance(plant.get("model"), str) or Path(plant["model"]).is_absolute():
+        return
+    model = (source.parent / plant["model"]).resolve()
+    try:
+        plant["model"] = str(Path(os.path.relpath(model, output.parent.resolve())))
+    except ValueError:             # another drive (Windows): keep it absolute
+        plant["model"] = str(model)
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -189,9 +205,63 @@ def parse_scenario(data: Any, source: str = "<dict>") -> Scenario:
                              saturate=sim.get("saturate", boolean, options.saturate))
         sim.done()
     governor = top.get("governor", _governor, GovernorOptions())
+    plant = top.get("plant", lambda v, k: _plant(KeyMap(v, k), concrete, Path(source).parent), PlantSpec())
+    if plant.type != "lti" and signal is not None:
+        raise InputError("disturbance.signal: a MuJoCo plant's mismatch is its own physics; drop the signal "
+                         "(plant.push applies an external force)")
     top.done()
     return Scenario(name, description, problem, cert, syn, rbar_max, input_form, controller, initial, uhat0,
-                    options, source, governor, signal)
+                    options, source, governor, signal, plant)
+
+
+def _names(v: Any, path: str) -> tuple[str, ...]:
+    """A non-empty list of names."""
+    items = a_list(v, path)
+    if not items:
+        raise InputError(f"{path}: expected at least one name, got an empty list")
+    return tuple(string(x, f"{path}[{i}]") for i, x in enumerate(items))
+
+
+def _plant(m: KeyMap, concrete: LTI, folder: Path) -> PlantSpec:
+    """`plant: {type: lti}` (the default) or `{type: mujoco, model, state, input, substeps?, push?}` (docs/mujoco.md):
+    the MJCF file is loaded here, so a missing file, a bad model or an unknown name is an error of the scenario."""
+    kind = m.get("type", choice(PLANT_TYPES), "lti")
+    if kind == "lti":
+        m.done()
+        return PlantSpec()
+    model_key = m.key("model")
+    path = Path(m.get("model", string))
+    path = path if path.is_absolute() else folder / path
+    state = m.get("state", _names)
+    inputs = m.get("input", _names)
+    substeps = m.get("substeps", integer, None)
+    if substeps is not None and substeps < 1:
+        raise InputError(f"{m.key('substeps')}: expected a positive integer, got {substeps}")
+    push = m.get("push", lambda v, k: _push(KeyMap(v, k)), None)
+    m.done()
+    model = load_model(path, model_key)
+    joint_ids(model, state, m.key("state"))
+    actuator_ids(model, inputs, m.key("input"))
+    if 2 * len(state) != concrete.n:
+        raise InputError(f"{m.key('state')}: {len(state)} joints give x of {2 * len(state)} entries (qpos, then qvel), "
+                         f"concrete.A is {concrete.n}x{concrete.n}")
+    if len(inputs) != concrete.m:
+        raise InputError(f"{m.key('input')}: {len(inputs)} actuators, concrete.B has {concrete.m} columns")
+    if push is not None:
+        import mujoco
+
+        if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, push.body) < 0:
+            raise InputError(f"{m.key('push')}.body: no body {push.body!r} in the model")
+    return PlantSpec("mujoco", path.resolve(), state, inputs, substeps, push)
+
+
+def _push(m: KeyMap) -> Push:
+    """`plant.push: {body, force: [fx, fy, fz], torque: [tx, ty, tz], after: s}` (world frame, xfrc_applied)."""
+    vec3 = lambda v, k: as_vector(numbers(v, k), k, 3)  # noqa: E731
+    out = Push(m.get("body", string), m.get("force", vec3, np.zeros(3)), m.get("torque", vec3, np.zeros(3)),
+               m.get("after", lambda v, k: float(as_positive(v, k, allow_zero=True)), 0.0))
+    m.done()
+    return out
 
 
 def _disturbance(m: KeyMap, n: int) -> tuple[Disturbance, Signal | None]:

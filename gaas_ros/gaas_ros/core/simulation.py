@@ -13,6 +13,10 @@ plant when given: in sampled mode w_k = w(t_k) is held over each step like u_k (
 mode w is held on pieces [t_i, t_{i+1}): exact for piecewise-constant w (constant; random, split at its breaks),
 while sinusoid and worst_case are evaluated at t_i and held for one hold step min(output_step, step). The
 monitor tests every step (piece) against ‖w‖ ≤ w̄ ((R5)). Without a signal the run is the w = 0 one, unchanged.
+
+A `plant` other than the scenario's LTI model (core/plants.py, e.g. MuJoCo; docs/mujoco.md) is stepped in sampled
+mode only, one step at a time: x_{k+1} = plant.step(u_k, h). The monitor still judges each step with the
+scenario's (A, B), so with a declared disturbance it measures the plant's mismatch with that model.
 """
 
 from __future__ import annotations
@@ -25,12 +29,13 @@ import numpy as np
 from . import certificate as cf
 from .certificate import Certificate
 from .controllers import Controller, Mode
-from .disturbance import Signal, held_step
+from .disturbance import Signal
 from .errors import InputError
 from .governor import Governor, GovernorOptions, Limit, jump_fraction
 from .jumps import CONTINUOUS, JumpCheck
 from .linalg import expm
 from .monitor import RelationMonitor, StepReport
+from .plants import LtiPlant, Plant
 from .rollout import (AbstractRollout, Event, IntervalBound, Segment, interval_bound, mode_matrix, segment_sups,
                       step_jumps)
 from .systems import Problem, as_positive, as_vector, zoh
@@ -130,15 +135,23 @@ class SimulationResult:
 def simulate(problem: Problem, cert: Certificate, controller: Controller, initial: Initial,
              options: SimOptions, rbar_max: float, label: str = "gaas",
              progress: Callable[[int, int, str], None] | None = None,
-             governor: GovernorOptions | None = None, signal: Signal | None = None) -> SimulationResult:
+             governor: GovernorOptions | None = None, signal: Signal | None = None,
+             plant: Plant | None = None) -> SimulationResult:
     """Simulate the loop from `initial` for options.duration; `progress(done, 100, text)` if given.
 
     With an active `governor` the abstract planner limits û's jumps (core/governor.py) with its planner
     step = options.step; margin `measured` needs the sampled mode (V_g measured at the steps). `signal`: the
-    disturbance w(t) driving the plant (Scenario.disturbance_signal; None: w = 0), needs problem.disturbance."""
+    disturbance w(t) driving the plant (Scenario.disturbance_signal; None: w = 0), needs problem.disturbance.
+    `plant`: what is stepped (core/plants.make_plant); None or an LtiPlant: the concrete system itself."""
     c, a = problem.concrete, problem.abstract
     if signal is not None and problem.disturbance is None:
         raise InputError("disturbance.signal: a signal needs a declared disturbance (E, bound)")
+    external = plant is not None and not isinstance(plant, LtiPlant)
+    if external and options.mode != "sampled":
+        raise InputError("simulation.mode: a plant other than the LTI model runs in sampled mode only "
+                         "(--mode sampled)")
+    if external and (plant.n, plant.m) != (c.n, c.m):
+        raise InputError(f"plant: the plant has n = {plant.n}, m = {plant.m}; the concrete system n = {c.n}, m = {c.m}")
     drive = _Drive(problem, cert, signal) if signal is not None else None
     x0 = as_vector(initial.x, "initial.x", c.n)
     xh0 = as_vector(initial.xhat, "initial.xhat", a.n)
@@ -157,7 +170,9 @@ def simulate(problem: Problem, cert: Certificate, controller: Controller, initia
     if options.mode == "continuous":
         _run_continuous(problem, cert, rollout, monitor, rec, x0, t_end, options, drive)
     else:
-        _run_sampled(problem, rollout, monitor, rec, x0, t_end, options, drive)
+        if external:
+            plant.reset(x0)
+        _run_sampled(problem, rollout, monitor, rec, x0, t_end, options, drive, plant if external else None)
     out = rec.result(label, options.mode, problem, rbar_max, monitor.checks)
     out.monitor = monitor.summary()
     if problem.disturbance is not None:
@@ -417,15 +432,16 @@ BLOCK = 1024  # sampled mode: steps propagated at once between events (powers of
 
 
 def _run_sampled(problem: Problem, rollout: AbstractRollout, monitor: RelationMonitor, rec: _Recorder,
-                 x0: np.ndarray, t_end: float, opt: SimOptions, drive: _Drive | None = None) -> None:
+                 x0: np.ndarray, t_end: float, opt: SimOptions, drive: _Drive | None = None,
+                 external: Plant | None = None) -> None:
     """Exact ZOH stepping, each step judged by the monitor as the interface judges it (the planner's interval
     bound and declared jumps, u from the monitor). Between events, where the loop is linear and u is not
     clipped, whole blocks of steps come from precomputed powers of the one-step map. With a disturbance
-    signal every step is single: w_k = w(t_k) held with u_k, x_{k+1} = Φ x_k + Γ u_k + Γ_w w_k."""
+    signal every step is single: w_k = w(t_k) held with u_k, x_{k+1} = Φ x_k + Γ u_k + Γ_w w_k (LtiPlant.step).
+    With an `external` plant (MuJoCo) every step is single too: x_{k+1} = external.step(u_k, h)."""
     c = problem.concrete
-    Phi, Gam = zoh(c.A, c.B, opt.step)
-    if drive is not None:
-        Phi, Gam, Gam_w = held_step(c.A, c.B, drive.E, opt.step)
+    lti = LtiPlant(c.A, c.B, drive.E if drive is not None else None)
+    Phi, Gam = lti.matrices(opt.step)
     steps = int(round((t_end - rollout.t) / opt.step))
     t0 = rollout.t
     x = x0.copy()
@@ -438,7 +454,7 @@ def _run_sampled(problem: Problem, rollout: AbstractRollout, monitor: RelationMo
     measured = gov is not None and gov.options.measures
     while k < steps:
         m = 0
-        if drive is None:
+        if drive is None and external is None:
             m, x, u = _sampled_block(problem, rollout, monitor, rec, x, u, t0, k, steps, opt, Phi, Gam, powers)
         if m == 0:
             if measured:             # the planner sees V_g(t_k) on plant/state t_k before it computes step k+1
@@ -447,10 +463,9 @@ def _run_sampled(problem: Problem, rollout: AbstractRollout, monitor: RelationMo
             segments, events = rollout.advance(t0 + (k + 1) * opt.step)
             rec.events += events
             bound = interval_bound(problem.abstract, segments)
-            x_next = Phi @ x + Gam @ u
-            if drive is not None:            # w_k from the state at t_k (x̂, û before the advance: at t_k⁺)
-                x_next = x_next + Gam_w @ drive.at(t_k, x, xhat_k, uhat_k)
-            x = x_next
+            # w_k from the state at t_k (x̂, û before the advance: at t_k⁺)
+            w = drive.at(t_k, x, xhat_k, uhat_k) if drive is not None else None
+            x = lti.advance(x, u, opt.step, w) if external is None else external.step(u, opt.step)
             r = monitor.step(rollout.t, x, rollout.xhat, rollout.uhat, rollout.rate(), bound, step_jumps(events))
             rec.add_step(r, x, rollout.xhat, rollout.uhat, rollout.rate(), bound.rate)
             u = r.u

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .core.certified import certify
-from .core.errors import GaasError
+from .core.errors import GaasError, InputError
 from .core.monitor import mismatch_count, violations
 from .ros.exit_report import PREFIX as EXIT_PREFIX, TEARDOWN
 from .ros.names import CLOCK
@@ -290,8 +290,10 @@ class Launch:
         self.governor_options = c.scenario.governor.overridden(o.get("governor"), o.get("governor_margin"),
                                                                o.get("governor_fraction"))
         self.governor_options.check_mode(self.mode)
-        if c.scenario.disturbance_signal is not None:
-            c.scenario.disturbance_signal.check_live()
+        signal = c.scenario.disturbance_signal
+        if signal is not None and signal.state_dependent and self.method != "gaas":
+            raise InputError(f"{self.scenario_path}: disturbance.signal worst_case runs live with --method gaas only "
+                             "(the plant takes e and M from the gAAS certificate); `gaas compare` runs it per method")
         self.loaded = c.scenario
         return c.path
 

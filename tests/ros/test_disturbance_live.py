@@ -44,6 +44,8 @@ def offline(path):
     ({"type": "random", "seed": 3, "period": 0.5, "scale": 0.999}, False),
     ({"type": "sinusoid", "amplitude": [0.007, 0.007], "frequency": 0.05, "scale": 0.999}, False),
     ({"type": "random", "seed": 3, "period": 0.5, "scale": 3.0}, True),
+    ({"type": "worst_case", "scale": 0.999}, False),     # the plant reads x̂_k, û_k for w_k (docs/robustness.md)
+    ({"type": "worst_case", "scale": 3.0}, True),
 ])
 def test_live_lockstep_counts_the_mismatch_as_offline(tmp_path, signal, void):
     path = scenario(tmp_path, signal)
@@ -84,8 +86,8 @@ def test_disturbance_scale_pushes_a_live_run_past_the_bound(tmp_path):
     assert live == offline(scaled).monitor["mismatch_steps"]
 
 
-def test_a_worst_case_signal_is_refused_live_with_the_reason(tmp_path):
+def test_a_worst_case_signal_runs_live_with_the_gaas_interface_only(tmp_path):
     path = scenario(tmp_path, {"type": "worst_case"})
-    r = gaas(["launch", str(path), "--quiet"], unique_domain())
-    assert r.returncode != 0
-    assert "worst_case depends on x̂ and û, which the plant does not read" in r.stdout + r.stderr
+    r = gaas(["launch", str(path), "--method", "baseline", "--quiet"], unique_domain())
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert "disturbance.signal worst_case runs live with --method gaas only" in r.stderr

@@ -58,12 +58,6 @@ class Signal:
             w = g / norm * dist.bound if norm > 0 else np.zeros(n_w)
         return self.scale * np.asarray(w, dtype=float)
 
-    def check_live(self) -> None:
-        """Refuse, naming why, a signal the plant node cannot apply: worst_case needs x̂ and û."""
-        if self.state_dependent:
-            raise InputError("disturbance.signal: worst_case depends on x̂ and û, which the plant does not read; "
-                             "run it offline (gaas simulate) or use constant, sinusoid or random live")
-
     def breaks(self, t0: float, t1: float) -> list[float]:
         """The times in (t0, t1) where a piecewise-constant signal changes (random: multiples of T)."""
         if self.kind != "random":

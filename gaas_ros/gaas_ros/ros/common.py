@@ -52,6 +52,7 @@ from .stopping import HURRY, STOP  # noqa: E402
 from .timeouts import ACK_TIMEOUT, DELIVER_TIMEOUT, LINGER  # noqa: E402
 
 MODES = ("lockstep", "realtime")
+AHEAD_MAX = 10          # lockstep: a stamp more steps ahead than this is "from the future" (planner lookahead ≤ 10)
 FOREIGN = ("refuse", "accept")
 SUCCESS, FAILURE = TransitionCallbackReturn.SUCCESS, TransitionCallbackReturn.FAILURE
 
@@ -359,6 +360,21 @@ class GaasNode(LifecycleNode):
         if self.mode == "lockstep" and k != last + 1:
             return None, (f"{topic}: stamp t = {t:.9g} s is from the future: the next step is "
                           f"t = {self.time_of(last + 1):.9g} s")
+        return k, ""
+
+    def buffered_index(self, topic: str, stamp_ns: int, done: int, held: dict[int, dict[str, object]]
+                       ) -> tuple[int | None, str]:
+        """Lockstep, a sample held until its step comes: (k, "") for a stamp on the grid, not before step
+        `done`, not already in `held`, at most AHEAD_MAX steps ahead (the planner's lookahead); else (None,
+        the defect)."""
+        k, t = self.index_of(stamp_ns), stamp_ns * 1e-9
+        if k is None:
+            return None, f"{topic}: stamp t = {t:.9g} s is not on the step grid t0 + k·h (h = {self.step:g} s)"
+        if k < done or topic in held.get(k, {}):
+            return None, f"{topic}: stamp t = {t:.9g} s repeats a sample already received (duplicate or out of order)"
+        if k > done + AHEAD_MAX:
+            return None, (f"{topic}: stamp t = {t:.9g} s is from the future: more than {AHEAD_MAX} steps after the "
+                          f"step awaited (t = {self.time_of(done):.9g} s)")
         return k, ""
 
     def reject(self, reason: str, t: float, label: str = "") -> None:

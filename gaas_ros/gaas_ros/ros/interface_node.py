@@ -45,7 +45,6 @@ STATUS_PERIOD = 0.25    # s (wall): an unchanged OK status is repeated at this p
 POLICIES = ("hold", "zero")
 PEER_PERIOD = 1.0       # s (wall): how often a running interface looks for abstract publishers that joined
 STALE_REPEAT = 5.0      # s (wall): lockstep repeats its "plant/state is stale" WARN at this period
-AHEAD_MAX = 10          # lockstep: a stamp more steps ahead than this is "from the future" (planner lookahead ≤ 10)
 
 
 class Interface(GaasNode):
@@ -194,15 +193,9 @@ class Interface(GaasNode):
             if topic == PLANT_STATE:
                 self.realtime_step(stamp, value)
             return
-        k, done = self.index_of(stamp), self.monitor.count["steps"]
-        t = stamp * 1e-9
+        k, defect = self.buffered_index(topic, stamp, self.monitor.count["steps"], self.pending)
         if k is None:
-            self.reject(f"{topic}: stamp t = {t:.9g} s is not on the step grid t0 + k·h (h = {self.step:g} s)")
-        elif k < done or topic in self.pending.get(k, {}):
-            self.reject(f"{topic}: stamp t = {t:.9g} s repeats a sample already received (duplicate or out of order)")
-        elif k > done + AHEAD_MAX:
-            self.reject(f"{topic}: stamp t = {t:.9g} s is from the future: more than {AHEAD_MAX} steps after the "
-                        f"step awaited (t = {self.time_of(done):.9g} s)")
+            self.reject(defect)
         else:
             self.pending.setdefault(k, {})[topic] = value
         while (k := self.monitor.count["steps"]) in self.pending and self.complete(k, self.pending[k]):

@@ -1,7 +1,8 @@
 """plant_simulator: integrates the concrete system exactly (ZOH, matrix exponential); owns /clock in lockstep.
 
 Lockstep step k: publish plant/state = x_k and /clock = t_k, wait for plant/input stamped t_k,
-then x_{k+1} = Φ x_k + Γ u_k. Lockstep waits for u_k however long its peers stall (a WARN every
+then x_{k+1} = Φ x_k + Γ u_k (+ Γ_w w_k under a declared disturbance's signal; the worst_case signal needs
+x̂_k and û_k too, so the plant then also reads abstract/state and abstract/input). Lockstep waits for u_k however long its peers stall (a WARN every
 step_timeout); it ends the run at once, with an ERROR naming it, only when a peer of the run leaves the
 graph (it exited, was killed, or was silent past the DDS participant lease, ros/dds.py) or a required
 reader of plant/state is unmatched. Before t_0 (once active) it waits until every expected subscriber of
@@ -24,11 +25,11 @@ from sensor_msgs.msg import JointState
 from ..core.disturbance import held_step
 from ..core.systems import zoh
 from .cdr import clock
-from .common import CLOCK, PLANT_INPUT, PLANT_STATE, GaasNode, run
+from .common import ABSTRACT_INPUT, ABSTRACT_STATE, CLOCK, PLANT_INPUT, PLANT_STATE, GaasNode, run
 from .dds import lease_text
 from .names import NODES, node_of
-from .messages import (ERROR, OK, WARN, MessageError, decode, diagnostics, joint_state, stamp_ns, status, topic_labels,
-                       vector)
+from .messages import (ERROR, OK, WARN, MessageError, decode, diagnostics, input_labels, joint_state, parse_input,
+                       stamp_ns, status, topic_labels, vector)
 from .timeouts import NAMING_GRACE
 
 
@@ -63,10 +64,16 @@ class PlantSimulator(GaasNode):
         # as `gaas simulate --mode sampled` (docs/robustness.md)
         self.signal, self.Gam_w = self.scenario.disturbance_signal, None
         if self.signal is not None:
-            self.signal.check_live()
             if self.disturbance_scale:
                 self.signal = dataclasses.replace(self.signal, scale=self.signal.scale * self.disturbance_scale)
             self.Phi, self.Gam, self.Gam_w = held_step(c.A, c.B, self.scenario.problem.disturbance.E, self.step)
+        # worst_case: w_k from e_k = x_k − P x̂_k − S û_k (the certificate's M, P, S), so step k waits for x̂_k, û_k
+        self.reads_abstract = self.signal is not None and self.signal.state_dependent
+        a = self.scenario.problem.abstract
+        self.abstract_labels = {ABSTRACT_STATE: topic_labels(ABSTRACT_STATE, a.n), ABSTRACT_INPUT: input_labels(a.m)}
+        self.abstract: dict[int, dict[str, np.ndarray]] = {}   # lockstep: step k → {topic: x̂_k or û_k}
+        self.latest: dict[str, np.ndarray] = {}                # realtime: the newest x̂, û
+        self.pending_u: np.ndarray | None = None               # lockstep: u_k, until x̂_k and û_k are in
         self.x = self.scenario.initial.x.copy()
         self.u = np.zeros(c.m)                   # realtime: held until the first input arrives
         self.u_k = -1                            # realtime: the step of the input in force
@@ -84,6 +91,9 @@ class PlantSimulator(GaasNode):
 
     def activate(self) -> None:
         self.sub_input = self.create_loop_subscription(JointState, PLANT_INPUT, self.on_input, "interface")
+        self.sub_abstract = [self.create_loop_subscription(JointState, t, lambda data, t=t: self.on_abstract(t, data),
+                                                           "abstract_planner")
+                             for t in (ABSTRACT_STATE, ABSTRACT_INPUT) if self.reads_abstract]
         self.started = self.said = time.monotonic()
         self.steady = Clock_(clock_type=ClockType.STEADY_TIME)   # timers must not wait for /clock: we own it
         self.waiting = self.create_timer(0.02, self.wait_for_peers, clock=self.steady)
@@ -126,7 +136,8 @@ class PlantSimulator(GaasNode):
             self.get_logger().error(f"not starting with {PLANT_INPUT} from another certificate: {text}")
             self.pub_diag.publish(diagnostics(self.time_of(0), [status(
                 "gaas_ros: plant_simulator", ERROR, f"certificate mismatch: {text}", {"steps": 0})]))
-        if subs >= self.expected and pubs >= 1 and interfaces and not wrong:
+        planner = all(s.get_publisher_count() >= 1 for s in self.sub_abstract)   # worst_case: x̂ and û heard
+        if subs >= self.expected and pubs >= 1 and interfaces and planner and not wrong:
             self.waiting.cancel()
             kind = "reliable subscribers" if self.mode == "lockstep" else "subscribers"   # ready_subscribers()
             self.get_logger().info(f"started: {subs} {kind} on {PLANT_STATE}, {self.steps} steps of {self.step:g} s")
@@ -145,7 +156,8 @@ class PlantSimulator(GaasNode):
             return
         waited = time.monotonic() - self.started
         missing = (f"{subs}/{self.expected} subscribers on {PLANT_STATE}, {len(interfaces)}/1 interface on this "
-                   f"certificate publishing {PLANT_INPUT} (it offers it once it hears the planner)")
+                   f"certificate publishing {PLANT_INPUT} (it offers it once it hears the planner)"
+                   + ("" if planner else f", the planner on {ABSTRACT_STATE} and {ABSTRACT_INPUT} (worst_case)"))
         if self.ready_timeout and waited > self.ready_timeout:
             self.waiting.cancel()
             self.get_logger().error(f"timed out after {self.ready_timeout:g} s waiting for the peers ({missing})")
@@ -192,25 +204,71 @@ class PlantSimulator(GaasNode):
         if self.pub_state.get_subscription_count() < self.expected:   # never step past a reader that left
             self.check_peers()
             return
+        if self.pending_u is not None:
+            self.reject_input(f"{PLANT_INPUT}: stamp t = {self.time_of(k):.9g} s repeats a sample already received "
+                              "(duplicate or out of order)")
+            return
         if self.wait_said:
             self.get_logger().info(f"{PLANT_INPUT} for t = {self.time_of(self.k):g} came after "
                                    f"{time.monotonic() - self.last_step_wall:.1f} s; going on")
             self.wait_said = 0.0
-        self.advance(u)
+        self.pending_u = u
+        self.try_step()
+
+    def on_abstract(self, topic: str, data: bytes) -> None:
+        """worst_case: x̂_k or û_k (lockstep: held until step k, the planner may be ahead; realtime: the newest)."""
+        try:
+            msg = decode(data, topic, self.abstract_labels[topic])
+            value = (vector(msg, len(self.abstract_labels[topic]), topic) if topic == ABSTRACT_STATE
+                     else parse_input(msg, self.scenario.problem.abstract.m, topic).uhat)
+        except MessageError as exc:
+            self.reject_input(str(exc))
+            return
+        if self.finished:
+            return
+        if self.mode == "realtime":
+            self.latest[topic] = value
+            return
+        k, defect = self.buffered_index(topic, msg.stamp, self.k, self.abstract)
+        if k is None:
+            self.reject_input(defect)
+            return
+        self.abstract.setdefault(k, {})[topic] = value
+        self.try_step()
+
+    def try_step(self) -> None:
+        """Lockstep: step k once u_k is in, and x̂_k, û_k too when the signal needs them."""
+        parts = self.abstract.get(self.k, {})
+        if self.pending_u is None or len(parts) < len(self.sub_abstract):
+            return
+        u, self.pending_u = self.pending_u, None
+        self.abstract.pop(self.k, None)
+        self.advance(u, parts)
         self.publish_step()
 
-    def advance(self, u: np.ndarray) -> None:
-        """x_{k+1} = Φ x_k + Γ u_k (+ Γ_w w(t_k) under a disturbance signal)."""
+    def advance(self, u: np.ndarray, abstract: dict[str, np.ndarray]) -> None:
+        """x_{k+1} = Φ x_k + Γ u_k (+ Γ_w w_k, w_k = w(t_k) under a disturbance signal; worst_case from
+        e_k = x_k − P x̂_k − S û_k, as `gaas simulate --mode sampled`)."""
         x = self.Phi @ self.x + self.Gam @ u
         if self.Gam_w is not None:
-            x = x + self.Gam_w @ self.signal.at(self.time_of(self.k), self.scenario.problem.disturbance)
+            x = x + self.Gam_w @ self.disturbance(abstract)
         self.x = x
         self.k += 1
+
+    def disturbance(self, abstract: dict[str, np.ndarray]) -> np.ndarray:
+        dist, t = self.scenario.problem.disturbance, self.time_of(self.k)
+        if not self.reads_abstract:
+            return self.signal.at(t, dist)
+        if len(abstract) < 2:                     # realtime before the planner's first samples: w = 0
+            return np.zeros(dist.n_w)
+        cert = self.certified.cert
+        e = self.x - cert.P @ abstract[ABSTRACT_STATE] - cert.S @ abstract[ABSTRACT_INPUT]
+        return self.signal.at(t, dist, cert.M, e)
 
     def realtime_tick(self) -> None:
         if self.finished:
             return
-        self.advance(self.u)
+        self.advance(self.u, self.latest)
         self.publish_step()
         now = time.monotonic()
         age = now - (self.input_wall or self.started_wall)

@@ -1,7 +1,8 @@
-"""plant_simulator: integrates the concrete system exactly (ZOH, matrix exponential); owns /clock in lockstep.
+"""plant_simulator: steps the scenario's plant (core/plants.py: its own LTI model exactly, ZOH and matrix
+exponential, or a MuJoCo model) with u held over each step; owns /clock in lockstep.
 
 Lockstep step k: publish plant/state = x_k and /clock = t_k, wait for plant/input stamped t_k,
-then x_{k+1} = Φ x_k + Γ u_k (+ Γ_w w_k under a declared disturbance's signal; the worst_case signal needs
+then x_{k+1} = plant step of x_k under u_k (LTI: Φ x_k + Γ u_k, + Γ_w w_k under a declared disturbance's signal; the worst_case signal needs
 x̂_k and û_k too, so the plant then also reads abstract/state and abstract/input). Lockstep waits for u_k however long its peers stall (a WARN every
 step_timeout); it ends the run at once, with an ERROR naming it, only when a peer of the run leaves the
 graph (it exited, was killed, or was silent past the DDS participant lease, ros/dds.py) or a required
@@ -22,8 +23,7 @@ from rclpy.qos import ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from ..core.disturbance import held_step
-from ..core.systems import zoh
+from ..core.plants import make_plant
 from .cdr import clock
 from .common import ABSTRACT_INPUT, ABSTRACT_STATE, CLOCK, PLANT_INPUT, PLANT_STATE, GaasNode, run
 from .dds import lease_text
@@ -59,14 +59,12 @@ class PlantSimulator(GaasNode):
         self.stale_inputs = 0
         c = self.scenario.problem.concrete
         self.sys = c
-        self.Phi, self.Gam = zoh(c.A, c.B, self.step)
+        self.plant = make_plant(self.scenario)    # reset to the scenario's initial x
         # the declared disturbance's signal: w_k = w(t_k) held over the step with u_k, x_{k+1} = Φx_k + Γu_k + Γ_w w_k,
         # as `gaas simulate --mode sampled` (docs/robustness.md)
-        self.signal, self.Gam_w = self.scenario.disturbance_signal, None
-        if self.signal is not None:
-            if self.disturbance_scale:
-                self.signal = dataclasses.replace(self.signal, scale=self.signal.scale * self.disturbance_scale)
-            self.Phi, self.Gam, self.Gam_w = held_step(c.A, c.B, self.scenario.problem.disturbance.E, self.step)
+        self.signal = self.scenario.disturbance_signal
+        if self.signal is not None and self.disturbance_scale:
+            self.signal = dataclasses.replace(self.signal, scale=self.signal.scale * self.disturbance_scale)
         # worst_case: w_k from e_k = x_k − P x̂_k − S û_k (the certificate's M, P, S), so step k waits for x̂_k, û_k
         self.reads_abstract = self.signal is not None and self.signal.state_dependent
         a = self.scenario.problem.abstract
@@ -74,7 +72,7 @@ class PlantSimulator(GaasNode):
         self.abstract: dict[int, dict[str, np.ndarray]] = {}   # lockstep: step k → {topic: x̂_k or û_k}
         self.latest: dict[str, np.ndarray] = {}                # realtime: the newest x̂, û
         self.pending_u: np.ndarray | None = None               # lockstep: u_k, until x̂_k and û_k are in
-        self.x = self.scenario.initial.x.copy()
+        self.x = self.plant.state
         self.u = np.zeros(c.m)                   # realtime: held until the first input arrives
         self.u_k = -1                            # realtime: the step of the input in force
         self.k = 0
@@ -247,12 +245,9 @@ class PlantSimulator(GaasNode):
         self.publish_step()
 
     def advance(self, u: np.ndarray, abstract: dict[str, np.ndarray]) -> None:
-        """x_{k+1} = Φ x_k + Γ u_k (+ Γ_w w_k, w_k = w(t_k) under a disturbance signal; worst_case from
-        e_k = x_k − P x̂_k − S û_k, as `gaas simulate --mode sampled`)."""
-        x = self.Phi @ self.x + self.Gam @ u
-        if self.Gam_w is not None:
-            x = x + self.Gam_w @ self.disturbance(abstract)
-        self.x = x
+        """x_{k+1}: the plant's step under u_k held (with w_k = w(t_k) under a disturbance signal; worst_case
+        from e_k = x_k − P x̂_k − S û_k, as `gaas simulate --mode sampled`)."""
+        self.x = self.plant.step(u, self.step, None if self.signal is None else self.disturbance(abstract))
         self.k += 1
 
     def disturbance(self, abstract: dict[str, np.ndarray]) -> np.ndarray:

@@ -91,3 +91,22 @@ def test_a_worst_case_signal_runs_live_with_the_gaas_interface_only(tmp_path):
     r = gaas(["launch", str(path), "--method", "baseline", "--quiet"], unique_domain())
     assert r.returncode == 2, r.stdout + r.stderr
     assert "disturbance.signal worst_case runs live with --method gaas only" in r.stderr
+
+
+@pytest.mark.parametrize("scale, void", [(0.999, False), (3.0, True)])
+def test_realtime_steps_are_tested_under_the_input_the_plant_held(tmp_path, scale, void):
+    """Realtime: plant/state's effort carries the u held over the step, so every step is tested as in lockstep
+    (which input arrived in time is not known to the interface)."""
+    path = scenario(tmp_path, {"type": "random", "seed": 3, "period": 0.5, "scale": scale})
+    r, bag = launch(tmp_path, path, "--mode", "realtime", "--duration", "5")
+    assert r.returncode == 0, r.stdout + r.stderr
+    live = int(re.search(r"mismatch beyond w̄ at steps\s+(\d+)", r.stdout).group(1))
+    rec = loaded(str(bag))
+    tested = rec["mismatch"][np.isfinite(rec["mismatch"])]
+    assert tested.size >= 25, tested.size      # of 50 steps (the first has none before it; realtime is best-effort)
+    if void:
+        assert live > 0 and "guarantee void from t = " in r.stdout, r.stdout
+        assert tested.max() > 0.01
+    else:
+        assert live == 0 and "verdict                          within ε" in r.stdout, r.stdout
+        assert 0.5 * 0.01 < tested.max() <= 0.01 * (1 + 1e-6)

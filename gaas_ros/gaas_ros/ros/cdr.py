@@ -65,11 +65,12 @@ class JointStateCodec:
         self.head = bytes(head)
         self.offset = 8 + len(head)                  # body offset where `position` starts
 
-    def encode(self, stamp_ns: int, position: np.ndarray, velocity: np.ndarray | None = None) -> bytes:
+    def encode(self, stamp_ns: int, position: np.ndarray, velocity: np.ndarray | None = None,
+               effort: np.ndarray | None = None) -> bytes:
         out = bytearray(LITTLE)
         out += _STAMP.pack(*divmod(stamp_ns, NS))
         out += self.head
-        for values in (position, velocity, None):     # position, velocity, effort
+        for values in (position, velocity, effort):
             n = 0 if values is None else len(values)
             out += b"\x00" * _pad(len(out) - 4, 4) + struct.pack("<I", n)
             if n:

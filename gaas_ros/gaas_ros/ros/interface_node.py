@@ -35,8 +35,8 @@ from .common import (ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, OUTPUT_ERRO
                      SIM_FUNCTION, GaasNode, run)
 from .names import MODEL_MISMATCH
 from .cdr import JointSample, float64
-from .messages import (ERROR, OK, WARN, AbstractInput, MessageError, decode, diagnostics, input_labels, joint_state,
-                       parse_input, parse_jumps, status, topic_labels, vector)
+from .messages import (ERROR, OK, WARN, AbstractInput, MessageError, decode, diagnostics, held_input, input_labels,
+                       joint_state, parse_input, parse_jumps, status, topic_labels, vector)
 from .names import node_of
 
 METHODS = ("gaas", "baseline")
@@ -86,6 +86,8 @@ class Interface(GaasNode):
         self.pending: dict[int, dict[str, object]] = {}
         self.latest: dict[str, tuple[float, object]] = {}
         self.last_stamp: dict[str, int] = {}              # realtime: newest stamp per topic
+        self.previous: tuple[int | None, np.ndarray] | None = None   # realtime: (k, x_k) of the last plant/state
+        self.mismatch_t = float("nan")                   # the step whose mismatch was published last
         self.last_state_wall: float | None = None         # wall time of the last plant/state
         self.stale_said = -STALE_REPEAT                   # wall time of the last lockstep staleness WARN
         self.last_u: np.ndarray | None = None
@@ -172,6 +174,7 @@ class Interface(GaasNode):
         try:
             msg = decode(data, topic, self.names.get(topic))
             value = self.parse(topic, msg)
+            held = held_input(msg, self.m, topic) if topic == PLANT_STATE else None
         except MessageError as exc:
             self.reject(str(exc))
             return
@@ -191,7 +194,7 @@ class Interface(GaasNode):
                 if found:               # said at once: the next plant/state may be long in coming, or never come
                     self.publish_status(stamp * 1e-9, float("nan"), float("nan"), found, True)
             if topic == PLANT_STATE:
-                self.realtime_step(stamp, value)
+                self.realtime_step(stamp, value, held)
             return
         k, defect = self.buffered_index(topic, stamp, self.monitor.count["steps"], self.pending)
         if k is None:
@@ -233,12 +236,20 @@ class Interface(GaasNode):
             self.done = True
             self.print_summary()
 
-    def realtime_step(self, stamp: int, x: np.ndarray) -> None:
+    def realtime_step(self, stamp: int, x: np.ndarray, held: np.ndarray | None) -> None:
+        """Step k as it comes: x_{k−1} → x_k tested against ‖w‖ ≤ w̄ under the u the plant held (its effort)
+        when x_{k−1} came too; then u_k from the newest abstract samples, or the stale policy."""
         now = time.monotonic()
-        if ABSTRACT_STATE not in self.latest or ABSTRACT_INPUT not in self.latest:
-            return
         t = stamp * 1e-9
         k = self.index_of(stamp)
+        previous, self.previous = self.previous, (k, x)
+        if self.assumed and held is not None and k is not None and previous and previous[0] == k - 1:
+            found = self.levels(self.monitor.assume(t, x, (self.step, previous[1], held), k))
+            self.publish_mismatch(t)
+            if found:
+                self.publish_status(t, float("nan"), float("nan"), found, True)
+        if ABSTRACT_STATE not in self.latest or ABSTRACT_INPUT not in self.latest:
+            return
         self.done = k is not None and k >= self.steps
         age = now - min(self.latest[ABSTRACT_STATE][0], self.latest[ABSTRACT_INPUT][0])
         if age > self.stale_timeout:                 # never extrapolate: the configured safe input instead
@@ -288,11 +299,17 @@ class Interface(GaasNode):
         r = self.monitor.step(t, x, xhat, inp.uhat, inp.rate, inp.bound, jumps, (u, clipped))
         self.pub_v.publish(float64(r.V))
         self.pub_err.publish(float64(r.output_error))
-        if self.assumed and (a := self.monitor.last_assumption()) is not None and a.t == t:
-            self.pub_mismatch.publish(float64(a.mismatch))
+        self.publish_mismatch(t)
         if finite:
             self.last_u = u
         self.publish_status(t, r.V, r.output_error, faults + self.levels(r.findings), final)
+
+    def publish_mismatch(self, t: float) -> None:
+        """The realized mismatch of the step to t, once, if it was tested (docs/robustness.md, (R6))."""
+        a = self.monitor.last_assumption() if self.assumed else None
+        if a is not None and a.t == t and t != self.mismatch_t:
+            self.mismatch_t = t
+            self.pub_mismatch.publish(float64(a.mismatch))
 
     def publish_status(self, t: float, V: float, err: float, faults: list[tuple[int, str]], force: bool) -> None:
         """A status on every fault, on every change of level, at the last step and every STATUS_PERIOD."""

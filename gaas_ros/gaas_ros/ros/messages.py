@@ -42,9 +42,10 @@ def to_time(t: float) -> Time:
     return Time(sec=ns // NS, nanosec=ns % NS)
 
 
-def joint_state(t: float, values: np.ndarray, labels: tuple[str, ...], velocity: np.ndarray | None = None) -> bytes:
+def joint_state(t: float, values: np.ndarray, labels: tuple[str, ...], velocity: np.ndarray | None = None,
+                effort: np.ndarray | None = None) -> bytes:
     """A sensor_msgs/JointState (CDR bytes, for a publisher of that type) stamped t."""
-    return codec(tuple(labels)).encode(stamp_ns(t), values, velocity)
+    return codec(tuple(labels)).encode(stamp_ns(t), values, velocity, effort)
 
 
 @lru_cache(maxsize=64)
@@ -70,6 +71,17 @@ def vector(msg: JointSample, size: int, topic: str) -> np.ndarray:
     if not np.isfinite(values).all():
         raise MessageError(f"{topic}: position has non-finite entries {values.tolist()}")
     return values
+
+
+def held_input(msg: JointSample, m: int, topic: str) -> np.ndarray | None:
+    """plant/state's effort in realtime: the u the plant held over the step into x_k (None: empty, as in
+    lockstep and at t0), else MessageError."""
+    u = msg.effort
+    if u.size == 0:
+        return None
+    if u.size != m or not np.isfinite(u).all():
+        raise MessageError(f"{topic}: effort (the u held over the step) must have {m} finite entries, got {u.tolist()}")
+    return u
 
 
 def optional_vector(values: object, size: int, topic: str, field: str) -> np.ndarray:

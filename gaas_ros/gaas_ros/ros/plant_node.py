@@ -75,6 +75,7 @@ class PlantSimulator(GaasNode):
         self.x = self.plant.state
         self.u = np.zeros(c.m)                   # realtime: held until the first input arrives
         self.u_k = -1                            # realtime: the step of the input in force
+        self.held: np.ndarray | None = None      # realtime: the u held over the step into x_k (plant/state's effort)
         self.k = 0
         self.labels = topic_labels(PLANT_STATE, c.n)
         self.input_labels = topic_labels(PLANT_INPUT, c.m)
@@ -167,7 +168,9 @@ class PlantSimulator(GaasNode):
     # --- stepping ---------------------------------------------------------------------------
     def publish_step(self) -> None:
         t = self.time_of(self.k)
-        self.pub_state.publish(joint_state(t, self.x, self.labels))    # first: the planner steps on it
+        # first: the planner steps on it. Realtime: effort = the u held over the step into x_k (the interface
+        # cannot know which input arrived in time), for the assumption test of that step (docs/robustness.md)
+        self.pub_state.publish(joint_state(t, self.x, self.labels, effort=self.held))
         if self.pub_clock is not None:
             self.pub_clock.publish(clock(stamp_ns(t)))
         self.last_step_wall = time.monotonic()
@@ -263,6 +266,7 @@ class PlantSimulator(GaasNode):
     def realtime_tick(self) -> None:
         if self.finished:
             return
+        self.held = self.u.copy()
         self.advance(self.u, self.latest)
         self.publish_step()
         now = time.monotonic()

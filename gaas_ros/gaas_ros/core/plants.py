@@ -108,6 +108,11 @@ class Push:
     after: float = 0.0
 
 
+def joint_labels(joints: tuple[str, ...]) -> tuple[str, ...]:
+    """The names of x = (qpos of the joints, then their qvel): plant/state's labels for a MuJoCo plant."""
+    return tuple(f"{j}.qpos" for j in joints) + tuple(f"{j}.qvel" for j in joints)
+
+
 @dataclass(frozen=True)
 class PlantSpec:
     """The scenario's `plant:` block; `model` is an absolute path (the file was loaded and checked)."""
@@ -118,6 +123,11 @@ class PlantSpec:
     input: tuple[str, ...] = ()
     substeps: int | None = None
     push: Push | None = None
+
+    @property
+    def labels(self) -> tuple[str, ...] | None:
+        """plant/state's names: the MuJoCo joints' (joint_labels), None for the LTI plant (x[0], …)."""
+        return joint_labels(self.state) if self.type == "mujoco" else None
 
 
 def load_model(path: Path, key: str = "plant.model") -> Any:
@@ -198,7 +208,7 @@ class MujocoPlant:
         self.dadr = np.array([self.model.jnt_dofadr[j] for j in jid], dtype=int)
         self.uadr = np.array(actuator_ids(self.model, self.actuators), dtype=int)
         self.n, self.m = 2 * len(jid), len(self.uadr)
-        self.labels = tuple(f"{j}.qpos" for j in self.joints) + tuple(f"{j}.qvel" for j in self.joints)
+        self.labels = joint_labels(self.joints)
         self.substeps = substeps
         self.timestep = float(self.model.opt.timestep)
         self.push = push

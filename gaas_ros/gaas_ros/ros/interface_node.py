@@ -36,7 +36,7 @@ from .common import (ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, OUTPUT_ERRO
 from .names import MODEL_MISMATCH
 from .cdr import JointSample, float64
 from .messages import (ERROR, OK, WARN, AbstractInput, MessageError, decode, diagnostics, held_input, input_labels,
-                       joint_state, parse_input, parse_jumps, status, topic_labels, vector)
+                       joint_state, parse_input, parse_jumps, state_labels, status, topic_labels, vector)
 from .names import node_of
 
 METHODS = ("gaas", "baseline")
@@ -97,7 +97,7 @@ class Interface(GaasNode):
         self.statuses = 0                                # /diagnostics messages published
         self.status_due, self.last_level = 0.0, None
         self.ulabels = topic_labels(PLANT_INPUT, self.m)
-        self.names = {PLANT_STATE: topic_labels(PLANT_STATE, self.n),      # as published
+        self.names = {PLANT_STATE: state_labels(self.scenario),      # as published
                       ABSTRACT_STATE: topic_labels(ABSTRACT_STATE, self.nr), ABSTRACT_INPUT: input_labels(self.mr)}
         self.pub_u = None                                # offered once the planner is heard and agrees (check_peers)
         self.pub_v = self.create_publisher(Float64, SIM_FUNCTION, self.qos)

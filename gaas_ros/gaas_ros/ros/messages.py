@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import TYPE_CHECKING
 
 import numpy as np
 from builtin_interfaces.msg import Time
@@ -27,6 +28,9 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from ..core.rollout import IntervalBound
 from .cdr import NS, CdrError, JointSample, JointStateCodec, decode_joint_state
 from .names import ABSTRACT_INPUT, ABSTRACT_STATE, PLANT_INPUT, PLANT_STATE
+
+if TYPE_CHECKING:
+    from ..core.scenario import Scenario
 
 
 class MessageError(ValueError):
@@ -104,6 +108,11 @@ def topic_labels(topic: str, n: int) -> tuple[str, ...]:
     """The names of a JointState topic's first n entries as the nodes publish them: x[0], …, u[0], …
     (abstract/input has INPUT_EXTRAS after them)."""
     return labels(PREFIXES[topic], n)
+
+
+def state_labels(scenario: Scenario) -> tuple[str, ...]:
+    """plant/state's names: a MuJoCo plant's joints (core/plants.joint_labels), else x[0], …"""
+    return scenario.plant.labels or topic_labels(PLANT_STATE, scenario.problem.concrete.n)
 
 
 INPUT_EXTRAS = ("sup_rate", "sup_xhat", "sup_uhat", "jumps")

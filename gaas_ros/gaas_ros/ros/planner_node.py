@@ -30,8 +30,8 @@ from ..core import certificate as cf
 from ..core.governor import Governor
 from ..core.rollout import AbstractRollout, IntervalBound, interval_bound, step_jumps
 from .common import ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, PLANT_STATE, GaasNode, run
-from .messages import (WARN, MessageError, decode, diagnostics, input_message, joint_state, jumps_message, topic_labels,
-                       status, vector)
+from .messages import (WARN, MessageError, decode, diagnostics, input_message, joint_state, jumps_message, state_labels,
+                       status, topic_labels, vector)
 
 KEEP = 64             # published steps kept for measuring V_g (realtime samples may arrive late)
 
@@ -66,7 +66,7 @@ class AbstractPlanner(GaasNode):
         self.states: dict[int, np.ndarray] = {}                     # k -> x_k not yet measured
         self.limits_reported = 0
         self.xlabels = topic_labels(ABSTRACT_STATE, a.n)
-        self.plant_labels = topic_labels(PLANT_STATE, sc.problem.concrete.n)
+        self.plant_labels = state_labels(sc)
         self.pub_state = self.create_publisher(JointState, ABSTRACT_STATE, self.qos)
         self.pub_input = self.create_publisher(JointState, ABSTRACT_INPUT, self.qos)
         self.pub_jumps = self.create_publisher(JointState, ABSTRACT_JUMPS, self.qos)

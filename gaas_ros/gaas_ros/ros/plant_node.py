@@ -29,7 +29,7 @@ from .common import ABSTRACT_INPUT, ABSTRACT_STATE, CLOCK, PLANT_INPUT, PLANT_ST
 from .dds import lease_text
 from .names import NODES, node_of
 from .messages import (ERROR, OK, WARN, MessageError, decode, diagnostics, input_labels, joint_state, parse_input,
-                       stamp_ns, status, topic_labels, vector)
+                       stamp_ns, state_labels, status, topic_labels, vector)
 from .timeouts import NAMING_GRACE
 
 
@@ -77,7 +77,7 @@ class PlantSimulator(GaasNode):
         self.u_k = -1                            # realtime: the step of the input in force
         self.held: np.ndarray | None = None      # realtime: the u held over the step into x_k (plant/state's effort)
         self.k = 0
-        self.labels = topic_labels(PLANT_STATE, c.n)
+        self.labels = state_labels(self.scenario)
         self.input_labels = topic_labels(PLANT_INPUT, c.m)
         self.pub_state = self.create_publisher(JointState, PLANT_STATE, self.qos)
         # /clock stays for recordings and replay; no node of the loop subscribes to it (they step on plant/state)

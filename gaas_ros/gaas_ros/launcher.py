@@ -23,6 +23,7 @@ from pathlib import Path
 
 from .core.certified import certify
 from .core.errors import GaasError, InputError
+from .core.plants import PlantSpec
 from .core.monitor import mismatch_count, violations
 from .ros.exit_report import PREFIX as EXIT_PREFIX, TEARDOWN
 from .ros.names import CLOCK
@@ -100,6 +101,7 @@ class Launch:
         self.lock = threading.Lock()
         self.observer = None
         self.expected: dict[str, int] | None = None    # per topic, told to the recorder at the stop
+        self.loaded = None                              # the certified scenario (certified_scenario)
 
     def options(self, scenario: str | None = None) -> dict[str, object]:
         """This run as the run options of run_description.py (what gaas.launch.py takes)."""
@@ -464,6 +466,7 @@ class Launch:
     def summary_data(self, wall: float, duration: float | None, code: int) -> dict[str, object]:
         """The summary as one JSON object (`gaas launch --json`)."""
         return {"method": self.method, "mode": self.mode, "exit_status": code,
+                "plant": None if self.loaded is None else plant_text(self.loaded.plant),
                 "certificate_id": getattr(self, "certificate_id", None), "interface": self.summary,
                 "governor": self.governor_summary,
                 "memory_mb": {p.name: {"ready": p.exit.get("rss_start_mb"), "end": p.exit.get("rss_end_mb")}
@@ -476,7 +479,10 @@ class Launch:
 
     def print_summary(self, wall: float, duration: float | None, code: int) -> None:
         s = self.summary or {}
-        rows = [("method", s.get("method", self.method)), ("mode", self.mode), ("exit status", code)]
+        rows = [("method", s.get("method", self.method)), ("mode", self.mode)]
+        if self.loaded is not None:
+            rows += [("plant", plant_text(self.loaded.plant))]
+        rows += [("exit status", code)]
         if s:
             rows += [("max ‖y − ŷ‖", f"{s['max_output_error']:.6g} against ε = {s['epsilon']:g} "
                       f"({'within' if s['max_output_error'] <= s['epsilon'] else 'EXCEEDS'} ε)"),
@@ -512,3 +518,11 @@ class Launch:
             return
         width = max(len(k) for k, _ in rows)
         print("\n".join(["gaas launch summary:"] + [f"  {k.ljust(width)}  {v}" for k, v in rows]), flush=True)
+
+
+def plant_text(spec: PlantSpec) -> str:
+    """The summary's plant row: the scenario's own model, or the MuJoCo model with its joints and actuators."""
+    if spec.type == "lti":
+        return "lti (the scenario's A, B)"
+    push = (f"; pushed: {spec.push.body} from t = {spec.push.after:g} s" if spec.push is not None else "")
+    return f"mujoco ({spec.model.name}: x from {', '.join(spec.state)}, u to {', '.join(spec.input)}{push})"

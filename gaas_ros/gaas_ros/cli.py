@@ -222,10 +222,13 @@ def _run(sc: Any, args: argparse.Namespace, with_baseline: bool) -> tuple[Any, l
     from .core.simulation import simulate
     from .core.verification import verify
 
+    from .core.plants import make_plant
+
     problem, cert, rmax, v, init, opts, gov = _sim_inputs(sc, args)
     signal = sc.disturbance_signal
+    plant = (lambda: make_plant(sc)) if sc.plant.type != "lti" else (lambda: None)   # a MuJoCo plant per run
     results = [simulate(problem, cert, sc.controller, init, opts, rmax, "gaas", _progress(not args.json), gov,
-                        signal)]
+                        signal, plant())]
     baseline = None
     if with_baseline:
         cert_b = baseline_certificate(problem, cert)
@@ -233,7 +236,7 @@ def _run(sc: Any, args: argparse.Namespace, with_baseline: bool) -> tuple[Any, l
         baseline = (cert_b, verify(problem, cert_b, rbar_max=rmax_b, input_form=v.bounds.input_form,
                                    initial=sc.initial_state()))
         results.append(simulate(problem, cert_b, sc.controller, init, opts, rmax_b, "baseline", governor=gov,
-                                signal=signal))
+                                signal=signal, plant=plant()))
     return (problem, cert, v), results, baseline
 
 

@@ -19,13 +19,17 @@ import os
 from dataclasses import dataclass
 from itertools import product
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .errors import InputError
 from .plants import actuator_ids, joint_ids, load_model
 from .systems import as_vector
+
+if TYPE_CHECKING:
+    from .certificate import Certificate
+    from .systems import Problem
 
 DELTA = 1e-6           # central-difference step (relative to max(1, |x_i|))
 SAFETY = 1.5           # the declared w̄ is SAFETY × the largest sampled mismatch
@@ -176,6 +180,24 @@ def mismatch_estimate(f: Dynamics, A: np.ndarray, B: np.ndarray, half_widths: np
     xs = box_samples(f.x0, np.asarray(half_widths, float), samples, rng)
     us = ball_samples(f.u0, input_radius, xs.shape[0], rng)
     return float(mismatch(f, A, B, xs, us).max())
+
+
+def certified_mismatch(f: Dynamics, problem: Problem, cert: Certificate, samples: int = 4000, seed: int = 0
+                       ) -> float:
+    """max ‖f(x, u) − A x − B u‖ (A, B the problem's) over the certified set: x = P x̂ + S û + e with V_g = ‖e‖_M ≤ ε
+    (half the samples on V_g = ε), x̂, û in the balls of abstract_bounds (0 where not given), u = u_g(x, x̂, û)
+    (eq. (linear explicit interface function)). An estimate from below of the largest mismatch a run that keeps
+    its guarantee can meet, not a bound."""
+    from . import certificate as cf
+
+    rng = np.random.default_rng(seed)
+    c, a = problem.concrete, problem.abstract
+    e = ellipsoid_samples(np.zeros(c.n), cert.M, problem.epsilon, samples, rng)
+    xh = ball_samples(np.zeros(a.n), problem.xhat_max or 0.0, samples, rng)
+    uh = ball_samples(np.zeros(a.m), problem.uhat_max or 0.0, samples, rng)
+    x = e + xh @ cert.P.T + uh @ cert.S.T
+    u = cf.interface_input(cert, x, xh, uh)
+    return float(mismatch(f, c.A, c.B, x, u).max())
 
 
 def scenario_skeleton(f: Dynamics, A: np.ndarray, B: np.ndarray, C: np.ndarray, w_bar: float, epsilon: float,

@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from .errors import InputError
+from .errors import GaasError, InputError
 from .systems import as_vector, zoh
 
 if TYPE_CHECKING:
@@ -29,6 +29,10 @@ if TYPE_CHECKING:
 PLANT_TYPES = ("lti", "mujoco")
 STEP_TOL = 1e-9        # h must be an integer multiple of the physics timestep to within this [s]
 HINGE, SLIDE = 3, 2    # mujoco.mjtJoint values of the joints a state may select (one qpos, one dof each)
+
+
+class PlantError(GaasError):
+    """The plant cannot go on (MuJoCo: the simulation diverged; it would reset itself to qpos0)."""
 
 
 @runtime_checkable
@@ -256,7 +260,18 @@ class MujocoPlant:
                 d.xfrc_applied[self.push_body, 3:] = self.push.torque if on else 0.0
             mj.mj_step(m, d)
             self.elapsed += float(m.opt.timestep)
+        bad = self._diverged()
+        if bad:
+            raise PlantError(f"MuJoCo: the simulation diverged {self.elapsed:g} s after reset ({bad}); "
+                             f"MuJoCo would reset it to qpos0, so the run stops here")
         return self.state
+
+    def _diverged(self) -> str:
+        """The MuJoCo warnings of a diverged simulation raised since the last reset ('' if none)."""
+        w = self._mj.mjtWarning
+        kinds = (("QPOS", w.mjWARN_BADQPOS), ("QVEL", w.mjWARN_BADQVEL), ("QACC", w.mjWARN_BADQACC),
+                 ("CTRL", w.mjWARN_BADCTRL))
+        return ", ".join(f"non-finite or huge {name}" for name, k in kinds if self.data.warning[int(k)].number > 0)
 
 
 def make_plant(scenario: Scenario) -> Plant:

@@ -89,6 +89,15 @@ def test_gaas_linearize_writes_a_scenario_that_loads(tmp_path: Path, capsys: pyt
     assert "an estimate, not a proof" in out.read_text().lower()
 
 
+def test_the_skeleton_has_at_most_m_abstract_integrators(tmp_path: Path) -> None:
+    """Two outputs, one input: one integrator, ŷ = (p̂, 0), as the cart-pole's spec."""
+    out = tmp_path / "cp.yaml"
+    assert main(["linearize", str(MODEL), "--state", "slider", "hinge", "--input", "push", "--samples", "50",
+                 "--output-C", "[[1, 0, 0, 0], [0, 5, 0, 0]]", "-o", str(out)]) == 0
+    sc = load_scenario(out)
+    assert sc.problem.abstract.C.tolist() == [[1.0], [0.0]] and sc.problem.abstract.m == 1
+
+
 @pytest.mark.parametrize("extra, message", [
     (["--state", "slider", "elbow"], "--state[1]: no joint 'elbow'"),
     (["--input", "motor"], "--input[0]: no actuator 'motor'"),

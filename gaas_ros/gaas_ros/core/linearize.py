@@ -203,23 +203,23 @@ def certified_mismatch(f: Dynamics, problem: Problem, cert: Certificate, samples
 def scenario_skeleton(f: Dynamics, A: np.ndarray, B: np.ndarray, C: np.ndarray, w_bar: float, epsilon: float,
                       input_bound: float, step: float, output: Path) -> dict[str, Any]:
     """A scenario for `gaas synthesize`: the linearization (A, B, C), the MuJoCo plant block, an abstract model of
-    one single integrator per output (x̂' = û, ŷ = x̂), a synthesis block, the estimated disturbance bound, a
-    constant û = 0 controller, sampled simulation at `step`."""
-    p = C.shape[0]
+    k = min(p, m) single integrators (x̂' = û, ŷ = the first k outputs, 0 for the rest: m_r ≤ m), a synthesis
+    block, the estimated disturbance bound, a constant û = 0 controller, sampled simulation at `step`."""
+    p, k = C.shape[0], min(C.shape[0], B.shape[1])
     model = os.path.relpath(f.path.resolve(), output.resolve().parent)
     x0 = f.x0
     return {
         "name": output.stem,
         "description": f"linearization of {f.path.name} by gaas linearize (edit: ε, b, the controller)",
         "concrete": {"A": A.tolist(), "B": B.tolist(), "C": C.tolist()},
-        "abstract": {"A": np.zeros((p, p)).tolist(), "B": np.eye(p).tolist(), "C": np.eye(p).tolist()},
+        "abstract": {"A": np.zeros((k, k)).tolist(), "B": np.eye(k).tolist(), "C": np.eye(p, k).tolist()},
         "epsilon": float(epsilon),
         "input_bound": float(input_bound),
         "disturbance": {"bound": float(w_bar)},          # E = I: w = f(x, u) − A x − B u
         "plant": {"type": "mujoco", "model": model, "state": list(f.joints), "input": list(f.actuators)},
         "synthesis": {"objective": "max_rate", "drift_fraction": 0.6},
-        "controller": {"type": "constant", "u": [0.0] * p},
-        "initial": {"x": x0.tolist(), "xhat": (C @ x0).tolist()},
+        "controller": {"type": "constant", "u": [0.0] * k},
+        "initial": {"x": x0.tolist(), "xhat": (C @ x0)[:k].tolist()},
         "simulation": {"mode": "sampled", "step": float(step), "duration": 10.0},
     }
 

@@ -332,6 +332,7 @@ def cmd_linearize(args: argparse.Namespace) -> int:
 
     from .core import linearize as lin
     from .core.errors import InputError
+    from .core.systems import as_positive
     from .report import table
 
     f = lin.Dynamics(args.model, tuple(args.state), tuple(args.input), args.qpos, args.qvel, args.ctrl)
@@ -341,6 +342,10 @@ def cmd_linearize(args: argparse.Namespace) -> int:
     widths = np.broadcast_to(np.asarray(args.box, float), (f.n,)) if len(args.box) in (1, f.n) else None
     if widths is None or np.any(widths < 0) or not np.all(np.isfinite(widths)):
         raise InputError(f"--box: expected 1 or {f.n} non-negative half-widths, got {args.box}")
+    if args.samples < 1:
+        raise InputError(f"--samples: expected a positive number of samples, got {args.samples}")
+    for key, value in (("--input-bound", args.input_bound), ("--epsilon", args.epsilon), ("--step", args.step)):
+        as_positive(value, key)
     if not args.margin >= 1:
         raise InputError(f"--margin: expected a safety factor ≥ 1, got {args.margin}")
     sampled = lin.mismatch_estimate(f, A, B, widths, args.input_bound, args.samples, args.seed)

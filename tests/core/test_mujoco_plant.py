@@ -15,7 +15,7 @@ import yaml
 from gaas_ros.core.disturbance import held_step
 from gaas_ros.core.errors import InputError
 from gaas_ros.core.plants import LtiPlant, MujocoPlant, Plant, Push, make_plant
-from gaas_ros.core.scenario import load_scenario, parse_scenario
+from gaas_ros.core.scenario import load_scenario, parse_scenario, write_certified
 from gaas_ros.core.simulation import SimOptions, simulate
 from gaas_ros.core.systems import zoh
 
@@ -201,3 +201,13 @@ def test_lti_scenario_runs_are_unchanged_by_the_plant_argument() -> None:
     a = simulate(problem, cert, sc.controller, sc.initial, opts, rmax)
     b = simulate(problem, cert, sc.controller, sc.initial, opts, rmax, plant=make_plant(sc))
     assert np.array_equal(a.x, b.x) and np.array_equal(a.V, b.V)
+
+
+def test_a_written_scenario_still_finds_its_model(tmp_path: Path) -> None:
+    """`gaas synthesize -o` elsewhere: the relative plant.model is rewritten relative to the output's folder."""
+    sc = load_scenario(CARTPOLE)
+    out = tmp_path / "deep" / "cartpole.yaml"
+    out.parent.mkdir()
+    write_certified(CARTPOLE, sc.problem, sc.certificate, out)
+    written = yaml.safe_load(out.read_text())["plant"]["model"]
+    assert not Path(written).is_absolute() and load_scenario(out).plant.model == MODEL.resolve()

@@ -253,18 +253,30 @@ class MujocoPlant:
         else:
             k = substeps_of(h, self.timestep)
         d.ctrl[self.uadr] = as_vector(u, "u", self.m)
-        for _ in range(k):
-            if self.push is not None:
-                on = self.elapsed >= self.push.after - STEP_TOL
-                d.xfrc_applied[self.push_body, :3] = self.push.force if on else 0.0
-                d.xfrc_applied[self.push_body, 3:] = self.push.torque if on else 0.0
-            mj.mj_step(m, d)
-            self.elapsed += float(m.opt.timestep)
+        dt = float(m.opt.timestep)
+        if self.push is None or self._push_on(self.elapsed) == self._push_on(self.elapsed + (k - 1) * dt):
+            self._apply_push(self.elapsed)            # the same for the whole step: MuJoCo's own loop
+            mj.mj_step(m, d, nstep=k)
+            self.elapsed += k * dt
+        else:                                         # the push starts inside this step
+            for _ in range(k):
+                self._apply_push(self.elapsed)
+                mj.mj_step(m, d)
+                self.elapsed += dt
         bad = self._diverged()
         if bad:
             raise PlantError(f"MuJoCo: the simulation diverged {self.elapsed:g} s after reset ({bad}); "
                              f"MuJoCo would reset it to qpos0, so the run stops here")
         return self.state
+
+    def _push_on(self, elapsed: float) -> bool:
+        return self.push is not None and elapsed >= self.push.after - STEP_TOL
+
+    def _apply_push(self, elapsed: float) -> None:
+        if self.push is not None:
+            on = self._push_on(elapsed)
+            self.data.xfrc_applied[self.push_body, :3] = self.push.force if on else 0.0
+            self.data.xfrc_applied[self.push_body, 3:] = self.push.torque if on else 0.0
 
     def _diverged(self) -> str:
         """The MuJoCo warnings of a diverged simulation raised since the last reset ('' if none)."""

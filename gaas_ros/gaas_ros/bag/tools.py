@@ -15,7 +15,7 @@ import yaml
 from ..core.errors import InputError
 from ..core.scenario import parse_scenario, read_yaml
 from ..ros.introspection import flatten, to_plain
-from ..ros.messages import topic_labels
+from ..ros.messages import state_labels, topic_labels
 from .reader import metadata, records, summary
 
 FAILED_JUMP = re.compile(r"jump at τ = ([-+0-9.eE]+)")    # the interface's ERRORs on a jump name its τ
@@ -112,11 +112,11 @@ def _stamp(m) -> float:
     return round(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, 9)
 
 
-def by_stamp(msgs: list, topic: str, size: int) -> dict[float, np.ndarray]:
+def by_stamp(msgs: list, topic: str, size: int, labels: tuple[str, ...] | None = None) -> dict[float, np.ndarray]:
     """The nodes' samples by stamp: the first `size` entries of `position`, from messages labelled as the nodes
-    label them (`topic_labels`: x[0] … x[size−1] first; abstract/input has labelled entries after them), first per
-    stamp. Anything else on the topic (injected, rejected live) is left out."""
-    want, out = list(topic_labels(topic, size)), {}
+    label them (`labels`, default `topic_labels`: x[0] … x[size−1] first; abstract/input has labelled entries
+    after them), first per stamp. Anything else on the topic (injected, rejected live) is left out."""
+    want, out = list(labels or topic_labels(topic, size)), {}
     for _, m in msgs:
         if list(m.name[:size]) == want and len(m.position) >= size:
             out.setdefault(_stamp(m), np.array(m.position[:size], dtype=float))
@@ -150,14 +150,16 @@ def loaded(path: str, scenario: str | None = None) -> dict[str, object]:
         text = meta["scenario"]
     else:
         raise InputError(f"{path}: no embedded scenario; pass --scenario FILE")
-    sc = parse_scenario(read_yaml(text, scenario or path), source=scenario or path)
+    # the plant's model is not needed to read a run (nor is it in the recording): not loaded
+    sc = parse_scenario(read_yaml(text, scenario or path), source=scenario or path, models=False)
     d = _series(path)
     for need in ("plant/state", "abstract/state", "abstract/input", "plant/input"):
         if not d.get(need):
             raise InputError(f"{path}: topic {need} has no messages")
     c, a = sc.problem.concrete, sc.problem.abstract
-    xs, xh, uh, us = (by_stamp(d[k], k, size) for k, size in (
-        ("plant/state", c.n), ("abstract/state", a.n), ("abstract/input", a.m), ("plant/input", c.m)))
+    xs = by_stamp(d["plant/state"], "plant/state", c.n, state_labels(sc))
+    xh, uh, us = (by_stamp(d[k], k, size) for k, size in (
+        ("abstract/state", a.n), ("abstract/input", a.m), ("plant/input", c.m)))
     t = np.array(sorted(set(xs) & set(xh) & set(uh) & set(us)))
     pick = lambda table: np.array([table[round(tt, 9)] for tt in t])  # noqa: E731
     x, xhat, uhat, u = pick(xs), pick(xh), pick(uh), pick(us)

@@ -153,7 +153,9 @@ def _yaml_reason(exc: yaml.YAMLError) -> str:
     return out.strip()
 
 
-def parse_scenario(data: Any, source: str = "<dict>") -> Scenario:
+def parse_scenario(data: Any, source: str = "<dict>", models: bool = True) -> Scenario:
+    """`models` False: a MuJoCo plant's MJCF file is not loaded nor its names checked (a recording's
+    embedded scenario, read where the model is not needed: bag tools)."""
     top = KeyMap(data, "")
     name = top.get("name", string, Path(source).stem)
     description = top.get("description", string, "")
@@ -205,7 +207,7 @@ def parse_scenario(data: Any, source: str = "<dict>") -> Scenario:
                              saturate=sim.get("saturate", boolean, options.saturate))
         sim.done()
     governor = top.get("governor", _governor, GovernorOptions())
-    plant = top.get("plant", lambda v, k: _plant(KeyMap(v, k), concrete, Path(source).parent), PlantSpec())
+    plant = top.get("plant", lambda v, k: _plant(KeyMap(v, k), concrete, Path(source).parent, models), PlantSpec())
     if plant.type != "lti" and signal is not None:
         raise InputError("disturbance.signal: a MuJoCo plant's mismatch is its own physics; drop the signal "
                          "(plant.push applies an external force)")
@@ -222,7 +224,7 @@ def _names(v: Any, path: str) -> tuple[str, ...]:
     return tuple(string(x, f"{path}[{i}]") for i, x in enumerate(items))
 
 
-def _plant(m: KeyMap, concrete: LTI, folder: Path) -> PlantSpec:
+def _plant(m: KeyMap, concrete: LTI, folder: Path, models: bool = True) -> PlantSpec:
     """`plant: {type: lti}` (the default) or `{type: mujoco, model, state, input, substeps?, push?}` (docs/mujoco.md):
     the MJCF file is loaded here, so a missing file, a bad model or an unknown name is an error of the scenario."""
     kind = m.get("type", choice(PLANT_TYPES), "lti")
@@ -239,15 +241,16 @@ def _plant(m: KeyMap, concrete: LTI, folder: Path) -> PlantSpec:
         raise InputError(f"{m.key('substeps')}: expected a positive integer, got {substeps}")
     push = m.get("push", lambda v, k: _push(KeyMap(v, k)), None)
     m.done()
-    model = load_model(path, model_key)
-    joint_ids(model, state, m.key("state"))
-    actuator_ids(model, inputs, m.key("input"))
+    if models:
+        model = load_model(path, model_key)
+        joint_ids(model, state, m.key("state"))
+        actuator_ids(model, inputs, m.key("input"))
     if 2 * len(state) != concrete.n:
         raise InputError(f"{m.key('state')}: {len(state)} joints give x of {2 * len(state)} entries (qpos, then qvel), "
                          f"concrete.A is {concrete.n}x{concrete.n}")
     if len(inputs) != concrete.m:
         raise InputError(f"{m.key('input')}: {len(inputs)} actuators, concrete.B has {concrete.m} columns")
-    if push is not None:
+    if push is not None and models:
         import mujoco
 
         if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, push.body) < 0:

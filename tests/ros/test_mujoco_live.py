@@ -1,0 +1,116 @@
+"""A MuJoCo plant behind the interface (issue 23, docs/mujoco.md): the cart-pole of the gallery live in
+lockstep equals the offline sampled run to 1e-9 with the same counts, keeps ε and the mismatch within the
+declared w̄ at every step; pushed beyond it, the assumption monitor flags it live as offline; realtime steps
+the physics against the wall clock; the three console scripts run it with --ros-args only."""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import yaml
+
+from gaas_ros.bag.reader import records
+from gaas_ros.bag.tools import loaded
+from gaas_ros.core.plants import make_plant
+from gaas_ros.core.scenario import load_scenario
+from gaas_ros.core.simulation import Initial, SimOptions, simulate
+
+from paths import ROOT
+from probe import Probe
+from rosproc import ros2_run, unique_domain
+from test_lockstep import assert_equal_trajectories, assert_same_counts, launch
+
+CARTPOLE = ROOT / "gaas_ros" / "config" / "examples" / "cartpole.yaml"
+LOOP = ("plant_simulator", "interface", "abstract_planner")
+LABELS = ["slider.qpos", "hinge.qpos", "slider.qvel", "hinge.qvel"]
+PUSHED = CARTPOLE.parent / "cartpole_pushed.yaml"      # plant.push: 0.02 N on the pole from t = 10 s
+
+
+def offline(path):
+    sc = load_scenario(path)
+    problem, cert, rmax, _ = sc.resolve()
+    x0, xh0, _ = sc.initial_state()
+    opts = SimOptions(duration=sc.simulation.duration, mode="sampled", step=sc.simulation.step, saturate=True)
+    return simulate(problem, cert, sc.controller, Initial(x0, xh0), opts, rmax, governor=sc.governor,
+                    plant=make_plant(sc))
+
+
+def variant(tmp_path, name: str, **plant) -> object:
+    data = yaml.safe_load(CARTPOLE.read_text())
+    data["plant"] = {**data["plant"], "model": str((CARTPOLE.parent / data["plant"]["model"]).resolve()), **plant}
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def mismatch_steps(stdout: str) -> int:
+    return int(re.search(r"mismatch beyond w̄ at steps\s+(\d+)", stdout).group(1))
+
+
+def test_the_cartpole_live_equals_offline_and_keeps_eps_and_the_mismatch(tmp_path):
+    r, bag = launch(tmp_path, CARTPOLE, "--fail-on-violation")
+    assert r.returncode == 0, r.stdout + r.stderr
+    off = offline(CARTPOLE)
+    assert off.monitor["mismatch_steps"] == 0 and mismatch_steps(r.stdout) == 0
+    assert "verdict                          within ε" in r.stdout, r.stdout
+    assert re.search(r"recorded / published\s+(\d+) / \1 on \d+ topics \(none lost\)", r.stdout), r.stdout
+    assert_same_counts(r.stdout, off)
+    rec = loaded(str(bag))
+    assert_equal_trajectories(rec, off)                # MuJoCo is deterministic: live = offline to 1e-9
+    w_bar = load_scenario(CARTPOLE).problem.w_bar
+    tested = rec["mismatch"][np.isfinite(rec["mismatch"])]
+    assert tested.size == rec["t"].size - 1 and 0 < tested.max() <= w_bar
+    assert float(rec["V"].max()) <= load_scenario(CARTPOLE).problem.epsilon
+    state = next(iter(records(bag, ["/plant/state"]))).message()
+    assert list(state.name) == LABELS
+
+
+def test_a_pushed_cartpole_is_flagged_live_as_offline(tmp_path):
+    path = PUSHED
+    r, _ = launch(tmp_path, path, "--fail-on-violation")
+    off = offline(path)
+    s = off.monitor
+    assert s["mismatch_steps"] > 0 and s["mismatch_first_t"] >= load_scenario(path).plant.push.after
+    assert r.returncode == 1 and mismatch_steps(r.stdout) == s["mismatch_steps"], r.stdout + r.stderr
+    assert f"guarantee void from t = {s['mismatch_first_t']:.9g}" in r.stdout, r.stdout
+    assert_same_counts(r.stdout, off)
+
+
+def test_the_cartpole_in_realtime_keeps_eps_and_the_mismatch(tmp_path):
+    r, bag = launch(tmp_path, CARTPOLE, "--mode", "realtime", "--duration", "3")
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert mismatch_steps(r.stdout) == 0 and "within ε" in r.stdout, r.stdout
+    tested = loaded(str(bag))["mismatch"]
+    assert np.isfinite(tested).sum() >= 0.5 * 3 / load_scenario(CARTPOLE).simulation.step
+
+
+def test_the_three_console_scripts_run_the_cartpole_with_ros_args_only():
+    domain = unique_domain()
+    procs = {n: ros2_run(n, {"scenario": CARTPOLE, "duration": 2}, domain) for n in LOOP}
+    try:
+        codes = {n: p.wait(240) for n, p in procs.items()}
+    finally:
+        for p in procs.values():
+            if p.popen.poll() is None:
+                p.stop()
+    assert codes == {n: 0 for n in LOOP}, {n: p.output for n, p in procs.items()}
+    assert "run complete" in procs["plant_simulator"].output
+
+
+def test_a_missing_model_leaves_the_plant_unconfigured_naming_it(tmp_path):
+    path = variant(tmp_path, "missing", model=str(tmp_path / "nowhere.xml"))
+    domain = unique_domain()
+    node = ros2_run("plant_simulator", {"scenario": path, "autostart": "false"}, domain)
+    probe = Probe(domain)
+    try:
+        assert probe.state("plant_simulator") == "unconfigured"
+        assert not probe.transition("plant_simulator", "configure")
+        assert probe.state("plant_simulator") == "unconfigured"
+        assert node.wait_for("configure failed", 30), node.output
+        line = next(line for line in node.lines if "configure failed" in line)
+        assert "plant.model" in line and "nowhere.xml" in line, line
+    finally:
+        probe.close()
+        code = node.stop()
+    assert code == 0, node.output

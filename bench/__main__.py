@@ -7,11 +7,11 @@ import platform
 import os
 import time
 
-from . import lockstep, realtime, recording, simulation, startup, synthesis
+from . import lockstep, plants, realtime, recording, simulation, startup, synthesis
 from .common import HEADER
 
 SUITES = {"startup": startup.bench, "lockstep": lockstep.bench, "realtime": realtime.bench, "synthesis": synthesis.bench, "simulation": simulation.bench,
-          "recording": recording.bench}
+          "recording": recording.bench, "plants": plants.bench}
 
 
 def main() -> None:

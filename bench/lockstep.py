@@ -16,12 +16,12 @@ from .ring import run_ring
 CONFIG = Path(__file__).resolve().parents[1] / "gaas_ros" / "config" / "case_study_1.yaml"
 
 
-def run_lockstep(steps: int, step: float = 0.1, executor: str = "lean") -> dict[str, float]:
+def run_lockstep(steps: int, step: float = 0.1, executor: str = "lean", scenario: Path = CONFIG) -> dict[str, float]:
     from gaas_ros.bag.reader import records
 
     with tempfile.TemporaryDirectory() as tmp:
         bag = Path(tmp) / "bench.mcap"
-        cmd = [sys.executable, "-m", "gaas_ros.cli", "launch", str(CONFIG), "--duration", str(steps * step),
+        cmd = [sys.executable, "-m", "gaas_ros.cli", "launch", str(scenario), "--duration", str(steps * step),
                "--step", str(step), "--record", str(bag), "--quiet", "--executor", executor]
         out = subprocess.run(cmd, capture_output=True, text=True, env=ros_env(domain()), timeout=1800)
         if out.returncode != 0:

@@ -18,7 +18,7 @@ from gaas_ros.core.simulation import Initial, SimOptions, simulate
 
 from paths import ROOT
 from probe import Probe
-from rosproc import ros2_run, unique_domain
+from rosproc import gaas, ros2_run, unique_domain
 from test_lockstep import assert_equal_trajectories, assert_same_counts, launch
 
 CARTPOLE = ROOT / "gaas_ros" / "config" / "examples" / "cartpole.yaml"
@@ -114,3 +114,13 @@ def test_a_missing_model_leaves_the_plant_unconfigured_naming_it(tmp_path):
         probe.close()
         code = node.stop()
     assert code == 0, node.output
+
+
+def test_a_diverging_model_ends_the_run_with_an_error_naming_it(tmp_path):
+    path = variant(tmp_path, "diverging", push={"body": "pole", "force": [1e30, 0, 0], "torque": [0, 0, 0],
+                                                "after": 0.05})
+    r = gaas(["launch", str(path)], unique_domain())        # not --quiet: the plant's ERROR is in its log
+    out = r.stdout + r.stderr
+    assert r.returncode == 1, out
+    assert re.search(r"\[plant_simulator\] \[ERROR\].*MuJoCo: the simulation diverged .*QACC.*ending the run", out), out
+    assert "gaas launch: plant_simulator exited with code 1" in out and "Traceback" not in out, out

@@ -23,7 +23,7 @@ from rclpy.qos import ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from ..core.plants import make_plant
+from ..core.plants import PlantError, make_plant
 from .cdr import clock
 from .common import ABSTRACT_INPUT, ABSTRACT_STATE, CLOCK, PLANT_INPUT, PLANT_STATE, GaasNode, run
 from .dds import lease_text
@@ -244,14 +244,23 @@ class PlantSimulator(GaasNode):
             return
         u, self.pending_u = self.pending_u, None
         self.abstract.pop(self.k, None)
-        self.advance(u, parts)
-        self.publish_step()
+        if self.advance(u, parts):
+            self.publish_step()
 
     def advance(self, u: np.ndarray, abstract: dict[str, np.ndarray]) -> None:
         """x_{k+1}: the plant's step under u_k held (with w_k = w(t_k) under a disturbance signal; worst_case
-        from e_k = x_k − P x̂_k − S û_k, as `gaas simulate --mode sampled`)."""
-        self.x = self.plant.step(u, self.step, None if self.signal is None else self.disturbance(abstract))
+        from e_k = x_k − P x̂_k − S û_k, as `gaas simulate --mode sampled`). False: the plant failed (a MuJoCo
+        model diverged), said with an ERROR, and the run ends."""
+        try:
+            self.x = self.plant.step(u, self.step, None if self.signal is None else self.disturbance(abstract))
+        except PlantError as exc:
+            self.get_logger().error(f"{exc} (t = {self.time_of(self.k):g}); ending the run")
+            self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(
+                "gaas_ros: plant_simulator", ERROR, str(exc), {"steps": self.k})]))
+            self.finish(1)
+            return False
         self.k += 1
+        return True
 
     def disturbance(self, abstract: dict[str, np.ndarray]) -> np.ndarray:
         dist, t = self.scenario.problem.disturbance, self.time_of(self.k)
@@ -267,7 +276,8 @@ class PlantSimulator(GaasNode):
         if self.finished:
             return
         self.held = self.u.copy()
-        self.advance(self.u, self.latest)
+        if not self.advance(self.u, self.latest):
+            return
         self.publish_step()
         now = time.monotonic()
         age = now - (self.input_wall or self.started_wall)

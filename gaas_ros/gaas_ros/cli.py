@@ -336,6 +336,10 @@ def cmd_linearize(args: argparse.Namespace) -> int:
     from .report import table
 
     f = lin.Dynamics(args.model, tuple(args.state), tuple(args.input), args.qpos, args.qvel, args.ctrl)
+    if args.certified:
+        return _certified_mismatch(args, f)
+    if not args.output:
+        raise InputError("--output: required (the scenario skeleton to write), unless --certified is given")
     A, B = lin.linearize(f)
     C = (lin.parse_matrix(args.output_C, "--output-C", f.n) if args.output_C is not None
          else np.eye(f.n)[:1])            # default: the first joint's qpos
@@ -368,6 +372,27 @@ def cmd_linearize(args: argparse.Namespace) -> int:
     _emit(args, {"A": A, "B": B, "C": C, "x0": f.x0, "u0": f.u0, "sampled_mismatch": sampled, "w_bar": w_bar,
                  "margin": args.margin, "output": str(out)}, text)
     return EXIT_OK
+
+
+def _certified_mismatch(args: argparse.Namespace, f: Any) -> int:
+    """gaas linearize --certified SCENARIO: the mismatch sampled on that scenario's certified set against its w̄."""
+    from .core import linearize as lin
+    from .core.errors import InputError
+    from .core.scenario import load_scenario
+
+    sc = load_scenario(args.certified)
+    problem, cert, _, _ = sc.resolve(_progress(not args.json))
+    if (problem.concrete.n, problem.concrete.m) != (f.n, f.m):
+        raise InputError(f"--certified: {args.certified} has n = {problem.concrete.n}, m = {problem.concrete.m}; "
+                         f"the model's selection n = {f.n}, m = {f.m}")
+    sampled = lin.certified_mismatch(f, problem, cert, args.samples, args.seed)
+    ok = args.margin * sampled <= problem.w_bar
+    text = (f"{sc.name}: largest ‖f(x, u) − A x − B u‖ sampled on V_g ≤ ε with u = u_g: {sampled:.6g} "
+            f"({args.samples} samples); × {args.margin:g} = {args.margin * sampled:.6g} "
+            f"{'≤' if ok else '>'} declared w̄ = {problem.w_bar:.6g} (an estimate, not a proof)")
+    _emit(args, {"scenario": sc.name, "sampled_mismatch": sampled, "margin": args.margin, "w_bar": problem.w_bar,
+                 "covered": ok}, text)
+    return EXIT_OK if ok else EXIT_FAIL
 
 
 def cmd_launch(args: argparse.Namespace) -> int:
@@ -538,7 +563,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--margin", type=float, default=1.5, help="w̄ = margin × the largest sampled mismatch (default 1.5)")
     s.add_argument("--step", type=float, default=0.01, help="the scenario's control step h (default 0.01)")
-    s.add_argument("--output", "-o", required=True, help="scenario skeleton to write (YAML)")
+    s.add_argument("--output", "-o", help="scenario skeleton to write (YAML; required unless --certified)")
+    s.add_argument("--certified", metavar="SCENARIO", help="instead: sample the mismatch on SCENARIO's certified "
+                   "set (V_g ≤ ε, u = u_g) and compare margin × it with its declared w̄ (exit 1 if larger)")
     s.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
     s.set_defaults(func=cmd_linearize)
 

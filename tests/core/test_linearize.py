@@ -125,3 +125,12 @@ def test_gaas_linearize_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture,
 def test_missing_model_is_an_input_error(tmp_path: Path) -> None:
     with pytest.raises(InputError, match=r"^MODEL: no MJCF file"):
         lin.Dynamics(tmp_path / "none.xml", ("slider",), ("push",))
+
+
+def test_gaas_linearize_certified_checks_the_declared_bound(capsys: pytest.CaptureFixture) -> None:
+    argv = ["linearize", str(MODEL), "--state", "slider", "hinge", "--input", "push", "--certified", str(CARTPOLE),
+            "--samples", "1000", "--json"]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["covered"] and 1.5 * out["sampled_mismatch"] <= out["w_bar"] == 0.015
+    assert main(argv + ["--margin", "3"]) == 1                  # 3 × 0.009 > 0.015: not covered

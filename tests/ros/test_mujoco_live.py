@@ -64,6 +64,8 @@ def test_the_cartpole_live_equals_offline_and_keeps_eps_and_the_mismatch(tmp_pat
     assert float(rec["V"].max()) <= load_scenario(CARTPOLE).problem.epsilon
     state = next(iter(records(bag, ["/plant/state"]))).message()
     assert list(state.name) == LABELS
+    p = gaas(["bag", "plot", str(bag), "-o", str(tmp_path / "plots")], unique_domain())   # with the mismatch panel
+    assert p.returncode == 0 and (tmp_path / "plots" / "cartpole_gaas_recorded.png").is_file(), p.stdout + p.stderr
 
 
 def test_a_pushed_cartpole_is_flagged_live_as_offline(tmp_path):

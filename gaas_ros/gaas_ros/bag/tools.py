@@ -212,6 +212,8 @@ def plot(path: str, outdir: str, scenario: str | None = None) -> list[Path]:
         ax[4].step(t, mismatch, where="pre", label=f"realized mismatch (max {np.nanmax(mismatch):.4g})")
         ax[4].axhline(w_bar, color="r", ls="--", label=f"w̄ = {w_bar:g}")
         ax[4].set_ylabel("mismatch")
+        if np.nanmax(mismatch) > 0:   # log: a run far inside w̄ (a MuJoCo plant near its operating point) shows
+            ax[4].set_yscale("log")   # its trace orders of magnitude below the bound, not a flat zero
     ax[-1].set_xlabel("t [s]")
     from ..plotting import marked_jumps
 

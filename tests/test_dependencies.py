@@ -26,6 +26,7 @@ KNOWN = {
     "matplotlib": ("matplotlib", "python3-matplotlib"),
     "mcap": ("mcap", "python3-mcap-pip"),
     "zstandard": ("zstandard", "python3-zstandard"),
+    "mujoco": ("mujoco", "python3-mujoco-pip"),
     "rclpy": (None, "rclpy"),
     "builtin_interfaces": (None, "builtin_interfaces"),
     "rcl_interfaces": (None, "rcl_interfaces"),
@@ -42,7 +43,8 @@ KNOWN = {
 # installed, and the recorder writes zstd chunks; the nodes become lifecycle nodes (lifecycle_msgs).
 RUNTIME_WITHOUT_IMPORT = {"zstandard", "lifecycle_msgs"}
 # Keys of ros/rosdistro rosdep/python.yaml; any other non-ROS key must be defined in gaas_ros/rosdep.yaml.
-ROSDISTRO_KEYS = {"python3-numpy", "python3-scipy", "python3-yaml", "python3-matplotlib", "python3-cvxpy-pip"}
+ROSDISTRO_KEYS = {"python3-numpy", "python3-scipy", "python3-yaml", "python3-matplotlib", "python3-cvxpy-pip",
+                  "python3-mujoco-pip"}
 
 
 def install_requires() -> set[str]:

@@ -6,6 +6,7 @@ the physics against the wall clock; the three console scripts run it with --ros-
 from __future__ import annotations
 
 import re
+from pathlib import Path
 
 import numpy as np
 import yaml
@@ -126,3 +127,5 @@ def test_a_diverging_model_ends_the_run_with_an_error_naming_it(tmp_path):
     assert r.returncode == 1, out
     assert re.search(r"\[plant_simulator\] \[ERROR\].*MuJoCo: the simulation diverged .*QACC.*ending the run", out), out
     assert "gaas launch: plant_simulator exited with code 1" in out and "Traceback" not in out, out
+    # MuJoCo's own warning, on stderr through our handler: no MUJOCO_LOG.TXT left in the working directory
+    assert "MuJoCo warning: Nan, Inf or huge value in QACC" in out and not (Path.cwd() / "MUJOCO_LOG.TXT").exists()

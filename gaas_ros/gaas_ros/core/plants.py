@@ -14,6 +14,7 @@ A third kind (a recorded or a hardware plant) implements the same five members a
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
@@ -134,10 +135,17 @@ class PlantSpec:
         return joint_labels(self.state) if self.type == "mujoco" else None
 
 
+def _warning(text: str) -> None:
+    """MuJoCo's warnings on stderr, one line each; MuJoCo's own handler also appends them to MUJOCO_LOG.TXT in
+    the working directory, a file a run must not leave behind (a divergence is a PlantError besides)."""
+    print(f"MuJoCo warning: {' '.join(text.split())}", file=sys.stderr, flush=True)
+
+
 def load_model(path: Path, key: str = "plant.model") -> Any:
     """mujoco.MjModel of an MJCF file, or an InputError naming `key`, the file and MuJoCo's reason (one line)."""
     import mujoco        # only a MuJoCo plant needs it
 
+    mujoco.set_mju_user_warning(_warning)
     if not path.is_file():
         raise InputError(f"{key}: no MJCF file {path}")
     try:

@@ -28,11 +28,14 @@ LABELS = ["slider.qpos", "hinge.qpos", "slider.qvel", "hinge.qvel"]
 PUSHED = CARTPOLE.parent / "cartpole_pushed.yaml"      # plant.push: 0.02 N on the pole from t = 10 s
 
 
+DURATION = 12.0       # s of the scenario's 30: the ramp out, the hold and, pushed, the push from t = 10 s
+
+
 def offline(path):
     sc = load_scenario(path)
     problem, cert, rmax, _ = sc.resolve()
     x0, xh0, _ = sc.initial_state()
-    opts = SimOptions(duration=sc.simulation.duration, mode="sampled", step=sc.simulation.step, saturate=True)
+    opts = SimOptions(duration=DURATION, mode="sampled", step=sc.simulation.step, saturate=True)
     return simulate(problem, cert, sc.controller, Initial(x0, xh0), opts, rmax, governor=sc.governor,
                     plant=make_plant(sc))
 
@@ -50,7 +53,7 @@ def mismatch_steps(stdout: str) -> int:
 
 
 def test_the_cartpole_live_equals_offline_and_keeps_eps_and_the_mismatch(tmp_path):
-    r, bag = launch(tmp_path, CARTPOLE, "--fail-on-violation")
+    r, bag = launch(tmp_path, CARTPOLE, "--fail-on-violation", "--duration", str(DURATION))
     assert r.returncode == 0, r.stdout + r.stderr
     off = offline(CARTPOLE)
     assert off.monitor["mismatch_steps"] == 0 and mismatch_steps(r.stdout) == 0
@@ -71,7 +74,7 @@ def test_the_cartpole_live_equals_offline_and_keeps_eps_and_the_mismatch(tmp_pat
 
 def test_a_pushed_cartpole_is_flagged_live_as_offline(tmp_path):
     path = PUSHED
-    r, _ = launch(tmp_path, path, "--fail-on-violation")
+    r, _ = launch(tmp_path, path, "--fail-on-violation", "--duration", str(DURATION))
     off = offline(path)
     s = off.monitor
     assert s["mismatch_steps"] > 0 and s["mismatch_first_t"] >= load_scenario(path).plant.push.after

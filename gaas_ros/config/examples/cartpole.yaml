@@ -96,7 +96,7 @@ initial:
 simulation:
   duration: 30
   mode: sampled
-  step: 0.01
+  step: 0.002
 budget:
   rbar_max: 0.1842372324416822
 certificate:

@@ -1,6 +1,6 @@
 # Gallery 5, pushed: cartpole.yaml (same certificate) with plant.push, a constant 0.02 N on the pole from t = 10 s.
 # The assumption monitor flags the first step after the push (realized mismatch 0.080 > w̄ = 0.015); V_g
-# exceeds ε 0.41 s later (docs/mujoco.md).
+# exceeds ε 0.416 s later (docs/mujoco.md).
 name: cartpole_pushed
 description: 'The cart-pole of cartpole.yaml with a constant 0.02 N push on the pole
   (x direction, at its centre of mass, data.xfrc_applied) from t = 10 s: a mismatch
@@ -102,7 +102,7 @@ initial:
 simulation:
   duration: 30
   mode: sampled
-  step: 0.01
+  step: 0.002
 budget:
   rbar_max: 0.1842372324416822
 certificate:

@@ -48,4 +48,4 @@ initial:
 simulation:
   duration: 30
   mode: sampled
-  step: 0.01
+  step: 0.002

@@ -39,7 +39,7 @@ def bench(quick: bool) -> list[Row]:
     n = 2000 if quick else 20000
     t_mj, t_lti = step_cost(mujoco, h, n), step_cost(LtiPlant(c.A, c.B), h, n)
     substeps = int(round(h / mujoco.timestep)) if mujoco.substeps is None else mujoco.substeps
-    rows = [Row(f"cart-pole plant step h = {h:g} s ({substeps} MuJoCo steps), µs/step, best of 3 × {n}",
+    rows = [Row(f"cart-pole plant step h = {h:g} s ({substeps} MuJoCo step{'s' if substeps != 1 else ''}), µs/step, best of 3 × {n}",
                 f"MuJoCo {t_mj * 1e6:.1f}", f"LTI (exact ZOH of the linearization): {t_lti * 1e6:.1f}",
                 f"{t_mj / t_lti:.1f}×", "(the cost of the physics)")]
     steps = 500 if quick else 2000

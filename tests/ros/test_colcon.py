@@ -29,3 +29,9 @@ def test_colcon_build_installs_executables_index_and_data(tmp_path):
     v = subprocess.run([str(lib / "gaas"), "verify", str(pkg / "share" / "gaas_ros" / "config" / "case_study_1.yaml")],
                        capture_output=True, text=True, env=env, cwd=tmp_path, timeout=300)
     assert v.returncode == 0 and "verdict: PASS" in v.stdout, v.stderr
+    # a MuJoCo scenario finds its installed MJCF model (config/models, named relative to the scenario)
+    cartpole = pkg / "share" / "gaas_ros" / "config" / "examples" / "cartpole.yaml"
+    assert (pkg / "share" / "gaas_ros" / "config" / "models" / "cartpole.xml").is_file()
+    v = subprocess.run([str(lib / "gaas"), "verify", str(cartpole)], capture_output=True, text=True, env=env,
+                       cwd=tmp_path, timeout=300)
+    assert v.returncode == 0 and "verdict: PASS" in v.stdout, v.stdout + v.stderr

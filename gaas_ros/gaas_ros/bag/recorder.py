@@ -1,4 +1,4 @@
-"""Recorder: raw CDR subscriptions written to rosbag2-compatible MCAP (DESIGN.md §6).
+"""Recorder: raw CDR subscriptions written to rosbag2-compatible MCAP (the README, "Recordings").
 
 The bytes are the ones raw subscriptions deliver (not re-serialized: in these wheels
 serialize_message pads the buffer). log_time = receive time, publish_time = the publisher's source

@@ -1,6 +1,7 @@
 """The gAAS certificate and every formula of the paper's Section 4, each in one function.
 
-Equation labels refer to ../shared/paper/gaas-continuous-time.tex.
+Equation labels refer to the paper, "Hierarchical Control for Continuous-time Systems via General Approximate
+Alternating Simulation Relations" (its LaTeX labels).
 """
 
 from __future__ import annotations

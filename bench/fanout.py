@@ -1,6 +1,6 @@
 """The floor of the lockstep topic interface: the run's message graph with no computation.
 
-Four minimal rclpy processes publish and take exactly what a lockstep step of the nodes does (DESIGN.md's
+Four minimal rclpy processes publish and take exactly what a lockstep step of the nodes does (the README's
 topic table, lookahead 1, QoS of ros/qos.py, one node per process, the lean loop): the plant publishes
 plant/state and /clock when u arrives; the planner publishes abstract/state and abstract/input for step
 k + 1 when plant/state k arrives; the interface publishes plant/input, V_g and ‖y − ŷ‖ once it has plant/state

@@ -2,8 +2,9 @@
 exponential, or a MuJoCo model) with u held over each step; owns /clock in lockstep.
 
 Lockstep step k: publish plant/state = x_k and /clock = t_k, wait for plant/input stamped t_k,
-then x_{k+1} = plant step of x_k under u_k (LTI: Φ x_k + Γ u_k, + Γ_w w_k under a declared disturbance's signal; the worst_case signal needs
-x̂_k and û_k too, so the plant then also reads abstract/state and abstract/input). Lockstep waits for u_k however long its peers stall (a WARN every
+then x_{k+1} = the plant's step from x_k under u_k (LTI: Φ x_k + Γ u_k, + Γ_w w_k under a declared
+disturbance's signal; the worst_case signal needs x̂_k and û_k too, so the plant then also reads
+abstract/state and abstract/input). Lockstep waits for u_k however long its peers stall (a WARN every
 step_timeout); it ends the run at once, with an ERROR naming it, only when a peer of the run leaves the
 graph (it exited, was killed, or was silent past the DDS participant lease, ros/dds.py) or a required
 reader of plant/state is unmatched. Before t_0 (once active) it waits until every expected subscriber of
@@ -247,7 +248,7 @@ class PlantSimulator(GaasNode):
         if self.advance(u, parts):
             self.publish_step()
 
-    def advance(self, u: np.ndarray, abstract: dict[str, np.ndarray]) -> None:
+    def advance(self, u: np.ndarray, abstract: dict[str, np.ndarray]) -> bool:
         """x_{k+1}: the plant's step under u_k held (with w_k = w(t_k) under a disturbance signal; worst_case
         from e_k = x_k − P x̂_k − S û_k, as `gaas simulate --mode sampled`). False: the plant failed (a MuJoCo
         model diverged), said with an ERROR, and the run ends."""

@@ -17,7 +17,7 @@ from __future__ import annotations
 import sys
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Any, Callable, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -154,40 +154,54 @@ def load_model(path: Path, key: str = "plant.model") -> Any:
         raise InputError(f"{key}: {path} is not a valid MJCF model ({' '.join(str(exc).split())})") from None
 
 
-def joint_ids(model: Any, names: tuple[str, ...], key: str = "plant.state") -> list[int]:
-    """The ids of hinge or slide joints by name (one qpos and one dof each), or an InputError naming `key`."""
+def _ids(model: Any, kind: Any, names: tuple[str, ...], key: str, noun: str, known: list[str],
+         check: Callable[[int, int], None] | None = None) -> list[int]:
+    """The ids of MuJoCo objects of `kind` by name, each once, or an InputError naming `key` (and what exists);
+    `check(i, id)` vets each one found."""
     import mujoco
 
     ids = []
     for i, name in enumerate(names):
-        j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+        j = mujoco.mj_name2id(model, kind, name)
         if j < 0:
-            known = [model.joint(k).name for k in range(model.njnt)]
-            raise InputError(f"{key}[{i}]: no joint {name!r} in the model (joints: {', '.join(known) or 'none'})")
-        if int(model.jnt_type[j]) not in (HINGE, SLIDE):
-            raise InputError(f"{key}[{i}]: joint {name!r} is not a hinge or slide joint (free and ball joints "
-                             f"have qpos and qvel of different sizes)")
+            raise InputError(f"{key}[{i}]: no {noun} {name!r} in the model ({noun}s: {', '.join(known) or 'none'})")
+        if check is not None:
+            check(i, j)
         ids.append(j)
     if len(set(ids)) != len(ids):
-        raise InputError(f"{key}: a joint is listed twice ({', '.join(names)})")
+        raise InputError(f"{key}: a {noun} is listed twice ({', '.join(names)})")
     return ids
+
+
+def joint_ids(model: Any, names: tuple[str, ...], key: str = "plant.state") -> list[int]:
+    """The ids of hinge or slide joints by name (one qpos and one dof each), or an InputError naming `key`."""
+    import mujoco
+
+    def hinge_or_slide(i: int, j: int) -> None:
+        if int(model.jnt_type[j]) not in (HINGE, SLIDE):
+            raise InputError(f"{key}[{i}]: joint {names[i]!r} is not a hinge or slide joint (free and ball joints "
+                             f"have qpos and qvel of different sizes)")
+
+    return _ids(model, mujoco.mjtObj.mjOBJ_JOINT, names, key, "joint",
+                [model.joint(k).name for k in range(model.njnt)], hinge_or_slide)
 
 
 def actuator_ids(model: Any, names: tuple[str, ...], key: str = "plant.input") -> list[int]:
     """The ids of actuators by name, or an InputError naming `key`."""
     import mujoco
 
-    ids = []
-    for i, name in enumerate(names):
-        a = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
-        if a < 0:
-            known = [model.actuator(k).name for k in range(model.nu)]
-            raise InputError(f"{key}[{i}]: no actuator {name!r} in the model "
-                             f"(actuators: {', '.join(known) or 'none'})")
-        ids.append(a)
-    if len(set(ids)) != len(ids):
-        raise InputError(f"{key}: an actuator is listed twice ({', '.join(names)})")
-    return ids
+    return _ids(model, mujoco.mjtObj.mjOBJ_ACTUATOR, names, key, "actuator",
+                [model.actuator(k).name for k in range(model.nu)])
+
+
+def body_id(model: Any, name: str, key: str = "plant.push.body") -> int:
+    """The id of a body by name (the one plant.push acts on), or an InputError naming `key`."""
+    import mujoco
+
+    b = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
+    if b < 0:
+        raise InputError(f"{key}: no body {name!r} in the model")
+    return b
 
 
 def substeps_of(h: float, timestep: float) -> int:
@@ -224,11 +238,7 @@ class MujocoPlant:
         self.substeps = substeps
         self.timestep = float(self.model.opt.timestep)
         self.push = push
-        self.push_body = -1
-        if push is not None:
-            self.push_body = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, push.body)
-            if self.push_body < 0:
-                raise InputError(f"plant.push.body: no body {push.body!r} in the model")
+        self.push_body = -1 if push is None else body_id(self.model, push.body)
         self.elapsed = 0.0
         self.reset(np.zeros(self.n))
 

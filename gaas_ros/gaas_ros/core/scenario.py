@@ -27,7 +27,7 @@ from .selection import select
 from .simulation import Initial, SimOptions
 from .synthesis_options import OBJECTIVES, SynthesisOptions
 from .disturbance import Signal, parse_signal
-from .plants import PLANT_TYPES, PlantSpec, Push, actuator_ids, joint_ids, load_model
+from .plants import PLANT_TYPES, PlantSpec, Push, actuator_ids, body_id, joint_ids, load_model
 from .systems import LTI, Disturbance, Problem, as_positive, as_vector
 from .verification import INPUT_FORMS
 
@@ -251,10 +251,7 @@ def _plant(m: KeyMap, concrete: LTI, folder: Path, models: bool = True) -> Plant
     if len(inputs) != concrete.m:
         raise InputError(f"{m.key('input')}: {len(inputs)} actuators, concrete.B has {concrete.m} columns")
     if push is not None and models:
-        import mujoco
-
-        if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, push.body) < 0:
-            raise InputError(f"{m.key('push')}.body: no body {push.body!r} in the model")
+        body_id(model, push.body, f"{m.key('push')}.body")
     return PlantSpec("mujoco", path.resolve(), state, inputs, substeps, push)
 
 

@@ -87,7 +87,6 @@ class Interface(GaasNode):
         self.latest: dict[str, tuple[float, object]] = {}
         self.last_stamp: dict[str, int] = {}              # realtime: newest stamp per topic
         self.previous: tuple[int | None, np.ndarray] | None = None   # realtime: (k, x_k) of the last plant/state
-        self.mismatch_t = float("nan")                   # the step whose mismatch was published last
         self.last_state_wall: float | None = None         # wall time of the last plant/state
         self.stale_said = -STALE_REPEAT                   # wall time of the last lockstep staleness WARN
         self.last_u: np.ndarray | None = None
@@ -299,16 +298,16 @@ class Interface(GaasNode):
         r = self.monitor.step(t, x, xhat, inp.uhat, inp.rate, inp.bound, jumps, (u, clipped))
         self.pub_v.publish(float64(r.V))
         self.pub_err.publish(float64(r.output_error))
-        self.publish_mismatch(t)
+        if jumps is not None:            # lockstep: the step was tested in monitor.step (realtime: as it came)
+            self.publish_mismatch(t)
         if finite:
             self.last_u = u
         self.publish_status(t, r.V, r.output_error, faults + self.levels(r.findings), final)
 
     def publish_mismatch(self, t: float) -> None:
-        """The realized mismatch of the step to t, once, if it was tested (docs/robustness.md, (R6))."""
+        """The realized mismatch of the step to t, if it was tested (docs/robustness.md, (R6))."""
         a = self.monitor.last_assumption() if self.assumed else None
-        if a is not None and a.t == t and t != self.mismatch_t:
-            self.mismatch_t = t
+        if a is not None and a.t == t:
             self.pub_mismatch.publish(float64(a.mismatch))
 
     def publish_status(self, t: float, V: float, err: float, faults: list[tuple[int, str]], force: bool) -> None:

@@ -13,12 +13,10 @@ import yaml
 
 from gaas_ros.bag.reader import records
 from gaas_ros.bag.tools import loaded
-from gaas_ros.core.scenario import load_scenario
-from gaas_ros.core.simulation import Initial, SimOptions, simulate
 
 from paths import ROOT
 from rosproc import gaas, unique_domain
-from test_lockstep import assert_equal_trajectories, assert_same_counts, launch
+from test_lockstep import assert_equal_trajectories, assert_same_counts, launch, offline
 
 CASE1 = yaml.safe_load((ROOT / "gaas_ros" / "config" / "case_study_1.yaml").read_text())
 
@@ -31,14 +29,6 @@ def scenario(tmp_path, signal: dict, bound: float = 0.01):
     return path
 
 
-def offline(path):
-    sc = load_scenario(path)
-    problem, cert, rmax, _ = sc.resolve()
-    x0, xh0, _ = sc.initial_state()
-    opts = SimOptions(duration=sc.simulation.duration, mode="sampled", step=sc.simulation.step, saturate=True)
-    return simulate(problem, cert, sc.controller, Initial(x0, xh0), opts, rmax, governor=sc.governor,
-                    signal=sc.disturbance_signal)
-
 
 @pytest.mark.parametrize("signal, void", [
     ({"type": "random", "seed": 3, "period": 0.5, "scale": 0.999}, False),
@@ -50,7 +40,7 @@ def offline(path):
 def test_live_lockstep_counts_the_mismatch_as_offline(tmp_path, signal, void):
     path = scenario(tmp_path, signal)
     r, bag = launch(tmp_path, path, "--fail-on-violation")
-    off = offline(path)
+    off = offline(path, saturate=True)
     s = off.monitor
     assert (s["mismatch_steps"] > 0) is void and (s["mismatch_first_t"] is not None) is void
     assert r.returncode == (1 if void else 0), r.stdout + r.stderr
@@ -83,7 +73,7 @@ def test_disturbance_scale_pushes_a_live_run_past_the_bound(tmp_path):
     assert r.returncode == 1 and "guarantee void from t = 0.1" in r.stdout, r.stdout + r.stderr
     scaled = scenario(tmp_path, {"type": "random", "seed": 3, "period": 0.5, "scale": 3.0})
     live = int(re.search(r"mismatch beyond w̄ at steps\s+(\d+)", r.stdout).group(1))
-    assert live == offline(scaled).monitor["mismatch_steps"]
+    assert live == offline(scaled, saturate=True).monitor["mismatch_steps"]
 
 
 def test_a_worst_case_signal_runs_live_with_the_gaas_interface_only(tmp_path):

@@ -7,6 +7,7 @@ import pytest
 
 from gaas_ros.bag.tools import loaded
 from gaas_ros.core.baseline import baseline_certificate, baseline_rbar_max
+from gaas_ros.core.plants import make_plant
 from gaas_ros.core.scenario import load_scenario
 from gaas_ros.core.simulation import Initial, SimOptions, simulate
 
@@ -14,17 +15,20 @@ from paths import CONFIG
 from rosproc import gaas, unique_domain
 
 
-def offline(path, step, duration, method="gaas", governor=None, saturate=False):
-    """The offline sampled simulation a live lockstep run must equal (the scenario's governor unless given)."""
+def offline(path, step=None, duration=None, method="gaas", governor=None, saturate=False):
+    """The offline sampled simulation a live lockstep run must equal: the scenario's step, duration and governor
+    unless given, its disturbance signal and its plant (LTI, or MuJoCo: core/plants.make_plant)."""
     sc = load_scenario(path)
     problem, cert, rmax, _ = sc.resolve()
     if method == "baseline":
         cert = baseline_certificate(problem, cert)
         rmax = baseline_rbar_max(problem, cert)
     x0, xh0, _ = sc.initial_state()
-    return simulate(problem, cert, sc.controller, Initial(x0, xh0), SimOptions(duration=duration, mode="sampled",
-                                                                             step=step, saturate=saturate),
-                    rmax, method, governor=governor or sc.governor)
+    opts = SimOptions(duration=duration or sc.simulation.duration, mode="sampled", step=step or sc.simulation.step,
+                      saturate=saturate)
+    return simulate(problem, cert, sc.controller, Initial(x0, xh0), opts, rmax, method,
+                    governor=governor or sc.governor, signal=sc.disturbance_signal,
+                    plant=make_plant(sc) if sc.plant.type != "lti" else None)
 
 
 def launch(tmp_path, scenario, *extra):

@@ -13,31 +13,18 @@ import yaml
 
 from gaas_ros.bag.reader import records
 from gaas_ros.bag.tools import loaded
-from gaas_ros.core.plants import make_plant
 from gaas_ros.core.scenario import load_scenario
-from gaas_ros.core.simulation import Initial, SimOptions, simulate
 
 from paths import ROOT
 from probe import Probe
 from rosproc import gaas, ros2_run, unique_domain
-from test_lockstep import assert_equal_trajectories, assert_same_counts, launch
+from test_lockstep import assert_equal_trajectories, assert_same_counts, launch, offline
+from test_standalone import LOOP, run_three
 
 CARTPOLE = ROOT / "gaas_ros" / "config" / "examples" / "cartpole.yaml"
-LOOP = ("plant_simulator", "interface", "abstract_planner")
 LABELS = ["slider.qpos", "hinge.qpos", "slider.qvel", "hinge.qvel"]
 PUSHED = CARTPOLE.parent / "cartpole_pushed.yaml"      # plant.push: 0.02 N on the pole from t = 10 s
-
-
 DURATION = 12.0       # s of the scenario's 30: the ramp out, the hold and, pushed, the push from t = 10 s
-
-
-def offline(path):
-    sc = load_scenario(path)
-    problem, cert, rmax, _ = sc.resolve()
-    x0, xh0, _ = sc.initial_state()
-    opts = SimOptions(duration=DURATION, mode="sampled", step=sc.simulation.step, saturate=True)
-    return simulate(problem, cert, sc.controller, Initial(x0, xh0), opts, rmax, governor=sc.governor,
-                    plant=make_plant(sc))
 
 
 def variant(tmp_path, name: str, **plant) -> object:
@@ -55,7 +42,7 @@ def mismatch_steps(stdout: str) -> int:
 def test_the_cartpole_live_equals_offline_and_keeps_eps_and_the_mismatch(tmp_path):
     r, bag = launch(tmp_path, CARTPOLE, "--fail-on-violation", "--duration", str(DURATION))
     assert r.returncode == 0, r.stdout + r.stderr
-    off = offline(CARTPOLE)
+    off = offline(CARTPOLE, duration=DURATION, saturate=True)
     assert off.monitor["mismatch_steps"] == 0 and mismatch_steps(r.stdout) == 0
     assert "verdict                          within ε" in r.stdout, r.stdout
     assert re.search(r"recorded / published\s+(\d+) / \1 on \d+ topics \(none lost\)", r.stdout), r.stdout
@@ -75,7 +62,7 @@ def test_the_cartpole_live_equals_offline_and_keeps_eps_and_the_mismatch(tmp_pat
 def test_a_pushed_cartpole_is_flagged_live_as_offline(tmp_path):
     path = PUSHED
     r, _ = launch(tmp_path, path, "--fail-on-violation", "--duration", str(DURATION))
-    off = offline(path)
+    off = offline(path, duration=DURATION, saturate=True)
     s = off.monitor
     assert s["mismatch_steps"] > 0 and s["mismatch_first_t"] >= load_scenario(path).plant.push.after
     assert r.returncode == 1 and mismatch_steps(r.stdout) == s["mismatch_steps"], r.stdout + r.stderr
@@ -92,14 +79,7 @@ def test_the_cartpole_in_realtime_keeps_eps_and_the_mismatch(tmp_path):
 
 
 def test_the_three_console_scripts_run_the_cartpole_with_ros_args_only():
-    domain = unique_domain()
-    procs = {n: ros2_run(n, {"scenario": CARTPOLE, "duration": 2}, domain) for n in LOOP}
-    try:
-        codes = {n: p.wait(240) for n, p in procs.items()}
-    finally:
-        for p in procs.values():
-            if p.popen.poll() is None:
-                p.stop()
+    codes, procs = run_three({"scenario": CARTPOLE, "duration": 2}, LOOP, [0.0, 0.0, 0.0])
     assert codes == {n: 0 for n in LOOP}, {n: p.output for n, p in procs.items()}
     assert "run complete" in procs["plant_simulator"].output
 

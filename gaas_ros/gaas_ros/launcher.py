@@ -2,11 +2,11 @@
 
 The run is described once (run_description.py, shared with launch/gaas.launch.py). The certificate is
 resolved and verified once (core/certified.py) before any node starts; the four processes start at
-once. Readiness and the run's start and end are seen through ROS (run_observer.py: the nodes'
-lifecycle states, the recorder's subscriptions in the graph, the plant's statuses on /diagnostics),
-never through their output. The planner and the interface end by themselves when the run completes;
-on SIGINT/SIGTERM, or when a process dies, the others get SIGINT, then SIGTERM, then SIGKILL. Their
-output is echoed with a prefix; their exit reports (ros/exit_report.py) give the summary.
+once. Readiness, the run's start and end and its results are seen through ROS (run_observer.py: the
+nodes' lifecycle states, the recorder's subscriptions in the graph, the plant's run phase on /diagnostics,
+every process's run report, ros/run_report.py), never through their output, which is only echoed with a
+prefix. The planner and the interface end by themselves when the run completes; on SIGINT/SIGTERM, or
+when a process dies, the others get SIGINT, then SIGTERM, then SIGKILL.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from .core.certified import certify
 from .core.errors import GaasError, InputError
 from .core.plants import PlantSpec
 from .core.monitor import mismatch_count, violations
-from .ros.exit_report import PREFIX as EXIT_PREFIX, TEARDOWN
+from .ros.run_report import COMPLETE, RunReport, delivered_counts
 from .ros.names import CLOCK
 from .ros.stopping import LAUNCHER, blocked
 from .ros.dds import use_profile
@@ -50,27 +50,19 @@ def ros_env(extra: dict[str, str] | None = None) -> dict[str, str]:
 class Proc:
     name: str
     popen: subprocess.Popen
-    lines: list[str] = field(default_factory=list)
-    exit: dict[str, object] | None = None    # its exit report (ros/exit_report.py): counts, memory
-    pump: threading.Thread | None = None      # reads its output until EOF
-    teardown: int | None = None               # the exit code its teardown line announced (ros/exit_report.py)
+    reports: dict[str, RunReport] = field(default_factory=dict)   # the observer's: its run report once it came
+    pump: threading.Thread | None = None      # echoes its output until EOF
 
-    def take(self, line: str) -> bool:
-        """Keep the line if it is its exit report or its teardown line (ros/exit_report.py)."""
-        if line.startswith(EXIT_PREFIX):
-            self.exit = json.loads(line[len(EXIT_PREFIX):])
-        elif line.startswith(TEARDOWN):
-            self.teardown = int(line[len(TEARDOWN):])
-        else:
-            return False
-        return True
+    @property
+    def report(self) -> RunReport | None:
+        return self.reports.get(self.name)
 
     def code(self) -> int | None:
-        """Its exit code, None while it runs. SIGALRM after its teardown line is its watchdog: the DDS
-        teardown or the interpreter's exit hung after everything was done (ros/exit_report.py), so the code
-        is the announced one."""
+        """Its exit code, None while it runs. SIGALRM after its run report is its watchdog: the DDS teardown
+        or the interpreter's exit hung after everything was done (ros/teardown.py), so the code is the
+        reported one."""
         rc = self.popen.poll()
-        return self.teardown if rc == -signal.SIGALRM and self.teardown is not None else rc
+        return self.report.exit_code if rc == -signal.SIGALRM and self.report is not None else rc
 
 
 class Launch:
@@ -91,16 +83,13 @@ class Launch:
         self.stale = {"stale_policy": stale_policy, "stale_timeout": float(stale_timeout)}
         self.governor = {k: v for k, v in (("governor", governor), ("governor_margin", governor_margin),
                                            ("governor_fraction", governor_fraction)) if v}
-        self.governor_summary: dict[str, object] | None = None
         self.fail_on_violation = fail_on_violation
         self.procs: list[Proc] = []
-        self.summary: dict[str, object] | None = None
         self.stopping = False
         self.hurry = False
         self.run_started: float | None = None
         self.lock = threading.Lock()
         self.observer = None
-        self.expected: dict[str, int] | None = None    # per topic, told to the recorder at the stop
         self.loaded = None                              # the certified scenario (certified_scenario)
 
     def options(self, scenario: str | None = None) -> dict[str, object]:
@@ -118,8 +107,8 @@ class Launch:
         out = {name: self._ros_args(params[name]) for name in LOOP}
         rec = recorder_arguments(opts, scenario, {"method": self.method, "mode": self.mode,
                                                   "step": str(step or self.step or "")})
-        if rec:     # --counts-from-stdin: at the stop we tell it what was published (_tell_recorder)
-            out["recorder"] = [*rec, "--counts-from-stdin", *self._ros_args({})]
+        if rec:
+            out["recorder"] = [*rec, *self._ros_args({})]
         return out
 
     # --- processes -------------------------------------------------------------------------
@@ -138,9 +127,9 @@ class Launch:
         with blocked():
             popen = subprocess.Popen([sys.executable, "-m", "gaas_ros.entry", name, *args],
                                      stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, bufsize=1,
-                                     stdin=subprocess.PIPE if name == "recorder" else None,
-                                     env=ros_env({LAUNCHER: str(os.getpid())}), start_new_session=True)
-        proc = Proc(name, popen)
+                                     stdin=subprocess.DEVNULL, env=ros_env({LAUNCHER: str(os.getpid())}),
+                                     start_new_session=True)
+        proc = Proc(name, popen, self.observer.reports)
         self.procs.append(proc)
         self._say(f"[launch] started {name} (pid {popen.pid})")
         proc.pump = threading.Thread(target=self._pump, args=(proc,), daemon=True)
@@ -155,17 +144,21 @@ class Launch:
 
     def _pump(self, proc: Proc) -> None:
         for line in proc.popen.stdout:
-            line = line.rstrip("\n")
-            proc.lines.append(line)
-            if line.startswith("gaas-summary "):
-                self.summary = json.loads(line.split(" ", 1)[1])
-                continue
-            if line.startswith("gaas-governor "):
-                self.governor_summary = json.loads(line.split(" ", 1)[1])
-                continue
-            if proc.take(line):
-                continue
-            self._say(f"[{proc.name}] {line}")
+            self._say(f"[{proc.name}] {line.rstrip()}")
+
+    def report(self, name: str) -> RunReport | None:
+        return self.observer.reports.get(name) if self.observer is not None else None
+
+    @property
+    def summary(self) -> dict[str, object] | None:
+        """The interface's relation summary (its run report)."""
+        r = self.report("interface")
+        return r.relation if r is not None else None
+
+    @property
+    def governor_summary(self) -> dict[str, object] | None:
+        r = self.report("abstract_planner")
+        return r.governor if r is not None else None
 
     def wait_ready(self) -> None:
         """Every loop node active (its lifecycle state), the recorder subscribed to its topics (the graph); or
@@ -211,12 +204,12 @@ class Launch:
         received everything the others published. SIGINT lets the nodes wait for a slow reader (the
         recorder's backlog); once a process died, or on a second Ctrl-C, SIGTERM (a dead reader never
         acknowledges, so they wait only ACK_TIMEOUT). Then SIGTERM, then SIGKILL, if they do not end. The
-        recorder first gets on stdin what the nodes published (once they all exited cleanly, acknowledged):
-        it finalizes as soon as it has recorded that much (bag/recorder.py)."""
+        recorder has the loop nodes' run reports: it finalizes as soon as it has recorded what they published
+        (bag/recorder.py)."""
         deliver = not self.hurry and all(p.code() in (None, 0) for p in self.procs)
         for stage in STOP_ORDER:
-            # a loop node that printed its exit report publishes nothing more: it is left to its teardown
-            group = [p for p in self.procs if p.name in stage and (p.exit is None or p.name == "recorder")]
+            # a loop node that sent its run report publishes nothing more: it is left to its teardown
+            group = [p for p in self.procs if p.name in stage and (p.report is None or p.name == "recorder")]
             if any(p.popen.poll() is None for p in group):
                 self._stop(group, deliver)
                 if stage is not STOP_ORDER[-1]:
@@ -227,13 +220,10 @@ class Launch:
         for p in self.procs:
             p.popen.wait()
             if p.pump is not None:
-                p.pump.join(timeout=THREAD_JOIN)  # its last lines (counts, summary) are read
+                p.pump.join(timeout=THREAD_JOIN)  # its last lines are echoed
 
     def _stop(self, procs: list[Proc], deliver: bool) -> None:
         alive = [p for p in procs if p.popen.poll() is None]
-        for p in alive:
-            if p.name == "recorder":
-                self._tell_recorder(p)
         first = (signal.SIGINT, DELIVER_GRACE) if deliver else (signal.SIGTERM, STOP_GRACE[0])
         for sig, grace in (first, (signal.SIGTERM, STOP_GRACE[1]), (signal.SIGKILL, 0.0)):
             for p in alive:
@@ -249,30 +239,6 @@ class Launch:
             alive = [p for p in alive if p.popen.poll() is None]
             if not alive:
                 break
-
-    def expected_counts(self) -> dict[str, int] | None:
-        """What the loop nodes published per topic, once every one of them exited 0 with its exit report and
-        every reader acknowledged everything (lockstep: the recorder has it all); else None."""
-        loop = [p for p in self.procs if p.name in LOOP]
-        if any(p.code() not in (None, 0) or p.exit is None or p.exit.get("unacknowledged") for p in loop):
-            return None
-        out: dict[str, int] = {}
-        for p in loop:
-            for topic, n in p.exit["counts"].items():
-                out[topic] = out.get(topic, 0) + n
-        return out
-
-    def _tell_recorder(self, rec: Proc) -> None:
-        """Before its stop signal: what the nodes published (when known), then EOF. The recorder finalizes as
-        soon as it has recorded that much, instead of waiting for a quiet period (bag/recorder.py)."""
-        if rec.popen.stdin is None or rec.popen.stdin.closed:
-            return
-        try:
-            if self.expected is not None:
-                rec.popen.stdin.write(json.dumps({"expect": self.expected}) + "\n")
-            rec.popen.stdin.close()
-        except OSError:              # it is gone already (kill -9): nothing to tell
-            pass
 
     # --- the run -----------------------------------------------------------------------------
     def certified_scenario(self, directory: str | None = None) -> str:  # noqa: ARG002  (kept for callers)
@@ -324,15 +290,13 @@ class Launch:
             if self.record:
                 Path(self.record).parent.mkdir(parents=True, exist_ok=True)
             commands = self.commands(scenario, step)
+            # our reader of the run reports before any process starts: a node that fails at once still reports
+            from .run_observer import RunObserver
+
+            self.observer = RunObserver(self.mode, namespace({"namespace": self.namespace}), LOOP, tuple(commands))
             for name in ("recorder", *LOOP):              # all at once: the readiness is the nodes' own
                 if name in commands:
                     self.start(name, commands[name])
-            # rclpy and our participant while the processes start (they take a second to be ready, and the
-            # plant's statuses on /diagnostics are transient-local in lockstep; realtime falls back on the
-            # plant's exit code for the end of the run)
-            from .run_observer import RunObserver
-
-            self.observer = RunObserver(self.mode, namespace({"namespace": self.namespace}), LOOP)
             self.wait_ready()
             if not self.stopping:
                 self._say("[launch] every process ready; the run is under way")
@@ -342,9 +306,8 @@ class Launch:
             wall = time.monotonic() - (self.observer.started or ready)   # until the plant's own figure is read
             if code == 0:
                 self.wait_loop_exit()
-                self.expected = self.expected_counts()
-                if self.record and self.expected is None:     # what the recorder has is not known: let it listen
-                    time.sleep(DRAIN)
+                if self.record and delivered_counts(self.observer.reports, LOOP) is None:
+                    time.sleep(DRAIN)          # the recorder cannot know what it must have: let it listen
         except RuntimeError as exc:
             print(f"gaas launch: {exc}", file=sys.stderr, flush=True)
             code = 1
@@ -367,8 +330,8 @@ class Launch:
             code = 1
         if self.stopping and code == 0:
             code = 130
-        plant_exit = next((p.exit for p in self.procs if p.name == "plant_simulator" and p.exit), {})
-        wall = plant_exit.get("loop_s") or wall       # the plant's first step to its last: not moved by load
+        plant = self.report("plant_simulator")
+        wall = (plant.loop_s if plant is not None else None) or wall   # its first step to its last: not moved by load
         self.print_summary(wall, duration, code)
         if self.fail_on_violation and code == 0 and (why := self.violations()):
             print(f"gaas launch: --fail-on-violation: {why}; exit status 1", file=sys.stderr, flush=True)
@@ -386,12 +349,12 @@ class Launch:
 
     def wait_loop_exit(self) -> None:
         """The planner and the interface end by themselves once the run completed (their own step count). A
-        node is done here once it exited or printed its exit report: it has published its last message and its
+        node is done here once it exited or sent its run report: it has published its last message and its
         readers acknowledged it (ros/common.py); its DDS teardown goes on while the recorder stops."""
         end = time.monotonic() + EXIT_GRACE
         loop = [p for p in self.procs if p.name in LOOP]
         while (time.monotonic() < end and not self.stopping
-               and any(p.popen.poll() is None and p.exit is None for p in loop)):
+               and any(p.popen.poll() is None and p.report is None for p in loop)):
             time.sleep(0.02)
 
     def warn_step(self, step: float) -> None:
@@ -416,7 +379,7 @@ class Launch:
             if self.stopping:
                 return 130
             if self.observer.ended is not None:
-                return 0 if self.observer.ended == "run complete" else 1
+                return 0 if self.observer.ended == COMPLETE else 1
             for p in self.procs:
                 code = p.code()
                 if code is None or (code == 0 and p.name in LOOP and p is not plant):
@@ -432,24 +395,24 @@ class Launch:
     def loss_report(self) -> str:
         """Recorded against published, per topic, for every topic whose publishers all exited cleanly."""
         rec = next((p for p in self.procs if p.name == "recorder"), None)
-        if rec is None or rec.exit is None:
+        if rec is None or rec.report is None:
             return "no recorder count (the recorder did not finish)"
-        recorded: dict[str, int] = rec.exit["counts"]
+        recorded = rec.report.counts
         published: dict[str, int] = {}
         unknown: set[str] = set()
         unclean: list[str] = []
         for p in self.procs:
             if p is rec:
                 continue
-            if p.exit is None or p.code() != 0:
+            if p.report is None or p.code() != 0:
                 # died, or crashed after its report (e.g. in the DDS teardown): what it sent last may not
                 # have left the process, so its topics cannot be checked
                 unknown |= {self._resolved(t) for t in PUBLISHES.get(p.name, ())}
                 unclean.append(p.name)
                 continue
-            for topic, n in p.exit["counts"].items():
+            for topic, n in p.report.counts.items():
                 published[topic] = published.get(topic, 0) + n
-        late = sorted(f"{t} ({p.name})" for p in self.procs if p.exit for t in p.exit.get("unacknowledged", ()))
+        late = sorted(f"{t} ({p.name})" for p in self.procs if p.report for t in p.report.unacknowledged)
         checked = {t: n for t, n in published.items() if t not in unknown and t in recorded}
         lost = {t: n - recorded[t] for t, n in checked.items() if recorded[t] < n}
         extra = {t: recorded[t] - n for t, n in checked.items() if recorded[t] > n}
@@ -469,9 +432,9 @@ class Launch:
                 "plant": None if self.loaded is None else plant_text(self.loaded.plant),
                 "certificate_id": getattr(self, "certificate_id", None), "interface": self.summary,
                 "governor": self.governor_summary,
-                "memory_mb": {p.name: {"ready": p.exit.get("rss_start_mb"), "end": p.exit.get("rss_end_mb")}
-                              for p in self.procs if p.exit},
-                "published": {p.name: p.exit["counts"] for p in self.procs if p.exit},
+                "memory_mb": {p.name: {"ready": p.report.rss_ready_mb, "end": p.report.rss_end_mb}
+                              for p in self.procs if p.report},
+                "published": {p.name: p.report.counts for p in self.procs if p.report},
                 "exit_codes": {p.name: p.code() for p in self.procs},
                 "wall_time_s": wall, "duration_s": duration,
                 "real_time_factor": duration / wall if duration and wall > 0 else None,
@@ -504,8 +467,8 @@ class Launch:
                   f"{g['jumps_limited']} jumps limited, "
                   + (f"{g['rates_limited']} ramps limited, " if g.get("rates_limited") else "") +
                   f"{g['releases']} releases, ‖d‖ withheld at the end {g['withheld_at_end']:.6g}")]
-        memory = [f"{p.name} {p.exit['rss_start_mb']:.0f} → {p.exit['rss_end_mb']:.0f}" for p in self.procs
-                  if p.exit and p.exit.get("rss_start_mb") is not None]
+        memory = [f"{p.name} {p.report.rss_ready_mb:.0f} → {p.report.rss_end_mb:.0f}" for p in self.procs
+                  if p.report and p.report.rss_ready_mb is not None]
         if memory:
             rows += [("memory (RSS MiB, ready → end)", ", ".join(memory))]
         rows += [("wall time of the loop", f"{wall:.3f} s")]

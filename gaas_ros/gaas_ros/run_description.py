@@ -94,7 +94,7 @@ def recorder_arguments(values: dict[str, object], scenario: str | None = None,
         return []
     topics = [spec for spec in RECORDED if v["mode"] == "lockstep" or not spec.startswith(CLOCK + ":")]
     args = [*topics, "-o", v["record"], "--scenario", scenario or v["scenario"], "--expect", v["mode"],
-            "--last", RECORDER_LAST, "--executor", v["executor"]]
+            "--last", RECORDER_LAST, "--executor", v["executor"], "--reports", ",".join(LOOP)]
     for k, val in (meta or {}).items():
         args += ["--meta", f"{k}={val}"]
     return args

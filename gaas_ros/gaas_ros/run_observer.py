@@ -1,5 +1,6 @@
 """The launcher's view of a run through ROS itself: lifecycle states (the nodes' get_state services), the
-graph (the recorder's subscriptions) and the plant's statuses on /diagnostics (the run's start and end).
+graph (the recorder's subscriptions), the plant's run phase on /diagnostics (the run's start and end) and
+every process's run report (ros/run_report.py).
 
 An rclpy node in its own context, spun by a background thread; the launcher's main thread asks it.
 """
@@ -11,33 +12,37 @@ import threading
 import time
 
 import rclpy
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from lifecycle_msgs.srv import GetState
 from rclpy.executors import SingleThreadedExecutor
 
 from .ros.dds import use_profile
 from .ros.qos import control_qos
 from .ros.names import DIAGNOSTICS
+from .ros.run_report import ENDED, PHASE, REPORT_QOS, RUNNING, RunReport, decode, report_topic, status_name
 from .ros.timeouts import THREAD_JOIN
 
-PLANT_STATUS = "gaas_ros: plant_simulator"
+PLANT_STATUS = status_name("plant_simulator")
 
 
 class RunObserver:
-    def __init__(self, mode: str, namespace: str, nodes: tuple[str, ...]) -> None:
+    def __init__(self, mode: str, namespace: str, nodes: tuple[str, ...], reporters: tuple[str, ...]) -> None:
         self.namespace = namespace
         use_profile()                             # this process's participant has the nodes' lease (ros/dds.py)
         self.context = rclpy.Context()
         rclpy.init(context=self.context, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
         self.node = rclpy.create_node("gaas_launch", context=self.context, namespace=namespace or None,
                                       start_parameter_services=False)
-        self.started: float | None = None            # monotonic time the plant said "running" (t0)
-        self.ended: str | None = None                # the plant's last word: "run complete" / "run aborted"
+        self.started: float | None = None            # monotonic time the plant's phase became running (t0)
+        self.ended: str | None = None                # the plant's last phase: complete / aborted
+        self.reports: dict[str, RunReport] = {}      # process → its run report
         self.certificates: dict[str, str] = {}       # node → certificate_id, from their statuses
         # every entity before the spin thread starts: rclpy's executor is not safe against entities added
         # from another thread while it waits (the spin thread can die of it, and readiness would never be seen)
         self.clients = {n: self.node.create_client(GetState, f"{n}/get_state") for n in nodes}
         self.node.create_subscription(DiagnosticArray, DIAGNOSTICS, self.on_diagnostics, control_qos(100, mode))
+        for name in reporters:
+            self.node.create_subscription(DiagnosticStatus, report_topic(name, namespace), self.on_report, REPORT_QOS)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.thread = threading.Thread(target=self._spin, daemon=True)
@@ -60,10 +65,19 @@ class RunObserver:
                 self.certificates[st.name.removeprefix("gaas_ros: ")] = values["certificate_id"]
             if st.name != PLANT_STATUS:
                 continue
-            if st.message.startswith("running") and self.started is None:
+            phase = values.get(PHASE)
+            if phase == RUNNING and self.started is None:
                 self.started = time.monotonic()
-            elif st.message in ("run complete", "run aborted"):
-                self.ended = st.message
+            elif phase in ENDED:
+                self.ended = phase
+
+    def on_report(self, msg: DiagnosticStatus) -> None:
+        try:
+            report = decode(msg)
+        except ValueError as exc:
+            print(f"gaas launch: observer: {exc}", file=sys.stderr, flush=True)
+            return
+        self.reports[report.node] = report
 
     def lifecycle_state(self, node: str, timeout: float = 1.0) -> str | None:
         """The node's lifecycle state label ('unconfigured', 'active', …), None if its service does not

@@ -114,14 +114,6 @@ class Process:
         except subprocess.TimeoutExpired:
             return None
 
-    def report(self, prefix: str = "gaas-exit ") -> dict | None:
-        """The JSON of the last line starting with `prefix` (ros/exit_report.py: the exit report; "gaas-summary ":
-        the interface's summary), or None."""
-        import json
-
-        lines = [line for line in self.lines if line.startswith(prefix)]
-        return json.loads(lines[-1][len(prefix):]) if lines else None
-
     def stop(self, timeout: float = 10.0) -> int:
         """SIGINT, then SIGTERM, then SIGKILL (by PID, only this process)."""
         for sig, grace in ((signal.SIGINT, timeout), (signal.SIGTERM, 5.0), (signal.SIGKILL, 5.0)):
@@ -164,18 +156,23 @@ def gaas(args: list[str], domain: int, timeout: float = 600.0) -> subprocess.Com
 
 class Watch:
     """A probe node on a run's domain, spun in a background thread: the newest plant/state stamp (a
-    best-effort reader, so it never holds a lockstep writer back), every /diagnostics status, and the graph.
-    Tests wait on these events instead of sleeping for a wall-clock time that load can stretch."""
+    best-effort reader, so it never holds a lockstep writer back), every /diagnostics status, every process's
+    run report (ros/run_report.py; start the Watch before the processes end: a report lives as long as its
+    writer), and the graph. Tests wait on these events instead of sleeping for a wall-clock time that load
+    can stretch."""
 
-    def __init__(self, domain: int, plant_state: str = "/plant/state") -> None:
+    def __init__(self, domain: int, plant_state: str = "/plant/state", namespace: str = "") -> None:
         import rclpy
-        from diagnostic_msgs.msg import DiagnosticArray
+        from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+        from gaas_ros.ros.names import NODES
+        from gaas_ros.ros.run_report import REPORT_QOS, report_topic
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
         from sensor_msgs.msg import JointState
 
         self.t = -1.0                                    # newest plant/state stamp seen, s
         self.statuses: list = []                          # every DiagnosticStatus seen
+        self.reports: dict = {}                           # process → its RunReport
         self._ctx = rclpy.Context()
         rclpy.init(context=self._ctx, domain_id=domain)
         self.node = rclpy.create_node("test_watch", context=self._ctx)
@@ -186,6 +183,8 @@ class Watch:
         self.node.create_subscription(JointState, plant_state, self._on_state, best_effort(10))
         self.diagnostics = self.node.create_subscription(DiagnosticArray, "/diagnostics",
                                                          lambda m: self.statuses.extend(m.status), best_effort(1000))
+        for name in NODES:
+            self.node.create_subscription(DiagnosticStatus, report_topic(name, namespace), self._on_report, REPORT_QOS)
         self._executor = SingleThreadedExecutor(context=self._ctx)
         self._executor.add_node(self.node)
         self._thread = threading.Thread(target=self._spin, daemon=True)
@@ -201,6 +200,16 @@ class Watch:
 
     def _on_state(self, msg) -> None:
         self.t = max(self.t, msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
+
+    def _on_report(self, msg) -> None:
+        from gaas_ros.ros.run_report import decode
+
+        report = decode(msg)
+        self.reports[report.node] = report
+
+    def report(self, name: str, timeout: float = 60.0):
+        """`name`'s run report (gaas_ros.ros.run_report.RunReport), once it came; None after `timeout` s."""
+        return self.reports[name] if self.until(lambda: name in self.reports, timeout) else None
 
     def until(self, condition, timeout: float, poll: float = 0.05) -> bool:
         """True once condition() holds; False after `timeout` s (a hang guard, not a timing claim)."""

@@ -16,9 +16,10 @@ import pytest
 import yaml
 
 from gaas_ros.bag.definitions import SEPARATOR, full_definition, msg_text
+from gaas_ros.ros.run_report import delivered_counts
 from gaas_ros.run_description import LOOP, parameters, recorder_arguments
 from paths import CONFIG, ROOT
-from rosproc import ros2_run, unique_domain
+from rosproc import Watch, ros2_run, unique_domain
 from test_recording import jump_steps
 
 FOXGLOVE = ROOT / "tests" / "foxglove"
@@ -110,8 +111,8 @@ def path_values(path: str, message: dict) -> list:
 class Recording(NamedTuple):
     bag: Path
     steps: int                      # the interface's steps (its summary)
-    published: dict[str, int]       # per topic, summed over the three nodes' exit reports
-    recorded: dict[str, int]        # per topic, the recorder's exit report
+    published: dict[str, int]       # per topic, summed over the three nodes' run reports
+    recorded: dict[str, int]        # per topic, the recorder's run report
 
 
 @pytest.fixture(scope="module")
@@ -123,26 +124,24 @@ def recording(tmp_path_factory):
     bag = tmp_path_factory.mktemp("foxglove") / "cs1.mcap"
     values = {"scenario": str(SCENARIO), "duration": "20", "record": str(bag)}
     domain = unique_domain()
+    watch = Watch(domain)
     procs = {"recorder": ros2_run("recorder", {}, domain, args=recorder_arguments(values))}
     procs.update({name: ros2_run(name, parameters(values)[name], domain) for name in LOOP})
     try:
         codes = {name: procs[name].wait(600) for name in LOOP}     # hang guard only: they end by themselves
         codes["recorder"] = procs["recorder"].interrupt(600)
+        reports = {n: watch.report(n, 30) for n in procs}
     finally:
+        watch.close()
         for p in procs.values():
             if p.popen.poll() is None:
                 p.stop()
     out = {n: p.output for n, p in procs.items()}
     assert codes == {n: 0 for n in procs}, out
-    reports = {n: p.report() for n, p in procs.items()}
     assert all(reports.values()), out
-    assert all(reports[n]["unacknowledged"] == [] for n in LOOP), reports     # every reader had it all
-    published: dict[str, int] = {}
-    for name in LOOP:
-        for topic, n in reports[name]["counts"].items():
-            published[topic] = published.get(topic, 0) + n
-    return Recording(bag, procs["interface"].report("gaas-summary ")["steps"], published,
-                     reports["recorder"]["counts"])
+    assert all(reports[n].unacknowledged == [] for n in LOOP), reports     # every reader had it all
+    published = delivered_counts(reports, LOOP)
+    return Recording(bag, reports["interface"].relation["steps"], published, reports["recorder"].counts)
 
 
 @pytest.fixture(scope="module")

@@ -31,9 +31,10 @@ from pathlib import Path
 import pytest
 import yaml
 
+from gaas_ros.ros.run_report import delivered_counts
 from gaas_ros.run_description import LOOP, RECORDED, parameters
 from paths import CONFIG
-from rosproc import Process, shell_env, unique_domain
+from rosproc import Process, Watch, shell_env, unique_domain
 from test_launch_description import launch_file
 
 SCENARIO = CONFIG / "case_study_1.yaml"
@@ -97,11 +98,13 @@ def is_shutdown(lf, actions) -> bool:
 
 def launch(values: dict[str, str], tmp_path: Path):
     """gaas.launch.py with these launch arguments, run to its end: (launch file, processes by node name, the
-    on_exit results in exit order, the recorder's code after SIGINT or None if it did not exit)."""
+    on_exit results in exit order, the recorder's code after SIGINT or None if it did not exit, the run
+    reports by process)."""
     with pytest.MonkeyPatch.context() as mp:
         lf = launch_file(mp, values)
     domain = unique_domain()
     env = {**shell_env(domain), **lf.environment}
+    watch = Watch(domain, namespace=values.get("namespace", ""))
     procs = {name: Process([], domain, command=node_command(node, tmp_path), base=env)
              for name, node in lf.nodes.items()}             # in the launch file's order, all at once
     exits: list[tuple[str, int, bool]] = []                   # (node, exit code, the handler shut down)
@@ -126,11 +129,13 @@ def launch(values: dict[str, str], tmp_path: Path):
                 continue                                      # still running: stopped below, None returned
             if name == "recorder":
                 recorder_code = code
+        reports = {n: watch.report(n, 30) for n in procs}
     finally:
+        watch.close()
         for p in procs.values():
             if p.popen.poll() is None:
                 p.stop()
-    return lf, procs, exits, recorder_code
+    return lf, procs, exits, recorder_code, reports
 
 
 @pytest.mark.parametrize("namespace", [None, "ns1"])
@@ -141,7 +146,7 @@ def test_the_launch_files_nodes_started_as_launch_ros_starts_them(tmp_path, name
     values = {"scenario": str(SCENARIO), "duration": str(DURATION), "record": str(bag)}
     if namespace:
         values["namespace"] = namespace
-    lf, procs, exits, recorder_code = launch(values, tmp_path)
+    lf, procs, exits, recorder_code, reports = launch(values, tmp_path)
     out = {n: p.output for n, p in procs.items()}
 
     # the command lines are launch_ros's: the namespace's remapping only with a namespace, one params file
@@ -161,13 +166,13 @@ def test_the_launch_files_nodes_started_as_launch_ros_starts_them(tmp_path, name
     assert sorted(n for n, *_ in exits) == sorted(LOOP), out
     assert [(code, shut) for _, code, shut in exits] == [(0, False), (0, False), (0, True)], (exits, out)
     for name in LOOP:
-        assert procs[name].report() is not None, out[name]            # its exit report: it ended its run
+        assert reports[name] is not None, out[name]              # its run report: it ended its run
     assert recorder_code == 0, out["recorder"]
 
     # steps: the duration from the params file, the step from the scenario (its own duration is 1200 s)
     h = yaml.safe_load(SCENARIO.read_text())["simulation"]["step"]
     steps = round(DURATION / h) + 1
-    assert procs["interface"].report("gaas-summary ")["steps"] == steps, out["interface"]
+    assert reports["interface"].relation["steps"] == steps, out["interface"]
 
     topics = [spec.split(":")[0] for spec in RECORDED]      # relative ones under the namespace, as resolved
     resolved = {t: t if t.startswith("/") else f"/{namespace}/{t}" if namespace else f"/{t}" for t in topics}
@@ -179,12 +184,8 @@ def test_the_launch_files_nodes_started_as_launch_ros_starts_them(tmp_path, name
     assert set(counts) == set(resolved.values()), counts                 # every recorded topic, nothing else
     assert all(counts[resolved[t]] == steps for t in STEP_TOPICS), counts
     assert counts["/diagnostics"] >= 2, counts
-    assert procs["recorder"].report()["counts"] == counts, out["recorder"]
+    assert reports["recorder"].counts == counts, out["recorder"]
     # what the nodes report they published, every reader acknowledged, is what was recorded
-    published: dict[str, int] = {}
-    for name in LOOP:
-        r = procs[name].report()
-        assert r["unacknowledged"] == [], out[name]
-        for topic, n in r["counts"].items():
-            published[topic] = published.get(topic, 0) + n
+    published = delivered_counts(reports, LOOP)
+    assert published is not None, reports
     assert {t: published.get(t, 0) for t in counts} == counts, (published, counts)

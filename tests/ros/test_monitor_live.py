@@ -4,7 +4,6 @@ plant/state, and `gaas bag plot`/`info` on the new abstract/input layout."""
 
 from __future__ import annotations
 
-import json
 import time
 
 import numpy as np
@@ -15,7 +14,7 @@ from gaas_ros.bag.tools import info_text, loaded
 from gaas_ros.core.scenario import load_scenario
 
 from paths import ROOT
-from rosproc import Process, gaas, unique_domain
+from rosproc import Process, Watch, gaas, unique_domain
 from test_faults import _injector
 from test_lockstep import assert_equal_trajectories, assert_same_counts, launch, offline
 
@@ -62,8 +61,8 @@ STEP_COMMANDS = ROOT / "gaas_ros" / "config" / "step_commands.yaml"
 
 def realtime_interface_judges(jumps, expect, *params):
     """A realtime interface on step_commands (margin apriori: its measured margin needs lockstep) that gets the
-    jumps on abstract/jumps (stamp 0.1) before any plant/state; its output once `expect` is seen, and its
-    gaas-summary."""
+    jumps on abstract/jumps (stamp 0.1) before any plant/state; its output once `expect` is seen, and the
+    relation summary of its run report."""
     from gaas_ros.ros.messages import jumps_message
 
     import threading
@@ -73,6 +72,7 @@ def realtime_interface_judges(jumps, expect, *params):
     from gaas_ros.core.certified import certify
 
     domain = unique_domain()
+    watch = Watch(domain)
     args = [x for p in ("mode:=realtime", "governor_margin:=apriori", "foreign_publishers:=accept", *params)
             for x in ("-p", p)]
     node = Process(["-m", "gaas_ros.cli", "run", "interface", "--ros-args", "-p", f"scenario:={STEP_COMMANDS}",
@@ -95,13 +95,15 @@ def realtime_interface_judges(jumps, expect, *params):
         assert node.wait_for(expect, 30), node.output          # the interface judged it
     finally:
         code = node.stop()
+        report = watch.report("interface", 30)
+        watch.close()
         executor.shutdown()
         inj.destroy_node()
         import rclpy
         rclpy.try_shutdown(context=ctx)
     assert code == 0, node.output
-    line = next(x for x in node.lines if x.startswith("gaas-summary "))
-    return node.output, json.loads(line.split(" ", 1)[1])
+    assert report is not None, node.output
+    return node.output, report.relation
 
 
 def test_realtime_checks_jumps_that_come_before_the_first_plant_state():

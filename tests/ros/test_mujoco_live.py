@@ -79,7 +79,7 @@ def test_the_cartpole_in_realtime_keeps_eps_and_the_mismatch(tmp_path):
 
 
 def test_the_three_console_scripts_run_the_cartpole_with_ros_args_only():
-    codes, procs = run_three({"scenario": CARTPOLE, "duration": 2}, LOOP, [0.0, 0.0, 0.0])
+    codes, procs, _ = run_three({"scenario": CARTPOLE, "duration": 2}, LOOP, [0.0, 0.0, 0.0])
     assert codes == {n: 0 for n in LOOP}, {n: p.output for n, p in procs.items()}
     assert "run complete" in procs["plant_simulator"].output
 

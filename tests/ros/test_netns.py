@@ -20,7 +20,7 @@ import pytest
 
 from gaas_ros.core.scenario import load_scenario
 
-from paths import CONFIG
+from paths import CONFIG, ROOT
 
 HOSTS = {"plant_simulator": "10.231.0.1", "interface": "10.231.0.2", "abstract_planner": "10.231.0.3"}
 MODULES = {"plant_simulator": "gaas_ros.ros.plant_node", "interface": "gaas_ros.ros.interface_node",
@@ -78,7 +78,8 @@ def impair(loss_percent: int = 0, rate: str | None = None) -> None:
                        capture_output=True)
         if loss_percent:
             rules = ("table inet gaas {\n chain out {\n  type filter hook output priority 0; policy accept;\n"
-                     f"  ip daddr 10.231.0.0/24 numgen random mod 100 < {loss_percent} drop\n }}\n}}\n")
+                     f"  oifname gaasv{i} ip daddr 10.231.0.0/24 numgen random mod 100 < {loss_percent} drop\n"
+                     " }\n}\n")          # the link only: a probe beside a node (report_probe.py) is not cut off
             subprocess.run(["ip", "netns", "exec", n, "nft", "-f", "-"], input=rules, check=True, text=True,
                            capture_output=True)
         if rate:
@@ -94,6 +95,9 @@ def run_across_hosts(tmp_path, domain: int) -> dict[str, object]:
     params = {"scenario": str(CONFIG / "case_study_2.yaml"), "mode": "realtime", "step": STEP,
               "duration": DURATION, "stale_timeout": 0.2}
     procs, logs = {}, {}
+    probe = subprocess.Popen(["ip", "netns", "exec", ns("interface"), sys.executable,
+                              str(ROOT / "tests" / "ros" / "report_probe.py"), "interface", "300"],
+                             stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, env=env)
     try:
         for node in ("interface", "abstract_planner", "plant_simulator"):
             extra = {"stale_timeout": 0.2} if node == "interface" else {}
@@ -121,15 +125,18 @@ def run_across_hosts(tmp_path, domain: int) -> dict[str, object]:
                 p.wait(timeout=15)
             except subprocess.TimeoutExpired:
                 p.kill()
+        try:
+            report, _ = probe.communicate(timeout=30)
+        except subprocess.TimeoutExpired:
+            probe.kill()
+            report = probe.communicate()[0]
     out = {}
     for node, f in logs.items():
         f.seek(0)
         out[node] = f.read()
         f.close()
-    lines = [ln for ln in out["interface"].splitlines() if ln.startswith("gaas-summary ")]
-    assert lines, out
-    return {"summary": json.loads(lines[-1].split(" ", 1)[1]), "plant": out["plant_simulator"],
-            "interface": out["interface"]}
+    assert report.strip(), out                          # the interface's run report reached the probe
+    return {"summary": json.loads(report)["relation"], "plant": out["plant_simulator"], "interface": out["interface"]}
 
 
 CASES = [("clean link", 0, None), ("5 % loss", 5, None), ("20 % loss", 20, None),

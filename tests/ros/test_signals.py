@@ -23,7 +23,7 @@ import pytest
 from gaas_ros.ros.stopping import blocked
 
 from paths import CONFIG
-from rosproc import Process, ros2_run, unique_domain
+from rosproc import Process, Watch, ros2_run, unique_domain
 
 LOOP = ("plant_simulator", "interface", "abstract_planner")
 SCHEDULE = (0.005, 0.05, 0.3, 0.8, 1.5, 2.5, 4.0)      # s after the group's SIGINT: each process again
@@ -77,7 +77,9 @@ def assert_no_death_by_signal(codes, procs) -> None:
 
 
 def test_sigint_the_group_then_each_node_again_through_the_teardown(tmp_path):
-    procs = start_group(unique_domain(), tmp_path)
+    domain = unique_domain()
+    watch = Watch(domain)
+    procs = start_group(domain, tmp_path)
     try:
         assert procs["plant_simulator"].wait_for("started:", 120), procs["plant_simulator"].output
         time.sleep(0.5)
@@ -88,14 +90,16 @@ def test_sigint_the_group_then_each_node_again_through_the_teardown(tmp_path):
             for p in procs.values():
                 send(p, signal.SIGINT)
         codes = finish(procs)
+        reports = {name: watch.report(name, 30) for name in LOOP}
     finally:
+        watch.close()
         for p in procs.values():
             if p.popen.poll() is None:
                 p.stop()
     assert_no_death_by_signal(codes, procs)
     assert codes == {n: 0 for n in procs}, {n: p.output[-2000:] for n, p in procs.items()}
     for name in LOOP:
-        assert "gaas-exit " in procs[name].output        # each left its exit report before leaving
+        assert reports[name] is not None and reports[name].exit_code == 0   # each sent its run report before leaving
     # the stop is said, not passed off as a completed run: in the log, and on /diagnostics in the recording
     assert "run stopped by a signal at step" in procs["plant_simulator"].output
     from gaas_ros.bag.reader import records

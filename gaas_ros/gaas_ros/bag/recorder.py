@@ -5,8 +5,9 @@ serialize_message pads the buffer). log_time = receive time, publish_time = the 
 timestamp. Chunks are flushed every FLUSH_PERIOD, so a crash loses at most that much (`gaas bag recover`
 salvages the rest). On SIGINT/SIGTERM the executor is drained of every message already received, then the
 file is finalized (summary, statistics, indexes). The drain ends once nothing has arrived for RECORDER_QUIET;
-with `--counts-from-stdin` (the launcher) the counts every node reported published come on stdin before
-the signal, and it ends as soon as it has taken them (or, if some never come, after DRAIN of silence).
+with `--reports NODE,…` (the launcher's) it reads those nodes' run reports (ros/run_report.py): once every one
+of them delivered all it published, it ends as soon as it has recorded that much (or, if some never comes,
+after DRAIN of silence). It publishes its own run report (what it recorded) as it leaves.
 
 Readiness is seen in the ROS graph: the recorder's subscriptions. With `--last TOPIC` it subscribes to
 TOPIC only once every other wanted topic has matched each of its publishers in the graph: the plant
@@ -18,9 +19,7 @@ from __future__ import annotations
 
 import argparse
 import faulthandler
-import json
 import os
-import select
 import sys
 import time
 from pathlib import Path
@@ -37,13 +36,15 @@ from rclpy.clock import Clock, ClockType  # noqa: E402
 from rclpy.event_handler import SubscriptionEventCallbacks  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticStatus  # noqa: E402
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 
 from ..ros.message_types import message_class  # noqa: E402
 from .definitions import full_definition  # noqa: E402
-from ..ros.exit_report import bounded_shutdown, exit_line, rss_mb  # noqa: E402
+from ..ros.teardown import bounded_shutdown, rss_mb  # noqa: E402
 from ..ros.lean import EXECUTORS, spin_loop  # noqa: E402
 from ..ros.qos import control_qos  # noqa: E402
+from ..ros.run_report import REPORT_QOS, ReportPublisher, RunReport, decode, delivered_counts  # noqa: E402
 from ..ros.stopping import STOP, install  # noqa: E402
 from ..ros.timeouts import DRAIN, RECORDER_QUIET  # noqa: E402
 from .reader import METADATA  # noqa: E402
@@ -75,8 +76,14 @@ class Recorder(Node):
     """Subscribes to the given topics (or every topic it discovers) and writes them to an MCAP file."""
 
     def __init__(self, output: Path, topics: dict[str, str | None], discover: bool,
-                 meta: dict[str, str] | None = None, expect: str = "lockstep", last: str | None = None) -> None:
+                 meta: dict[str, str] | None = None, expect: str = "lockstep", last: str | None = None,
+                 reports_from: tuple[str, ...] = ()) -> None:
         super().__init__("recorder")
+        self.report = ReportPublisher(self)
+        self.reports_from = reports_from
+        self.reports: dict[str, RunReport] = {}       # the run reports of `reports_from`, as they come
+        for name in reports_from:
+            self.create_subscription(DiagnosticStatus, f"{name}/run_report", self.on_report, REPORT_QOS)
         self.last = self.resolve(last) if last else None     # subscribed once every other topic has matched
         self.expect = expect                      # the QoS our nodes offer in this mode (ros/qos.py)
         self.stream = open(output, "wb")
@@ -108,6 +115,18 @@ class Recorder(Node):
 
     def resolve(self, topic: str) -> str:
         return self.resolve_topic_name(topic)
+
+    def on_report(self, msg: DiagnosticStatus) -> None:
+        try:
+            report = decode(msg)
+        except ValueError as exc:
+            self.get_logger().warning(str(exc))
+            return
+        self.reports[report.node] = report
+
+    def expected(self) -> dict[str, int] | None:
+        """What the nodes of `--reports` published per topic, once every one of them delivered it all."""
+        return delivered_counts(self.reports, self.reports_from) if self.reports_from else None
 
     def scan(self) -> None:
         graph = dict(self.get_topic_names_and_types())
@@ -211,36 +230,18 @@ class Recorder(Node):
             self.stream.close()
             total = sum(self.counts.values())
             print(f"recorded {total} messages on {len(self.counts)} topics to {self.output}", flush=True)
-            print(exit_line(self.counts, self.rss_ready), flush=True)
+            self.report.publish(RunReport("recorder", 0, dict(self.counts), [], self.rss_ready, rss_mb()))
 
 
-def expected_counts(timeout: float) -> dict[str, int] | None:
-    """`{"expect": {topic: count}}` from stdin (the launcher writes it, then closes stdin, then signals):
-    what the nodes published on each topic and their readers acknowledged. None when none comes (stdin
-    closed without it, or nothing within `timeout`: a signal from someone else)."""
-    fd, data, end = sys.stdin.fileno(), b"", time.monotonic() + timeout
-    while (left := end - time.monotonic()) > 0 and select.select([fd], [], [], left)[0]:
-        chunk = os.read(fd, 1 << 16)
-        if not chunk:
-            break
-        data += chunk
-    for line in reversed(data.decode(errors="replace").splitlines()):
-        try:
-            return {str(t): int(n) for t, n in json.loads(line)["expect"].items()}
-        except (ValueError, KeyError, TypeError, AttributeError):
-            continue
-    return None
-
-
-def drain(node: Recorder, loop, expected: dict[str, int] | None) -> None:
+def drain(node: Recorder, loop) -> None:
     """Take what already arrived: until every expected count is reached (then whatever is still queued), else
-    until nothing has arrived for RECORDER_QUIET (DRAIN when counts were expected but some never came)."""
+    until nothing has arrived for RECORDER_QUIET (DRAIN when counts are expected but some never came)."""
     def reached() -> bool:         # on the topics it records (the nodes' counts include /parameter_events)
+        expected = node.expected()
         return expected is not None and all(node.counts[t] >= n for t, n in expected.items() if t in node.counts)
 
-    quiet = RECORDER_QUIET if expected is None else DRAIN
     quiet_since = time.monotonic()
-    while not reached() and time.monotonic() - quiet_since < quiet:
+    while not reached() and time.monotonic() - quiet_since < (RECORDER_QUIET if node.expected() is None else DRAIN):
         before = sum(node.counts.values())
         loop.spin_once(timeout_sec=0.02)
         if sum(node.counts.values()) != before:
@@ -267,8 +268,8 @@ def main(argv: list[str] | None = None) -> int:
                    help="QoS to request on a topic before its publisher is known: what the nodes offer in this mode")
     p.add_argument("--last", metavar="TOPIC", help="subscribe to TOPIC only once every other topic has matched "
                    "its publishers (plant/state: the plant starts only once the recorder hears everything)")
-    p.add_argument("--counts-from-stdin", action="store_true", help="at SIGINT, read {\"expect\": {topic: count}} "
-                   "from stdin (what the nodes published) and finalize as soon as that much is recorded")
+    p.add_argument("--reports", default="", metavar="NODE,…", help="read these nodes' run reports (~/run_report): "
+                   "at the stop, finalize as soon as what they published is recorded")
     install()                  # flags, not KeyboardInterrupt (ros/stopping.py); the entry point did so already
     args = p.parse_args(own)
     meta = dict(kv.split("=", 1) for kv in args.meta if "=" in kv)
@@ -279,7 +280,8 @@ def main(argv: list[str] | None = None) -> int:
         name, _, type_name = spec.partition(":")
         topics[name] = type_name or None
     rclpy.init(args=["gaas_recorder", *ros_args], signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-    node = Recorder(Path(args.output), topics, discover=not topics, meta=meta, expect=args.expect, last=args.last)
+    node = Recorder(Path(args.output), topics, discover=not topics, meta=meta, expect=args.expect, last=args.last,
+                    reports_from=tuple(n for n in args.reports.split(",") if n))
     executor = SingleThreadedExecutor()
     loop = spin_loop(node, executor, args.executor, drain=True)
     try:
@@ -288,7 +290,7 @@ def main(argv: list[str] | None = None) -> int:
             loop.spin_once(timeout_sec=0.05)
             if node.written != before:
                 time.sleep(BATCH_PERIOD)
-        drain(node, loop, expected_counts(RECORDER_QUIET) if args.counts_from_stdin else None)
+        drain(node, loop)
     finally:
         if loop is not executor:
             loop.close()

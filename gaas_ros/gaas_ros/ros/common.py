@@ -41,13 +41,14 @@ from rclpy.qos import HistoryPolicy  # noqa: E402
 from ..core.certified import Certified, Stopped, certify  # noqa: E402
 from ..core.errors import GaasError, InputError  # noqa: E402
 from ..core.scenario import Scenario  # noqa: E402
-from .exit_report import bounded_shutdown, exit_line, rss_mb  # noqa: E402
+from .teardown import bounded_shutdown, rss_mb  # noqa: E402
 from .lean import EXECUTORS, spin_loop  # noqa: E402
 from .messages import ERROR, diagnostics, status  # noqa: E402
 from .provenance import Guard, GuardedExecutor, gid_text  # noqa: E402
 from .names import (ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, CLOCK, DIAGNOSTICS, OUTPUT_ERROR,  # noqa: E402,F401
                     PLANT_INPUT, PLANT_STATE, SIM_FUNCTION, node_of)
 from .qos import control_qos  # noqa: E402
+from .run_report import ReportPublisher, RunReport  # noqa: E402
 from .stopping import HURRY, STOP  # noqa: E402
 from .timeouts import ACK_TIMEOUT, DELIVER_TIMEOUT, LINGER  # noqa: E402
 
@@ -67,10 +68,11 @@ class GaasNode(LifecycleNode):
     def __init__(self, name: str) -> None:
         self.published: Counter[str] = Counter()      # per topic; printed at exit (the launcher checks the recording)
         super().__init__(name)
+        self.report = ReportPublisher(self)           # ~/run_report, published as the node leaves (close)
         self._guard_change_state()
         self.finished = False                          # the run is over (complete, aborted or shut down)
         self.exit_code = 0
-        self.loop_s: float | None = None               # the plant: wall time of its loop, in the exit report
+        self.loop_s: float | None = None               # the plant: wall time of its loop, in the run report
         self.configured_error = ""                     # why the last configure failed
         self.activated = False
         self.autostart = self._param("autostart", True, "configure and activate at start-up (plain ros2 run); "
@@ -407,10 +409,16 @@ class GaasNode(LifecycleNode):
                                            "(SIGTERM or a second Ctrl-C: stop waiting)")
         return late
 
-    def close(self) -> None:
-        """The exit report (only after an activation: a node that never ran has nothing to report)."""
-        print(exit_line(dict(self.published), getattr(self, "rss_ready", None), self.unacknowledged(),
-                        self.loop_s), flush=True)
+    def report_sections(self) -> dict[str, dict[str, object]]:
+        """What the node adds to its run report (the interface: its relation summary; the planner: its governor)."""
+        return {}
+
+    def close(self, code: int) -> None:
+        """The run report (ros/run_report.py), once every reader acknowledged what the node published."""
+        unacked = self.unacknowledged() if self.activated else []
+        self.report.publish(RunReport(self.get_name(), code, dict(self.published), unacked,
+                                      getattr(self, "rss_ready", None), rss_mb(), self.loop_s,
+                                      **self.report_sections()))
         for guard in self.source_guards:
             guard.close()
 
@@ -437,7 +445,7 @@ def run(factory: Callable[[], GaasNode], argv: list[str] | None = None) -> int:
 def _run(factory: Callable[[], GaasNode], argv: list[str] | None) -> int:
     # SIGINT/SIGTERM only set a flag (ros/stopping.py, installed by the entry point; again here for callers
     # that come in another way), seen between spins: an exception raised inside a callback (say right
-    # after a publish, before its count) would leave the exit report short of what was sent.
+    # after a publish, before its count) would leave the run report short of what was sent.
     from .stopping import install
 
     install()
@@ -479,8 +487,8 @@ def _run(factory: Callable[[], GaasNode], argv: list[str] | None) -> int:
     finally:
         if loop is not None and loop is not executor:
             loop.close()
-        if node is not None and node.activated:
-            node.close()
+        if node is not None:
+            node.close(code)
         with bounded_shutdown(node.get_name() if node is not None else "gaas node", code):
             if node is not None:
                 node.destroy_node()

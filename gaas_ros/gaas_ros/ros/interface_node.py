@@ -16,7 +16,6 @@ planner on another certificate are refused and reported. The run is complete at 
 
 from __future__ import annotations
 
-import json
 import time
 
 import numpy as np
@@ -38,9 +37,10 @@ from .cdr import JointSample, float64
 from .messages import (ERROR, OK, WARN, AbstractInput, MessageError, decode, diagnostics, held_input, input_labels,
                        joint_state, parse_input, parse_jumps, state_labels, status, topic_labels, vector)
 from .names import node_of
+from .run_report import status_name
 
 METHODS = ("gaas", "baseline")
-NAME = "gaas_ros: interface"
+NAME = status_name("interface")
 STATUS_PERIOD = 0.25    # s (wall): an unchanged OK status is repeated at this period; faults go out at once
 POLICIES = ("hold", "zero")
 PEER_PERIOD = 1.0       # s (wall): how often a running interface looks for abstract publishers that joined
@@ -92,7 +92,6 @@ class Interface(GaasNode):
         self.last_u: np.ndarray | None = None
         self.done = False
         self.count = dict(rejected=0, stale=0)          # the node's own; the relation's are the monitor's
-        self.summary_printed = False
         self.statuses = 0                                # /diagnostics messages published
         self.status_due, self.last_level = 0.0, None
         self.ulabels = topic_labels(PLANT_INPUT, self.m)
@@ -233,7 +232,6 @@ class Interface(GaasNode):
                    [], final=k >= self.steps)
         if k >= self.steps:
             self.done = True
-            self.print_summary()
 
     def realtime_step(self, stamp: int, x: np.ndarray, held: np.ndarray | None) -> None:
         """Step k as it comes: x_{k−1} → x_k tested against ‖w‖ ≤ w̄ under the u the plant held (its effort)
@@ -345,14 +343,8 @@ class Interface(GaasNode):
         return {"method": self.method, "epsilon": self.eps, "input_bound": self.b, "statuses": self.statuses,
                 **self.monitor.summary(), **self.count}
 
-    def print_summary(self) -> None:
-        if not self.summary_printed:
-            self.summary_printed = True
-            print("gaas-summary " + json.dumps(self.summary()), flush=True)
-
-    def close(self) -> None:
-        self.print_summary()
-        super().close()
+    def report_sections(self) -> dict[str, dict[str, object]]:
+        return {"relation": self.summary()} if self.activated else {}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -18,7 +18,6 @@ computes) before it computes step k+1, so it looks ahead at most one step.
 
 from __future__ import annotations
 
-import json
 import time
 
 import numpy as np
@@ -148,10 +147,9 @@ class AbstractPlanner(GaasNode):
             self.pub_diag.publish(diagnostics(t, [status("gaas_ros: abstract_planner governor", WARN, text, values)]))
         self.limits_reported = len(self.gov.limits)
 
-    def close(self) -> None:
-        if getattr(self, "gov", None) is not None:
-            print("gaas-governor " + json.dumps(self.gov.summary(self.rollout.t)), flush=True)
-        super().close()
+    def report_sections(self) -> dict[str, dict[str, object]]:
+        gov = getattr(self, "gov", None)          # configured: the governor's report
+        return {} if gov is None else {"governor": gov.summary(self.rollout.t)}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -9,7 +9,7 @@ step_timeout); it ends the run at once, with an ERROR naming it, only when a pee
 graph (it exited, was killed, or was silent past the DDS participant lease, ros/dds.py) or a required
 reader of plant/state is unmatched. Before t_0 (once active) it waits until every expected subscriber of
 plant/state and the interface's plant/input publisher have matched, so no message is lost; the run's
-start and end are OK statuses on /diagnostics ("running", "run complete").
+start and end are its statuses' key `phase` on /diagnostics (ros/run_report.py).
 """
 
 from __future__ import annotations
@@ -31,7 +31,10 @@ from .dds import lease_text
 from .names import NODES, node_of
 from .messages import (ERROR, OK, WARN, MessageError, decode, diagnostics, input_labels, joint_state, parse_input,
                        stamp_ns, state_labels, status, topic_labels, vector)
+from .run_report import ABORTED, COMPLETE, PHASE, RUNNING, status_name
 from .timeouts import NAMING_GRACE
+
+STATUS = status_name("plant_simulator")
 
 
 class PlantSimulator(GaasNode):
@@ -135,15 +138,16 @@ class PlantSimulator(GaasNode):
             text = "; ".join(f"{p} runs certificate {i}, this plant {self.certified.id}" for p, i in wrong.items())
             self.get_logger().error(f"not starting with {PLANT_INPUT} from another certificate: {text}")
             self.pub_diag.publish(diagnostics(self.time_of(0), [status(
-                "gaas_ros: plant_simulator", ERROR, f"certificate mismatch: {text}", {"steps": 0})]))
+                STATUS, ERROR, f"certificate mismatch: {text}", {"steps": 0})]))
         planner = all(s.get_publisher_count() >= 1 for s in self.sub_abstract)   # worst_case: x̂ and û heard
         if subs >= self.expected and pubs >= 1 and interfaces and planner and not wrong:
             self.waiting.cancel()
             kind = "reliable subscribers" if self.mode == "lockstep" else "subscribers"   # ready_subscribers()
             self.get_logger().info(f"started: {subs} {kind} on {PLANT_STATE}, {self.steps} steps of {self.step:g} s")
             self.pub_diag.publish(diagnostics(self.time_of(0), [status(
-                "gaas_ros: plant_simulator", OK, f"running: {self.steps} steps of {self.step:g} s",
-                {"steps": self.steps, "step": self.step, "subscribers": subs, "certificate_id": self.certified.id})]))
+                STATUS, OK, f"running: {self.steps} steps of {self.step:g} s",
+                {PHASE: RUNNING, "steps": self.steps, "step": self.step, "subscribers": subs,
+                 "certificate_id": self.certified.id})]))
             self.started_wall = time.monotonic()
             if self.mode == "lockstep":
                 self.peers = self.run_peers()
@@ -257,7 +261,7 @@ class PlantSimulator(GaasNode):
         except PlantError as exc:
             self.get_logger().error(f"{exc} (t = {self.time_of(self.k):g}); ending the run")
             self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(
-                "gaas_ros: plant_simulator", ERROR, str(exc), {"steps": self.k})]))
+                STATUS, ERROR, str(exc), {"steps": self.k})]))
             self.finish(1)
             return False
         self.k += 1
@@ -290,7 +294,7 @@ class PlantSimulator(GaasNode):
                         + ("holding the last u" if self.u_k >= 0 else "applying u = 0 (no input yet)"))
                 self.get_logger().error(text)
                 self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(
-                    f"gaas_ros: {self.get_name()}", ERROR, text, {"stale_steps": self.stale_inputs})]))
+                    STATUS, ERROR, text, {"stale_steps": self.stale_inputs})]))
         if self.k >= self.steps:
             self.get_logger().info(f"run complete: {self.steps} steps")
             self.finish(0)
@@ -326,7 +330,7 @@ class PlantSimulator(GaasNode):
                 f"participant lease ({lease_text()}); ending the run")
         self.get_logger().error(text)
         self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(
-            "gaas_ros: plant_simulator", ERROR, text, {"steps": self.k, "left": ", ".join(left)})]))
+            STATUS, ERROR, text, {"steps": self.k, "left": ", ".join(left)})]))
         self.watchdog.cancel()
         self.finish(1)
 
@@ -343,7 +347,7 @@ class PlantSimulator(GaasNode):
                 f"or the planner stalls); lockstep waits while they are in the graph")
         self.get_logger().warning(text)
         self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(
-            "gaas_ros: plant_simulator", WARN, text, {"steps": self.k, "waited": round(waited, 1)})]))
+            STATUS, WARN, text, {"steps": self.k, "waited": round(waited, 1)})]))
 
     def reject_input(self, reason: str) -> None:
         self.reject(reason, self.time_of(self.k))
@@ -362,7 +366,7 @@ class PlantSimulator(GaasNode):
         text = f"run stopped by a signal at step {self.k} of {self.steps} (t = {self.time_of(self.k):g})"
         self.get_logger().warning(text)
         self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(
-            "gaas_ros: plant_simulator", WARN, text, {"steps": self.k, "rejected": self.rejected,
+            STATUS, WARN, text, {"steps": self.k, "rejected": self.rejected,
                                                        "stale_steps": self.stale_inputs})]))
 
     def finish(self, code: int) -> None:
@@ -372,8 +376,9 @@ class PlantSimulator(GaasNode):
             self.sent.pop(self.k, None)                 # the last state needs no answer
             self.get_logger().info(self.latency_report())
         self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(
-            "gaas_ros: plant_simulator", OK if code == 0 else WARN, "run complete" if code == 0 else "run aborted",
-            {"steps": self.k, "rejected": self.rejected, "stale_steps": self.stale_inputs})]))
+            STATUS, OK if code == 0 else WARN, "run complete" if code == 0 else "run aborted",
+            {PHASE: COMPLETE if code == 0 else ABORTED, "steps": self.k, "rejected": self.rejected,
+             "stale_steps": self.stale_inputs})]))
         self.finished, self.exit_code = True, code
 
 

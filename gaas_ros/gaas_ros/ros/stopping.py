@@ -99,7 +99,7 @@ def blocked() -> Iterator[None]:
 
 
 def leave(code: int) -> int:
-    """The process is done (exit report printed, rclpy shut down): ignore further signals until exit."""
+    """The process is done (run report sent, rclpy shut down): ignore further signals until exit."""
     for s in SIGNALS:
         signal.signal(s, signal.SIG_IGN)
     return code

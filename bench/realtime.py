@@ -4,7 +4,7 @@ plant → interface → plant), spun by rclpy's executor and by the lean loop.""
 
 from __future__ import annotations
 
-import re
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -16,16 +16,19 @@ CONFIG = Path(__file__).resolve().parents[1] / "gaas_ros" / "config" / "case_stu
 
 
 def run_launch(hz: int, seconds: float) -> dict[str, float] | str:
-    """The realtime loop's latency from the plant's exit report (via the launch summary), or what went wrong."""
+    """The realtime loop's latency from the plant's run report (`gaas launch --json`), or what went wrong."""
     run = subprocess.run([sys.executable, "-m", "gaas_ros.cli", "launch", str(CONFIG), "--mode", "realtime",
-                          "--step", str(1.0 / hz), "--duration", str(seconds)], capture_output=True, text=True,
-                         env=ros_env(domain()), timeout=600)
-    m = re.search(r"latency p50 ([\d.]+) ms, p99 ([\d.]+) ms, max ([\d.]+) ms; deadline misses (\d+) of (\d+)",
-                  run.stdout)
-    if not m:
+                          "--step", str(1.0 / hz), "--duration", str(seconds), "--json", "--quiet"],
+                         capture_output=True, text=True, env=ros_env(domain()), timeout=600)
+    try:
+        lat = json.loads(run.stdout)["latency"]
+    except (ValueError, KeyError):
+        lat = None
+    if not lat:
         tail = " / ".join((run.stdout + run.stderr).strip().splitlines()[-3:])
-        return f"no latency line (exit {run.returncode}): {tail}"[:300]
-    return {"p50_ms": float(m[1]), "p99_ms": float(m[2]), "max_ms": float(m[3]), "miss": int(m[4]), "n": int(m[5])}
+        return f"no latency in the run report (exit {run.returncode}): {tail}"[:300]
+    return {"p50_ms": lat["p50_ms"], "p99_ms": lat["p99_ms"], "max_ms": lat["max_ms"], "miss": lat["misses"],
+            "n": lat["steps"]}
 
 
 def bench(quick: bool) -> list[Row]:

@@ -14,55 +14,22 @@ from __future__ import annotations
 import json
 import os
 import signal
-import subprocess
 import sys
-import threading
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
 from .core.certified import certify
 from .core.errors import GaasError, InputError
-from .core.plants import PlantSpec
-from .core.monitor import mismatch_count, violations
+from . import run_summary
+from .process_group import Proc, ProcessGroup
 from .ros.run_report import COMPLETE, RunReport, delivered_counts
 from .ros.names import CLOCK
-from .ros.stopping import LAUNCHER, blocked
-from .ros.dds import use_profile
-from .ros.timeouts import DELIVER_GRACE, DRAIN, EXIT_GRACE, READY_TIMEOUT, SETTLE, STOP_GRACE, THREAD_JOIN
-from .run_description import LOOP, PUBLISHES, RECORDED, RECORDER_LAST, namespace, parameters, recorder_arguments
+from .ros.timeouts import DRAIN, EXIT_GRACE, READY_TIMEOUT
+from .run_summary import plant_text
+from .run_description import LOOP, RECORDED, RECORDER_LAST, namespace, parameters, recorder_arguments
 
 RECORDED_TOPICS = [spec.partition(":")[0] for spec in RECORDED]
-STOP_ORDER = (("plant_simulator",), ("abstract_planner", "interface"), ("recorder",))
-
-
-def ros_env(extra: dict[str, str] | None = None) -> dict[str, str]:
-    env = dict(os.environ)
-    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    env["PYTHONUNBUFFERED"] = "1"
-    env.setdefault("RCUTILS_COLORIZED_OUTPUT", "0")
-    use_profile(env)                       # the lockstep participant lease (ros/dds.py)
-    env.update(extra or {})
-    return env
-
-
-@dataclass
-class Proc:
-    name: str
-    popen: subprocess.Popen
-    reports: dict[str, RunReport] = field(default_factory=dict)   # the observer's: its run report once it came
-    pump: threading.Thread | None = None      # echoes its output until EOF
-
-    @property
-    def report(self) -> RunReport | None:
-        return self.reports.get(self.name)
-
-    def code(self) -> int | None:
-        """Its exit code, None while it runs. SIGALRM after its run report is its watchdog: the DDS teardown
-        or the interpreter's exit hung after everything was done (ros/teardown.py), so the code is the
-        reported one."""
-        rc = self.popen.poll()
-        return self.report.exit_code if rc == -signal.SIGALRM and self.report is not None else rc
+ASK_EVERY = 1.0     # s: a node's lifecycle state is asked (get_state) when no transition event said it this long
 
 
 class Launch:
@@ -84,11 +51,8 @@ class Launch:
         self.governor = {k: v for k, v in (("governor", governor), ("governor_margin", governor_margin),
                                            ("governor_fraction", governor_fraction)) if v}
         self.fail_on_violation = fail_on_violation
-        self.procs: list[Proc] = []
+        self.group: ProcessGroup | None = None
         self.stopping = False
-        self.hurry = False
-        self.run_started: float | None = None
-        self.lock = threading.Lock()
         self.observer = None
         self.loaded = None                              # the certified scenario (certified_scenario)
 
@@ -121,68 +85,21 @@ class Launch:
             args += ["-r", f"__ns:={ns}"]
         return args
 
-    def start(self, name: str, args: list[str]) -> Proc:
-        # python -m gaas_ros.entry NODE: the entry point's signal handlers come before any heavy import,
-        # and the node starts with SIGINT/SIGTERM blocked until they are installed (ros/stopping.py)
-        with blocked():
-            popen = subprocess.Popen([sys.executable, "-m", "gaas_ros.entry", name, *args],
-                                     stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, bufsize=1,
-                                     stdin=subprocess.DEVNULL, env=ros_env({LAUNCHER: str(os.getpid())}),
-                                     start_new_session=True)
-        proc = Proc(name, popen, self.observer.reports)
-        self.procs.append(proc)
-        self._say(f"[launch] started {name} (pid {popen.pid})")
-        proc.pump = threading.Thread(target=self._pump, args=(proc,), daemon=True)
-        proc.pump.start()
-        return proc
-
-    def _say(self, line: str) -> None:
-        """Our and the nodes' output: stdout, or stderr when stdout carries the JSON summary."""
-        if not self.quiet:
-            with self.lock:
-                print(line, file=sys.stderr if self.json_output else sys.stdout, flush=True)
-
-    def _pump(self, proc: Proc) -> None:
-        for line in proc.popen.stdout:
-            self._say(f"[{proc.name}] {line.rstrip()}")
-
     def report(self, name: str) -> RunReport | None:
         return self.observer.reports.get(name) if self.observer is not None else None
-
-    @property
-    def summary(self) -> dict[str, object] | None:
-        """The interface's relation summary (its run report)."""
-        r = self.report("interface")
-        return r.relation if r is not None else None
-
-    @property
-    def governor_summary(self) -> dict[str, object] | None:
-        r = self.report("abstract_planner")
-        return r.governor if r is not None else None
 
     def wait_ready(self) -> None:
         """Every loop node active (its lifecycle state), the recorder subscribed to its topics (the graph); or
         the plant already stepping (it starts only once its peers are active and matched)."""
         end = time.monotonic() + self.ready_timeout
-        waiting = {p.name: None for p in self.procs}
+        waiting: dict[str, str | None] = {p.name: None for p in self.procs}     # name → its last state seen
+        asked = {p.name: time.monotonic() for p in self.procs}
         while waiting and self.observer.started is None and self.observer.ended is None:
-            for p in self.procs:
-                if p.name not in waiting:
-                    continue
-                if p.code() == 0 and p.name in LOOP:      # a short run may be over before it was seen
-                    del waiting[p.name]
-                    continue
-                if p.popen.poll() is not None:
+            for p in [p for p in self.procs if p.name in waiting]:
+                if p.popen.poll() is not None and not (p.code() == 0 and p.name in LOOP):   # (0: a short run, over)
                     raise RuntimeError(f"{p.name} exited with code {p.popen.returncode} before it was ready"
                                        + (f" (state: {waiting[p.name]})" if waiting[p.name] else ""))
-                if p.name == "recorder":
-                    wanted = [t for t in RECORDED_TOPICS if t != RECORDER_LAST and (t != CLOCK or self.mode == "lockstep")]
-                    if self.observer.subscribed("recorder", wanted):
-                        del waiting[p.name]
-                    continue
-                if self.observer.started is not None:     # the plant is stepping: every node was ready
-                    break
-                state = self.observer.lifecycle_state(p.name)
+                state = self._readiness(p, asked)
                 waiting[p.name] = state or waiting[p.name]
                 if state == "active":
                     del waiting[p.name]
@@ -193,52 +110,19 @@ class Launch:
                     f"{n} ({s or 'no lifecycle service yet'})" for n, s in waiting.items())))
             time.sleep(0.05)
 
-    def _resolved(self, topic: str) -> str:
-        if topic.startswith("/") or not self.namespace:
-            return topic if topic.startswith("/") else "/" + topic
-        return f"/{self.namespace.strip('/')}/{topic}"
-
-    def stop_all(self) -> None:
-        """Signal each process we started (by PID), in stages: the plant first (the loop stops), then the
-        planner and the interface once what they sent is delivered, the recorder last, so that it has
-        received everything the others published. SIGINT lets the nodes wait for a slow reader (the
-        recorder's backlog); once a process died, or on a second Ctrl-C, SIGTERM (a dead reader never
-        acknowledges, so they wait only ACK_TIMEOUT). Then SIGTERM, then SIGKILL, if they do not end. The
-        recorder has the loop nodes' run reports: it finalizes as soon as it has recorded what they published
-        (bag/recorder.py)."""
-        deliver = not self.hurry and all(p.code() in (None, 0) for p in self.procs)
-        for stage in STOP_ORDER:
-            # a loop node that sent its run report publishes nothing more: it is left to its teardown
-            group = [p for p in self.procs if p.name in stage and (p.report is None or p.name == "recorder")]
-            if any(p.popen.poll() is None for p in group):
-                self._stop(group, deliver)
-                if stage is not STOP_ORDER[-1]:
-                    time.sleep(SETTLE)
-        rest = [p for p in self.procs if p.popen.poll() is None]     # a teardown that does not end
-        if rest:
-            self._stop(rest, deliver)
-        for p in self.procs:
-            p.popen.wait()
-            if p.pump is not None:
-                p.pump.join(timeout=THREAD_JOIN)  # its last lines are echoed
-
-    def _stop(self, procs: list[Proc], deliver: bool) -> None:
-        alive = [p for p in procs if p.popen.poll() is None]
-        first = (signal.SIGINT, DELIVER_GRACE) if deliver else (signal.SIGTERM, STOP_GRACE[0])
-        for sig, grace in (first, (signal.SIGTERM, STOP_GRACE[1]), (signal.SIGKILL, 0.0)):
-            for p in alive:
-                try:
-                    p.popen.send_signal(sig)
-                except ProcessLookupError:
-                    pass
-            end = time.monotonic() + grace
-            while time.monotonic() < end and any(p.popen.poll() is None for p in alive):
-                if sig == signal.SIGINT and self.hurry:        # a second Ctrl-C: stop waiting for readers
-                    break
-                time.sleep(0.02)
-            alive = [p for p in alive if p.popen.poll() is None]
-            if not alive:
-                break
+    def _readiness(self, p: Proc, asked: dict[str, float]) -> str | None:
+        """"active" once `p` is ready: a loop node by its transition events (get_state where none came for
+        ASK_EVERY), the recorder by its subscriptions in the graph, any loop node that exited 0 (its run is over)."""
+        if p.code() == 0:
+            return "active"
+        if p.name == "recorder":
+            wanted = [t for t in RECORDED_TOPICS if t != RECORDER_LAST and (t != CLOCK or self.mode == "lockstep")]
+            return "active" if self.observer.subscribed("recorder", wanted) else None
+        state = self.observer.states.get(p.name)
+        if state != "active" and time.monotonic() - asked[p.name] > ASK_EVERY:
+            asked[p.name] = time.monotonic()
+            state = self.observer.lifecycle_state(p.name) or state
+        return state
 
     # --- the run -----------------------------------------------------------------------------
     def certified_scenario(self, directory: str | None = None) -> str:  # noqa: ARG002  (kept for callers)
@@ -265,64 +149,84 @@ class Launch:
         self.loaded = c.scenario
         return c.path
 
+    @property
+    def procs(self) -> list[Proc]:
+        return self.group.procs if self.group is not None else []
+
+    def _on_signal(self, signum, frame) -> None:  # noqa: ARG002
+        if self.group is not None:
+            self.group.hurry = self.stopping      # a second signal: do not wait for slow readers
+        self.stopping = True
+
     def run(self) -> int:
         previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
-
-        def on_signal(signum, frame):  # noqa: ARG001
-            self.hurry = self.stopping           # a second signal: do not wait for slow readers
-            self.stopping = True
-
         for s in previous:
-            signal.signal(s, on_signal)
-        code = 1
+            signal.signal(s, self._on_signal)
+        json_fd = _stdout_to_stderr() if self.json_output else None   # stdout carries the JSON summary only
         started = time.monotonic()
         duration: float | None = None
         try:
-            scenario = self.certified_scenario()
-            sc = self.loaded
-            step = float(self.step or sc.simulation.step)
-            duration = float(self.duration or sc.simulation.duration)
-            self.warn_step(step)
-            if self.governor_options.measures and self.mode == "lockstep":   # refused before any node starts
-                from .core.governor import governable_step
-
-                governable_step(*self.step_check[:3], step)
-            if self.record:
-                Path(self.record).parent.mkdir(parents=True, exist_ok=True)
-            commands = self.commands(scenario, step)
-            # our reader of the run reports before any process starts: a node that fails at once still reports
-            from .run_observer import RunObserver
-
-            self.observer = RunObserver(self.mode, namespace({"namespace": self.namespace}), LOOP, tuple(commands))
-            for name in ("recorder", *LOOP):              # all at once: the readiness is the nodes' own
-                if name in commands:
-                    self.start(name, commands[name])
-            self.wait_ready()
-            if not self.stopping:
-                self._say("[launch] every process ready; the run is under way")
-            plant = next(p for p in self.procs if p.name == "plant_simulator")
-            ready = time.monotonic()
-            code = self.supervise(plant)
-            wall = time.monotonic() - (self.observer.started or ready)   # until the plant's own figure is read
-            if code == 0:
-                self.wait_loop_exit()
-                if self.record and delivered_counts(self.observer.reports, LOOP) is None:
-                    time.sleep(DRAIN)          # the recorder cannot know what it must have: let it listen
+            scenario, step, duration = self.prepare()
+            code, wall = self.run_processes(scenario, step)
         except RuntimeError as exc:
             print(f"gaas launch: {exc}", file=sys.stderr, flush=True)
-            code = 1
-            wall = time.monotonic() - started
+            code, wall = 1, time.monotonic() - started
         finally:
-            self.stop_all()
+            if self.group is not None:
+                self.group.stop_all(deliver=not self.group.hurry and all(p.code() in (None, 0) for p in self.procs))
             if self.observer is not None:
                 self.observer.close()
             for s, h in previous.items():
                 signal.signal(s, h)
+            if json_fd is not None:
+                _restore_stdout(json_fd)
+        return self.finish(code, wall, duration)
+
+    def prepare(self) -> tuple[str, float, float]:
+        """Before any process starts: the certified scenario's path, the step and the duration; refuses what
+        cannot run (raises)."""
+        scenario = self.certified_scenario()
+        step = float(self.step or self.loaded.simulation.step)
+        duration = float(self.duration or self.loaded.simulation.duration)
+        self.warn_step(step)
+        if self.governor_options.measures and self.mode == "lockstep":
+            from .core.governor import governable_step
+
+            governable_step(*self.step_check[:3], step)
+        if self.record:
+            Path(self.record).parent.mkdir(parents=True, exist_ok=True)
+        return scenario, step, duration
+
+    def run_processes(self, scenario: str, step: float) -> tuple[int, float]:
+        """Start the processes, see them ready, supervise the run; (code, wall time of the loop)."""
+        commands = self.commands(scenario, step)
+        # our reader of the run reports before any process starts: a node that fails at once still reports
+        from .run_observer import RunObserver
+
+        self.observer = RunObserver(self.mode, namespace({"namespace": self.namespace}), LOOP, tuple(commands))
+        self.group = ProcessGroup(self.observer.reports, self.quiet, self.json_output)
+        for name in ("recorder", *LOOP):              # all at once: the readiness is the nodes' own
+            if name in commands:
+                self.group.start(name, commands[name])
+        self.wait_ready()
+        if not self.stopping:
+            self.group.say("[launch] every process ready; the run is under way")
+        ready = time.monotonic()
+        code = self.supervise(self.group.get("plant_simulator"))
+        wall = time.monotonic() - (self.observer.started or ready)   # until the plant's own figure is read
+        if code == 0:
+            self.wait_loop_exit()
+            if self.record and delivered_counts(self.observer.reports, LOOP) is None:
+                time.sleep(DRAIN)          # the recorder cannot know what it must have: let it listen
+        return code, wall
+
+    def finish(self, code: int, wall: float, duration: float | None) -> int:
+        """Name what failed, print the summary; the exit status."""
         for p in self.procs:
             if p.code() != p.popen.returncode:
                 print(f"gaas launch: warning: {p.name} hung after its run was done, in its DDS teardown (FastDDS "
                       "busy-spins destroying the participant, eProsima/Fast-DDS#6513) or its interpreter's exit, "
-                      f"and its watchdog ended it; exit code {p.code()} as it announced", file=sys.stderr, flush=True)
+                      f"and its watchdog ended it; exit code {p.code()} as it reported", file=sys.stderr, flush=True)
         failed = [p for p in self.procs if p.code() != 0]
         for p in failed:
             print(f"gaas launch: {p.name} exited with code {p.code()}", file=sys.stderr, flush=True)
@@ -332,20 +236,15 @@ class Launch:
             code = 130
         plant = self.report("plant_simulator")
         wall = (plant.loop_s if plant is not None else None) or wall   # its first step to its last: not moved by load
-        self.print_summary(wall, duration, code)
-        if self.fail_on_violation and code == 0 and (why := self.violations()):
+        result = self.result(wall, duration, code)
+        if self.json_output:
+            print(json.dumps(run_summary.data(result), ensure_ascii=False), flush=True)
+        else:
+            print(run_summary.text(result), flush=True)
+        if self.fail_on_violation and code == 0 and (why := run_summary.verdict(result)):
             print(f"gaas launch: --fail-on-violation: {why}; exit status 1", file=sys.stderr, flush=True)
             code = 1
         return code
-
-    def violations(self) -> str:
-        """What the interface's summary reports against the guarantee (empty: nothing), judged as `gaas simulate`
-        judges it (core/monitor.violations; ‖u‖ ≤ b holds: the interface clips u at b); no summary is one too."""
-        s = self.summary
-        if not s:
-            return "the interface reported no summary"
-        return "; ".join(violations(s["epsilon"], s["max_V"], s["max_output_error"], s["jumps_failed"],
-                                    s["rbar_violations"], void_from=s.get("mismatch_first_t")))
 
     def wait_loop_exit(self) -> None:
         """The planner and the interface end by themselves once the run completed (their own step count). A
@@ -392,100 +291,23 @@ class Launch:
                 return 1
             time.sleep(0.02)
 
-    def loss_report(self) -> str:
-        """Recorded against published, per topic, for every topic whose publishers all exited cleanly."""
-        rec = next((p for p in self.procs if p.name == "recorder"), None)
-        if rec is None or rec.report is None:
-            return "no recorder count (the recorder did not finish)"
-        recorded = rec.report.counts
-        published: dict[str, int] = {}
-        unknown: set[str] = set()
-        unclean: list[str] = []
-        for p in self.procs:
-            if p is rec:
-                continue
-            if p.report is None or p.code() != 0:
-                # died, or crashed after its report (e.g. in the DDS teardown): what it sent last may not
-                # have left the process, so its topics cannot be checked
-                unknown |= {self._resolved(t) for t in PUBLISHES.get(p.name, ())}
-                unclean.append(p.name)
-                continue
-            for topic, n in p.report.counts.items():
-                published[topic] = published.get(topic, 0) + n
-        late = sorted(f"{t} ({p.name})" for p in self.procs if p.report for t in p.report.unacknowledged)
-        checked = {t: n for t, n in published.items() if t not in unknown and t in recorded}
-        lost = {t: n - recorded[t] for t, n in checked.items() if recorded[t] < n}
-        extra = {t: recorded[t] - n for t, n in checked.items() if recorded[t] > n}
-        head = f"{sum(recorded[t] for t in checked)} / {sum(checked.values())} on {len(checked)} topics"
-        out = head + (" (none lost)" if not lost else " (LOST " + ", ".join(f"{n} on {t}" for t, n in lost.items())
-                      + ")")
-        if extra:      # a foreign publisher (refused by the nodes, ros/provenance.py) was recorded too
-            out += ("; recorded more than the run's nodes published: " + ", ".join(
-                f"{n} on {t}" for t, n in extra.items()) + " (another publisher; counts cannot tell them apart)")
-        out += (f"; not checked: {', '.join(sorted(unknown))} ({', '.join(unclean)} did not exit cleanly)"
-                if unknown else "")
-        return out + (f"; a reader had not acknowledged at exit: {', '.join(late)}" if late else "")
-
-    def summary_data(self, wall: float, duration: float | None, code: int) -> dict[str, object]:
-        """The summary as one JSON object (`gaas launch --json`)."""
-        return {"method": self.method, "mode": self.mode, "exit_status": code,
-                "plant": None if self.loaded is None else plant_text(self.loaded.plant),
-                "certificate_id": getattr(self, "certificate_id", None), "interface": self.summary,
-                "governor": self.governor_summary,
-                "memory_mb": {p.name: {"ready": p.report.rss_ready_mb, "end": p.report.rss_end_mb}
-                              for p in self.procs if p.report},
-                "published": {p.name: p.report.counts for p in self.procs if p.report},
-                "exit_codes": {p.name: p.code() for p in self.procs},
-                "wall_time_s": wall, "duration_s": duration,
-                "real_time_factor": duration / wall if duration and wall > 0 else None,
-                "recording": self.record, "recorded_published": self.loss_report() if self.record else None}
-
-    def print_summary(self, wall: float, duration: float | None, code: int) -> None:
-        s = self.summary or {}
-        rows = [("method", s.get("method", self.method)), ("mode", self.mode)]
-        if self.loaded is not None:
-            rows += [("plant", plant_text(self.loaded.plant))]
-        rows += [("exit status", code)]
-        if s:
-            rows += [("max ‖y − ŷ‖", f"{s['max_output_error']:.6g} against ε = {s['epsilon']:g} "
-                      f"({'within' if s['max_output_error'] <= s['epsilon'] else 'EXCEEDS'} ε)"),
-                     ("min margin ε − V_g", f"{s['min_margin']:.6g}" if s.get("min_margin") is not None else "-"),
-                     ("jumps checked / passed / failed", f"{s['jumps']} / {s['jumps'] - s['jumps_failed']} / "
-                      f"{s['jumps_failed']} (measured failures: {s['jumps_measured_failed']})"
-                      + (f", a-priori at jump fraction f = {s['jump_fraction']:.3g}" if "jump_fraction" in s else "")),
-                     ("undeclared jumps", s.get("undeclared_jumps", 0)),
-                     ("r̄ > r̄max at steps", s["rbar_violations"]), ("saturated steps", s["saturated"]),
-                     ("rejected messages", s["rejected"]), ("steps", s["steps"]),
-                     ("diagnostics published", s["statuses"])]
-            if "mismatch_steps" in s:      # a declared disturbance: the assumption test (docs/robustness.md, (R5))
-                rows += [("declared w̄", f"{s['w_bar']:g}"), ("mismatch beyond w̄ at steps", mismatch_count(s)),
-                         ("max realized mismatch", f"{s['max_mismatch']:.6g} (the smallest w̄ consistent)"),
-                         ("verdict", s["verdict"])]
-        g = self.governor_summary
-        rows += [("governor", "off" if g is None else
-                  f"{g['governor']} ({g['governor_margin']} margin, f = {g['jump_fraction']:.3g}): "
-                  f"{g['jumps_limited']} jumps limited, "
-                  + (f"{g['rates_limited']} ramps limited, " if g.get("rates_limited") else "") +
-                  f"{g['releases']} releases, ‖d‖ withheld at the end {g['withheld_at_end']:.6g}")]
-        memory = [f"{p.name} {p.report.rss_ready_mb:.0f} → {p.report.rss_end_mb:.0f}" for p in self.procs
-                  if p.report and p.report.rss_ready_mb is not None]
-        if memory:
-            rows += [("memory (RSS MiB, ready → end)", ", ".join(memory))]
-        rows += [("wall time of the loop", f"{wall:.3f} s")]
-        if duration and wall > 0:
-            rows += [("real-time factor", f"{duration / wall:.3g}")]
-        if self.record:
-            rows += [("recording", self.record), ("recorded / published", self.loss_report())]
-        if self.json_output:
-            print(json.dumps(self.summary_data(wall, duration, code), ensure_ascii=False), flush=True)
-            return
-        width = max(len(k) for k, _ in rows)
-        print("\n".join(["gaas launch summary:"] + [f"  {k.ljust(width)}  {v}" for k, v in rows]), flush=True)
+    def result(self, wall: float, duration: float | None, code: int) -> run_summary.RunResult:
+        """What the summary is made of: the reports and exit codes, in the order the processes started."""
+        return run_summary.RunResult(
+            self.method, self.mode, code, wall, duration, {p.name: p.report for p in self.procs if p.report},
+            {p.name: p.code() for p in self.procs}, None if self.loaded is None else plant_text(self.loaded.plant),
+            getattr(self, "certificate_id", None), self.record, self.namespace)
 
 
-def plant_text(spec: PlantSpec) -> str:
-    """The summary's plant row: the scenario's own model, or the MuJoCo model with its joints and actuators."""
-    if spec.type == "lti":
-        return "lti (the scenario's A, B)"
-    push = (f"; pushed: {spec.push.body} from t = {spec.push.after:g} s" if spec.push is not None else "")
-    return f"mujoco ({spec.model.name}: x from {', '.join(spec.state)}, u to {', '.join(spec.input)}{push})"
+def _stdout_to_stderr() -> int:
+    """Point file descriptor 1 at stderr (FastDDS logs to stdout from C++); the real stdout's duplicate."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    os.dup2(2, 1)
+    return saved
+
+
+def _restore_stdout(saved: int) -> None:
+    sys.stdout.flush()
+    os.dup2(saved, 1)
+    os.close(saved)

@@ -1,5 +1,5 @@
-"""The launcher's view of a run through ROS itself: lifecycle states (the nodes' get_state services), the
-graph (the recorder's subscriptions), the plant's run phase on /diagnostics (the run's start and end) and
+"""The launcher's view of a run through ROS itself: lifecycle states (the nodes' transition events, and
+their get_state services for an event that came before we listened), the graph (the recorder's subscriptions), the plant's run phase on /diagnostics (the run's start and end) and
 every process's run report (ros/run_report.py).
 
 An rclpy node in its own context, spun by a background thread; the launcher's main thread asks it.
@@ -13,6 +13,7 @@ import time
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from lifecycle_msgs.msg import TransitionEvent
 from lifecycle_msgs.srv import GetState
 from rclpy.executors import SingleThreadedExecutor
 
@@ -36,11 +37,15 @@ class RunObserver:
         self.started: float | None = None            # monotonic time the plant's phase became running (t0)
         self.ended: str | None = None                # the plant's last phase: complete / aborted
         self.reports: dict[str, RunReport] = {}      # process → its run report
+        self.states: dict[str, str] = {}             # node → the goal state of its last transition event
         self.certificates: dict[str, str] = {}       # node → certificate_id, from their statuses
         # every entity before the spin thread starts: rclpy's executor is not safe against entities added
         # from another thread while it waits (the spin thread can die of it, and readiness would never be seen)
         self.clients = {n: self.node.create_client(GetState, f"{n}/get_state") for n in nodes}
         self.node.create_subscription(DiagnosticArray, DIAGNOSTICS, self.on_diagnostics, control_qos(100, mode))
+        for name in nodes:      # rcl_lifecycle's publisher: reliable, volatile, depth 10
+            self.node.create_subscription(TransitionEvent, f"{name}/transition_event",
+                                          lambda m, n=name: self.states.__setitem__(n, m.goal_state.label), 10)
         for name in reporters:
             self.node.create_subscription(DiagnosticStatus, report_topic(name, namespace), self.on_report, REPORT_QOS)
         self.executor = SingleThreadedExecutor(context=self.context)

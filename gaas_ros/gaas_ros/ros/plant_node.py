@@ -31,7 +31,7 @@ from .dds import lease_text
 from .names import NODES, node_of
 from .messages import (ERROR, OK, WARN, MessageError, decode, diagnostics, input_labels, joint_state, parse_input,
                        stamp_ns, state_labels, status, topic_labels, vector)
-from .run_report import ABORTED, COMPLETE, PHASE, RUNNING, status_name
+from .run_report import ABORTED, COMPLETE, PHASE, RUNNING, latency_text, status_name
 from .timeouts import NAMING_GRACE
 
 STATUS = status_name("plant_simulator")
@@ -352,14 +352,19 @@ class PlantSimulator(GaasNode):
     def reject_input(self, reason: str) -> None:
         self.reject(reason, self.time_of(self.k))
 
-    def latency_report(self) -> str:
-        """Realtime: p50/p99/max of the loop latency and the deadline misses (latency > step)."""
+    def latency(self) -> dict[str, float] | None:
+        """Realtime: p50/p99/max of the loop latency [ms] and the deadline misses (latency > step, or never
+        answered) of the steps taken; None before any input matched a published state."""
         lat = np.array(self.latencies) * 1e3
         if lat.size == 0:
-            return "latency: no input matched a published state"
-        misses = int((lat > self.step * 1e3).sum()) + len(self.sent)   # late, or never answered
-        return (f"latency p50 {np.percentile(lat, 50):.3f} ms, p99 {np.percentile(lat, 99):.3f} ms, "
-                f"max {lat.max():.3f} ms; deadline misses {misses} of {self.k}")
+            return None
+        return {"p50_ms": float(np.percentile(lat, 50)), "p99_ms": float(np.percentile(lat, 99)),
+                "max_ms": float(lat.max()), "misses": int((lat > self.step * 1e3).sum()) + len(self.sent),
+                "steps": self.k}
+
+    def report_sections(self) -> dict[str, dict[str, object]]:
+        lat = self.latency() if self.mode == "realtime" else None
+        return {} if lat is None else {"latency": lat}
 
     def stopped_early(self) -> None:
         """A stop asked for (SIGINT, SIGTERM) before the last step: said in the log and on /diagnostics."""
@@ -374,7 +379,7 @@ class PlantSimulator(GaasNode):
             self.loop_s = time.monotonic() - self.started_wall      # the launcher's real-time factor
         if self.mode == "realtime":
             self.sent.pop(self.k, None)                 # the last state needs no answer
-            self.get_logger().info(self.latency_report())
+            self.get_logger().info(latency_text(self.latency()))
         self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(
             STATUS, OK if code == 0 else WARN, "run complete" if code == 0 else "run aborted",
             {PHASE: COMPLETE if code == 0 else ABORTED, "steps": self.k, "rejected": self.rejected,

@@ -17,6 +17,7 @@
   | `count:TOPIC` | messages it published on TOPIC (the recorder: recorded) |
   | `relation:KEY` | the interface: its summary of the relation (max ‖y − ŷ‖, jumps, r̄, mismatch, …) |
   | `governor:KEY` | the planner: its jump governor's report |
+  | `latency:KEY` | the plant, realtime: loop latency `p50_ms`, `p99_ms`, `max_ms`, deadline `misses` of `steps` |
 
 The launcher builds its summary, loss check and `--json` from these reports; the recorder takes the loop
 nodes' reports for the counts it must have recorded before it finalizes.
@@ -49,7 +50,7 @@ ENDED = (COMPLETE, ABORTED)
 EXIT_CODE, RSS_READY, RSS_END, UNACKNOWLEDGED, LOOP_S = "exit_code", "rss_ready_mb", "rss_end_mb", "unacknowledged", \
     "loop_s"
 SCALARS = (EXIT_CODE, RSS_READY, RSS_END, UNACKNOWLEDGED, LOOP_S)
-SECTIONS = ("count", "relation", "governor")      # `section:KEY` keys
+SECTIONS = ("count", "relation", "governor", "latency")      # `section:KEY` keys
 
 
 def status_name(node: str) -> str:
@@ -72,6 +73,7 @@ class RunReport:
     loop_s: float | None = None
     relation: dict[str, object] | None = None
     governor: dict[str, object] | None = None
+    latency: dict[str, object] | None = None
 
     @property
     def delivered(self) -> bool:
@@ -84,7 +86,8 @@ def encode(report: RunReport) -> DiagnosticStatus:
               UNACKNOWLEDGED: list(report.unacknowledged)}
     if report.loop_s is not None:
         values[LOOP_S] = report.loop_s
-    for section, content in (("count", report.counts), ("relation", report.relation), ("governor", report.governor)):
+    for section, content in (("count", report.counts), ("relation", report.relation), ("governor", report.governor),
+                             ("latency", report.latency)):
         for key, value in (content or {}).items():
             values[f"{section}:{key}"] = value
     level = DiagnosticStatus.OK if report.exit_code == 0 else DiagnosticStatus.ERROR
@@ -115,7 +118,15 @@ def decode(msg: DiagnosticStatus) -> RunReport:
                      counts={t: int(n) for t, n in sections.get("count", {}).items()},
                      unacknowledged=list(scalars.get(UNACKNOWLEDGED) or []), rss_ready_mb=scalars.get(RSS_READY),
                      rss_end_mb=scalars.get(RSS_END), loop_s=scalars.get(LOOP_S),
-                     relation=sections.get("relation"), governor=sections.get("governor"))
+                     relation=sections.get("relation"), governor=sections.get("governor"),
+                     latency=sections.get("latency"))
+
+
+def latency_text(latency: dict[str, object] | None) -> str:
+    if latency is None:
+        return "latency: no input matched a published state"
+    return (f"latency p50 {latency['p50_ms']:.3f} ms, p99 {latency['p99_ms']:.3f} ms, max {latency['max_ms']:.3f} ms; "
+            f"deadline misses {latency['misses']} of {latency['steps']}")
 
 
 def report_topic(node: str, namespace: str = "") -> str:

@@ -67,7 +67,7 @@ def test_the_launcher_warns_for_the_runs_own_jump_fraction(tmp_path, capsys):
     certified at no step of case study 1, so the same step warns and names it."""
     for options, warns in (({"governor": "off"}, False), ({"governor": "off", "governor_fraction": "1"}, True),
                            ({"governor_fraction": "0.75"}, False), ({"governor_fraction": "0.9"}, True)):
-        launch = Launch(CASE1, **options)
+        launch = Launch(CASE1, options)
         launch.certified_scenario(str(tmp_path))
         launch.warn_step(0.1)
         err = capsys.readouterr().err

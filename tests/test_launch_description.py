@@ -97,7 +97,7 @@ def test_launch_arguments_are_the_run_options_each_with_its_description(monkeypa
     assert [d.args[0] for d in declared] == list(OPTION_NAMES)
     assert REQUIRED <= set(OPTION_NAMES)
     for d, o in zip(declared, OPTIONS):
-        assert d.kwargs["description"] == o.description and len(o.description) > 10
+        assert d.kwargs["description"] == o.help() and o.description in o.help() and len(o.description) > 10
     assert declared[0].kwargs["default_value"] == "/share/gaas_ros/config/case_study_1.yaml"
 
 
@@ -127,12 +127,7 @@ def test_the_launch_file_and_gaas_launch_give_the_nodes_the_same_parameters(monk
     assert {n.kwargs["namespace"] for n in nodes.values()} == {"/ns1" if "namespace" in values else None}
     # gaas launch: the same parameters on the command line (plus its ready_timeout)
     opts = {k: v for k, v in values.items() if k != "scenario"}
-    launch = Launch("/s.yaml", mode=opts.get("mode", "lockstep"), duration=opts.get("duration"),
-                    step=opts.get("step"), record=opts.get("record"), namespace=opts.get("namespace"),
-                    method=opts.get("method", "gaas"), executor=opts.get("executor", "lean"),
-                    lookahead=int(opts.get("lookahead", 1)), stale_policy=opts.get("stale_policy", "hold"),
-                    stale_timeout=float(opts.get("stale_timeout", 0.5)), governor=opts.get("governor"),
-                    governor_margin=opts.get("governor_margin"), governor_fraction=opts.get("governor_fraction"))
+    launch = Launch("/s.yaml", opts)
     commands = launch.commands("/s.yaml")
     for name, params in want.items():
         given = dict(a.split(":=", 1) for a in commands[name][commands[name].index("--ros-args"):] if ":=" in a

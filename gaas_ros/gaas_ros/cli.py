@@ -10,6 +10,8 @@ import sys
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
+from .ros.options import BY_NAME, OPTIONS, Option, OptionError, governor_names
+
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")   # DDS stays on loopback
 
 EXIT_OK, EXIT_FAIL, EXIT_INPUT, EXIT_INFEASIBLE = 0, 1, 2, 3
@@ -205,7 +207,8 @@ def _sim_options(sc: Any, args: argparse.Namespace) -> Any:
 
 def _governor(sc: Any, args: argparse.Namespace) -> Any:
     """The scenario's governor with --governor / --governor-margin / --governor-fraction applied."""
-    return sc.governor.overridden(args.governor, args.governor_margin, args.governor_fraction)
+    return sc.governor.overridden(args.governor, args.governor_margin, args.governor_fraction,
+                                  governor_names(lambda o: o.flag))
 
 
 def _sim_inputs(sc: Any, args: argparse.Namespace) -> tuple[Any, ...]:
@@ -400,17 +403,9 @@ def cmd_launch(args: argparse.Namespace) -> int:
 
     if args.plot and not args.record:
         raise _input_error("--plot needs --record FILE.mcap (the figures are drawn from the recording)")
-    if not 0.001 <= args.stale_timeout <= 3600:
-        raise _input_error(f"--stale-timeout: expected seconds in [0.001, 3600], got {args.stale_timeout:g}")
-    if args.disturbance_scale is not None and not 0 < args.disturbance_scale <= 1e6:
-        raise _input_error(f"--disturbance-scale: expected a factor in (0, 1e6], got {args.disturbance_scale:g}")
-    code = Launch(args.scenario, mode=args.mode, duration=args.duration, step=args.step, record=args.record,
-                  namespace=args.namespace, method=args.method, quiet=args.quiet, executor=args.executor,
-                  lookahead=args.lookahead, stale_policy=args.stale_policy, stale_timeout=args.stale_timeout,
-                  governor=args.governor, governor_margin=args.governor_margin,
-                  governor_fraction=args.governor_fraction, fail_on_violation=args.fail_on_violation,
-                  json_output=args.json, foreign_publishers=args.foreign_publishers,
-                  disturbance_scale=args.disturbance_scale).run()
+    options = {o.name: getattr(args, o.name) for o in OPTIONS if o.name != "scenario"}
+    code = Launch(args.scenario, options, quiet=args.quiet, fail_on_violation=args.fail_on_violation,
+                  json_output=args.json).run()
     if args.plot and code == 0:
         from .bag.tools import plot
 
@@ -481,14 +476,23 @@ def cmd_node(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _option_argument(s: argparse.ArgumentParser, o: Option) -> None:
+    """`--name` of run option `o`: its type, accepted values, default and help (run_description.py)."""
+    def value(text: str) -> object:
+        try:
+            return o.check(text)
+        except OptionError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+
+    value.__name__ = o.kind.__name__
+    s.add_argument(o.flag, type=value, default=o.check(o.default) if o.default else None,
+                   metavar=o.metavar or ("{" + ",".join(o.choices) + "}" if o.choices else None),
+                   help=o.help().replace("%", "%%"))
+
+
 def _governor_args(s: argparse.ArgumentParser) -> None:
-    s.add_argument("--governor", choices=("off", "clip", "spread"),
-                   help="jump and rate governor of the abstract planner (default: the scenario's, else spread)")
-    s.add_argument("--governor-margin", choices=("apriori", "measured"),
-                   help="the governor's margin: the a-priori ω, or ω restarted from measured V_g (sampled/live)")
-    s.add_argument("--governor-fraction", metavar="F|auto",
-                   help="jumps use at most F of the Corollary's allowance; auto: the largest the sampled-data "
-                        "certificate admits at the step (default: the scenario's, else auto)")
+    for name in ("governor", "governor_margin", "governor_fraction"):
+        _option_argument(s, BY_NAME[name])
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -571,34 +575,16 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("launch", help="run planner, interface, plant (and recorder) as ROS 2 processes")
     s.add_argument("scenario")
-    s.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep")
-    s.add_argument("--duration", type=float, help="run length [s] (default: the scenario's)")
-    s.add_argument("--step", type=float, help="control step h [s] (default: the scenario's simulation.step)")
-    s.add_argument("--record", metavar="FILE.mcap", help="record every topic to this MCAP file")
-    s.add_argument("--namespace", help="push all nodes into this namespace")
-    s.add_argument("--method", choices=("gaas", "baseline"), default="gaas",
-                   help="interface: gAAS or the Girard & Pappas 2009 baseline (S = 0)")
+    for o in OPTIONS:
+        if o.name != "scenario":
+            _option_argument(s, o)
     s.add_argument("--plot", metavar="DIR", help="after the run, draw the figures from the recording into DIR")
     s.add_argument("--quiet", action="store_true", help="do not echo the nodes' output")
-    s.add_argument("--executor", choices=("lean", "standard"), default="lean",
-                   help="nodes' spin loop: the lean wait-set loop (default) or rclpy's SingleThreadedExecutor")
-    s.add_argument("--lookahead", type=int, default=1, choices=range(0, 11), metavar="L",
-                   help="lockstep: steps the planner computes ahead of the plant (default 1; 0: strictly in step)")
-    s.add_argument("--stale-timeout", type=float, default=0.5, metavar="S",
-                   help="realtime: age [s] after which a sample is stale (default 0.5)")
-    s.add_argument("--stale-policy", choices=("hold", "zero"), default="hold",
-                   help="realtime, stale abstract samples: hold the last valid u (default) or apply u = 0")
-    s.add_argument("--foreign-publishers", choices=("refuse", "accept"), default="refuse",
-                   help="refuse (default): the loop uses a topic's samples only from the node that should publish "
-                   "them; accept: from any publisher (fault injection)")
-    s.add_argument("--disturbance-scale", type=float, metavar="K",
-                   help="multiply the scenario's disturbance signal by K > 0 (e.g. 3: past w̄ on purpose)")
     s.add_argument("--fail-on-violation", action="store_true",
                    help="exit 1 when the interface reports ε exceeded, a failed jump, r̄ > r̄max or a mismatch beyond "
                    "w̄ (as `gaas simulate`)")
     s.add_argument("--json", action="store_true",
                    help="print the summary as one JSON object on stdout (the nodes' output goes to stderr)")
-    _governor_args(s)
     s.set_defaults(func=cmd_launch)
 
     s = sub.add_parser("run", help="run one node (what `ros2 run gaas_ros NODE` does)")

@@ -11,9 +11,12 @@ sits above both, in the launcher's layer.
 
 from __future__ import annotations
 
+import sys
 from typing import Callable
 
 from .ros import dds, stopping
+from .ros.names import LOOP
+from .ros.options import node_help
 
 stopping.install()
 stopping.follow_launcher()
@@ -35,11 +38,27 @@ def _main(name: str) -> Callable[[list[str] | None], int]:
     return main
 
 
+def help_text(name: str) -> str:
+    """`NODE --help`: a loop node's parameters (ros/options.py), the recorder's command line."""
+    if name == "recorder":
+        from .bag.recorder_args import parser
+
+        return parser().format_help().rstrip()
+    if name not in LOOP:
+        raise ValueError(f"no node {name!r}: abstract_planner, interface, plant_simulator or recorder")
+    return node_help(name)
+
+
 def run_node(name: str, argv: list[str] | None = None) -> int:
     """Run node `name` (abstract_planner, interface, plant_simulator, recorder) with `argv` (program name
     first, as sys.argv; None: sys.argv); its exit code."""
     if stopping.STOP.is_set():                    # stopped while Python started: do not even begin
         return stopping.leave(0)
+    args = sys.argv[1:] if argv is None else argv[1:]
+    own = args[:args.index("--ros-args")] if "--ros-args" in args else args
+    if "-h" in own or "--help" in own:             # its parameters, before rclpy or the node
+        print(help_text(name))
+        return 0
     main = _main(name)
     if name == "recorder":                        # its main takes the arguments without the program name
         return stopping.leave(main(None if argv is None else argv[1:]))
@@ -63,6 +82,4 @@ def recorder() -> int:
 
 
 if __name__ == "__main__":      # python -m gaas_ros.entry NODE [args]: what the launcher starts
-    import sys
-
     raise SystemExit(run_node(sys.argv[1], sys.argv[1:]))

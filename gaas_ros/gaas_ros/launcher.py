@@ -20,6 +20,7 @@ import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Mapping
 
 from .core.certified import certify
 from .core.errors import GaasError, InputError
@@ -30,6 +31,7 @@ from .ros.names import CLOCK
 from .ros.stopping import LAUNCHER, blocked
 from .ros.dds import use_profile
 from .ros.timeouts import DELIVER_GRACE, DRAIN, EXIT_GRACE, READY_TIMEOUT, SETTLE, STOP_GRACE, THREAD_JOIN
+from .ros.options import OPTIONS, checked, governor_names
 from .run_description import LOOP, PUBLISHES, RECORDED, RECORDER_LAST, namespace, parameters, recorder_arguments
 
 RECORDED_TOPICS = [spec.partition(":")[0] for spec in RECORDED]
@@ -74,23 +76,23 @@ class Proc:
 
 
 class Launch:
-    def __init__(self, scenario: str, mode: str = "lockstep", duration: float | None = None,
-                 step: float | None = None, record: str | None = None, namespace: str | None = None,
-                 method: str = "gaas", ready_timeout: float = READY_TIMEOUT, quiet: bool = False,
-                 executor: str = "lean", lookahead: int = 1, stale_policy: str = "hold",
-                 stale_timeout: float = 0.5, governor: str | None = None, governor_margin: str | None = None,
-                 governor_fraction: str | None = None, fail_on_violation: bool = False,
-                 json_output: bool = False, foreign_publishers: str = "refuse",
-                 disturbance_scale: float | None = None) -> None:
-        self.scenario_path, self.mode, self.duration, self.step = scenario, mode, duration, step
-        self.record, self.namespace, self.method = record, namespace, method
-        self.ready_timeout, self.quiet, self.executor, self.lookahead = ready_timeout, quiet, executor, lookahead
+    def __init__(self, scenario: str, options: Mapping[str, object] | None = None, *,
+                 ready_timeout: float = READY_TIMEOUT, quiet: bool = False, fail_on_violation: bool = False,
+                 json_output: bool = False) -> None:
+        """`options`: run options of run_description.OPTIONS by name (text or typed; None, missing: the
+        default); a bad value is an InputError naming its `gaas launch` flag."""
+        try:
+            given = checked(dict(options or {}))
+        except ValueError as exc:
+            raise InputError(str(exc)) from None
+        v = {o.name: given.get(o.name) for o in OPTIONS if o.name != "scenario"}
+        v.update({o.name: o.check(o.default) for o in OPTIONS if o.default and v.get(o.name) is None})
+        self.values = v                       # every run option but the scenario (None: the scenario's, or off)
+        self.scenario_path, self.mode, self.duration, self.step = scenario, v["mode"], v["duration"], v["step"]
+        self.record, self.namespace, self.method = v["record"], v["namespace"], v["method"]
+        self.ready_timeout, self.quiet, self.executor, self.lookahead = ready_timeout, quiet, v["executor"], v["lookahead"]
         self.json_output = json_output
-        self.foreign_publishers = foreign_publishers
-        self.disturbance_scale = disturbance_scale
-        self.stale = {"stale_policy": stale_policy, "stale_timeout": float(stale_timeout)}
-        self.governor = {k: v for k, v in (("governor", governor), ("governor_margin", governor_margin),
-                                           ("governor_fraction", governor_fraction)) if v}
+        self.governor = {k: v[k] for k in ("governor", "governor_margin", "governor_fraction") if v[k]}
         self.governor_summary: dict[str, object] | None = None
         self.fail_on_violation = fail_on_violation
         self.procs: list[Proc] = []
@@ -105,10 +107,7 @@ class Launch:
 
     def options(self, scenario: str | None = None) -> dict[str, object]:
         """This run as the run options of run_description.py (what gaas.launch.py takes)."""
-        return {"scenario": scenario or self.scenario_path, "mode": self.mode, "method": self.method,
-                "record": self.record, "duration": self.duration, "step": self.step, **self.governor,
-                "namespace": self.namespace, "executor": self.executor, "lookahead": self.lookahead, **self.stale,
-                "foreign_publishers": self.foreign_publishers, "disturbance_scale": self.disturbance_scale}
+        return {"scenario": scenario or self.scenario_path, **self.values}
 
     def commands(self, scenario: str, step: float | None = None) -> dict[str, list[str]]:
         """The arguments of each process (after the executable): the loop nodes' --ros-args, the recorder's."""
@@ -289,9 +288,10 @@ class Launch:
         self.certificate_id = c.id
         self.step_check = (c.problem, c.cert, c.rbar_max, v.bounds.initial_value)   # for warn_step
         o = self.governor
+        flags = governor_names(lambda opt: opt.flag)
         self.governor_options = c.scenario.governor.overridden(o.get("governor"), o.get("governor_margin"),
-                                                               o.get("governor_fraction"))
-        self.governor_options.check_mode(self.mode)
+                                                               o.get("governor_fraction"), flags)
+        self.governor_options.check_mode(self.mode, flags["margin"] if "governor_margin" in o else "governor.margin")
         signal = c.scenario.disturbance_signal
         if signal is not None and signal.state_dependent and self.method != "gaas":
             raise InputError(f"{self.scenario_path}: disturbance.signal worst_case runs live with --method gaas only "

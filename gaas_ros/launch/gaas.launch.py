@@ -52,6 +52,6 @@ def generate_launch_description():
         SetEnvironmentVariable("ROS_AUTOMATIC_DISCOVERY_RANGE",
                                os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")),
         *[DeclareLaunchArgument(o.name, default_value=o.default or (default if o.name == "scenario" else ""),
-                                description=o.description) for o in OPTIONS],
+                                description=o.help()) for o in OPTIONS],
         OpaqueFunction(function=_nodes),
     ])

@@ -16,7 +16,6 @@ the recorder hears it (realtime is best-effort and volatile: a sample sent befor
 
 from __future__ import annotations
 
-import argparse
 import faulthandler
 import json
 import os
@@ -27,6 +26,7 @@ from pathlib import Path
 
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 from ..ros.dds import use_profile  # noqa: E402
+from .recorder_args import parser  # noqa: E402
 
 use_profile()                      # the lockstep participant lease, before rclpy (ros/dds.py)
 
@@ -42,7 +42,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from ..ros.message_types import message_class  # noqa: E402
 from .definitions import full_definition  # noqa: E402
 from ..ros.exit_report import bounded_shutdown, exit_line, rss_mb  # noqa: E402
-from ..ros.lean import EXECUTORS, spin_loop  # noqa: E402
+from ..ros.lean import spin_loop  # noqa: E402
 from ..ros.qos import control_qos  # noqa: E402
 from ..ros.stopping import STOP, install  # noqa: E402
 from ..ros.timeouts import DRAIN, RECORDER_QUIET  # noqa: E402
@@ -257,20 +257,8 @@ def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     ros_args = argv[argv.index("--ros-args"):] if "--ros-args" in argv else []
     own = argv[: len(argv) - len(ros_args)]
-    p = argparse.ArgumentParser(prog="gaas bag record", description="record topics to a rosbag2-compatible MCAP")
-    p.add_argument("topics", nargs="*", help="topics (optionally TOPIC:pkg/msg/Type); default: every topic")
-    p.add_argument("-o", "--output", required=True, help="output .mcap file")
-    p.add_argument("--scenario", help="scenario file to embed (gaas bag plot reads C, Ĉ, ε, b from it)")
-    p.add_argument("--meta", action="append", default=[], metavar="KEY=VALUE", help="extra metadata")
-    p.add_argument("--executor", choices=EXECUTORS, default="lean", help="spin loop (default: lean)")
-    p.add_argument("--expect", choices=("lockstep", "realtime"), default="lockstep",
-                   help="QoS to request on a topic before its publisher is known: what the nodes offer in this mode")
-    p.add_argument("--last", metavar="TOPIC", help="subscribe to TOPIC only once every other topic has matched "
-                   "its publishers (plant/state: the plant starts only once the recorder hears everything)")
-    p.add_argument("--counts-from-stdin", action="store_true", help="at SIGINT, read {\"expect\": {topic: count}} "
-                   "from stdin (what the nodes published) and finalize as soon as that much is recorded")
     install()                  # flags, not KeyboardInterrupt (ros/stopping.py); the entry point did so already
-    args = p.parse_args(own)
+    args = parser().parse_args(own)
     meta = dict(kv.split("=", 1) for kv in args.meta if "=" in kv)
     if args.scenario:
         meta["scenario"] = Path(args.scenario).read_text()

@@ -32,6 +32,7 @@ interface's monitor judges every jump at the same f (core/jumps.py), so it never
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Mapping
 
 import numpy as np
 
@@ -76,20 +77,32 @@ class GovernorOptions:
         """Active with margin `measured`: the planner, the interface and the simulator observe V_g(t_k)."""
         return self.active and self.margin == "measured"
 
-    def check_mode(self, mode: str) -> None:
+    def check_mode(self, mode: str, margin_name: str = "governor.margin") -> None:
         """Margin `measured` needs V_g measured at the steps at which û is applied: offline `sampled`, live
         `lockstep`. In `continuous` there are no steps; in `realtime` u follows û a sample late, so jumps that
-        the measurement admits can break ε there (docs/governor.md). An InputError names the mode."""
+        the measurement admits can break ε there (docs/governor.md). An InputError names the mode and the
+        margin as `margin_name` (the scenario key, or the parameter or flag that set it)."""
         if self.measures and mode not in ("sampled", "lockstep"):
             need = "mode 'lockstep'" if mode == "realtime" else "simulation.mode 'sampled'"
-            raise InputError(f"governor.margin: 'measured' needs {need} (V_g measured at the planner's steps, û "
+            raise InputError(f"{margin_name}: 'measured' needs {need} (V_g measured at the planner's steps, û "
                              f"applied at its stamp), not {mode!r}; use margin 'apriori'")
 
     def overridden(self, policy: str | None, margin: str | None, fraction: str | None,
-                   where: str = "--governor-fraction") -> "GovernorOptions":
-        """These options with the non-empty overrides of a command line or node parameters."""
-        f = self.jump_fraction if not fraction else fraction_from_text(fraction, where)
-        return GovernorOptions(policy or self.policy, margin or self.margin, f)
+                   names: Mapping[str, str]) -> "GovernorOptions":
+        """These options with the non-empty overrides of a command line or node parameters. An error in an
+        override names it as `names` gives it (policy, margin, jump_fraction → e.g. '--governor-margin')."""
+        given = {k: v for k, v in (("policy", policy), ("margin", margin), ("jump_fraction", fraction)) if v}
+        f = self.jump_fraction if not fraction else fraction_from_text(fraction, names["jump_fraction"])
+        try:
+            return GovernorOptions(policy or self.policy, margin or self.margin, f)
+        except InputError as exc:
+            key, _, rest = str(exc).partition(": ")
+            field = key.removeprefix("governor.")
+            if not given:
+                raise
+            if field in given:
+                raise InputError(f"{names[field]}: {rest}") from None
+            raise InputError(f"{exc} (with {', '.join(f'{names[k]} {v}' for k, v in given.items())})") from None
 
     def fraction_to_certify(self) -> float:
         """The smallest jump fraction a run at some step can take (jump_fraction): 0 with `auto` (the run then

@@ -42,7 +42,7 @@ from ..core.certified import Certified, Stopped, certify  # noqa: E402
 from ..core.errors import GaasError, InputError  # noqa: E402
 from ..core.scenario import Scenario  # noqa: E402
 from .exit_report import bounded_shutdown, exit_line, rss_mb  # noqa: E402
-from .lean import EXECUTORS, spin_loop  # noqa: E402
+from .lean import spin_loop  # noqa: E402
 from .messages import ERROR, diagnostics, status  # noqa: E402
 from .provenance import Guard, GuardedExecutor, gid_text  # noqa: E402
 from .names import (ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, CLOCK, DIAGNOSTICS, OUTPUT_ERROR,  # noqa: E402,F401
@@ -50,11 +50,27 @@ from .names import (ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, CLOCK, DIAGN
 from .qos import control_qos  # noqa: E402
 from .stopping import HURRY, STOP  # noqa: E402
 from .timeouts import ACK_TIMEOUT, DELIVER_TIMEOUT, LINGER  # noqa: E402
+from .options import BY_NAME, LOOKAHEAD_MAX, Option, OptionError, governor_names  # noqa: E402
 
-MODES = ("lockstep", "realtime")
-AHEAD_MAX = 10          # lockstep: a stamp more steps ahead than this is "from the future" (planner lookahead ≤ 10)
-FOREIGN = ("refuse", "accept")
+AHEAD_MAX = LOOKAHEAD_MAX    # lockstep: a stamp more steps ahead than the planner's largest lookahead is "from the future"
+KINDS = {str: ParameterType.PARAMETER_STRING, float: ParameterType.PARAMETER_DOUBLE,
+         int: ParameterType.PARAMETER_INTEGER, bool: ParameterType.PARAMETER_BOOL}
 SUCCESS, FAILURE = TransitionCallbackReturn.SUCCESS, TransitionCallbackReturn.FAILURE
+
+
+def descriptor(o: Option) -> ParameterDescriptor:
+    """The read-only ParameterDescriptor of `o`: its type, range, accepted values and description. Typed
+    dynamically where users write another type: a double as an integer (`-p duration:=2`), a string option
+    that takes numbers as a double (`governor_fraction:=0.5`) and YAML words as a bool (`governor:=off`);
+    Option.check takes the value."""
+    desc = ParameterDescriptor(name=o.name, type=KINDS[o.kind], description=o.description, read_only=True,
+                               additional_constraints=o.allowed(), dynamic_typing=o.kind is float or
+                               (o.kind is str and bool(o.choices)))
+    if o.bounds and o.kind is float:
+        desc.floating_point_range = [FloatingPointRange(from_value=o.bounds[0], to_value=o.bounds[1])]
+    elif o.bounds and o.kind is int:
+        desc.integer_range = [IntegerRange(from_value=int(o.bounds[0]), to_value=int(o.bounds[1]), step=1)]
+    return desc
 
 
 class GaasNode(LifecycleNode):
@@ -73,37 +89,18 @@ class GaasNode(LifecycleNode):
         self.loop_s: float | None = None               # the plant: wall time of its loop, in the exit report
         self.configured_error = ""                     # why the last configure failed
         self.activated = False
-        self.autostart = self._param("autostart", True, "configure and activate at start-up (plain ros2 run); "
-                                     "false: wait for a lifecycle manager", ParameterType.PARAMETER_BOOL)
-        self.scenario_path = self._param("scenario", "", "scenario YAML file", ParameterType.PARAMETER_STRING)
-        self.mode = self._param("mode", "lockstep", "lockstep | realtime", ParameterType.PARAMETER_STRING)
-        self.step = self._param("step", 0.0, "control step h [s] (0: the scenario's simulation.step)",
-                                ParameterType.PARAMETER_DOUBLE, floating=(0.0, 10.0))
-        self.duration = self._param("duration", 0.0, "run length [s] (0: the scenario's simulation.duration)",
-                                    ParameterType.PARAMETER_DOUBLE, floating=(0.0, 1e7))
-        self.depth = self._param("qos_depth", 100, "history depth of the control-loop topics in realtime "
-                                 "(lockstep keeps all: ros/qos.py)",
-                                 ParameterType.PARAMETER_INTEGER, integer=(1, 100000))
-        self.executor_kind = self._param("executor", "lean", "lean (ros/lean.py) | standard (rclpy's executor)",
-                                         ParameterType.PARAMETER_STRING)
-        policy = self._param("governor", "", "off | clip | spread (empty: the scenario's governor)",
-                             ParameterType.PARAMETER_STRING, dynamic=True)
-        self.policy = "off" if policy is False else str(policy)      # `governor:=off` arrives as YAML false
-        self.margin = self._param("governor_margin", "", "apriori | measured (empty: the scenario's)",
-                                  ParameterType.PARAMETER_STRING)
-        fraction = self._param("governor_fraction", "", "auto | a number in [0, 1] (empty: the scenario's)",
-                               ParameterType.PARAMETER_STRING, dynamic=True)   # `:=0.5` arrives as a double
-        self.fraction = "" if fraction == "" else (repr(fraction) if isinstance(fraction, bool) else str(fraction))
-        self.foreign = self._param("foreign_publishers", "refuse", "refuse: a loop topic's samples are used only "
-                                   "from the node that should publish them (ros/provenance.py) | accept: from any "
-                                   "publisher (fault injection)", ParameterType.PARAMETER_STRING)
-        if self.foreign not in FOREIGN:
-            raise GaasError(f"parameter foreign_publishers: expected one of {FOREIGN}, got {self.foreign!r}")
+        self.autostart = self._param("autostart")
+        self.scenario_path = self._param("scenario")
+        self.mode = self._param("mode")
+        self.step = self._param("step")
+        self.duration = self._param("duration")
+        self.depth = self._param("qos_depth")
+        self.executor_kind = self._param("executor")
+        self.policy = self._param("governor")
+        self.margin = self._param("governor_margin")
+        self.fraction = self._param("governor_fraction")
+        self.foreign = self._param("foreign_publishers")
         self.source_guards: list[Guard] = []
-        if self.executor_kind not in EXECUTORS:
-            raise GaasError(f"parameter executor: expected one of {EXECUTORS}, got {self.executor_kind!r}")
-        if self.mode not in MODES:
-            raise GaasError(f"parameter mode: expected one of {MODES}, got {self.mode!r}")
         self.rejected = 0
 
     # --- lifecycle ----------------------------------------------------------------------------
@@ -182,11 +179,11 @@ class GaasNode(LifecycleNode):
                             f"{self.scenario_path}` shows every check); not configured")
         self.scenario: Scenario = self.certified.scenario
         try:
-            self.governor = self.scenario.governor.overridden(self.policy, self.margin, self.fraction,
-                                                              "governor_fraction")
-            self.governor.check_mode(self.mode)
+            names = governor_names(lambda o: f"parameter {o.name}")
+            self.governor = self.scenario.governor.overridden(self.policy, self.margin, self.fraction, names)
+            self.governor.check_mode(self.mode, names["margin"] if self.margin else "governor.margin")
         except InputError as exc:
-            raise GaasError(f"parameter {exc}") from None
+            raise GaasError(str(exc)) from None
         self.step = self.step or self.scenario.simulation.step
         self.duration = self.duration or self.scenario.simulation.duration
         self.t0 = self.scenario.initial.t0
@@ -245,30 +242,18 @@ class GaasNode(LifecycleNode):
 
         timer = self.create_timer(0.05, ask, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
-    def _param(self, name: str, default: object, text: str, kind: int,
-               floating: tuple[float, float] | None = None, integer: tuple[int, int] | None = None,
-               read_only: bool = True, dynamic: bool = False) -> object:
-        # A double also takes an integer (`-p duration:=2`, as users write it): typed dynamically, checked here.
-        real = kind == ParameterType.PARAMETER_DOUBLE
-        desc = ParameterDescriptor(name=name, type=kind, description=text, read_only=read_only,
-                                   dynamic_typing=dynamic or real)
-        if floating:
-            desc.floating_point_range = [FloatingPointRange(from_value=floating[0], to_value=floating[1])]
-        if integer:
-            desc.integer_range = [IntegerRange(from_value=integer[0], to_value=integer[1], step=1)]
+    def _param(self, name: str) -> object:
+        """Declare parameter `name` of run_description.PARAMETERS (read-only, its range and description) and
+        return its value as the Option checks it; a GaasError names the parameter."""
+        o = BY_NAME[name]
         try:
-            value = self.declare_parameter(name, default, desc).value
+            value = self.declare_parameter(name, o.node_default, descriptor(o)).value
+            return o.check(value)
         except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
             reason = exc.args[0] if exc.args else str(exc)
-            raise GaasError(f"parameter {name} ({text}): {reason}") from None
-        if not real or dynamic:
-            return value
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise GaasError(f"parameter {name} ({text}): expected a number, got {value!r}")
-        value = float(value)
-        if floating and not floating[0] <= value <= floating[1]:
-            raise GaasError(f"parameter {name} ({text}): {value:g} is outside [{floating[0]:g}, {floating[1]:g}]")
-        return value
+        except OptionError as exc:
+            reason = str(exc)
+        raise GaasError(f"parameter {name}: {reason}")
 
     def create_loop_subscription(self, msg_type: type, topic: str, callback: Callable[[bytes], None], publisher: str):
         """A subscription to a control-loop topic whose samples are used only from the node `publisher` of

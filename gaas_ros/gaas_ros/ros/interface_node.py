@@ -20,7 +20,6 @@ import json
 import time
 
 import numpy as np
-from rcl_interfaces.msg import ParameterType
 from rclpy.clock import Clock, ClockType
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
@@ -39,10 +38,8 @@ from .messages import (ERROR, OK, WARN, AbstractInput, MessageError, decode, dia
                        joint_state, parse_input, parse_jumps, state_labels, status, topic_labels, vector)
 from .names import node_of
 
-METHODS = ("gaas", "baseline")
 NAME = "gaas_ros: interface"
 STATUS_PERIOD = 0.25    # s (wall): an unchanged OK status is repeated at this period; faults go out at once
-POLICIES = ("hold", "zero")
 PEER_PERIOD = 1.0       # s (wall): how often a running interface looks for abstract publishers that joined
 STALE_REPEAT = 5.0      # s (wall): lockstep repeats its "plant/state is stale" WARN at this period
 
@@ -50,16 +47,9 @@ STALE_REPEAT = 5.0      # s (wall): lockstep repeats its "plant/state is stale" 
 class Interface(GaasNode):
     def __init__(self) -> None:
         super().__init__("interface")
-        self.method = self._param("method", "gaas", "gaas | baseline (Girard & Pappas 2009, S = 0)",
-                                  ParameterType.PARAMETER_STRING)
-        self.stale_timeout = self._param("stale_timeout", 0.5, "realtime: seconds after which a sample is stale",
-                                         ParameterType.PARAMETER_DOUBLE, floating=(0.001, 3600.0))
-        self.stale_policy = self._param("stale_policy", "hold", "realtime, stale abstract samples: hold (the last "
-                                        "valid u) | zero (u = 0)", ParameterType.PARAMETER_STRING)
-        if self.method not in METHODS:
-            raise GaasError(f"parameter method: expected one of {METHODS}, got {self.method!r}")
-        if self.stale_policy not in POLICIES:
-            raise GaasError(f"parameter stale_policy: expected one of {POLICIES}, got {self.stale_policy!r}")
+        self.method = self._param("method")
+        self.stale_timeout = self._param("stale_timeout")
+        self.stale_policy = self._param("stale_policy")
 
     def configure(self) -> None:
         super().configure()

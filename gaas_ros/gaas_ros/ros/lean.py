@@ -16,12 +16,12 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 
+from .options import EXECUTORS  # noqa: F401  (the spin loops this module makes)
 from .provenance import guard_of
 
 SERVICE_PERIOD = 0.02    # seconds between standard-executor passes (services, events: the peers' certificate_id
                          # requests at start-up wait for one, and each pass runs one callback)
 STREAMING_SERVICE_PERIOD = 0.1    # ... when a message came since the last pass (the loop is running)
-EXECUTORS = ("lean", "standard")
 
 
 def spin_loop(node: Node, executor: SingleThreadedExecutor, kind: str,

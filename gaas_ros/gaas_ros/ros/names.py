@@ -16,6 +16,7 @@ TYPES = {
 }
 
 NODES = ("abstract_planner", "interface", "plant_simulator", "recorder")     # their mains: entry.py
+LOOP = NODES[:3]                                                             # the three nodes of the loop
 
 
 def node_of(endpoint) -> str:

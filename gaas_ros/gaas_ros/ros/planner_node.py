@@ -23,7 +23,6 @@ import time
 
 import numpy as np
 from rclpy.clock import Clock, ClockType
-from rcl_interfaces.msg import ParameterType
 from sensor_msgs.msg import JointState
 
 from ..core import certificate as cf
@@ -39,8 +38,7 @@ KEEP = 64             # published steps kept for measuring V_g (realtime samples
 class AbstractPlanner(GaasNode):
     def __init__(self) -> None:
         super().__init__("abstract_planner")
-        self.lookahead = self._param("lookahead", 1, "lockstep: steps computed ahead of the plant's stamp",
-                                     ParameterType.PARAMETER_INTEGER, integer=(0, 10))
+        self.lookahead = self._param("lookahead")
 
     def configure(self) -> None:
         super().configure()

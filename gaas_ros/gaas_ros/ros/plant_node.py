@@ -18,7 +18,6 @@ import dataclasses
 import time
 
 import numpy as np
-from rcl_interfaces.msg import ParameterType
 from rclpy.clock import Clock as Clock_, ClockType
 from rclpy.qos import ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
@@ -37,22 +36,11 @@ from .timeouts import NAMING_GRACE
 class PlantSimulator(GaasNode):
     def __init__(self) -> None:
         super().__init__("plant_simulator")
-        self.expected = self._param("expected_subscribers", 2, "plant/state subscribers to wait for before t0 "
-                                    "(the planner and the interface; 3 with a recorder)",
-                                    ParameterType.PARAMETER_INTEGER, integer=(0, 100))
-        self.ready_timeout = self._param("ready_timeout", 0.0, "seconds to wait for the peers before t0 "
-                                         "(0: as long as it takes)",
-                                         ParameterType.PARAMETER_DOUBLE, floating=(0.0, 3600.0))
-        self.step_timeout = self._param("step_timeout", 10.0, "lockstep: seconds without u_k after which the "
-                                        "wait is reported (WARN, again every step_timeout); it waits on while "
-                                        "the peers are in the graph",
-                                        ParameterType.PARAMETER_DOUBLE, floating=(0.01, 3600.0))
-        self.stale_timeout = self._param("stale_timeout", 0.5, "realtime: seconds without plant/input that "
-                                         "are reported (the last u is held)", ParameterType.PARAMETER_DOUBLE,
-                                         floating=(0.001, 3600.0))
-        self.disturbance_scale = self._param("disturbance_scale", 0.0, "multiplies the scenario's disturbance "
-                                             "signal (0: the signal's own scale)", ParameterType.PARAMETER_DOUBLE,
-                                             floating=(0.0, 1e6))
+        self.expected = self._param("expected_subscribers")
+        self.ready_timeout = self._param("ready_timeout")
+        self.step_timeout = self._param("step_timeout")
+        self.stale_timeout = self._param("stale_timeout")
+        self.disturbance_scale = self._param("disturbance_scale")
 
     def configure(self) -> None:
         super().configure()

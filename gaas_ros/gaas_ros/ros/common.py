@@ -247,13 +247,15 @@ class GaasNode(LifecycleNode):
         return its value as the Option checks it; a GaasError names the parameter."""
         o = BY_NAME[name]
         try:
-            value = self.declare_parameter(name, o.node_default, descriptor(o)).value
-            return o.check(value)
-        except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
-            reason = exc.args[0] if exc.args else str(exc)
+            try:
+                return o.check(self.declare_parameter(name, o.node_default, descriptor(o)).value)
+            except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
+                # the descriptor refused the value given (-p): say why as Option.check says it (one wording)
+                given = self._parameter_overrides.get(name)
+                o.check(given.value if given is not None else o.node_default)
+                raise GaasError(f"parameter {name}: {exc.args[0] if exc.args else exc}") from None
         except OptionError as exc:
-            reason = str(exc)
-        raise GaasError(f"parameter {name}: {reason}")
+            raise GaasError(f"parameter {name}: {exc}") from None
 
     def create_loop_subscription(self, msg_type: type, topic: str, callback: Callable[[bytes], None], publisher: str):
         """A subscription to a control-loop topic whose samples are used only from the node `publisher` of

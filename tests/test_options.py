@@ -15,9 +15,10 @@ from gaas_ros.cli import build_parser
 from gaas_ros.core.errors import InputError
 from gaas_ros.core.governor import GovernorOptions
 from gaas_ros.launcher import Launch
-from gaas_ros.ros.options import BY_NAME, OPTIONS, PARAMETERS, OptionError, governor_names, of_node
+from gaas_ros.ros.options import (BY_NAME, OPTIONS, PARAMETERS, OptionError, governor_names, markdown, of_node,
+                                  with_tables)
 
-from paths import CONFIG
+from paths import CONFIG, ROOT
 
 CASE1 = str(CONFIG / "case_study_1.yaml")
 SCRIPTS = Path(sys.executable).parent          # the installed console scripts (.venv/bin)
@@ -62,10 +63,16 @@ def test_the_table_is_consistent():
 
 def test_gaas_launch_flags_are_the_options():
     actions = {a.dest: a for a in launch_parser()._actions}
-    for o in OPTIONS[1:]:
+    for o in OPTIONS:
         a = actions[o.name]
-        assert a.option_strings == [o.flag] and a.help == o.help()
+        assert a.option_strings == ([] if o.positional else [o.flag]) and a.help == o.help()
         assert a.default == (o.check(o.default) if o.default else None)
+
+
+def test_the_docs_tables_are_the_description():
+    text = (ROOT / "docs" / "ros2.md").read_text()
+    assert with_tables(text) == text, "docs/ros2.md: run `python -m gaas_ros.ros.options docs/ros2.md`"
+    assert markdown("parameters") in text and "| `lookahead` | `--lookahead` | `1` | an integer in [0, 10] |" in text
 
 
 @pytest.mark.parametrize("args, text", [

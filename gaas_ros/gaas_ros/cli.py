@@ -403,7 +403,7 @@ def cmd_launch(args: argparse.Namespace) -> int:
 
     if args.plot and not args.record:
         raise _input_error("--plot needs --record FILE.mcap (the figures are drawn from the recording)")
-    options = {o.name: getattr(args, o.name) for o in OPTIONS if o.name != "scenario"}
+    options = {o.name: getattr(args, o.name) for o in OPTIONS if not o.positional}
     code = Launch(args.scenario, options, quiet=args.quiet, fail_on_violation=args.fail_on_violation,
                   json_output=args.json).run()
     if args.plot and code == 0:
@@ -477,7 +477,7 @@ def cmd_node(args: argparse.Namespace) -> int:
 
 
 def _option_argument(s: argparse.ArgumentParser, o: Option) -> None:
-    """`--name` of run option `o`: its type, accepted values, default and help (run_description.py)."""
+    """`--name` of run option `o`: its type, accepted values, default and help (ros/options.py)."""
     def value(text: str) -> object:
         try:
             return o.check(text)
@@ -485,6 +485,9 @@ def _option_argument(s: argparse.ArgumentParser, o: Option) -> None:
             raise argparse.ArgumentTypeError(str(exc)) from None
 
     value.__name__ = o.kind.__name__
+    if o.positional:
+        s.add_argument(o.name, type=value, help=o.help().replace("%", "%%"))
+        return
     s.add_argument(o.flag, type=value, default=o.check(o.default) if o.default else None,
                    metavar=o.metavar or ("{" + ",".join(o.choices) + "}" if o.choices else None),
                    help=o.help().replace("%", "%%"))
@@ -574,10 +577,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=cmd_linearize)
 
     s = sub.add_parser("launch", help="run planner, interface, plant (and recorder) as ROS 2 processes")
-    s.add_argument("scenario")
     for o in OPTIONS:
-        if o.name != "scenario":
-            _option_argument(s, o)
+        _option_argument(s, o)
     s.add_argument("--plot", metavar="DIR", help="after the run, draw the figures from the recording into DIR")
     s.add_argument("--quiet", action="store_true", help="do not echo the nodes' output")
     s.add_argument("--fail-on-violation", action="store_true",

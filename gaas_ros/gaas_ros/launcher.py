@@ -79,13 +79,13 @@ class Launch:
     def __init__(self, scenario: str, options: Mapping[str, object] | None = None, *,
                  ready_timeout: float = READY_TIMEOUT, quiet: bool = False, fail_on_violation: bool = False,
                  json_output: bool = False) -> None:
-        """`options`: run options of run_description.OPTIONS by name (text or typed; None, missing: the
+        """`options`: run options of ros/options.py by name (text or typed; None, missing: the
         default); a bad value is an InputError naming its `gaas launch` flag."""
         try:
             given = checked(dict(options or {}))
         except ValueError as exc:
             raise InputError(str(exc)) from None
-        v = {o.name: given.get(o.name) for o in OPTIONS if o.name != "scenario"}
+        v = {o.name: given.get(o.name) for o in OPTIONS if not o.positional}
         v.update({o.name: o.check(o.default) for o in OPTIONS if o.default and v.get(o.name) is None})
         self.values = v                       # every run option but the scenario (None: the scenario's, or off)
         self.scenario_path, self.mode, self.duration, self.step = scenario, v["mode"], v["duration"], v["step"]

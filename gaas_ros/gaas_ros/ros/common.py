@@ -243,7 +243,7 @@ class GaasNode(LifecycleNode):
         timer = self.create_timer(0.05, ask, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _param(self, name: str) -> object:
-        """Declare parameter `name` of run_description.PARAMETERS (read-only, its range and description) and
+        """Declare parameter `name` of ros/options.py (read-only, its range and description) and
         return its value as the Option checks it; a GaasError names the parameter."""
         o = BY_NAME[name]
         try:

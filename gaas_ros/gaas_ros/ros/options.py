@@ -36,10 +36,11 @@ class Option:
     bounds: tuple[float, float] | None = None     # closed interval of a number (for str: a number as text)
     launch: bool = True         # a run option; False: a node parameter only
     metavar: str | None = None
+    positional: bool = False    # `gaas launch SCENARIO`: an argument, not a flag
 
     @property
     def flag(self) -> str:
-        return "--" + self.name.replace("_", "-")
+        return self.name.upper() if self.positional else "--" + self.name.replace("_", "-")
 
     @property
     def node_default(self) -> object:
@@ -60,7 +61,8 @@ class Option:
         extra = [f"{self.kind.__name__}"]
         if self.allowed():
             extra.append(self.allowed())
-        extra.append(f"default {self.default!r}" if self.default else "default: empty")
+        if not self.positional:
+            extra.append(f"default {self.default!r}" if self.default else "default: empty")
         return f"{self.description} [{'; '.join(extra)}]"
 
     def check(self, value: object) -> object:
@@ -116,7 +118,8 @@ EXECUTORS = ("lean", "standard")
 LOOKAHEAD_MAX = 10      # lockstep: the planner's largest lookahead; a stamp further ahead is "from the future"
 
 PARAMETERS = (
-    Option("scenario", "", "scenario YAML file (the launch file's default: the package's case_study_1.yaml)", LOOP),
+    Option("scenario", "", "scenario YAML file (the launch file's default: the package's case_study_1.yaml)", LOOP,
+           positional=True),
     Option("mode", "lockstep", "lockstep (deterministic, the plant owns /clock) | realtime (wall-clock timers)",
            LOOP, choices=MODES),
     Option("method", "gaas", "interface: gaas | baseline (Girard & Pappas 2009, S = 0)", ("interface",),
@@ -142,7 +145,9 @@ PARAMETERS = (
            "then applies stale_policy, the plant holds u)", ("interface", "plant_simulator"), float,
            bounds=(0.001, 3600.0), metavar="S"),
     Option("foreign_publishers", "refuse", "refuse: a loop topic's samples are used only from the node that "
-           "should publish them | accept: from any publisher (fault injection)", LOOP, choices=("refuse", "accept")),
+           "should publish them (its name in this namespace, pinned to the GID of its first sample; any other "
+           "publisher is reported once and refused) | accept: from any publisher (fault injection)", LOOP,
+           choices=("refuse", "accept")),
     Option("stale_policy", "hold", "realtime, stale abstract samples: hold (the last valid u) | zero (u = 0)",
            ("interface",), choices=("hold", "zero")),
     Option("disturbance_scale", "", "multiplies the scenario's disturbance signal, e.g. 3 to push the run past w̄ "
@@ -200,3 +205,45 @@ def checked(values: dict[str, object], where: Callable[[Option], str] = lambda o
         except OptionError as exc:
             raise ValueError(f"{where(o)}: {exc}") from None
     return out
+
+
+DOCS_BEGIN, DOCS_END = "<!-- options:{} (generated: python -m gaas_ros.ros.options FILE.md) -->", "<!-- /options -->"
+
+
+def markdown(table: str) -> str:
+    """A docs table of the description: 'arguments' (the run options) or 'parameters' (the nodes')."""
+    def cell(text: str) -> str:
+        return text.replace("|", "\\|")
+
+    if table == "arguments":
+        rows = ["| argument | `gaas launch` | default | accepts | meaning |", "|---|---|---|---|---|"]
+        rows += [f"| `{o.name}` | `{o.flag}` | {f'`{o.default}`' if o.default else '—'} | {cell(o.allowed())} | "
+                 f"{cell(o.description)} |" for o in OPTIONS]
+    else:
+        rows = ["| parameter | nodes | type | default | accepts | meaning |", "|---|---|---|---|---|---|"]
+        rows += [f"| `{o.name}` | {', '.join(o.nodes) if set(o.nodes) != set(LOOP) else 'all three'} | "
+                 f"{o.kind.__name__} | `{o.node_default!r}` | {cell(o.allowed())} | {cell(o.description)} |"
+                 for o in PARAMETERS if set(o.nodes) & set(LOOP)]
+    return "\n".join(rows)
+
+
+def with_tables(text: str) -> str:
+    """`text` (a markdown file) with each generated table between its markers written anew."""
+    for table in ("arguments", "parameters"):
+        begin = DOCS_BEGIN.format(table)
+        head, found, rest = text.partition(begin + "\n")
+        if not found:
+            raise ValueError(f"no {begin!r} line")
+        _, end, tail = rest.partition(DOCS_END)
+        if not end:
+            raise ValueError(f"no {DOCS_END!r} after {begin!r}")
+        text = f"{head}{begin}\n{markdown(table)}\n{DOCS_END}{tail}"
+    return text
+
+
+if __name__ == "__main__":      # python -m gaas_ros.ros.options docs/ros2.md: rewrite its tables
+    import sys
+    from pathlib import Path
+
+    for name in sys.argv[1:]:
+        Path(name).write_text(with_tables(Path(name).read_text()))

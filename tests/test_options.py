@@ -126,6 +126,13 @@ def test_gaas_launch_names_its_flag_in_a_governor_error(tmp_path):
         Launch(CASE1, {"governor_margin": "measured", "governor_fraction": "0.5"}).certified_scenario()
 
 
+def test_gaas_simulate_names_its_flag_in_a_governor_error(capsys):
+    from gaas_ros.cli import main
+
+    assert main(["simulate", CASE1, "--mode", "continuous", "--governor-margin", "measured"]) == 2
+    assert "gaas simulate: error: --governor-margin: 'measured' needs simulation.mode 'sampled'" in capsys.readouterr().err
+
+
 def _poisoned(tmp_path: Path) -> dict[str, str]:
     """An environment in which importing rclpy fails: what --help must not do."""
     (tmp_path / "rclpy").mkdir(exist_ok=True)

@@ -206,9 +206,13 @@ def _sim_options(sc: Any, args: argparse.Namespace) -> Any:
 
 
 def _governor(sc: Any, args: argparse.Namespace) -> Any:
-    """The scenario's governor with --governor / --governor-margin / --governor-fraction applied."""
-    return sc.governor.overridden(args.governor, args.governor_margin, args.governor_fraction,
-                                  governor_names(lambda o: o.flag))
+    """The scenario's governor with --governor / --governor-margin / --governor-fraction applied (an error in
+    one names its flag)."""
+    flags = governor_names(lambda o: o.flag)
+    gov = sc.governor.overridden(args.governor, args.governor_margin, args.governor_fraction, flags)
+    if args.governor_margin:
+        gov.check_mode(args.mode or sc.simulation.mode, flags["margin"])
+    return gov
 
 
 def _sim_inputs(sc: Any, args: argparse.Namespace) -> tuple[Any, ...]:

@@ -26,7 +26,6 @@ from std_msgs.msg import Float64
 
 from ..core import certificate as cf
 from ..core.baseline import baseline_certificate, baseline_rbar_max
-from ..core.errors import GaasError
 from ..core.governor import jump_fraction
 from ..core.monitor import ERROR as FOUND_ERROR
 from ..core.monitor import Finding, RelationMonitor

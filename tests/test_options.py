@@ -61,6 +61,17 @@ def test_the_table_is_consistent():
     assert {o.name for o in of_node("abstract_planner")} >= {"scenario", "lookahead", "autostart"}
 
 
+def test_the_description_imports_with_the_standard_library_only():
+    """The launch file imports run_description (and so ros/options.py) on a plain ROS 2 install: -S, no
+    site-packages, must do."""
+    r = subprocess.run([sys.executable, "-S", "-c", "import sys; import gaas_ros.run_description; "
+                        "print(sorted(m for m in sys.modules if m.startswith('gaas_ros')))"],
+                       capture_output=True, text=True, env={**os.environ, "PYTHONPATH": str(ROOT / "gaas_ros")}, timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == ["['gaas_ros',", "'gaas_ros.ros',", "'gaas_ros.ros.names',", "'gaas_ros.ros.options',",
+                                "'gaas_ros.run_description']"]
+
+
 def test_gaas_launch_flags_are_the_options():
     actions = {a.dest: a for a in launch_parser()._actions}
     for o in OPTIONS:
@@ -91,6 +102,8 @@ def test_a_bad_gaas_launch_flag_is_named(args, text, capsys):
 def test_launch_checks_the_options_it_is_given():
     with pytest.raises(InputError, match=r"^--lookahead: 11 is outside \[0, 10\]$"):
         Launch(CASE1, {"lookahead": 11})
+    with pytest.raises(InputError, match=r"^unknown run options \['ready_timeout'\]"):
+        Launch(CASE1, {"ready_timeout": 3})            # a node parameter, not a run option
     launch = Launch(CASE1, {"lookahead": "3", "stale_timeout": "0.2"})
     assert launch.lookahead == 3 and launch.options()["stale_timeout"] == 0.2
     assert launch.options()["mode"] == "lockstep" and launch.options()["duration"] is None

@@ -197,6 +197,9 @@ def governor_names(where: Callable[[Option], str]) -> dict[str, str]:
 
 def checked(values: dict[str, object], where: Callable[[Option], str] = lambda o: o.flag) -> dict[str, object]:
     """`values` (run options) each checked by its Option; a ValueError names the option as `where` gives it."""
+    unknown = set(values) - set(OPTION_NAMES)
+    if unknown:
+        raise ValueError(f"unknown run options {sorted(unknown)}; expected some of {OPTION_NAMES}")
     out = {}
     for k, v in values.items():
         o = BY_NAME[k]

@@ -249,7 +249,7 @@ class Launch:
     def wait_loop_exit(self) -> None:
         """The planner and the interface end by themselves once the run completed (their own step count). A
         node is done here once it exited or sent its run report: it has published its last message and its
-        readers acknowledged it (ros/common.py); its DDS teardown goes on while the recorder stops."""
+        readers acknowledged it (ros/loop_publisher.py); its DDS teardown goes on while the recorder stops."""
         end = time.monotonic() + EXIT_GRACE
         loop = [p for p in self.procs if p.name in LOOP]
         while (time.monotonic() < end and not self.stopping

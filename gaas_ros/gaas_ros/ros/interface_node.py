@@ -28,13 +28,13 @@ from ..core.baseline import baseline_certificate, baseline_rbar_max
 from ..core.governor import jump_fraction
 from ..core.monitor import ERROR as FOUND_ERROR
 from ..core.monitor import Finding, RelationMonitor
-from .common import (ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, OUTPUT_ERROR, PLANT_INPUT, PLANT_STATE,
-                     SIM_FUNCTION, GaasNode, run)
-from .names import MODEL_MISMATCH
+from .gaas_node import GaasNode
+from .names import (ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, MODEL_MISMATCH, OUTPUT_ERROR, PLANT_INPUT,
+                    PLANT_STATE, SIM_FUNCTION, node_of)
+from .node_main import run
 from .cdr import JointSample, float64
 from .messages import (ERROR, OK, WARN, AbstractInput, MessageError, decode, diagnostics, held_input, input_labels,
                        joint_state, parse_input, parse_jumps, state_labels, status, topic_labels, vector)
-from .names import node_of
 from .run_report import status_name
 
 NAME = status_name("interface")
@@ -87,11 +87,11 @@ class Interface(GaasNode):
         self.names = {PLANT_STATE: state_labels(self.scenario),      # as published
                       ABSTRACT_STATE: topic_labels(ABSTRACT_STATE, self.nr), ABSTRACT_INPUT: input_labels(self.mr)}
         self.pub_u = None                                # offered once the planner is heard and agrees (check_peers)
-        self.pub_v = self.create_publisher(Float64, SIM_FUNCTION, self.qos)
-        self.pub_err = self.create_publisher(Float64, OUTPUT_ERROR, self.qos)
+        self.pub_v = self.loop_publisher(Float64, SIM_FUNCTION, self.qos)
+        self.pub_err = self.loop_publisher(Float64, OUTPUT_ERROR, self.qos)
         # the realized mismatch of each tested step, the smallest w̄ its residual is consistent with (docs/robustness.md);
         # offered always (a recorder matches every loop topic before the plant starts), written only with a disturbance
-        self.pub_mismatch = self.create_publisher(Float64, MODEL_MISMATCH, self.qos)
+        self.pub_mismatch = self.loop_publisher(Float64, MODEL_MISMATCH, self.qos)
         self.assumed = problem.disturbance is not None
         self.unnamed: set[str] = set()                   # abstract publishers without a certificate_id (reported)
         self.refusing = ""                               # why abstract samples are refused ("" : accepted)
@@ -117,7 +117,7 @@ class Interface(GaasNode):
         """Offer plant/input once a planner on this certificate is heard on all three abstract topics; refuse
         the abstract samples while any publisher of them runs another certificate (an ERROR on /diagnostics
         naming both ids). A publisher without a certificate_id is reported (WARN), not refused."""
-        ids = self.peer_certificates(ABSTRACT_STATE)
+        ids = self.peers.of_publishers(ABSTRACT_STATE)
         for peer, i in ids.items():
             if i == "" and peer not in self.unnamed:
                 self.unnamed.add(peer)
@@ -139,7 +139,7 @@ class Interface(GaasNode):
             node_of(i)
             for i in self.get_publishers_info_by_topic(self.resolve_topic_name(t))} for t in topics)
         if heard:
-            self.pub_u = self.create_publisher(JointState, PLANT_INPUT, self.qos)
+            self.pub_u = self.loop_publisher(JointState, PLANT_INPUT, self.qos)
             self.peer_timer.cancel()          # from now on a slower look for planners that join later
             self.create_timer(PEER_PERIOD, self.check_peers, clock=Clock(clock_type=ClockType.STEADY_TIME))
             self.get_logger().info(f"abstract inputs matched: {', '.join(sorted(planners))} on certificate "

@@ -1,7 +1,7 @@
 """The one description of the run options and of the nodes' parameters: type, default, accepted values
 (choices, a closed range), description and the nodes that get each. From it come the `gaas launch` flags
 (cli.py), the launch file's arguments (launch/gaas.launch.py through run_description.py), the nodes'
-ParameterDescriptors and `NODE --help` (ros/common.py, entry.py), and the one check of a value
+ParameterDescriptors and `NODE --help` (ros/gaas_node.py, entry.py), and the one check of a value
 (Option.check) that all of them use.
 
 Only the standard library: the launch file imports it on a plain ROS 2 install.

@@ -27,7 +27,9 @@ from sensor_msgs.msg import JointState
 from ..core import certificate as cf
 from ..core.governor import Governor
 from ..core.rollout import AbstractRollout, IntervalBound, interval_bound, step_jumps
-from .common import ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, PLANT_STATE, GaasNode, run
+from .gaas_node import GaasNode
+from .names import ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, PLANT_STATE
+from .node_main import run
 from .messages import (WARN, MessageError, decode, diagnostics, input_message, joint_state, jumps_message, state_labels,
                        status, topic_labels, vector)
 
@@ -64,9 +66,9 @@ class AbstractPlanner(GaasNode):
         self.limits_reported = 0
         self.xlabels = topic_labels(ABSTRACT_STATE, a.n)
         self.plant_labels = state_labels(sc)
-        self.pub_state = self.create_publisher(JointState, ABSTRACT_STATE, self.qos)
-        self.pub_input = self.create_publisher(JointState, ABSTRACT_INPUT, self.qos)
-        self.pub_jumps = self.create_publisher(JointState, ABSTRACT_JUMPS, self.qos)
+        self.pub_state = self.loop_publisher(JointState, ABSTRACT_STATE, self.qos)
+        self.pub_input = self.loop_publisher(JointState, ABSTRACT_INPUT, self.qos)
+        self.pub_jumps = self.loop_publisher(JointState, ABSTRACT_JUMPS, self.qos)
         self.started: float | None = None     # realtime: wall time of t0, from the plant's first state
 
     def activate(self) -> None:

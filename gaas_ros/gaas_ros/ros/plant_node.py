@@ -25,9 +25,10 @@ from sensor_msgs.msg import JointState
 
 from ..core.plants import PlantError, make_plant
 from .cdr import clock
-from .common import ABSTRACT_INPUT, ABSTRACT_STATE, CLOCK, PLANT_INPUT, PLANT_STATE, GaasNode, run
+from .gaas_node import GaasNode
+from .names import ABSTRACT_INPUT, ABSTRACT_STATE, CLOCK, NODES, PLANT_INPUT, PLANT_STATE, node_of
+from .node_main import run
 from .dds import lease_text
-from .names import NODES, node_of
 from .messages import (ERROR, OK, WARN, MessageError, decode, diagnostics, input_labels, joint_state, parse_input,
                        stamp_ns, state_labels, status, topic_labels, vector)
 from .run_report import ABORTED, COMPLETE, PHASE, RUNNING, latency_text, status_name
@@ -71,9 +72,9 @@ class PlantSimulator(GaasNode):
         self.k = 0
         self.labels = state_labels(self.scenario)
         self.input_labels = topic_labels(PLANT_INPUT, c.m)
-        self.pub_state = self.create_publisher(JointState, PLANT_STATE, self.qos)
+        self.pub_state = self.loop_publisher(JointState, PLANT_STATE, self.qos)
         # /clock stays for recordings and replay; no node of the loop subscribes to it (they step on plant/state)
-        self.pub_clock = self.create_publisher(Clock, CLOCK, self.qos) if self.mode == "lockstep" else None
+        self.pub_clock = self.loop_publisher(Clock, CLOCK, self.qos) if self.mode == "lockstep" else None
         self.last_step_wall = None
         self.started_wall: float | None = None  # monotonic time of the first step
         self.short_since: float | None = None   # lockstep: since when plant/state has too few readers
@@ -115,10 +116,10 @@ class PlantSimulator(GaasNode):
         subs = self.ready_subscribers()
         pubs = self.sub_input.get_publisher_count()
         # an interface reading plant/state is asked at once, before it offers plant/input (it does so last)
-        self.ask_certificates({node_of(i)
+        self.peers.ask({node_of(i)
                                for i in self.get_subscriptions_info_by_topic(self.pub_state.topic_name)
                                if i.node_name == "interface"})
-        ids = self.peer_certificates(PLANT_INPUT)
+        ids = self.peers.of_publishers(PLANT_INPUT)
         interfaces = [p for p, i in ids.items() if i == self.certified.id]
         wrong = {p: i for p, i in ids.items() if i and i != self.certified.id}
         if wrong and wrong != getattr(self, "wrong", None):

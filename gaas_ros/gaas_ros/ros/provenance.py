@@ -18,13 +18,17 @@ from __future__ import annotations
 
 import ctypes
 import time
+import weakref
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from rclpy.clock import Clock, ClockType
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.serialization import deserialize_message
 from rclpy.subscription import Subscription
+
+from .names import node_of
 
 GID_SIZE = 16                 # RMW_GID_STORAGE_SIZE (rmw/types.h, Jazzy)
 TAKE_FAILED = 401             # RCL_RET_SUBSCRIPTION_TAKE_FAILED: nothing to take
@@ -192,8 +196,37 @@ class Guard:
             self.buffer = None
 
 
+_GUARDS: "weakref.WeakKeyDictionary[Subscription, Guard]" = weakref.WeakKeyDictionary()   # rclpy's objects stay untouched
+
+
 def guard_of(sub: Subscription) -> Guard | None:
-    return getattr(sub, "gaas_guard", None)
+    return _GUARDS.get(sub)
+
+
+class SourceGuards:
+    """A node's guarded loop subscriptions: each topic's samples only from the node of this namespace that should
+    publish them. `on_foreign(topic, node, gid)` is told once per foreign publisher, `on_drop()` per sample refused."""
+
+    def __init__(self, node, on_foreign: Callable[[str, str, bytes], None], on_drop: Callable[[], None]) -> None:
+        self.node, self.on_foreign, self.on_drop = node, on_foreign, on_drop
+        self.guards: list[Guard] = []
+
+    def guard(self, sub: Subscription, publisher: str) -> None:
+        expected = f"{self.node.get_namespace().rstrip('/')}/{publisher}"
+        _GUARDS[sub] = guard = Guard(sub, expected, self.on_foreign, self.on_drop, self.publisher_nodes)
+        self.guards.append(guard)
+        if len(self.guards) == 1:     # what waits for the graph to name a publisher
+            self.node.create_timer(0.05, lambda: [g.tick() for g in self.guards],
+                                   clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def publisher_nodes(self, topic: str) -> dict[bytes, str]:
+        """The publishers of `topic` the graph names (DDS knows an endpoint before its node's name arrives)."""
+        return {bytes(i.endpoint_gid): node_of(i)
+                for i in self.node.get_publishers_info_by_topic(topic) if i.node_name != "_NODE_NAME_UNKNOWN_"}
+
+    def close(self) -> None:
+        for guard in self.guards:
+            guard.close()
 
 
 class GuardedExecutor(SingleThreadedExecutor):

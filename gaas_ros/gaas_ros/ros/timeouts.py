@@ -5,7 +5,7 @@ from those waits, so that it never kills a process that is still delivering.
 """
 
 LINGER = 0.5             # realtime: a node whose run completed keeps spinning this long before its run report
-                         # (lockstep waits for its readers' acknowledgements instead: ros/common.py)
+                         # (lockstep waits for its readers' acknowledgements instead: ros/loop_publisher.py)
 DELIVER_TIMEOUT = 30.0   # a stopping node waits at most this long for its readers' acknowledgements (a
                          # recorder working off a backlog after a stall can take longer than ACK_TIMEOUT)
 ACK_TIMEOUT = 3.5        # the same after SIGTERM or a second signal (a dead reader never acknowledges): one

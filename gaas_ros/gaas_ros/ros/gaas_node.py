@@ -1,4 +1,4 @@
-"""What the three nodes share: managed (lifecycle) node, typed read-only parameters, the certificate, `main`.
+"""The base of the three nodes: a managed (lifecycle) node with typed read-only parameters and the certificate.
 
 Lifecycle (rclpy.lifecycle, the standard services: `ros2 lifecycle get /interface`):
   unconfigured --configure--> inactive: load the scenario, resolve its certificate (core/certified.py: one
@@ -9,49 +9,34 @@ Lifecycle (rclpy.lifecycle, the standard services: `ros2 lifecycle get /interfac
   any --shutdown--> finalized: the node ends.
 Parameter `autostart` (default true): configure and activate at once, so that a plain `ros2 run` works
 alone; a configure that fails then ends the process with exit code 2. A node whose run completed (its
-own step count reached) exits 0 by itself.
+own step count reached) exits 0 by itself (ros/node_main.py runs it).
 """
 
 from __future__ import annotations
 
-import faulthandler
-import os
-import sys
-import time
 from collections import Counter
-from pathlib import Path
 from typing import Callable
 
-os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")   # DDS stays on loopback
-from .dds import use_profile  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticArray
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.impl.implementation_singleton import rclpy_implementation
+from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
+from rclpy.qos import QoSProfile
 
-use_profile()                      # the lockstep participant lease, before rclpy (ros/dds.py)
-
-import rclpy  # noqa: E402
-from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType  # noqa: E402
-from rclpy.clock import Clock, ClockType  # noqa: E402
-from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException  # noqa: E402
-from rclpy.executors import ExternalShutdownException  # noqa: E402
-from rclpy.duration import Duration  # noqa: E402
-from rclpy.impl.implementation_singleton import rclpy_implementation  # noqa: E402
-from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn  # noqa: E402
-from rclpy.qos import HistoryPolicy  # noqa: E402
-
-from ..core.certified import Certified, Stopped, certify  # noqa: E402
-from ..core.errors import GaasError, InputError  # noqa: E402
-from ..core.scenario import Scenario  # noqa: E402
-from .teardown import bounded_shutdown, rss_mb  # noqa: E402
-from .lean import spin_loop  # noqa: E402
-from .messages import ERROR, diagnostics, status  # noqa: E402
-from .provenance import Guard, GuardedExecutor, gid_text  # noqa: E402
-from .names import (ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, CLOCK, DIAGNOSTICS, OUTPUT_ERROR,  # noqa: E402,F401
-                    PLANT_INPUT, PLANT_STATE, SIM_FUNCTION, node_of)
-from .qos import control_qos  # noqa: E402
-from .run_report import ReportPublisher, RunReport  # noqa: E402
-from .stopping import HURRY, STOP  # noqa: E402
-from .timeouts import ACK_TIMEOUT, DELIVER_TIMEOUT, LINGER  # noqa: E402
-from .options import BY_NAME, LOOKAHEAD_MAX, Option, OptionError, governor_names  # noqa: E402
+from ..core.certified import Certified, Stopped, certify
+from ..core.errors import GaasError, InputError
+from ..core.scenario import Scenario
+from .loop_publisher import LoopPublisher, unacknowledged
+from .messages import ERROR, diagnostics, status
+from .names import DIAGNOSTICS
+from .options import BY_NAME, LOOKAHEAD_MAX, Option, OptionError, governor_names
+from .peer_certificates import PeerCertificates
+from .provenance import SourceGuards, gid_text
+from .qos import control_qos
+from .run_report import ReportPublisher, RunReport, status_name
+from .stopping import HURRY, STOP, Flag
+from .teardown import rss_mb
 
 AHEAD_MAX = LOOKAHEAD_MAX    # lockstep: a stamp more steps ahead than the planner's largest lookahead is "from the future"
 KINDS = {str: ParameterType.PARAMETER_STRING, float: ParameterType.PARAMETER_DOUBLE,
@@ -81,10 +66,12 @@ class GaasNode(LifecycleNode):
     publishers) and `activate` (subscriptions, timers), and say when their run is complete.
     """
 
-    def __init__(self, name: str) -> None:
-        self.published: Counter[str] = Counter()      # per topic; printed at exit (the launcher checks the recording)
+    def __init__(self, name: str, stop: Flag = STOP, hurry: Flag = HURRY) -> None:
+        self.published: Counter[str] = Counter()      # per topic, in the run report (the launcher checks the recording)
         super().__init__(name)
+        self.stop, self.hurry = stop, hurry            # asked to stop; asked again (do not wait for slow readers)
         self.report = ReportPublisher(self)           # ~/run_report, published as the node leaves (close)
+        self.peers = PeerCertificates(self)
         self._guard_change_state()
         self.finished = False                          # the run is over (complete, aborted or shut down)
         self.exit_code = 0
@@ -102,7 +89,7 @@ class GaasNode(LifecycleNode):
         self.margin = self._param("governor_margin")
         self.fraction = self._param("governor_fraction")
         self.foreign = self._param("foreign_publishers")
-        self.source_guards: list[Guard] = []
+        self.source_guards = SourceGuards(self, self._report_foreign, self._drop)
         self.rejected = 0
 
     # --- lifecycle ----------------------------------------------------------------------------
@@ -174,7 +161,7 @@ class GaasNode(LifecycleNode):
         """Scenario, certificate (verified), governor, step grid and the /diagnostics publisher."""
         if not self.scenario_path:
             raise GaasError("parameter scenario: a scenario file is required (-p scenario:=FILE.yaml)")
-        self.certified: Certified = certify(self.scenario_path, STOP.is_set, self.get_logger().info)
+        self.certified: Certified = certify(self.scenario_path, self.stop.is_set, self.get_logger().info)
         v = self.certified.verification
         if not v.passed:
             raise GaasError(f"{self.scenario_path}: the certificate fails {v.failures()} (`gaas verify "
@@ -194,7 +181,7 @@ class GaasNode(LifecycleNode):
         self.declare_parameter("certificate_id", self.certified.id, ParameterDescriptor(
             name="certificate_id", type=ParameterType.PARAMETER_STRING, read_only=True,
             description="hash of the certificate this node runs on (set by configure; core/certified.py)"))
-        self.pub_diag = self.create_publisher(DiagnosticArray, DIAGNOSTICS, self.qos)
+        self.pub_diag = self.loop_publisher(DiagnosticArray, DIAGNOSTICS, self.qos)
         self.get_logger().info(f"configured: certificate {self.certified.id} ({self.certified.path}), "
                                f"{self.steps} steps of {self.step:g} s, {self.mode}")
 
@@ -208,41 +195,6 @@ class GaasNode(LifecycleNode):
     def stopped_early(self) -> None:
         """Said when a signal ends the node's run before it completed (it still exits 0: a stop it was asked for)."""
         self.get_logger().warning("stopped by a signal before the run completed")
-
-    def peer_certificates(self, topic: str) -> dict[str, str | None]:
-        """The certificate_id of every node that publishes `topic` (the graph), asked once through its
-        parameter service: None while unanswered, "" when it has none (not a gaas_ros node: a replay, a
-        test's injector). One certificate per run: the plant and the interface start only with peers on
-        theirs."""
-        nodes = {node_of(i)
-                 for i in self.get_publishers_info_by_topic(self.resolve_topic_name(topic))}
-        self.ask_certificates(nodes)
-        return {p: self.peer_ids[p] for p in nodes}
-
-    def ask_certificates(self, nodes: set[str]) -> None:
-        """Ask each node not asked yet for its certificate_id (the answers fill peer_ids)."""
-        if not hasattr(self, "peer_ids"):
-            self.peer_ids: dict[str, str | None] = {}
-        for peer in nodes - set(self.peer_ids):
-            self.peer_ids[peer] = None
-            self._ask_certificate(peer)
-
-    def _ask_certificate(self, peer: str) -> None:
-        from rcl_interfaces.srv import GetParameters
-
-        client = self.create_client(GetParameters, f"{peer}/get_parameters")
-
-        def answered(future) -> None:
-            values = future.result().values if future.result() is not None else []
-            ok = values and values[0].type == ParameterType.PARAMETER_STRING
-            self.peer_ids[peer] = values[0].string_value if ok else ""
-
-        def ask() -> None:
-            if client.service_is_ready():
-                timer.cancel()
-                client.call_async(GetParameters.Request(names=["certificate_id"])).add_done_callback(answered)
-
-        timer = self.create_timer(0.05, ask, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _param(self, name: str) -> object:
         """Declare parameter `name` of ros/options.py (read-only, its range and description) and
@@ -265,18 +217,8 @@ class GaasNode(LifecycleNode):
         sample's CDR bytes (messages.decode reads them)."""
         sub = self.create_subscription(msg_type, topic, callback, self.qos, raw=True)
         if self.foreign == "refuse":
-            expected = f"{self.get_namespace().rstrip('/')}/{publisher}"
-            sub.gaas_guard = Guard(sub, expected, self._report_foreign, self._drop, self._publisher_nodes)
-            self.source_guards.append(sub.gaas_guard)
-            if len(self.source_guards) == 1:     # what waits for the graph to name a publisher
-                self.create_timer(0.05, lambda: [g.tick() for g in self.source_guards],
-                                  clock=Clock(clock_type=ClockType.STEADY_TIME))
+            self.source_guards.guard(sub, publisher)
         return sub
-
-    def _publisher_nodes(self, topic: str) -> dict[bytes, str]:
-        """The publishers of `topic` the graph names (DDS knows an endpoint before its node's name arrives)."""
-        return {bytes(i.endpoint_gid): node_of(i)
-                for i in self.get_publishers_info_by_topic(topic) if i.node_name != "_NODE_NAME_UNKNOWN_"}
 
     def _drop(self) -> None:
         """A sample of a publisher that is not the expected node: counted as rejected, never used."""
@@ -288,7 +230,7 @@ class GaasNode(LifecycleNode):
         text = (f"{topic}: foreign publisher {who} (GID {gid_text(gid)}): its samples are refused; only the "
                 "node that should publish them drives the loop")
         self.get_logger().error(text)
-        self.pub_diag.publish(diagnostics(self.time_of(0), [status(f"gaas_ros: {self.get_name()}", ERROR, text, {
+        self.pub_diag.publish(diagnostics(self.time_of(0), [status(status_name(self.get_name()), ERROR, text, {
             "rejected": self.rejected, "foreign_node": node, "foreign_gid": gid_text(gid)})]))
 
     def time_of(self, k: int) -> float:
@@ -299,43 +241,6 @@ class GaasNode(LifecycleNode):
         """k with t_k = stamp (to 1 µs), or None."""
         k = int(round((stamp_ns * 1e-9 - self.t0) / self.step))
         return k if abs(self.time_of(k) - stamp_ns * 1e-9) < 1e-6 else None
-
-    def create_publisher(self, *args, **kwargs):
-        """rclpy's publisher, counting what it publishes, and waiting while a keep-all history is full."""
-        pub = super().create_publisher(*args, **kwargs)
-        send, topic, count = pub.publish, pub.topic_name, self.published
-        keeps_all = pub.qos_profile.history == HistoryPolicy.KEEP_ALL
-
-        def publish(msg) -> None:
-            try:
-                send(msg)
-            except rclpy_implementation.RCLError:
-                if not keeps_all:
-                    raise
-                if not self._send_when_acknowledged(send, topic, msg):
-                    return                                  # stopping: not sent, so not counted
-            count[topic] += 1
-        pub.publish = publish
-        return pub
-
-    def _send_when_acknowledged(self, send: Callable[[object], None], topic: str, msg: object) -> bool:
-        """Lockstep, keep-all (ros/qos.py): a reliable reader has not acknowledged a full history (FastDDS
-        blocks 100 ms per attempt, then fails). Retry until it has; False if told to stop first."""
-        blocked = time.monotonic()
-        self.get_logger().warning(f"{topic}: a reliable reader (the recorder?) has not acknowledged a full "
-                                  "history; waiting for it (lockstep loses nothing)")
-        while True:
-            if STOP.is_set() or not rclpy.ok():
-                self.get_logger().error(f"{topic}: history still full at shutdown; message not sent")
-                return False
-            time.sleep(0.01)
-            try:
-                send(msg)
-                break
-            except rclpy_implementation.RCLError:
-                pass
-        self.get_logger().info(f"{topic}: the reader caught up after {time.monotonic() - blocked:.1f} s")
-        return True
 
     def next_index(self, topic: str, stamp_ns: int, last: int) -> tuple[int | None, str]:
         """(k, "") when the stamp may follow step `last` on a topic one sender steps along (lockstep:
@@ -370,31 +275,12 @@ class GaasNode(LifecycleNode):
         """A message that cannot be used: logged and an ERROR on /diagnostics naming topic and defect."""
         self.rejected += 1
         self.get_logger().error(f"rejected: {reason}")
-        self.pub_diag.publish(diagnostics(t, [status(f"gaas_ros: {self.get_name()}{label}", ERROR,
+        self.pub_diag.publish(diagnostics(t, [status(status_name(self.get_name()) + label, ERROR,
                                                      f"rejected message: {reason}", {"rejected": self.rejected})]))
 
-    def unacknowledged(self) -> list[str]:
-        """Wait until every reliable reader acknowledged what this node published (at most DELIVER_TIMEOUT, or
-        ACK_TIMEOUT in a hurry); the topics still unacknowledged then. A writer destroyed with a sample in
-        repair loses it (the last messages of a run would go unrecorded). A reader that died without
-        leaving (kill -9) never acknowledges: its topic is named, after the wait."""
-        start, late, said = time.monotonic(), [], False
-        for pub in self.publishers:
-            while True:
-                left = start + (ACK_TIMEOUT if HURRY.is_set() else DELIVER_TIMEOUT) - time.monotonic()
-                try:
-                    if pub.wait_for_all_acked(Duration(nanoseconds=int(min(max(left, 0.0), 0.25) * 1e9))):
-                        break
-                except rclpy_implementation.RCLError:    # the context is shut down: nothing more can be delivered
-                    left = 0.0
-                if left <= 0.0:
-                    late.append(pub.topic_name)
-                    break
-                if not said and time.monotonic() - start > 1.0:
-                    said = True
-                    self.get_logger().info(f"waiting for readers to acknowledge {pub.topic_name} "
-                                           "(SIGTERM or a second Ctrl-C: stop waiting)")
-        return late
+    def loop_publisher(self, msg_type: type, topic: str, qos: QoSProfile) -> LoopPublisher:
+        """A publisher whose messages count in the run report (ros/loop_publisher.py)."""
+        return LoopPublisher(self, msg_type, topic, qos, self.published, self.stop.is_set)
 
     def report_sections(self) -> dict[str, dict[str, object]]:
         """What the node adds to its run report (the interface: its relation summary; the planner: its governor)."""
@@ -402,83 +288,8 @@ class GaasNode(LifecycleNode):
 
     def close(self, code: int) -> None:
         """The run report (ros/run_report.py), once every reader acknowledged what the node published."""
-        unacked = self.unacknowledged() if self.activated else []
+        unacked = unacknowledged(self, self.hurry.is_set) if self.activated else []
         self.report.publish(RunReport(self.get_name(), code, dict(self.published), unacked,
                                       getattr(self, "rss_ready", None), rss_mb(), self.loop_s,
                                       **self.report_sections()))
-        for guard in self.source_guards:
-            guard.close()
-
-
-def run(factory: Callable[[], GaasNode], argv: list[str] | None = None) -> int:
-    """Spin a node until its run completes or it is stopped (ros2/demos talker style). Returns the exit code.
-
-    With GAAS_PROFILE=DIR set, the run is profiled (cProfile) into DIR/<node>.prof (for benchmarks); with
-    GAAS_PROFILE_CPU=1 too, by the main thread's CPU time instead of wall time (a wait for the CPU on a busy
-    machine then counts for nothing).
-    """
-    target = os.environ.get("GAAS_PROFILE")
-    if target:
-        import cProfile
-
-        profiler = cProfile.Profile(time.thread_time) if os.environ.get("GAAS_PROFILE_CPU") else cProfile.Profile()
-        code = profiler.runcall(_run, factory, argv)
-        Path(target).mkdir(parents=True, exist_ok=True)
-        profiler.dump_stats(str(Path(target) / f"{factory.__name__}.prof"))
-        return code
-    return _run(factory, argv)
-
-
-def _run(factory: Callable[[], GaasNode], argv: list[str] | None) -> int:
-    # SIGINT/SIGTERM only set a flag (ros/stopping.py, installed by the entry point; again here for callers
-    # that come in another way), seen between spins: an exception raised inside a callback (say right
-    # after a publish, before its count) would leave the run report short of what was sent.
-    from .stopping import install
-
-    install()
-    faulthandler.enable()      # a crash inside rclpy/DDS prints the Python stack it happened under
-    rclpy.init(args=argv if argv is not None else sys.argv,
-               signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-    node = None
-    code = 0
-    # One executor for the whole run: rclpy.spin_once(node) would add and remove the node (and rebuild
-    # its wait set) on every call.
-    executor = GuardedExecutor()
-    loop = None
-    try:
-        node = factory()
-        if node.autostart and not STOP.is_set():
-            if node.trigger_configure() != SUCCESS:
-                if not STOP.is_set():
-                    print(f"error: {node.configured_error}", file=sys.stderr, flush=True)
-                    code = 2
-                node.finished = True
-            elif not STOP.is_set():
-                node.trigger_activate()
-        loop = spin_loop(node, executor, node.executor_kind)
-        while rclpy.ok() and not node.finished and not node.run_complete() and not STOP.is_set():
-            loop.spin_once(timeout_sec=0.1)
-        if STOP.is_set() and node.activated and not (node.finished or node.run_complete()):
-            node.stopped_early()
-        code = code or node.exit_code
-        # Realtime (best-effort: nothing to acknowledge) spins LINGER on, so that the last samples leave;
-        # lockstep's reliable writers are waited on instead, until every reader acknowledged (close()).
-        end = time.monotonic() + (LINGER if getattr(node, "mode", "") == "realtime" else 0.0)
-        while rclpy.ok() and time.monotonic() < end and not STOP.is_set():
-            executor.spin_once(timeout_sec=0.05)
-    except ExternalShutdownException:
-        pass
-    except GaasError as exc:
-        print(f"error: {exc}", file=sys.stderr, flush=True)
-        code = 2
-    finally:
-        if loop is not None and loop is not executor:
-            loop.close()
-        if node is not None:
-            node.close(code)
-        with bounded_shutdown(node.get_name() if node is not None else "gaas node", code):
-            if node is not None:
-                node.destroy_node()
-            executor.shutdown()
-            rclpy.try_shutdown()
-    return code
+        self.source_guards.close()

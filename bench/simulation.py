@@ -19,11 +19,12 @@ CONFIG = Path(__file__).resolve().parents[1] / "gaas_ros" / "config"
 
 def bench(quick: bool) -> list[Row]:
     sc = load_scenario(CONFIG / "case_study_2.yaml")
-    problem, cert, rmax, _ = sc.resolve()
+    relation = sc.resolve().relation
+    problem, cert = relation.problem, relation.cert
     x0, xh0, _ = sc.initial_state()
     T, h = (20.0, 0.001) if quick else (100.0, 0.001)
-    ours, t_ours = timed(lambda: simulate(problem, cert, sc.controller, Initial(x0, xh0),
-                                          SimOptions(duration=T, mode="sampled", step=h), rmax))
+    ours, t_ours = timed(lambda: simulate(relation, sc.controller, Initial(x0, xh0),
+                                          SimOptions(duration=T, mode="sampled", step=h)))
     # the same ZOH loop with solve_ivp on every hold interval
     A, B = problem.concrete.A, problem.concrete.B
 
@@ -57,11 +58,12 @@ def continuous() -> Row:
     RK45 (rtol 1e-9) with terminal events on the same switching surfaces; both against the closed form
     of the switching times (x̂' = −k̂ x̂ on each region)."""
     sc = load_scenario(CONFIG / "case_study_1.yaml")
-    problem, cert, rmax, _ = sc.resolve()
+    relation = sc.resolve().relation
+    problem, cert = relation.problem, relation.cert
     x0, xh0, _ = sc.initial_state()
     ctl, T, out = sc.controller, sc.simulation.duration, sc.simulation.output_step
-    ours, t_ours = timed(lambda: simulate(problem, cert, ctl, Initial(x0, xh0),
-                                          SimOptions(duration=T, output_step=out), rmax))
+    ours, t_ours = timed(lambda: simulate(relation, ctl, Initial(x0, xh0),
+                                          SimOptions(duration=T, output_step=out)))
     closed, level = [], float(xh0[0])          # thresholds crossed downwards from x̂(0), gain of each region
     for i in range(len(ctl.thresholds) - 1, -1, -1):
         k = float(ctl.gains[i + 1][0, 0])

@@ -20,8 +20,9 @@ def test_max_step_json_matches_core_and_holds_at_h_star():
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     sc = load_scenario(CASE1)
-    problem, cert, rmax, _ = sc.resolve()
-    core = max_step(problem, cert, rmax, cf.simulation_function(cert, *sc.initial_state()), tol=1e-3)
+    relation = sc.resolve().relation
+    cert = relation.cert
+    core = max_step(relation, cf.simulation_function(cert, *sc.initial_state()), tol=1e-3)
     assert out["h_star"] == pytest.approx(core.h_star, rel=1e-12)
     at = out["max_step"]["at_h_star"]
     assert at["holds"] and at["worst_bound"] <= out["epsilon"] and at["jump_fraction"] == 0.5

@@ -32,9 +32,9 @@ from gaas_ros.core.baseline import baseline_certificate
 import gaas_ros.ros.interface_node, gaas_ros.ros.planner_node, gaas_ros.ros.plant_node
 import gaas_ros.ros.graph_tools, gaas_ros.bag.recorder, gaas_ros.bag.tools, gaas_ros.launcher
 scenario = load_scenario({str(CONFIG / "case_study_1.yaml")!r})
-problem, cert, rbar_max, synthesis = scenario.resolve()
-report = verify(problem, cert, rbar_max=rbar_max)
-baseline_certificate(problem, cert)                  # the interface's --method baseline
+resolved = scenario.resolve()
+report = verify(resolved.problem, resolved.cert, rbar_max=resolved.rbar_max)
+baseline_certificate(resolved.problem, resolved.cert)                  # the interface's --method baseline
 x0, xhat0, uhat0 = scenario.initial_state()
 import contextlib, io
 from gaas_ros.cli import main
@@ -43,7 +43,7 @@ with contextlib.redirect_stdout(io.StringIO()):
         extra = ["--duration", "20"] if command in ("simulate", "compare") else []
         code = main([command, {str(CONFIG / "case_study_1.yaml")!r}] + extra)
         assert code == 0, (command, code)
-print(json.dumps({{"passed": report.passed, "synthesized": synthesis is not None, "uhat0": list(uhat0),
+print(json.dumps({{"passed": report.passed, "synthesized": resolved.synthesis is not None, "uhat0": list(uhat0),
                    "loaded": [m for m in {SOLVER_MODULES!r} if m in sys.modules]}}))
 """)
     assert result["passed"] and not result["synthesized"]
@@ -60,7 +60,7 @@ data = yaml.safe_load(open(path))
 data["synthesis"].update(a1_grid=3, a1_refine=0)     # a short search: the point is what gets imported
 scenario = parse_scenario(data, source=path)
 before = [m for m in {SOLVER_MODULES!r} if m in sys.modules]
-problem, cert, rbar_max, synthesis = scenario.resolve()
+synthesis = scenario.resolve().synthesis
 after = [m for m in {SOLVER_MODULES!r} if m in sys.modules]
 print(json.dumps({{"before": before, "after": after, "passed": synthesis.verification.passed,
                    "given": scenario.certificate is not None}}))

@@ -120,10 +120,13 @@ def cmd_synthesize(args: argparse.Namespace) -> int:
     return _verdict(args, v)
 
 
-def _verified(sc: Any, args: argparse.Namespace) -> tuple[Any, Any, float, Any, Any]:
+def _verified(sc: Any, args: argparse.Namespace) -> tuple[Any, Any, Any]:
+    """(relation, verification, synthesis result or None): --rbar-max, if given, in place of the scenario's."""
+    from .core.relation import Relation
     from .core.verification import verify
 
-    problem, cert, rmax, syn = sc.resolve(_progress(not args.json))
+    resolved = sc.resolve(_progress(not args.json))
+    problem, cert, rmax, syn = resolved.problem, resolved.cert, resolved.rbar_max, resolved.synthesis
     if getattr(args, "rbar_max", None) is not None:
         rmax = args.rbar_max
     form = getattr(args, "input_form", None) or sc.input_form
@@ -133,7 +136,7 @@ def _verified(sc: Any, args: argparse.Namespace) -> tuple[Any, Any, float, Any, 
     if syn is not None:
         v.notes.insert(0, "certificate synthesized from the scenario's synthesis options")
         v.notes.extend(syn.selection.notes)
-    return problem, cert, rmax, v, syn
+    return Relation(problem, cert, rmax), v, syn
 
 
 def cmd_verify(args: argparse.Namespace) -> int:
@@ -144,7 +147,8 @@ def cmd_verify(args: argparse.Namespace) -> int:
     from .core.selection import invariant_zero_at_zero
 
     sc = _load(args)
-    problem, cert, rmax, v, _ = _verified(sc, args)
+    rel, v, _ = _verified(sc, args)
+    problem, cert = rel.problem, rel.cert
     zero = invariant_zero_at_zero(problem.concrete)
     if zero:
         v.notes.append("the concrete system has an invariant zero at zero ([A B; C 0] loses rank at s = 0): the "
@@ -157,8 +161,8 @@ def cmd_verify(args: argparse.Namespace) -> int:
         from .core.governor import jump_fraction
 
         v0, step = v.bounds.initial_value, sc.simulation.step
-        f, how = jump_fraction(problem, cert, rmax, step, sc.governor, v0)     # the run's, as the nodes take it
-        sampled = sampled_certificate(problem, cert, rmax, step, v0, f)
+        f, how = jump_fraction(rel, step, sc.governor, v0)     # the run's, as the nodes take it
+        sampled = sampled_certificate(rel, step, v0, f)
         text += (f"\nsampled-data check at simulation.step = {sampled.h:g} (info, docs/sampled_data.md): "
                  f"{'holds' if sampled.holds else 'FAILS'}, bound {sampled.worst_bound:.6g} against ε, jumps may "
                  f"use {sampled.jump_fraction:.6g} of the Corollary's allowance (the run's jump fraction, {how}; "
@@ -173,15 +177,16 @@ def cmd_max_step(args: argparse.Namespace) -> int:
     from .report import max_step_text, sampled_text
 
     sc = _load(args)
-    problem, cert, rmax, v, _ = _verified(sc, args)
+    rel, v, _ = _verified(sc, args)
+    problem, rmax = rel.problem, rel.rbar_max
     if not v.passed:
         return _verdict(args, v)
     v0 = v.bounds.initial_value
-    m = max_step(problem, cert, rmax, v0, args.jump_fraction, lo=args.lo, hi=args.hi, tol=args.tol)
-    configured = sampled_certificate(problem, cert, rmax, sc.simulation.step, v0, args.jump_fraction)
+    m = max_step(rel, v0, args.jump_fraction, lo=args.lo, hi=args.hi, tol=args.tol)
+    configured = sampled_certificate(rel, sc.simulation.step, v0, args.jump_fraction)
     # the same computation (tolerance, scan) for every f, so the entry for --jump-fraction is h_star itself
     trade = [(f, m.h_star if f == args.jump_fraction else
-              max_step(problem, cert, rmax, v0, f, lo=args.lo, hi=args.hi, tol=args.tol).h_star)
+              max_step(rel, v0, f, lo=args.lo, hi=args.hi, tol=args.tol).h_star)
              for f in (0.0, 0.25, 0.5, 0.75)]
     text = "\n".join([f"scenario {sc.name}: sampled-data certificate (ε = {problem.epsilon:g}, r̄max = {rmax:g})",
                       max_step_text(m, problem.epsilon), "",
@@ -209,34 +214,35 @@ def _governor(sc: Any, args: argparse.Namespace) -> Any:
 
 
 def _sim_inputs(sc: Any, args: argparse.Namespace) -> tuple[Any, ...]:
-    """(problem, certificate, r̄max, verification, initial state, options, governor) of a simulation command."""
+    """(relation, verification, initial state, options, governor) of a simulation command."""
     from .core.simulation import Initial
 
-    problem, cert, rmax, v, _ = _verified(sc, args)
+    rel, v, _ = _verified(sc, args)
     x0, xh0, _ = sc.initial_state()
-    return problem, cert, rmax, v, Initial(x0, xh0, sc.initial.t0), _sim_options(sc, args), _governor(sc, args)
+    return rel, v, Initial(x0, xh0, sc.initial.t0), _sim_options(sc, args), _governor(sc, args)
 
 
 def _run(sc: Any, args: argparse.Namespace, with_baseline: bool) -> tuple[Any, list[Any], Any]:
     from .core.baseline import baseline_certificate, baseline_rbar_max
+    from .core.relation import Relation
     from .core.simulation import simulate
     from .core.verification import verify
 
     from .core.plants import make_plant
 
-    problem, cert, rmax, v, init, opts, gov = _sim_inputs(sc, args)
+    rel, v, init, opts, gov = _sim_inputs(sc, args)
+    problem, cert = rel.problem, rel.cert
     signal = sc.disturbance_signal
     plant = (lambda: make_plant(sc)) if sc.plant.type != "lti" else (lambda: None)   # a MuJoCo plant per run
-    results = [simulate(problem, cert, sc.controller, init, opts, rmax, "gaas", _progress(not args.json), gov,
-                        signal, plant())]
+    results = [simulate(rel, sc.controller, init, opts, "gaas", _progress(not args.json), gov, signal, plant())]
     baseline = None
     if with_baseline:
         cert_b = baseline_certificate(problem, cert)
         rmax_b = baseline_rbar_max(problem, cert_b)
         baseline = (cert_b, verify(problem, cert_b, rbar_max=rmax_b, input_form=v.bounds.input_form,
                                    initial=sc.initial_state()))
-        results.append(simulate(problem, cert_b, sc.controller, init, opts, rmax_b, "baseline", governor=gov,
-                                signal=signal, plant=plant()))
+        results.append(simulate(Relation(problem, cert_b, rmax_b), sc.controller, init, opts, "baseline",
+                                governor=gov, signal=signal, plant=plant()))
     return (problem, cert, v), results, baseline
 
 
@@ -312,8 +318,8 @@ def _compare_governors(args: argparse.Namespace) -> int:
     from .report import jumps_text, limits_text, simulation_text
 
     sc = _load(args)
-    problem, cert, rmax, v, init, opts, chosen = _sim_inputs(sc, args)
-    results = [simulate(problem, cert, sc.controller, init, opts, rmax, f"governor {p}", _progress(not args.json),
+    rel, v, init, opts, chosen = _sim_inputs(sc, args)
+    results = [simulate(rel, sc.controller, init, opts, f"governor {p}", _progress(not args.json),
                         GovernorOptions(p, chosen.margin), sc.disturbance_signal) for p in POLICIES]
     plots = _plots(args, sc, results, with_input=True)
     text = "\n".join([f"scenario {sc.name}: the abstract planner's jump governor, off / clip / spread "
@@ -381,7 +387,8 @@ def _certified_mismatch(args: argparse.Namespace, f: Any) -> int:
     from .core.scenario import load_scenario
 
     sc = load_scenario(args.certified)
-    problem, cert, _, _ = sc.resolve(_progress(not args.json))
+    resolved = sc.resolve(_progress(not args.json))
+    problem, cert = resolved.problem, resolved.cert
     if (problem.concrete.n, problem.concrete.m) != (f.n, f.m):
         raise InputError(f"--certified: {args.certified} has n = {problem.concrete.n}, m = {problem.concrete.m}; "
                          f"the model's selection n = {f.n}, m = {f.m}")

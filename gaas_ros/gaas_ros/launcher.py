@@ -287,7 +287,7 @@ class Launch:
             raise GaasError(f"{self.scenario_path}: the certificate fails {v.failures()} "
                             f"(`gaas verify {self.scenario_path}` shows every check); no node started")
         self.certificate_id = c.id
-        self.step_check = (c.problem, c.cert, c.rbar_max, v.bounds.initial_value)   # for warn_step
+        self.step_check = (c.relation, v.bounds.initial_value)   # for warn_step
         o = self.governor
         self.governor_options = c.scenario.governor.overridden(o.get("governor"), o.get("governor_margin"),
                                                                o.get("governor_fraction"))
@@ -320,7 +320,7 @@ class Launch:
             if self.governor_options.measures and self.mode == "lockstep":   # refused before any node starts
                 from .core.governor import governable_step
 
-                governable_step(*self.step_check[:3], step)
+                governable_step(self.step_check[0], step)
             if self.record:
                 Path(self.record).parent.mkdir(parents=True, exist_ok=True)
             commands = self.commands(scenario, step)
@@ -401,9 +401,9 @@ class Launch:
         from .core.governor import jump_fraction
         from .core.sampled import step_warning
 
-        problem, cert, rmax, v0 = self.step_check
-        f, how = jump_fraction(problem, cert, rmax, step, self.governor_options, v0)
-        text = step_warning(problem, cert, rmax, v0, step, f, self.governor_options.fraction_to_certify())
+        relation, v0 = self.step_check
+        f, how = jump_fraction(relation, step, self.governor_options, v0)
+        text = step_warning(relation, v0, step, f, self.governor_options.fraction_to_certify())
         if text:
             print(f"gaas launch: warning: {text}; the planner and the interface use the jump fraction "
                   f"f = {f:.3g}, {how}", file=sys.stderr, flush=True)

@@ -30,7 +30,8 @@ def scenario(disturbance: dict | None):
 
 
 def verified(disturbance: dict | None, rate: float | None = None):
-    problem, cert, rmax, _ = scenario(disturbance).resolve()
+    relation = scenario(disturbance).resolve().relation
+    problem, cert, rmax = relation.problem, relation.cert, relation.rbar_max
     return problem, cert, verify(problem, cert, rbar_max=rmax, rate=rate)
 
 

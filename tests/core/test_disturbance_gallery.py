@@ -54,9 +54,9 @@ def data_of(name: str, disturbance: dict | None = None) -> dict:
 
 def run(data: dict, mode: str, duration: float, governor: GovernorOptions | None = None):
     sc = parse_scenario(data, data["name"])
-    problem, cert, rmax, _ = sc.resolve()
+    relation = sc.resolve().relation
     opts = dataclasses.replace(sc.simulation, mode=mode, duration=duration)
-    return simulate(problem, cert, sc.controller, Initial(*sc.initial_state()[:2]), opts, rmax,
+    return simulate(relation, sc.controller, Initial(*sc.initial_state()[:2]), opts,
                     governor=sc.governor if governor is None else governor, signal=sc.disturbance_signal)
 
 
@@ -71,7 +71,8 @@ def system(request) -> dict:
     rho = max(res.summary()["max_rate"] for res in plain)
     assert rho == pytest.approx(analytic, rel=1e-6)
     sc = parse_scenario(data_of(name, {"E": E, "bound": 0.0}), name)
-    problem, cert, rmax, _ = sc.resolve()
+    relation = sc.resolve().relation
+    problem, cert, rmax = relation.problem, relation.cert, relation.rbar_max
     b = verify(problem, cert, rbar_max=rmax, rate=rho).bounds
     assert b.rbar1 == b.rbar2 == 0
     assert b.w_bar_max_at_rate == pytest.approx((rmax - b.rbar3 * rho) / b.rbar_w, rel=1e-12)
@@ -94,15 +95,16 @@ def test_the_step_is_certified_under_w_bar(system):
     bisection's tolerance, since `auto` picks the largest f that h certifies: not a margin.)"""
     data = data_of(system["name"], {"E": system["E"], "bound": system["w_bar"]})
     sc = parse_scenario(data, system["name"])
-    problem, cert, rmax, _ = sc.resolve()
+    relation = sc.resolve().relation
+    cert = relation.cert
     v0 = cf.simulation_function(cert, *sc.initial_state())
     h = sc.simulation.step
-    f = jump_fraction(problem, cert, rmax, h, sc.governor, v0)[0]
+    f = jump_fraction(relation, h, sc.governor, v0)[0]
     assert 0 < f <= 1
-    at = sampled_certificate(problem, cert, rmax, h, v0, f)
+    at = sampled_certificate(relation, h, v0, f)
     assert at.holds and at.rate_bound >= system["rho"]
     assert sc.governor.fraction_to_certify() == 0.0
-    m = max_step(problem, cert, rmax, v0, sc.governor.fraction_to_certify(), tol=1e-2, scan=16)
+    m = max_step(relation, v0, sc.governor.fraction_to_certify(), tol=1e-2, scan=16)
     assert m.h_star is not None and h <= m.h_star
 
 
@@ -134,7 +136,8 @@ def test_designed_jump_at_99_percent_of_the_room_under_worst_case():
     name = "hill_frame"
     E, _, rho = SYSTEMS[name]
     sc0 = parse_scenario(data_of(name, {"E": E, "bound": 0.0}), name)
-    problem, cert, rmax, _ = sc0.resolve()
+    relation = sc0.resolve().relation
+    problem, cert, rmax = relation.problem, relation.cert, relation.rbar_max
     b = verify(problem, cert, rbar_max=rmax, rate=rho, initial=sc0.initial_state()).bounds
     w_bar = 0.999 * b.w_bar_max_at_rate
     tau, t_ramp = 1.0, 0.35

@@ -13,7 +13,7 @@ import pytest
 import yaml
 
 from gaas_ros.core import certificate as cf
-from gaas_ros.core.monitor import RelationMonitor, violations
+from gaas_ros.core.monitor import Level, RelationMonitor, violations
 from gaas_ros.core.scenario import parse_scenario
 from gaas_ros.core.simulation import DISTURBANCE_KEYS, Initial, simulate
 from gaas_ros.report import simulation_text
@@ -38,15 +38,16 @@ def case_study(disturbance: dict | None):
 @pytest.fixture(scope="module")
 def w_bar() -> float:
     sc = case_study({"E": E, "bound": 0.0})
-    problem, cert, rmax, _ = sc.resolve()
+    relation = sc.resolve().relation
+    problem, cert, rmax = relation.problem, relation.cert, relation.rbar_max
     return 0.999 * (rmax - cf.rbar3(cert) * RATE) / cf.rbar_w(problem, cert)
 
 
 def run(disturbance: dict | None, mode: str, duration: float = DURATION):
     sc = case_study(disturbance)
-    problem, cert, rmax, _ = sc.resolve()
+    relation = sc.resolve().relation
     opts = dataclasses.replace(sc.simulation, mode=mode, duration=duration)
-    return simulate(problem, cert, sc.controller, Initial(*sc.initial_state()[:2]), opts, rmax,
+    return simulate(relation, sc.controller, Initial(*sc.initial_state()[:2]), opts,
                     signal=sc.disturbance_signal)
 
 
@@ -115,9 +116,10 @@ def test_monitor_step_value_for_a_node(w_bar):
     """The per-step value a node can publish: the last step's mismatch, whether it exceeded, and a diagnostic
     naming the step, ‖M^{1/2} r_k‖ and the bound; the first exceeded step is an ERROR finding."""
     sc = case_study({"E": E, "bound": w_bar})
-    problem, cert, rmax, _ = sc.resolve()
+    relation = sc.resolve().relation
+    cert = relation.cert
     h = sc.simulation.step
-    mon = RelationMonitor(problem, cert, rmax, h, saturate=False)
+    mon = RelationMonitor(relation, h, saturate=False)
     x0, xh, uh = sc.initial_state()
     rate = np.zeros(1)
     r0 = mon.step(0.0, x0, xh, uh, rate, None, [])
@@ -132,7 +134,7 @@ def test_monitor_step_value_for_a_node(w_bar):
     a = mon.last_assumption()
     assert a.exceeded and a.step == 2 and a.residual == pytest.approx(2 * test.bound)
     assert "step 2" in a.text and f"{a.residual:.6g}" in a.text and f"{a.bound:.6g}" in a.text
-    assert any(lvl == "error" and "void from t = 0.2" in text for lvl, text in r2.findings)
+    assert any(f.level is Level.ERROR and "void from t = 0.2" in f.text for f in r2.findings)
     assert mon.summary()["mismatch_steps"] == 1 and mon.void_from == pytest.approx(0.2)
 
 
@@ -143,9 +145,9 @@ def test_continuous_pieces_are_exact(w_bar):
     dist = {"E": E, "bound": w_bar, "signal": {"type": "constant", "value": [0.999 * w_bar]}}
     exact = run(dist, "continuous", 30.0)
     sc = case_study(dist)
-    problem, cert, rmax, _ = sc.resolve()
+    relation = sc.resolve().relation
     opts = dataclasses.replace(sc.simulation, mode="continuous", duration=30.0, saturate=True)
-    ode = simulate(problem, cert, sc.controller, Initial(*sc.initial_state()[:2]), opts, rmax,
+    ode = simulate(relation, sc.controller, Initial(*sc.initial_state()[:2]), opts,
                    signal=sc.disturbance_signal)
     assert not ode.saturated.any() and np.array_equal(exact.t, ode.t)
     assert np.allclose(exact.x, ode.x, rtol=0, atol=1e-8)

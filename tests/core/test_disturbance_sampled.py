@@ -15,6 +15,7 @@ from scipy.linalg import expm, sqrtm
 from gaas_ros.core import certificate as cf
 from gaas_ros.core.disturbance import residual_gain
 from gaas_ros.core.governor import Governor, GovernorOptions, governable_step
+from gaas_ros.core.relation import Relation
 from gaas_ros.core.sampled import max_step, sampled_certificate, step_bounds
 from gaas_ros.core.scenario import parse_scenario
 
@@ -29,21 +30,22 @@ def case1(disturbance: dict | None):
     if disturbance is not None:
         data["disturbance"] = disturbance
     sc = parse_scenario(data, "case_study_1.yaml")
-    problem, cert, rmax, _ = sc.resolve()
+    relation = sc.resolve().relation
+    problem, cert, rmax = relation.problem, relation.cert, relation.rbar_max
     return problem, cert, rmax, float(cf.simulation_function(cert, *sc.initial_state()))
 
 
 def governor(problem, cert, rmax, v0, **options):
-    return Governor(problem, cert, rmax, H, GovernorOptions(**options), 0.0, v0)
+    return Governor(Relation(problem, cert, rmax), H, GovernorOptions(**options), 0.0, v0)
 
 
 def test_a_zero_bound_changes_no_sampled_or_governor_figure():
     plain, zero = case1(None), case1({"bound": 0.0})
     for h in (H, 0.1523, 0.5):
-        assert sampled_certificate(*zero[:3], h, zero[3]).to_dict() == sampled_certificate(*plain[:3], h,
-                                                                                             plain[3]).to_dict()
-        assert step_bounds(*zero[:3], h) == step_bounds(*plain[:3], h)
-    assert max_step(*zero).to_dict() == max_step(*plain).to_dict()
+        assert (sampled_certificate(Relation(*zero[:3]), h, zero[3]).to_dict()
+                == sampled_certificate(Relation(*plain[:3]), h, plain[3]).to_dict())
+        assert step_bounds(Relation(*zero[:3]), h) == step_bounds(Relation(*plain[:3]), h)
+    assert max_step(Relation(*zero[:3]), zero[3]).to_dict() == max_step(Relation(*plain[:3]), plain[3]).to_dict()
     gz, gp = governor(*zero), governor(*plain)
     assert (gz.rate_bound, gz.fraction, gz.note) == (gp.rate_bound, gp.fraction, gp.note)
 
@@ -52,7 +54,7 @@ def test_the_disturbance_takes_the_signals_rate_and_not_the_step():
     p0, cert, rmax, v0 = case1(None)
     pw = case1({"bound": W})[0]
     rw, r3 = cf.rbar_w(pw, cert), cf.rbar3(cert)
-    s0, sw = sampled_certificate(p0, cert, rmax, H, v0), sampled_certificate(pw, cert, rmax, H, v0)
+    s0, sw = sampled_certificate(Relation(p0, cert, rmax), H, v0), sampled_certificate(Relation(pw, cert, rmax), H, v0)
     # case study 1: r̄1 = r̄2 = 0, so the rate is what r̄_w w̄ leaves of r̄max, over r̄3 (R3)
     assert sw.rate_bound == pytest.approx((rmax - rw * W) / r3, rel=1e-12)
     assert sw.rate_bound < s0.rate_bound
@@ -62,11 +64,11 @@ def test_the_disturbance_takes_the_signals_rate_and_not_the_step():
     assert beta == pytest.approx(residual_gain(cert.M, pw.concrete.A, np.eye(2), H), rel=1e-9)
     assert beta <= rw * integral * (1 + 1e-12)       # ‖M^½e^{Aτ}E‖ ≤ ‖e^{Aτ}‖_M r̄_w: c does not grow
     for h in (1e-3, 0.05, H, 0.1523, 0.3):
-        assert step_bounds(pw, cert, rmax, h).c <= step_bounds(p0, cert, rmax, h).c * (1 + 1e-12)
+        assert step_bounds(Relation(pw, cert, rmax), h).c <= step_bounds(Relation(p0, cert, rmax), h).c * (1 + 1e-12)
     # h → 0: c(h)/h → r̄max with or without w (the shares add up to r̄max, as in (R3))
-    assert step_bounds(pw, cert, rmax, 1e-5).c / 1e-5 == pytest.approx(rmax, rel=1e-4)
+    assert step_bounds(Relation(pw, cert, rmax), 1e-5).c / 1e-5 == pytest.approx(rmax, rel=1e-4)
     # so h* does not shrink: case study 1 at f = 0.5, 0.15226 s without, 0.15244 s with w̄ = 0.02
-    h0, hw = max_step(p0, cert, rmax, v0).h_star, max_step(pw, cert, rmax, v0).h_star
+    h0, hw = max_step(Relation(p0, cert, rmax), v0).h_star, max_step(Relation(pw, cert, rmax), v0).h_star
     assert h0 == pytest.approx(0.15226, abs=1e-4) and hw == pytest.approx(0.15244, abs=1e-4)
     assert hw >= h0 * (1 - 1e-3)
     # ω, and the jump room, keep r̄max: the worst bound's limit is unchanged up to the c it saves
@@ -85,17 +87,17 @@ def test_the_governors_rate_shrinks_with_w_and_its_jump_room_stays(w):
         assert gw.monitor.omega(t) == g0.monitor.omega(t)
     assert g0.fraction <= gw.fraction <= 1.0
     # the measured margin's step bounds: the same ρ, G, J, and c no larger
-    h0, hw = governable_step(p0, cert, rmax, H), governable_step(pw, cert, rmax, H)
+    h0, hw = governable_step(Relation(p0, cert, rmax), H), governable_step(Relation(pw, cert, rmax), H)
     assert (hw.rho, hw.G, hw.J) == (h0.rho, h0.G, h0.J) and hw.c <= h0.c
 
 
 def test_a_disturbance_beyond_the_budget_is_refused_with_its_share():
     p0, cert, rmax, v0 = case1(None)
     over = case1({"bound": 1.01 * rmax / cf.weighted_norm(cert.M, np.eye(2))})[0]   # past w̄max(0) (R4)
-    s = sampled_certificate(over, cert, rmax, H, v0)
+    s = sampled_certificate(Relation(over, cert, rmax), H, v0)
     assert not s.holds and s.rate_bound == -np.inf
     assert any("r̄_w w̄" in n for n in s.notes)
-    b = step_bounds(over, cert, rmax, H)
+    b = step_bounds(Relation(over, cert, rmax), H)
     assert b.c == np.inf and "r̄_w w̄" in (b.governable(over.epsilon) or "")
     g = governor(over, cert, rmax, v0)
     assert g.rate_bound == -np.inf and g.fraction == 1.0 and "admits no jumps" in g.note   # `gaas verify` refuses it
@@ -123,7 +125,7 @@ def test_one_held_step_with_the_worst_disturbance_stays_within_the_step_bound(E)
     A, B, K, M = problem.concrete.A, problem.concrete.B, cert.K, cert.M
     h, N, V = 0.15, 256, 0.45
     dt = h / N
-    sb = step_bounds(problem, cert, rmax, h)
+    sb = step_bounds(Relation(problem, cert, rmax), h)
     beta = residual_gain(M, A, E, h)
     Mh = np.real(sqrtm(M))
     Pd, Gd, Ed = _step_maps(A, B, E, dt)

@@ -89,7 +89,8 @@ def test_max_disturbance_is_written_with_its_w_bar(case_1, most_w, tmp_path):
     write_certified(case_1.source, most_w.problem, most_w.certificate, out)
     sc = load_scenario(out)
     assert sc.problem.w_bar == most_w.objective_value and sc.synthesis is None
-    problem, cert, rmax, _ = sc.resolve()
+    relation = sc.resolve().relation
+    problem, cert, rmax = relation.problem, relation.cert, relation.rbar_max
     assert verify(problem, cert, rbar_max=rmax, rate=RATE).passed
 
 

@@ -10,6 +10,7 @@ from gaas_ros.core import certificate as cf
 from gaas_ros.core.controllers import Profile
 from gaas_ros.core.errors import InputError
 from gaas_ros.core.governor import GovernorOptions
+from gaas_ros.core.relation import Relation
 from gaas_ros.core.scenario import load_scenario, parse_scenario
 from gaas_ros.core.simulation import Initial, SimOptions, simulate
 
@@ -19,10 +20,11 @@ from paths import CONFIG
 
 def run(name, policy, margin="apriori", **options):
     sc = load_scenario(CONFIG / name)
-    problem, cert, rmax, _ = sc.resolve()
+    relation = sc.resolve().relation
+    problem, cert, rmax = relation.problem, relation.cert, relation.rbar_max
     x0, xh0, _ = sc.initial_state()
     opts = dataclasses.replace(sc.simulation, **options)
-    return simulate(problem, cert, sc.controller, Initial(x0, xh0), opts, rmax, policy,
+    return simulate(relation, sc.controller, Initial(x0, xh0), opts, policy,
                     governor=GovernorOptions(policy, margin)), (problem, cert, rmax)
 
 
@@ -97,8 +99,8 @@ def test_the_governor_admits_no_burst_of_jumps(paper_problem, paper_cert):
     ctl = Profile(1, 1, knots)
     init = Initial(np.array([0.0, -0.1946]), np.zeros(1))
     opts = SimOptions(duration=3.0, mode="sampled", step=0.001)
-    off = simulate(paper_problem, paper_cert, ctl, init, opts, 0.1)
-    gov = simulate(paper_problem, paper_cert, ctl, init, opts, 0.1, governor=GovernorOptions("spread"))
+    off = simulate(Relation(paper_problem, paper_cert, 0.1), ctl, init, opts)
+    gov = simulate(Relation(paper_problem, paper_cert, 0.1), ctl, init, opts, governor=GovernorOptions("spread"))
     assert off.summary()["max_V"] > 0.5
     assert holds(gov.summary()) and gov.summary()["jumps_limited"] >= 29
 
@@ -114,10 +116,9 @@ def test_the_scenario_key_governor():
         with pytest.raises(InputError, match=f"^{where}"):
             parse_scenario({**base, "governor": bad})
     sc = parse_scenario({**base, "governor": {"margin": "measured"}})
-    problem, cert, rmax, _ = sc.resolve()
+    relation = sc.resolve().relation
     with pytest.raises(InputError, match="governor.margin: 'measured' needs simulation.mode 'sampled'"):
-        simulate(problem, cert, sc.controller, Initial(*sc.initial_state()[:2]), SimOptions(mode="continuous"),
-                 rmax, governor=sc.governor)
+        simulate(relation, sc.controller, Initial(*sc.initial_state()[:2]), SimOptions(mode="continuous"), governor=sc.governor)
 
 
 @pytest.mark.parametrize("h", [0.1, 0.2, 0.5])
@@ -128,15 +129,16 @@ def test_auto_fraction_keeps_epsilon_between_samples(h):
     from gaas_ros.core.sampled import sampled_certificate
 
     sc = load_scenario(CONFIG / "step_commands.yaml")
-    problem, cert, rmax, _ = sc.resolve()
+    relation = sc.resolve().relation
+    problem, cert, rmax = relation.problem, relation.cert, relation.rbar_max
     x0, xh0, uh0 = sc.initial_state()
     v0 = cf.simulation_function(cert, x0, xh0, uh0)
     gov = GovernorOptions("spread", "apriori", "auto")
     s, V, err = dense_run(problem, cert, sc.controller, x0, xh0, h, 60.0, rmax, governor=gov)
     f = s.governor["jump_fraction"]
-    best = sampled_certificate(problem, cert, rmax, h, v0).jump_fraction_certified
+    best = sampled_certificate(relation, h, v0).jump_fraction_certified
     if best >= 0:
-        assert f == pytest.approx(min(best, 1.0)) and sampled_certificate(problem, cert, rmax, h, v0, f).holds
+        assert f == pytest.approx(min(best, 1.0)) and sampled_certificate(relation, h, v0, f).holds
         assert V.max() <= 0.5 and err.max() <= 0.5
         assert in_sampled_class(cert, problem.epsilon, rmax, v0, s.jumps, f)
     else:                              # h is beyond every certified step: the Corollary's f = 1, and a note
@@ -157,10 +159,11 @@ def undeclared(res, rate_bound, h):
 @pytest.mark.parametrize("slope", [-0.04, -0.1])
 def test_the_rate_bound_holds_through_mode_changes_and_fast_ramps(tmp_path, slope):
     sc = load_scenario(slope_change_scenario(tmp_path, slope))
-    problem, cert, rmax, _ = sc.resolve()
+    relation = sc.resolve().relation
+    problem, cert, rmax = relation.problem, relation.cert, relation.rbar_max
     rate_bound = cf.rate_bound(cf.rbar1(problem, cert), cf.rbar2(problem, cert), cf.rbar3(cert), rmax,
                                problem.xhat_max, problem.uhat_max)
-    res = simulate(problem, cert, sc.controller, Initial(*sc.initial_state()[:2]), sc.simulation, rmax,
+    res = simulate(relation, sc.controller, Initial(*sc.initial_state()[:2]), sc.simulation,
                    governor=sc.governor)
     s = res.summary()
     assert s["max_rate"] <= rate_bound and s["rbar_violations"] == 0 and s["jumps_apriori_failed"] == 0

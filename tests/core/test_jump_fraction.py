@@ -16,6 +16,7 @@ from gaas_ros.core.errors import InputError
 from gaas_ros.core.governor import GovernorOptions, jump_fraction
 from gaas_ros.core.jumps import JumpMonitor
 from gaas_ros.core.monitor import RelationMonitor
+from gaas_ros.core.relation import Relation
 from gaas_ros.core.sampled import max_step, sampled_certificate
 from gaas_ros.core.simulation import Initial, SimOptions, simulate
 from gaas_ros.core.synthesis import SynthesisOptions, synthesize
@@ -37,7 +38,7 @@ def motor():
     cert = synthesize(problem, SynthesisOptions(drift_fraction=DRIFT)).certificate
     rmax = DRIFT * cert.a1 * problem.epsilon / 2
     assert verify(problem, cert, rbar_max=rmax).passed
-    m = max_step(problem, cert, rmax, 0.0, F)
+    m = max_step(Relation(problem, cert, rmax), 0.0, F)
     assert m.h_star is not None and m.at_h_star.holds and m.at_h_star.jump_fraction_certified >= F
     assert m.at_h_star.jump_gain > 1          # a jump keeps acting in open loop until the next sample
     return problem, cert, rmax, m.h_star
@@ -80,8 +81,8 @@ def test_a_jump_at_099_of_the_allowance_right_after_a_sample_fails_under_zoh_and
         assert j.allowance == pytest.approx(j.fraction * (eps - j.omega), rel=1e-12)
         assert not j.apriori_ok and s.summary()["jumps_apriori_failed"] == 1 == s.monitor["jumps_failed"]
         assert s.summary()["monitor_jump_fraction"] == j.fraction == j.to_dict()["fraction"]
-    cont = simulate(problem, cert, ctl, Initial(x0, xh0), SimOptions(duration=40 * h, mode="continuous",
-                    output_step=h / 32, step=h), rmax, governor=GovernorOptions("off", jump_fraction=F))
+    cont = simulate(Relation(problem, cert, rmax), ctl, Initial(x0, xh0), SimOptions(duration=40 * h, mode="continuous",
+                    output_step=h / 32, step=h), governor=GovernorOptions("off", jump_fraction=F))
     (j,) = cont.jumps
     assert j.fraction == 1.0 and j.apriori_ok and cont.summary()["jumps_apriori_failed"] == 0
     assert cont.V.max() <= eps and cont.output_error.max() <= eps
@@ -90,23 +91,23 @@ def test_a_jump_at_099_of_the_allowance_right_after_a_sample_fails_under_zoh_and
 def test_the_failure_names_the_fraction_and_why(motor):
     problem, cert, rmax, h = motor
     eps, r3 = problem.epsilon, cf.rbar3(cert)
-    mon = RelationMonitor(problem, cert, rmax, h, jump_fraction=F)
+    mon = RelationMonitor(Relation(problem, cert, rmax), h, jump_fraction=F)
     x, xh, zero = np.zeros(2), np.zeros(1), np.zeros(1)
     mon.step(0.0, x, xh, zero, zero, None, [])
     tau = right_after_a_sample(h, 0)                               # inside the first step (0, h]
     size = 0.6 * corollary_allowance(cert, eps, rmax, tau)         # within f = 1, beyond f = 0.5
     up = zero + size / r3
     r = mon.step(h, mon.x_at(h), xh, up, zero, None, [(tau, zero, up, xh)])
-    (text,) = [t for lvl, t in r.findings if "violates" in t]
+    (text,) = [f.text for f in r.findings if "violates" in f.text]
     assert "at jump fraction f = 0.5" in text and "0.6 of the Corollary's allowance" in text
     assert "docs/sampled_data.md" in text
     assert f"h = {h:g} s" in text and mon.summary()["jump_fraction"] == F and mon.count["jumps_failed"] == 1
-    full = RelationMonitor(problem, cert, rmax, h)                 # the continuous Corollary: f = 1 by default
+    full = RelationMonitor(Relation(problem, cert, rmax), h)                 # the continuous Corollary: f = 1 by default
     full.step(0.0, x, xh, zero, zero, None, [])
     full.step(h, full.x_at(h), xh, up, zero, None, [(tau, zero, up, xh)])
     assert full.count["jumps_failed"] == 0 and full.checks[0].fraction == 1.0
     with pytest.raises(InputError):
-        RelationMonitor(problem, cert, rmax, h, jump_fraction=1.5)
+        RelationMonitor(Relation(problem, cert, rmax), h, jump_fraction=1.5)
 
 
 def test_a_burst_is_judged_on_the_chain_with_s_over_f(motor):
@@ -163,20 +164,20 @@ def test_one_place_decides_the_fraction_of_a_run(motor):
     capped at 1, or 1 with a note where h certifies none; the measured margin 1. The monitor of a sampled run
     and the governor take it; a continuous run's monitor keeps 1."""
     problem, cert, rmax, h = motor
-    best = sampled_certificate(problem, cert, rmax, h, 0.0).jump_fraction_certified
-    assert jump_fraction(problem, cert, rmax, h, GovernorOptions("off", jump_fraction=0.3), 0.0) == (0.3, "given")
+    best = sampled_certificate(Relation(problem, cert, rmax), h, 0.0).jump_fraction_certified
+    assert jump_fraction(Relation(problem, cert, rmax), h, GovernorOptions("off", jump_fraction=0.3), 0.0) == (0.3, "given")
     for policy in ("off", "spread"):
-        f, how = jump_fraction(problem, cert, rmax, h, GovernorOptions(policy), 0.0)
+        f, how = jump_fraction(Relation(problem, cert, rmax), h, GovernorOptions(policy), 0.0)
         assert f == pytest.approx(best) and "largest" in how
-    f, how = jump_fraction(problem, cert, rmax, 1e3 * h, GovernorOptions("off"), 0.0)
+    f, how = jump_fraction(Relation(problem, cert, rmax), 1e3 * h, GovernorOptions("off"), 0.0)
     assert f == 1.0 and "admits no jumps" in how
-    assert jump_fraction(problem, cert, rmax, h, GovernorOptions("spread", "measured"), 0.0)[0] == 1.0
+    assert jump_fraction(Relation(problem, cert, rmax), h, GovernorOptions("spread", "measured"), 0.0)[0] == 1.0
     # governor off with the measured margin: nothing is measured, so `auto` decides
-    assert jump_fraction(problem, cert, rmax, h, GovernorOptions("off", "measured"), 0.0)[0] == pytest.approx(best)
+    assert jump_fraction(Relation(problem, cert, rmax), h, GovernorOptions("off", "measured"), 0.0)[0] == pytest.approx(best)
     ctl = Profile(1, 1, [(0.0, [0.0])])
     for mode, want in (("sampled", best), ("continuous", 1.0)):
-        res = simulate(problem, cert, ctl, Initial(np.zeros(2), np.zeros(1)),
-                       SimOptions(duration=2 * h, mode=mode, step=h, output_step=h), rmax,
+        res = simulate(Relation(problem, cert, rmax), ctl, Initial(np.zeros(2), np.zeros(1)),
+                       SimOptions(duration=2 * h, mode=mode, step=h, output_step=h),
                        governor=GovernorOptions("spread"))
         assert res.monitor["jump_fraction"] == pytest.approx(want)
         assert res.governor["jump_fraction"] == pytest.approx(best)     # the planner's f does not depend on the mode

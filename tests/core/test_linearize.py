@@ -67,7 +67,8 @@ def test_the_mismatch_estimate(f: lin.Dynamics) -> None:
 def test_cartpole_declares_more_than_the_mismatch_on_its_certified_set(f: lin.Dynamics) -> None:
     """The declared w̄ covers the largest sampled mismatch over V_g ≤ ε with u = u_g, with its margin 1.5."""
     sc = load_scenario(CARTPOLE)
-    problem, cert, _, _ = sc.resolve()
+    relation = sc.resolve().relation
+    problem, cert = relation.problem, relation.cert
     sampled = lin.certified_mismatch(f, problem, cert, samples=4000)
     assert 0 < sampled and lin.SAFETY * sampled <= problem.w_bar * (1 + 1e-3)
 

@@ -28,7 +28,8 @@ ONE_INPUT = ["case_study_1.yaml", "case_study_2.yaml", "examples/triple_integrat
 
 @pytest.mark.parametrize("name", ONE_INPUT)
 def test_one_column_least_squares_is_the_spectral_optimum(name: str) -> None:
-    problem, cert, _, _ = load_scenario(CONFIG / name).resolve()
+    relation = load_scenario(CONFIG / name).resolve().relation
+    problem, cert = relation.problem, relation.cert
     c, a = problem.concrete, problem.abstract
     assert a.m == 1
     R, value = minimal_baseline_R(problem, cert)
@@ -50,7 +51,8 @@ def test_one_column_least_squares_is_the_spectral_optimum(name: str) -> None:
 
 
 def test_several_columns_go_to_the_solver() -> None:
-    problem, cert, _, _ = load_scenario(CONFIG / "examples/hill_frame.yaml").resolve()
+    relation = load_scenario(CONFIG / "examples/hill_frame.yaml").resolve().relation
+    problem, cert = relation.problem, relation.cert
     c, a = problem.concrete, problem.abstract
     assert a.m > 1
     assert minimal_baseline_R(problem, cert)[1] == pytest.approx(

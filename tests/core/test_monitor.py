@@ -11,6 +11,7 @@ from gaas_ros.core import certificate as cf
 from gaas_ros.core.errors import InputError
 from gaas_ros.core.governor import Governor, GovernorOptions
 from gaas_ros.core.monitor import RelationMonitor
+from gaas_ros.core.relation import Relation
 from gaas_ros.core.rollout import AbstractRollout, IntervalBound, interval_bound, mode_matrix
 from gaas_ros.core.scenario import load_scenario, parse_scenario
 from gaas_ros.core.simulation import Initial, simulate
@@ -24,9 +25,9 @@ RATE = 0.04864351807625827          # step_commands' rate bound (tests/data/gene
 
 def offline(path, **options):
     sc = load_scenario(path)
-    problem, cert, rmax, _ = sc.resolve()
+    relation = sc.resolve().relation
     opts = dataclasses.replace(sc.simulation, **options)
-    return simulate(problem, cert, sc.controller, Initial(*sc.initial_state()[:2]), opts, rmax,
+    return simulate(relation, sc.controller, Initial(*sc.initial_state()[:2]), opts,
                     governor=sc.governor), sc
 
 
@@ -84,24 +85,25 @@ def test_an_undeclared_jump_is_caught_and_checked(paper_problem, paper_cert):
     """û changes by 0.5 between two samples with no declared jump and dû/dt = 0: one undeclared jump,
     checked (and failed) as a jump at t_k; declared, the same change is a jump and nothing undeclared."""
     for declared in (False, True):
-        mon = RelationMonitor(paper_problem, paper_cert, 0.1, 0.1)
+        mon = RelationMonitor(Relation(paper_problem, paper_cert, 0.1), 0.1)
         x, xh, zero = np.zeros(2), np.zeros(1), np.zeros(1)
         mon.step(0.0, x, xh, zero, zero, None, [])
         jumps = [(0.05, zero, zero + 0.5, xh)] if declared else []
         r = mon.step(0.1, mon.x_at(0.1), xh, zero + 0.5, zero, IntervalBound(0.0, 0.0, 0.5), jumps)
         assert mon.count["undeclared_jumps"] == (0 if declared else 1)
         assert mon.count["jumps"] == 1 and mon.count["jumps_failed"] == 1
-        assert any("violates Cor. 4.3" in text for _, text in r.findings)
+        assert any("violates Cor. 4.3" in f.text for f in r.findings)
 
 
 def dense_governed(sc, per_step=12):
     """Our own replay of the governed ZOH loop with V_g between samples: the abstract side exactly (matrix
     exponential per segment), x(t_k + s) = Φ(s) x_k + Γ(s) u_k, the governor fed the V_g(t_k) it measures live."""
-    problem, cert, rmax, _ = sc.resolve()
+    relation = sc.resolve().relation
+    problem, cert = relation.problem, relation.cert
     c, a = problem.concrete, problem.abstract
     h, t0 = sc.simulation.step, sc.initial.t0
     x, xh0, uh0 = sc.initial_state()
-    gov = Governor(problem, cert, rmax, h, sc.governor, t0, cf.simulation_function(cert, x, xh0, uh0))
+    gov = Governor(relation, h, sc.governor, t0, cf.simulation_function(cert, x, xh0, uh0))
     ro = AbstractRollout(a, sc.controller, t0, xh0, gov)
     u = cf.interface_input(cert, x, ro.xhat, ro.uhat)
     V, xs = [], [x]
@@ -128,7 +130,8 @@ def test_the_measured_margin_keeps_epsilon_on_a_fast_plant():
     """a1·h = 0.25, jump fraction 1, margin measured: V_g ≤ ε at every sample and between them (dense ZOH),
     no jump fails a-priori or measured, and our replay is the simulator's run."""
     sc = load_scenario(DATA / "fast_plant.yaml")
-    problem, cert, _, _ = sc.resolve()
+    relation = sc.resolve().relation
+    problem, cert = relation.problem, relation.cert
     assert cert.a1 * sc.simulation.step >= 0.2 and sc.governor == GovernorOptions("spread", "measured", 1.0)
     res, _ = offline(DATA / "fast_plant.yaml")
     s = res.summary()
@@ -144,8 +147,9 @@ def test_the_measured_margin_never_affords_more_than_the_measurement():
     """The governor's allowance is the smaller of the a-priori one and the one from the measured V_g(t_k): a
     high measurement closes it even where the a-priori ω leaves room; a low one does not widen it."""
     sc = load_scenario(DATA / "fast_plant.yaml")
-    problem, cert, rmax, _ = sc.resolve()
-    gov = Governor(problem, cert, rmax, 0.01, sc.governor, 0.0, 0.0)
+    relation = sc.resolve().relation
+    problem, cert = relation.problem, relation.cert
+    gov = Governor(relation, 0.01, sc.governor, 0.0, 0.0)
     apriori = problem.epsilon - gov.monitor.omega(0.105)
     gov.observe(0.1, 0.45)                                          # V_g(t_k) far above ω(t_k)
     assert gov.measured_allowance(0.105) < 0.05 < apriori
@@ -165,13 +169,13 @@ def test_a_step_the_measured_margin_cannot_govern_is_refused():
     data = yaml.safe_load((DATA / "fast_plant.yaml").read_text())
     data["budget"] = {"rbar_max": 0.125 * 50}                     # a1 ε / 2
     sc = parse_scenario(data)
-    problem, cert, rmax, _ = sc.resolve()
+    relation = sc.resolve().relation
     with pytest.raises(InputError, match="cannot be governed soundly at the step h = 0.01 s: the held loop settles"):
-        simulate(problem, cert, sc.controller, Initial(*sc.initial_state()[:2]), sc.simulation, rmax,
+        simulate(relation, sc.controller, Initial(*sc.initial_state()[:2]), sc.simulation,
                  governor=sc.governor)
     # the a-priori margin is not refused (its jump fraction comes from the sampled-data certificate)
-    simulate(problem, cert, sc.controller, Initial(*sc.initial_state()[:2]),
-             dataclasses.replace(sc.simulation, duration=0.2), rmax, governor=GovernorOptions("spread", "apriori"))
+    simulate(relation, sc.controller, Initial(*sc.initial_state()[:2]),
+             dataclasses.replace(sc.simulation, duration=0.2), governor=GovernorOptions("spread", "apriori"))
 
 
 def test_rbar_leaves_out_a_term_whose_coefficient_is_zero():

@@ -153,16 +153,17 @@ def test_a_mujoco_plant_takes_no_disturbance_signal_and_runs_sampled_only() -> N
     with pytest.raises(InputError, match=r"^disturbance\.signal: a MuJoCo plant's mismatch is its own physics"):
         _parse(data)
     sc = load_scenario(CARTPOLE)
-    problem, cert, rmax, _ = sc.resolve()
+    relation = sc.resolve().relation
     opts = dataclasses.replace(sc.simulation, mode="continuous", duration=1.0)
     with pytest.raises(InputError, match=r"^simulation\.mode: .*sampled mode only"):
-        simulate(problem, cert, sc.controller, sc.initial, opts, rmax, plant=make_plant(sc))
+        simulate(relation, sc.controller, sc.initial, opts, plant=make_plant(sc))
 
 
 def _run(sc, duration: float | None = None):
-    problem, cert, rmax, _ = sc.resolve()
+    relation = sc.resolve().relation
+    problem = relation.problem
     opts = sc.simulation if duration is None else dataclasses.replace(sc.simulation, duration=duration)
-    return problem, simulate(problem, cert, sc.controller, sc.initial, opts, rmax, governor=sc.governor,
+    return problem, simulate(relation, sc.controller, sc.initial, opts, governor=sc.governor,
                              plant=make_plant(sc))
 
 
@@ -196,10 +197,10 @@ def test_pushed_cartpole_is_flagged_by_the_assumption_monitor() -> None:
 def test_lti_scenario_runs_are_unchanged_by_the_plant_argument() -> None:
     """An LtiPlant passed explicitly is the scenario's own model: the same bits as without one."""
     sc = load_scenario(EXAMPLES / "triple_integrator.yaml")
-    problem, cert, rmax, _ = sc.resolve()
+    relation = sc.resolve().relation
     opts = SimOptions(duration=3.0, mode="sampled", step=0.01)
-    a = simulate(problem, cert, sc.controller, sc.initial, opts, rmax)
-    b = simulate(problem, cert, sc.controller, sc.initial, opts, rmax, plant=make_plant(sc))
+    a = simulate(relation, sc.controller, sc.initial, opts)
+    b = simulate(relation, sc.controller, sc.initial, opts, plant=make_plant(sc))
     assert np.array_equal(a.x, b.x) and np.array_equal(a.V, b.V)
 
 

@@ -77,7 +77,7 @@ def test_admissible_first_jump_follows_omega(paper_problem, paper_cert):
 
 def test_case_study_1_scenario_verifies():
     sc = load_scenario(CONFIG / "case_study_1.yaml")
-    problem, cert, rmax, syn = sc.resolve()
-    assert syn is None and rmax == 0.1
-    v = verify(problem, cert, rbar_max=rmax, initial=sc.initial_state())
+    resolved = sc.resolve()
+    assert resolved.synthesis is None and resolved.rbar_max == 0.1
+    v = verify(resolved.problem, resolved.cert, rbar_max=resolved.rbar_max, initial=sc.initial_state())
     assert v.passed and v.bounds.initial_value < 0.5

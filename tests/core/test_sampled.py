@@ -10,6 +10,7 @@ from gaas_ros.core.certificate import Certificate
 from gaas_ros.core.controllers import Profile
 from gaas_ros.core.errors import InputError
 from gaas_ros.core.jumps import JumpMonitor
+from gaas_ros.core.relation import Relation
 from gaas_ros.core.sampled import DEFAULT_JUMP_FRACTION, max_step, sampled_certificate
 from gaas_ros.core.scenario import load_scenario
 from gaas_ros.core.simulation import Initial, SimOptions, simulate, zoh
@@ -21,7 +22,8 @@ RMAX = 0.1   # the paper's split
 
 def _case1():
     sc = load_scenario(CONFIG / "case_study_1.yaml")
-    problem, cert, rmax, _ = sc.resolve()
+    relation = sc.resolve().relation
+    problem, cert, rmax = relation.problem, relation.cert, relation.rbar_max
     return sc, problem, cert, rmax
 
 
@@ -29,10 +31,10 @@ def dense_run(problem, cert, ctl, x0, xh0, h, duration, rmax, per_step=8, govern
     """The ZOH loop at step h, with V_g and ‖y − ŷ‖ also between samples: x(t_k + s) = Φ(s) x_k + Γ(s) u_k
     exactly; x̂, û at the same instants from the (exact, plant-independent) abstract side of a continuous run
     (an a-priori governor with step h governs both alike)."""
-    s = simulate(problem, cert, ctl, Initial(x0, xh0), SimOptions(duration=duration, mode="sampled", step=h), rmax,
+    s = simulate(Relation(problem, cert, rmax), ctl, Initial(x0, xh0), SimOptions(duration=duration, mode="sampled", step=h),
                  governor=governor)
-    ab = simulate(problem, cert, ctl, Initial(x0, xh0),
-                  SimOptions(duration=duration, mode="continuous", output_step=h / per_step, step=h), rmax,
+    ab = simulate(Relation(problem, cert, rmax), ctl, Initial(x0, xh0),
+                  SimOptions(duration=duration, mode="continuous", output_step=h / per_step, step=h),
                   governor=governor)
     k = np.clip(np.floor(ab.t / h + 1e-9).astype(int), 0, s.t.size - 1)
     off = np.round(ab.t - s.t[k], 12)
@@ -74,7 +76,7 @@ def test_h_to_zero_converges_to_the_continuous_bound(paper_problem, paper_cert):
     a_best = cf.largest_decay_rate(paper_problem.concrete, paper_cert.M, paper_cert.K)
     errors = []
     for h in (1e-2, 1e-3, 1e-4):
-        s = sampled_certificate(paper_problem, paper_cert, RMAX, h, 0.0)
+        s = sampled_certificate(Relation(paper_problem, paper_cert, RMAX), h, 0.0)
         assert s.holds
         assert (1 - s.contraction) / h == pytest.approx(a_best / 2, rel=20 * h)       # ρ = 1 − h a1*/2 + O(h²)
         assert 1 <= s.intersample_gain <= 1 + 5 * h and 1 <= s.jump_gain <= 1 + 5 * h
@@ -83,14 +85,14 @@ def test_h_to_zero_converges_to_the_continuous_bound(paper_problem, paper_cert):
     # at its own largest a1 the certificate's continuous bound is 2 r̄max/a1 and the whole Corollary allowance
     tight = Certificate(paper_cert.M, paper_cert.K, a_best * (1 - 1e-9), paper_cert.P, paper_cert.Q,
                         paper_cert.R, paper_cert.S)
-    s = sampled_certificate(paper_problem, tight, RMAX, 1e-5, 0.0)
+    s = sampled_certificate(Relation(paper_problem, tight, RMAX), 1e-5, 0.0)
     assert s.drift_level == pytest.approx(s.continuous_drift_level, rel=1e-4)
     assert s.jump_fraction_certified == pytest.approx(1.0, abs=1e-3)
 
 
 def test_sup_bounds_dominate_dense_exact_evaluation(paper_problem, paper_cert):
     h = 0.2
-    s = sampled_certificate(paper_problem, paper_cert, RMAX, h, 0.0)
+    s = sampled_certificate(Relation(paper_problem, paper_cert, RMAX), h, 0.0)
     A, B = paper_problem.concrete.A, paper_problem.concrete.B
     Mh = cf.sqrtm_psd(paper_cert.M)
     Mhi = np.linalg.inv(Mh)
@@ -112,31 +114,31 @@ def test_unstable_held_loop_is_never_certified(paper_problem, paper_cert):
     for h in np.linspace(1.5, 3.0, 7):
         Phi, Gam = zoh(A, B, h)
         if max(abs(np.linalg.eigvals(Phi + Gam @ K))) > 1:
-            s = sampled_certificate(paper_problem, paper_cert, RMAX, h, 0.0)
+            s = sampled_certificate(Relation(paper_problem, paper_cert, RMAX), h, 0.0)
             assert not s.holds and s.contraction > 1 and s.dominant == "contraction"
 
 
 def test_missing_bounds_and_unbounded_jumps_are_named(paper_problem, paper_cert):
     cert_b = baseline_certificate(paper_problem, paper_cert)        # S = 0, R ≠ 0: û may move at any rate
-    s = sampled_certificate(paper_problem, cert_b, 0.05, 0.01, 0.0)
+    s = sampled_certificate(Relation(paper_problem, cert_b, 0.05), 0.01, 0.0)
     assert not s.holds and any("‖dû/dt‖" in n for n in s.notes)
     with pytest.raises(InputError, match="step"):
-        sampled_certificate(paper_problem, paper_cert, RMAX, 0.0, 0.0)
+        sampled_certificate(Relation(paper_problem, paper_cert, RMAX), 0.0, 0.0)
     with pytest.raises(InputError, match="jump-fraction"):
-        sampled_certificate(paper_problem, paper_cert, RMAX, 0.1, 0.0, jump_fraction=-1)
+        sampled_certificate(Relation(paper_problem, paper_cert, RMAX), 0.1, 0.0, jump_fraction=-1)
 
 
 def test_max_step_is_the_edge_of_the_certified_range(paper_problem, paper_cert):
     tol = 1e-3
-    m = max_step(paper_problem, paper_cert, RMAX, 0.0, tol=tol)
+    m = max_step(Relation(paper_problem, paper_cert, RMAX), 0.0, tol=tol)
     assert m.h_star is not None and not m.capped and m.at_h_star.holds
-    assert not sampled_certificate(paper_problem, paper_cert, RMAX, m.h_star * (1 + 2 * tol), 0.0).holds
-    fewer = max_step(paper_problem, paper_cert, RMAX, 0.0, jump_fraction=0.0, tol=tol)
+    assert not sampled_certificate(Relation(paper_problem, paper_cert, RMAX), m.h_star * (1 + 2 * tol), 0.0).holds
+    fewer = max_step(Relation(paper_problem, paper_cert, RMAX), 0.0, jump_fraction=0.0, tol=tol)
     assert fewer.h_star > m.h_star                           # less jump room → a larger step
-    assert max_step(paper_problem, paper_cert, RMAX, 0.0, lo=2.0, hi=3.0).h_star is None
+    assert max_step(Relation(paper_problem, paper_cert, RMAX), 0.0, lo=2.0, hi=3.0).h_star is None
     for kw in ({"lo": 0.0}, {"lo": 1.0, "hi": 0.5}, {"tol": 0.0}):
         with pytest.raises(InputError):
-            max_step(paper_problem, paper_cert, RMAX, 0.0, **kw)
+            max_step(Relation(paper_problem, paper_cert, RMAX), 0.0, **kw)
 
 
 # --- validation against the exact ZOH loop, densely between samples -------------------------------
@@ -145,7 +147,7 @@ def test_case_study_1_at_h_star_keeps_epsilon_between_samples():
     sc, problem, cert, rmax = _case1()
     x0, xh0, _ = sc.initial_state()
     v0 = cf.simulation_function(cert, *sc.initial_state())
-    m = max_step(problem, cert, rmax, v0)
+    m = max_step(Relation(problem, cert, rmax), v0)
     s, V, err = dense_run(problem, cert, sc.controller, x0, xh0, m.h_star, sc.simulation.duration, rmax)
     eps = problem.epsilon
     assert V.size > 8 * s.t.size * 0.9                        # really sampled between the samples
@@ -157,7 +159,7 @@ def test_case_study_1_at_h_star_keeps_epsilon_between_samples():
 
 def test_bad_case_at_h_star_stays_within_the_bound(paper_problem, paper_cert):
     f = DEFAULT_JUMP_FRACTION
-    m = max_step(paper_problem, paper_cert, RMAX, 0.0, f)
+    m = max_step(Relation(paper_problem, paper_cert, RMAX), 0.0, f)
     ctl, x0, xh0 = bad_case(paper_problem, paper_cert, RMAX, m.h_star, f)
     s, V, err = dense_run(paper_problem, paper_cert, ctl, x0, xh0, m.h_star, 40.0, RMAX, per_step=16)
     (j,) = s.jumps
@@ -183,10 +185,10 @@ def test_bad_case_breaks_epsilon_once_the_held_loop_is_unstable(paper_problem, p
         lo, hi = (mid, hi) if radius(mid) < 1 else (lo, mid)
     h_unstable = lo
     f = DEFAULT_JUMP_FRACTION
-    h_star = max_step(paper_problem, paper_cert, RMAX, 0.0, f).h_star
+    h_star = max_step(Relation(paper_problem, paper_cert, RMAX), 0.0, f).h_star
     assert h_star < h_unstable
     for h, keeps in ((0.95 * h_unstable, True), (1.05 * h_unstable, False)):
         ctl, x0, xh0 = bad_case(paper_problem, paper_cert, RMAX, h, f, t_jump=150.0, duration=200.0)
         _, V, err = dense_run(paper_problem, paper_cert, ctl, x0, xh0, h, 200.0, RMAX)
         assert (V.max() <= paper_problem.epsilon and err.max() <= paper_problem.epsilon) == keeps
-        assert not sampled_certificate(paper_problem, paper_cert, RMAX, h, 0.0, f).holds
+        assert not sampled_certificate(Relation(paper_problem, paper_cert, RMAX), h, 0.0, f).holds

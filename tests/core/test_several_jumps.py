@@ -5,6 +5,7 @@ import pytest
 
 from gaas_ros.core.controllers import Profile
 from gaas_ros.core.jumps import JumpMonitor
+from gaas_ros.core.relation import Relation
 from gaas_ros.core.simulation import Initial, SimOptions, simulate
 from gaas_ros.core import certificate as cf
 
@@ -25,8 +26,8 @@ def test_each_jump_is_below_the_papers_allowance(paper_cert):
 
 
 def test_literal_check_passes_all_propagated_rejects_the_second(paper_problem, paper_cert):
-    res = simulate(paper_problem, paper_cert, burst(), Initial(np.array(E0), np.zeros(1)),
-                   SimOptions(duration=20.0, output_step=1e-3), rbar_max=0.1)
+    res = simulate(Relation(paper_problem, paper_cert, rbar_max=0.1), burst(), Initial(np.array(E0), np.zeros(1)),
+                   SimOptions(duration=20.0, output_step=1e-3))
     jumps = res.jumps
     assert len(jumps) == N
     assert res.V[0] == pytest.approx(0.4, abs=1e-4)
@@ -43,8 +44,8 @@ def test_literal_check_passes_all_propagated_rejects_the_second(paper_problem, p
 
 def test_propagated_bound_is_a_true_upper_bound(paper_problem, paper_cert):
     """Between and at jumps the measured V_g(τ⁻) never exceeds the propagated ω(τ⁻)."""
-    res = simulate(paper_problem, paper_cert, burst(), Initial(np.array(E0), np.zeros(1)),
-                   SimOptions(duration=0.05, output_step=1e-4), rbar_max=0.1)
+    res = simulate(Relation(paper_problem, paper_cert, rbar_max=0.1), burst(), Initial(np.array(E0), np.zeros(1)),
+                   SimOptions(duration=0.05, output_step=1e-4))
     for j in res.jumps:
         assert j.v_minus <= j.omega + 1e-12
     assert any(j.v_minus > j.omega_literal + 1e-3 for j in res.jumps)   # the literal ω is not a bound

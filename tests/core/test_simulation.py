@@ -7,6 +7,7 @@ from scipy.integrate import solve_ivp
 from gaas_ros.core import certificate as cf
 from gaas_ros.core.baseline import baseline_certificate, baseline_epsilon, baseline_rbar_max
 from gaas_ros.core.controllers import PiecewiseGain, constant, ramp_then_hold
+from gaas_ros.core.relation import Relation
 from gaas_ros.core.scenario import load_scenario
 from gaas_ros.core.simulation import Initial, SimOptions, simulate, zoh
 from gaas_ros.core.verification import verify
@@ -19,8 +20,8 @@ def _case1():
 
 
 def test_switching_times_are_located_to_machine_precision(paper_problem, paper_cert):
-    res = simulate(paper_problem, paper_cert, _case1(), Initial(np.array([40.0, 0.0]), np.array([40.1])),
-                   SimOptions(duration=1200, output_step=1.0), rbar_max=0.1)
+    res = simulate(Relation(paper_problem, paper_cert, rbar_max=0.1), _case1(), Initial(np.array([40.0, 0.0]), np.array([40.1])),
+                   SimOptions(duration=1200, output_step=1.0))
     # x̂' = −k x̂ piecewise: crossing times are known in closed form.
     t30 = np.log(40.1 / 30) / 0.001
     t20 = t30 + np.log(30 / 20) / 0.0013
@@ -33,9 +34,10 @@ def test_switching_times_are_located_to_machine_precision(paper_problem, paper_c
 
 def test_case_study_1_keeps_epsilon_and_every_jump_passes():
     sc = load_scenario(CONFIG / "case_study_1.yaml")
-    problem, cert, rmax, _ = sc.resolve()
+    relation = sc.resolve().relation
+    problem = relation.problem
     x0, xh0, _ = sc.initial_state()
-    res = simulate(problem, cert, sc.controller, Initial(x0, xh0), sc.simulation, rmax)
+    res = simulate(relation, sc.controller, Initial(x0, xh0), sc.simulation)
     s = res.summary()
     assert s["jumps"] == 3 and s["jumps_apriori_failed"] == 0 and s["jumps_measured_failed"] == 0
     assert s["max_output_error"] <= 0.5 and s["max_V"] <= 0.5
@@ -47,8 +49,8 @@ def test_case_study_1_keeps_epsilon_and_every_jump_passes():
 def test_continuous_mode_matches_an_independent_integrator(paper_problem, paper_cert):
     """Between events the expm solution equals a tight RK solution of the same loop."""
     ctl = ramp_then_hold(1, 0.02, 50)
-    res = simulate(paper_problem, paper_cert, ctl, Initial(np.array([40.0, 0.0]), np.array([40.1])),
-                   SimOptions(duration=40, output_step=0.5), rbar_max=0.1)
+    res = simulate(Relation(paper_problem, paper_cert, rbar_max=0.1), ctl, Initial(np.array([40.0, 0.0]), np.array([40.1])),
+                   SimOptions(duration=40, output_step=0.5))
 
     def rhs(t, z):
         x, xh = z[:2], z[2:]
@@ -63,8 +65,8 @@ def test_continuous_mode_matches_an_independent_integrator(paper_problem, paper_
 def test_sampled_mode_is_the_exact_zoh_recursion(paper_problem, paper_cert):
     h = 0.1
     ctl = constant(1, [0.03])
-    res = simulate(paper_problem, paper_cert, ctl, Initial(np.array([1.0, 0.0]), np.array([1.2])),
-                   SimOptions(duration=5, mode="sampled", step=h), rbar_max=0.1)
+    res = simulate(Relation(paper_problem, paper_cert, rbar_max=0.1), ctl, Initial(np.array([1.0, 0.0]), np.array([1.2])),
+                   SimOptions(duration=5, mode="sampled", step=h))
     x = np.array([1.0, 0.0])
     for k in range(len(res.t) - 1):
         u = cf.interface_input(paper_cert, x, res.xhat[k], res.uhat[k])
@@ -80,24 +82,25 @@ def test_sampled_mode_is_the_exact_zoh_recursion(paper_problem, paper_cert):
 def test_sampled_mode_converges_to_continuous(paper_problem, paper_cert):
     init = Initial(np.array([40.0, 0.0]), np.array([40.1]))
     ctl = ramp_then_hold(1, 0.02, 50)
-    cont = simulate(paper_problem, paper_cert, ctl, init, SimOptions(duration=20, output_step=0.5), 0.1)
+    cont = simulate(Relation(paper_problem, paper_cert, 0.1), ctl, init, SimOptions(duration=20, output_step=0.5))
     errs = []
     for h in (0.1, 0.01):
-        samp = simulate(paper_problem, paper_cert, ctl, init, SimOptions(duration=20, mode="sampled", step=h), 0.1)
+        samp = simulate(Relation(paper_problem, paper_cert, 0.1), ctl, init, SimOptions(duration=20, mode="sampled", step=h))
         errs.append(abs(samp.x[-1] - cont.x[-1]).max())
     assert errs[1] < errs[0] / 5
 
 
 def test_case_study_2_gaas_keeps_epsilon_baseline_does_not():
     sc = load_scenario(CONFIG / "case_study_2.yaml")
-    problem, cert, rmax, _ = sc.resolve()
+    relation = sc.resolve().relation
+    problem, cert, rmax = relation.problem, relation.cert, relation.rbar_max
     x0, xh0, _ = sc.initial_state()
     init = Initial(x0, xh0)
-    g = simulate(problem, cert, sc.controller, init, sc.simulation, rmax)
+    g = simulate(relation, sc.controller, init, sc.simulation)
     cert_b = baseline_certificate(problem, cert)
     np.testing.assert_allclose(cert_b.S, 0)
     rmax_b = baseline_rbar_max(problem, cert_b)
-    b = simulate(problem, cert_b, sc.controller, init, sc.simulation, rmax_b, "baseline")
+    b = simulate(Relation(problem, cert_b, rmax_b), sc.controller, init, sc.simulation, "baseline")
     assert g.output_error.max() <= 0.5 < b.output_error.max()
     # The baseline's own bound cannot certify ε = 0.5 for ‖û‖ ≤ 1 (paper: no 0.5-AAS relation).
     assert baseline_epsilon(problem, cert_b) > 0.5
@@ -112,11 +115,11 @@ def test_saturation_is_applied_and_reported(paper_problem, paper_cert):
     """Starting far outside the sublevel set, u_g exceeds b; with saturation u stays at b."""
     init = Initial(np.array([5.0, 0.0]), np.array([0.0]))
     ctl = constant(1, [0.0])
-    free = simulate(paper_problem, paper_cert, ctl, init, SimOptions(duration=5, output_step=0.1), 0.1)
+    free = simulate(Relation(paper_problem, paper_cert, 0.1), ctl, init, SimOptions(duration=5, output_step=0.1))
     assert np.linalg.norm(free.u, axis=1).max() > paper_problem.input_bound
     for mode in ("continuous", "sampled"):
-        sat = simulate(paper_problem, paper_cert, ctl, init,
-                       SimOptions(duration=5, output_step=0.1, mode=mode, saturate=True), 0.1)
+        sat = simulate(Relation(paper_problem, paper_cert, 0.1), ctl, init,
+                       SimOptions(duration=5, output_step=0.1, mode=mode, saturate=True))
         assert np.linalg.norm(sat.u, axis=1).max() <= paper_problem.input_bound * (1 + 1e-12)
         assert sat.summary()["saturated_samples"] > 0
 
@@ -126,8 +129,8 @@ def test_sampled_saturation_equals_the_step_by_step_loop(paper_problem, paper_ce
     (it once did and returned a trajectory off by 0.03 after the clipping ended)."""
     init = Initial(np.array([5.0, 0.0]), np.array([0.0]))
     h = 0.1
-    sat = simulate(paper_problem, paper_cert, constant(1, [0.0]), init,
-                   SimOptions(duration=20, mode="sampled", step=h, saturate=True), 0.1)
+    sat = simulate(Relation(paper_problem, paper_cert, 0.1), constant(1, [0.0]), init,
+                   SimOptions(duration=20, mode="sampled", step=h, saturate=True))
     Phi, Gam = zoh(paper_problem.concrete.A, paper_problem.concrete.B, h)
     x, xs = init.x.copy(), []
     for _ in range(sat.t.size):
@@ -145,16 +148,16 @@ def test_sampled_blocks_judged_at_once_equal_the_monitor_step_by_step(scenario, 
     from gaas_ros.core.monitor import RelationMonitor
 
     sc = load_scenario(CONFIG / scenario)
-    problem, cert, rmax, _ = sc.resolve()
+    relation = sc.resolve().relation
     x0, xh0, _ = sc.initial_state()
     opts = SimOptions(duration=min(sc.simulation.duration, 200.0), mode="sampled", step=sc.simulation.step)
     calls = []
     block = RelationMonitor.block
     monkeypatch.setattr(RelationMonitor, "block", lambda self, *a: calls.append(1) or block(self, *a))
-    fast = simulate(problem, cert, sc.controller, Initial(x0, xh0), opts, rmax)
+    fast = simulate(relation, sc.controller, Initial(x0, xh0), opts)
     assert calls, "no block was judged at once: the test compares nothing"
     monkeypatch.setattr(RelationMonitor, "block", lambda self, *a: None)
-    slow = simulate(problem, cert, sc.controller, Initial(x0, xh0), opts, rmax)
+    slow = simulate(relation, sc.controller, Initial(x0, xh0), opts)
     for name in ("t", "x", "xhat", "uhat", "u", "V", "output_error", "rbar", "rate", "rate_sup", "saturated"):
         np.testing.assert_allclose(getattr(fast, name), getattr(slow, name), rtol=1e-12, atol=1e-12, err_msg=name)
     assert fast.monitor == slow.monitor and fast.summary() == slow.summary()

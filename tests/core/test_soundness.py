@@ -96,7 +96,8 @@ SHIPPED = ["case_study_1.yaml", "case_study_2.yaml", "aggressive_gain.yaml", "st
 @pytest.mark.parametrize("name", SHIPPED)
 def test_shipped_certificates_still_pass(name):
     sc = load_scenario(CONFIG / name)
-    problem, cert, rmax, _ = sc.resolve()
+    relation = sc.resolve().relation
+    problem, cert, rmax = relation.problem, relation.cert, relation.rbar_max
     v = verify(problem, cert, rmax, sc.input_form, initial=sc.initial_state())
     print(f"{name}: η = {v.bounds.eta:.6g}")
     assert v.passed, v.failures()
@@ -107,7 +108,8 @@ def test_shipped_certificates_still_pass(name):
 
 def _scenario(name: str):
     sc = load_scenario(CONFIG / name)
-    problem, cert, rmax, _ = sc.resolve()
+    relation = sc.resolve().relation
+    problem, cert, rmax = relation.problem, relation.cert, relation.rbar_max
     return problem, cert, rmax, sc.initial_state(), True
 
 

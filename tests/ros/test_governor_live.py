@@ -26,9 +26,9 @@ def governed_run(tmp_path, scenario, policy, margin):
     off = offline(scenario, 0.1, DURATION, governor=GovernorOptions(policy, margin))
     if policy == "off":            # the interface saturates u at b, which ungoverned jumps need
         sc = load_scenario(scenario)
-        problem, cert, rmax, _ = sc.resolve()
-        off = simulate(problem, cert, sc.controller, Initial(*sc.initial_state()[:2]),
-                       SimOptions(duration=DURATION, mode="sampled", step=0.1, saturate=True), rmax,
+        relation = sc.resolve().relation
+        off = simulate(relation, sc.controller, Initial(*sc.initial_state()[:2]),
+                       SimOptions(duration=DURATION, mode="sampled", step=0.1, saturate=True),
                        governor=GovernorOptions("off"))
     assert_equal_trajectories(rec, off)
     return r, bag, rec, off

@@ -8,6 +8,7 @@ import pytest
 from gaas_ros.bag.tools import loaded
 from gaas_ros.core.baseline import baseline_certificate, baseline_rbar_max
 from gaas_ros.core.plants import make_plant
+from gaas_ros.core.relation import Relation
 from gaas_ros.core.scenario import load_scenario
 from gaas_ros.core.simulation import Initial, SimOptions, simulate
 
@@ -19,14 +20,14 @@ def offline(path, step=None, duration=None, method="gaas", governor=None, satura
     """The offline sampled simulation a live lockstep run must equal: the scenario's step, duration and governor
     unless given, its disturbance signal and its plant (LTI, or MuJoCo: core/plants.make_plant)."""
     sc = load_scenario(path)
-    problem, cert, rmax, _ = sc.resolve()
+    relation = sc.resolve().relation
     if method == "baseline":
-        cert = baseline_certificate(problem, cert)
-        rmax = baseline_rbar_max(problem, cert)
+        problem, cert = relation.problem, baseline_certificate(relation.problem, relation.cert)
+        relation = Relation(problem, cert, baseline_rbar_max(problem, cert))
     x0, xh0, _ = sc.initial_state()
     opts = SimOptions(duration=duration or sc.simulation.duration, mode="sampled", step=step or sc.simulation.step,
                       saturate=saturate)
-    return simulate(problem, cert, sc.controller, Initial(x0, xh0), opts, rmax, method,
+    return simulate(relation, sc.controller, Initial(x0, xh0), opts, method,
                     governor=governor or sc.governor, signal=sc.disturbance_signal,
                     plant=make_plant(sc) if sc.plant.type != "lti" else None)
 

@@ -123,7 +123,7 @@ def test_live_jumps_are_judged_at_the_runs_jump_fraction():
     c, sc = certify(STEP_COMMANDS), load_scenario(STEP_COMMANDS)
     v0 = cf.simulation_function(c.cert, *sc.initial_state())
     eps, tau = c.problem.epsilon, 0.05
-    f = jump_fraction(c.problem, c.cert, c.rbar_max, 0.1, GovernorOptions("spread", "apriori"), v0)[0]
+    f = jump_fraction(c.relation, 0.1, GovernorOptions("spread", "apriori"), v0)[0]
     assert 0 < f < 0.9
     size = 0.99 * (eps - JumpMonitor(c.cert, eps, c.rbar_max, sc.initial.t0, v0).omega(tau))
     u1 = np.array([-size / cf.rbar3(c.cert)])

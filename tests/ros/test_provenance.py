@@ -73,7 +73,7 @@ def test_an_intruder_in_lockstep_is_refused_and_the_run_equals_offline(tmp_path,
     bag = tmp_path / "run.mcap"
     domain = unique_domain()
     sc = load_scenario(SCENARIO)
-    problem = sc.resolve()[0]
+    problem = sc.resolve().problem
     step, duration = sc.simulation.step, 60.0
     run = Process(["-m", "gaas_ros.cli", "launch", str(SCENARIO), "--duration", f"{duration:g}", "--record", str(bag),
                    "--foreign-publishers", policy], domain, cwd=ROOT)
@@ -133,7 +133,7 @@ def test_an_intruder_in_realtime_is_refused_and_reported(tmp_path):
     """Realtime alike: the newer-stamped intruder samples are refused and each reader reports it once."""
     domain = unique_domain()
     sc = load_scenario(CONFIG / "case_study_2.yaml")
-    problem = sc.resolve()[0]
+    problem = sc.resolve().problem
     run = Process(["-m", "gaas_ros.cli", "launch", str(CONFIG / "case_study_2.yaml"), "--mode", "realtime",
                    "--duration", "6", "--step", "0.05"], domain, cwd=ROOT)
     ctx, node, pubs = _intruder(domain)

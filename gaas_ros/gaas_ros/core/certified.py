@@ -25,6 +25,7 @@ import numpy as np
 from . import certificate as cf
 from .certificate import Certificate
 from .errors import GaasError
+from .relation import Relation
 from .scenario import Scenario, load_scenario, write_certified
 from .systems import Problem
 from .verification import Verification, verify
@@ -40,11 +41,21 @@ class Stopped(GaasError):
 class Certified:
     scenario: Scenario          # as the node runs it: with the certificate in
     path: str                   # a scenario file with the certificate in (the input itself if it had one)
-    problem: Problem
-    cert: Certificate
-    rbar_max: float
+    relation: Relation
     verification: Verification
     id: str                     # certificate_id(cert, ε, r̄max)
+
+    @property
+    def problem(self) -> Problem:
+        return self.relation.problem
+
+    @property
+    def cert(self) -> Certificate:
+        return self.relation.cert
+
+    @property
+    def rbar_max(self) -> float:
+        return self.relation.rbar_max
 
 
 def certificate_id(cert: Certificate, epsilon: float, rbar_max: float) -> str:
@@ -75,10 +86,9 @@ def certify(path: str | Path, stop: Callable[[], bool] = lambda: False,
     if sc.certificate is None:
         path = cached(path, sc, stop, log)
         sc = load_scenario(path)
-    problem, cert, rmax, _ = sc.resolve()
-    v = verify(problem, cert, rbar_max=rmax, input_form=sc.input_form, initial=sc.initial_state())
-    return Certified(sc, str(Path(path).resolve()), problem, cert, rmax, v,
-                     certificate_id(cert, problem.epsilon, rmax))
+    rel = sc.resolve().relation
+    v = verify(rel.problem, rel.cert, rbar_max=rel.rbar_max, input_form=sc.input_form, initial=sc.initial_state())
+    return Certified(sc, str(Path(path).resolve()), rel, v, certificate_id(rel.cert, rel.problem.epsilon, rel.rbar_max))
 
 
 def cached(source: str | Path, sc: Scenario, stop: Callable[[], bool], log: Callable[[str], None]) -> Path:
@@ -122,7 +132,8 @@ def _synthesize(source: str | Path, sc: Scenario, stop: Callable[[], bool], fold
         if stop():
             raise Stopped("stopped during the synthesis")
 
-    problem, cert, rmax, _ = sc.resolve(progress)
+    rel = sc.resolve(progress).relation
+    problem, cert, rmax = rel.problem, rel.cert, rel.rbar_max
     keep = None if np.isclose(rmax, cf.drift_budget(cert.a1, problem.epsilon), rtol=1e-12, atol=0) else rmax
     if folder is None:                                   # no cache: a private file
         import tempfile

@@ -36,10 +36,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import certificate as cf, jumps
-from .certificate import Certificate
 from .controllers import Mode
 from .errors import InputError
 from .jumps import JumpMonitor
+from .relation import Relation
 from .sampled import StepBounds, sampled_certificate, step_bounds
 from .systems import Problem
 
@@ -149,8 +149,7 @@ def fraction_from_text(text: str, where: str) -> float | str:
         raise InputError(f"{where}: expected 'auto' or a number in [0, 1], got {text!r}") from None
 
 
-def jump_fraction(problem: Problem, cert: Certificate, rbar_max: float, step: float, options: GovernorOptions,
-                  v0: float) -> tuple[float, str]:
+def jump_fraction(relation: Relation, step: float, options: GovernorOptions, v0: float) -> tuple[float, str]:
     """(f, how it was chosen): THE jump fraction of a run whose input is held over steps h (the one place that
     decides it). The governor admits jumps at f, the interface node (lockstep and realtime) and `gaas simulate
     --mode sampled` judge every jump at f (core/monitor.py), and `gaas launch` and `gaas verify` run the
@@ -163,18 +162,18 @@ def jump_fraction(problem: Problem, cert: Certificate, rbar_max: float, step: fl
         return float(f), "given"
     if options.measures:
         return 1.0, "the Corollary's: the measured margin is outside the sampled-data certificate"
-    best = sampled_certificate(problem, cert, rbar_max, step, v0).jump_fraction_certified
+    best = sampled_certificate(relation, step, v0).jump_fraction_certified
     if not best >= 0:
         return 1.0, (f"the Corollary's: the sampled-data certificate admits no jumps at h = {step:g} s "
                      "(`gaas max-step`)")
     return min(float(best), 1.0), f"the largest the sampled-data certificate admits at h = {step:g} s"
 
 
-def governable_step(problem: Problem, cert: Certificate, rbar_max: float, step: float) -> StepBounds:
+def governable_step(relation: Relation, step: float) -> StepBounds:
     """The held-loop bounds the measured margin needs at step h, or an InputError when even no jumps keep
     them within ε there (refused up front: the measured margin could not be governed soundly)."""
-    held = step_bounds(problem, cert, rbar_max, step)
-    why = held.governable(problem.epsilon)
+    held = step_bounds(relation, step)
+    why = held.governable(relation.problem.epsilon)
     if why is not None:
         raise InputError(f"governor.margin: 'measured' cannot be governed soundly at the step h = {step:g} s: "
                          f"{why}; use margin 'apriori' with the sampled-data jump fraction, or a smaller step")
@@ -184,21 +183,19 @@ def governable_step(problem: Problem, cert: Certificate, rbar_max: float, step: 
 class Governor:
     """State of the governor: the withheld part d(t) = d_ref − ḋ (t − t_ref) and the jump monitor."""
 
-    def __init__(self, problem: Problem, cert: Certificate, rbar_max: float, step: float,
-                 options: GovernorOptions, t0: float, v0: float) -> None:
+    def __init__(self, relation: Relation, step: float, options: GovernorOptions, t0: float, v0: float) -> None:
+        problem, cert = relation.problem, relation.cert
         self.problem, self.cert, self.options, self.step = problem, cert, options, float(step)
         self.eps = problem.epsilon
-        r = (cf.rbar1(problem, cert), cf.rbar2(problem, cert), cf.rbar3(cert))
         # the abstract signals' share of r̄max: r̄max − r̄_w w̄ under a declared disturbance (docs/robustness.md (R3));
         # ω, and with it the jump room, keeps r̄max
-        self.rate_bound = cf.rate_bound(*r, cf.signal_budget(problem, cert, rbar_max), problem.xhat_max,
-                                        problem.uhat_max)
-        self.fraction, self.note = jump_fraction(problem, cert, rbar_max, step, options, v0)
-        self.monitor = JumpMonitor(cert, problem.epsilon, rbar_max, t0, v0, self.fraction)   # ω_f: the interface's rule
+        self.rate_bound = relation.rate_bound
+        self.fraction, self.note = jump_fraction(relation, step, options, v0)
+        self.monitor = JumpMonitor(cert, problem.epsilon, relation.rbar_max, t0, v0, self.fraction)   # ω_f, as the interface
         self.t0 = float(t0)
         self.held = None
         if options.measures:
-            self.held = governable_step(problem, cert, rbar_max, self.step)
+            self.held = governable_step(relation, self.step)
         self.measured: tuple[float, float] = (float(t0), float(v0))    # the last (t_k, V_g(t_k⁺)) measured
         self.since: list[tuple[float, float]] = []                      # (τ, ‖M^{1/2}Sδ‖) applied after it
         mr = problem.abstract.m

@@ -25,19 +25,36 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from enum import Enum
 from typing import Callable
 
 import numpy as np
 
 from . import certificate as cf
-from .certificate import Certificate
 from .disturbance import ResidualTest
 from .jumps import CONTINUOUS, JumpCheck, JumpMonitor, checked_fraction
+from .relation import Relation
 from .rollout import IntervalBound, Jump
-from .systems import Problem, zoh
+from .systems import zoh
 
-WARN, ERROR = "warn", "error"
-Finding = tuple[str, str]                                   # (WARN | ERROR, text)
+
+
+class Level(Enum):
+    """How much a finding of the monitor weighs: WARN (the check is weaker than it should be) or ERROR
+    (the relation or the assumption is broken)."""
+
+    WARN = "warn"
+    ERROR = "error"
+
+
+@dataclass(frozen=True)
+class Finding:
+    """One thing a step found, at its level."""
+
+    level: Level
+    text: str
+
+
 COUNTERS = ("steps", "jumps", "jumps_failed", "jumps_measured_failed", "jumps_literal_passed", "rbar_violations",
             "rbar_unbounded", "saturated", "undeclared_jumps")
 RBAR_TOL = 1e-9          # relative: r̄ > r̄max (1 + RBAR_TOL) + 1e-15 is a violation (rounding of the norms)
@@ -116,14 +133,15 @@ def violations(eps: float, max_V: float, max_output_error: float, jumps_failed: 
 class RelationMonitor:
     """Stateful per-step check of the relation; `step` once per sample, in time order."""
 
-    def __init__(self, problem: Problem, cert: Certificate, rbar_max: float, step: float, saturate: bool = True,
+    def __init__(self, relation: Relation, step: float, saturate: bool = True,
                  jump_fraction: float = CONTINUOUS, record_assumption: bool = False) -> None:
-        self.problem, self.cert, self.rmax, self.h, self.saturate = problem, cert, float(rbar_max), float(step), saturate
+        self.relation = relation
+        self.problem, self.cert, self.rmax = relation.problem, relation.cert, relation.rbar_max
+        self.h, self.saturate = float(step), saturate
         self.fraction = checked_fraction(jump_fraction)    # f of the a-priori jump check (core/jumps.py)
-        self.eps, self.b = problem.epsilon, problem.input_bound
-        self.r = (cf.rbar1(problem, cert), cf.rbar2(problem, cert), cf.rbar3(cert))
-        self.dist = problem.disturbance
-        self.budget = cf.signal_budget(problem, cert, self.rmax)  # r̄max − r̄_w w̄ (= r̄max without a disturbance)
+        self.eps, self.b = self.problem.epsilon, self.problem.input_bound
+        self.dist = self.problem.disturbance
+        self.budget = relation.budget                             # r̄max − r̄_w w̄ (= r̄max without a disturbance)
         self.rbar_limit = self.budget * (1 + RBAR_TOL) + 1e-15    # r̄ above this is a violation
         self.tests: dict[tuple[float, bytes], ResidualTest] = {}  # per (step length, A): the residual test
         self.mismatch_steps = 0
@@ -182,7 +200,7 @@ class RelationMonitor:
 
     def _rbar(self, xhat_sup, uhat_sup, rate_sup):
         """r̄ on the interval's sups, which may be arrays (one per row)."""
-        return cf.rbar(*self.r, xhat_sup, uhat_sup, rate_sup)
+        return self.relation.rbar(xhat_sup, uhat_sup, rate_sup)
 
     def samples(self, x: np.ndarray, xhat: np.ndarray, uhat: np.ndarray, rbar: np.ndarray, clipped: np.ndarray
                 ) -> tuple[np.ndarray, np.ndarray, list[Finding]]:
@@ -205,16 +223,17 @@ class RelationMonitor:
         c["saturated"] += saturated
         out: list[Finding] = []
         if unbounded:
-            out.append((WARN, "the planner cannot bound ‖dû/dt‖ (or ‖x̂‖, ‖û‖) over the interval: r̄ ≤ r̄max is "
-                              "not checked between samples"))
+            out.append(Finding(Level.WARN, "the planner cannot bound ‖dû/dt‖ (or ‖x̂‖, ‖û‖) over the interval: "
+                                           "r̄ ≤ r̄max is not checked between samples"))
         if over:
             limit = (f"r̄max = {self.rmax:.6g}" if self.dist is None else
                      f"r̄max − r̄_w w̄ = {self.budget:.6g}")
-            out.append((ERROR, f"r̄(x̂, û, dû/dt) = {worst_rbar:.6g} > {limit} over the interval (Thm 4.2 (i))"))
+            out.append(Finding(Level.ERROR, f"r̄(x̂, û, dû/dt) = {worst_rbar:.6g} > {limit} over the interval "
+                                            "(Thm 4.2 (i))"))
         if saturated:
-            out.append((WARN, f"u_g saturated at b = {self.b:g}"))
+            out.append(Finding(Level.WARN, f"u_g saturated at b = {self.b:g}"))
         if V > self.eps:
-            out.append((ERROR, f"V_g = {V:.6g} > ε = {self.eps:g}"))
+            out.append(Finding(Level.ERROR, f"V_g = {V:.6g} > ε = {self.eps:g}"))
         self.max_V = max(self.max_V, V)
         self.max_output_error = max(self.max_output_error, err)
         self.min_margin = min(self.min_margin, self.eps - V)
@@ -323,8 +342,8 @@ class RelationMonitor:
         if self.first_mismatch is not None:
             return []
         self.first_mismatch = a
-        return [(ERROR, f"mismatch beyond w̄ = {self.dist.bound:g} at {a.text}: the guarantee is void from "
-                        f"t = {a.t:.9g} (docs/robustness.md, (R5))")]
+        return [Finding(Level.ERROR, f"mismatch beyond w̄ = {self.dist.bound:g} at {a.text}: the guarantee is void "
+                                     f"from t = {a.t:.9g} (docs/robustness.md, (R5))")]
 
     def last_assumption(self) -> AssumptionStep | None:
         """The last tested step (mismatch, exceeded, `.text`), for a node to publish; None before one."""
@@ -350,8 +369,8 @@ class RelationMonitor:
         self.count["undeclared_jumps"] += 1
         vm = cf.simulation_function(self.cert, x, xhat, uhat - residual)
         vp = cf.simulation_function(self.cert, x, xhat, uhat)
-        return [(WARN, f"undeclared jump of û at t = {t:.9g}: ‖Δû − Σδ‖ = {size:.6g} exceeds h·sup‖dû/dt‖ = "
-                       f"{allowed:.6g}")] + self._judge(self.jumps.check(t, residual, vm, vp))
+        return [Finding(Level.WARN, f"undeclared jump of û at t = {t:.9g}: ‖Δû − Σδ‖ = {size:.6g} exceeds "
+                                    f"h·sup‖dû/dt‖ = {allowed:.6g}")] + self._judge(self.jumps.check(t, residual, vm, vp))
 
     def _judge(self, j: JumpCheck) -> list[Finding]:
         self.count["jumps"] += 1
@@ -359,11 +378,11 @@ class RelationMonitor:
         out: list[Finding] = []
         if not j.apriori_ok:
             self.count["jumps_failed"] += 1
-            out.append((ERROR, self._failed_text(j)))
+            out.append(Finding(Level.ERROR, self._failed_text(j)))
         if j.measured_ok is False:
             self.count["jumps_measured_failed"] += 1
-            out.append((ERROR, f"jump at τ = {j.t:.9g}: V_g(τ⁻) + ‖M^½Sδ‖ = {j.v_minus + j.size:.6g} > "
-                               f"ε = {self.eps:g}"))
+            out.append(Finding(Level.ERROR, f"jump at τ = {j.t:.9g}: V_g(τ⁻) + ‖M^½Sδ‖ = "
+                                            f"{j.v_minus + j.size:.6g} > ε = {self.eps:g}"))
         return out
 
     def _failed_text(self, j: JumpCheck) -> str:

@@ -4,14 +4,14 @@ from __future__ import annotations
 
 from typing import Callable
 
-from .certificate import Certificate
-from .synthesis import SynthesisResult, synthesize
+from .relation import Relation, Resolved
+from .synthesis import synthesize
 from .synthesis_options import SynthesisOptions
 from .systems import Problem
 
 
 def synthesized(problem: Problem, options: SynthesisOptions, progress: Callable[[int, int, str], None] | None = None
-                ) -> tuple[Problem, Certificate, float, SynthesisResult]:
-    """(problem with the certified ε (max_disturbance: and w̄), certificate, r̄max, the synthesis result)."""
+                ) -> Resolved:
+    """The synthesized relation (its problem with the certified ε, max_disturbance: and w̄) and the result."""
     result = synthesize(problem, options, progress)
-    return result.problem, result.certificate, result.verification.bounds.rbar_max, result
+    return Resolved(Relation(result.problem, result.certificate, result.verification.bounds.rbar_max), result)

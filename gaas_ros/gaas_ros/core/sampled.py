@@ -15,6 +15,7 @@ from . import certificate as cf
 from .certificate import Certificate
 from .errors import InputError
 from .linalg import null_space
+from .relation import Relation
 from .systems import Problem, zoh
 
 GRID = 64                    # subintervals per step for the rigorous sup / integral bounds (S5)
@@ -120,7 +121,8 @@ def _jump_map(cert: Certificate, F: np.ndarray) -> tuple[np.ndarray | None, str 
     return pinv, None
 
 
-def _step(problem: Problem, cert: Certificate, rbar_max: float, rate: float, h: float, n_grid: int) -> _Step:
+def _step(relation: Relation, h: float, n_grid: int) -> _Step:
+    problem, cert, rate = relation.problem, relation.cert, relation.rate_bound
     c = problem.concrete
     Mh, Mhi = cf.Metric.of(cert.M).factor()      # M = FᵀF: ‖v‖_M = ‖F v‖, ‖Z‖_M = ‖F Z F⁻¹‖, alike in any state units
     mu = log_norm(Mh, Mhi, c.A)
@@ -134,7 +136,7 @@ def _step(problem: Problem, cert: Certificate, rbar_max: float, rate: float, h: 
     m0 = np.array([induced_norm(Mh, Mhi, P) for P in Phi])                     # ‖e^{Aτ}‖_M
     w_bar = problem.w_bar
     if w_bar:       # the abstract signals keep r̄max − r̄_w w̄ (R3); w adds w̄ ∫‖M^{1/2}e^{Aτ}E‖ ≤ w̄ β(h) (S15)
-        budget = cf.signal_budget(problem, cert, rbar_max)
+        budget = relation.budget
         c_drift = budget * upper_integral(m0, dt, mu) + w_bar * gain_integral(Mh, Phi, problem.disturbance.E, dt, mu)
         if rate == -np.inf:
             c_drift = np.inf
@@ -142,7 +144,7 @@ def _step(problem: Problem, cert: Certificate, rbar_max: float, rate: float, h: 
                          f"r̄max − r̄_w w̄ = {budget:.6g}, less than r̄1‖x̂‖ + r̄2‖û‖ needs on the abstract domain "
                          "(docs/robustness.md (R3))")
     else:
-        c_drift = rbar_max * upper_integral(m0, dt, mu)                        # r̄max ∫‖e^{Aτ}‖_M (S7)
+        c_drift = relation.rbar_max * upper_integral(m0, dt, mu)                        # r̄max ∫‖e^{Aτ}‖_M (S7)
     c_hold = 0.0
     for X, speed, what in ((cert.Q, _abstract_speed(problem), "‖dx̂/dt‖ (abstract_bounds.xhat_max / uhat_max)"),
                            (cert.R, rate, "‖dû/dt‖ (r̄3 = 0: the rate is not bounded)")):
@@ -194,11 +196,9 @@ class StepBounds:
         return None
 
 
-def step_bounds(problem: Problem, cert: Certificate, rbar_max: float, h: float, n_grid: int = GRID) -> StepBounds:
+def step_bounds(relation: Relation, h: float, n_grid: int = GRID) -> StepBounds:
     """ρ, G, c(h), J of the held loop at step h (S3, S6, S7, S9; with a declared disturbance S15)."""
-    r = (cf.rbar1(problem, cert), cf.rbar2(problem, cert), cf.rbar3(cert))
-    rate = cf.rate_bound(*r, cf.signal_budget(problem, cert, rbar_max), problem.xhat_max, problem.uhat_max)
-    st = _step(problem, cert, rbar_max, rate, h, n_grid)
+    st = _step(relation, h, n_grid)
     return StepBounds(float(h), st.rho, st.G, st.c, st.J, st.notes)
 
 
@@ -274,22 +274,22 @@ def largest_fraction(T: _Terms, eps: float) -> float:
     return lo
 
 
-def sampled_certificate(problem: Problem, cert: Certificate, rbar_max: float, h: float, v0: float,
-                        jump_fraction: float = DEFAULT_JUMP_FRACTION, n_grid: int = GRID) -> SampledCertificate:
+def sampled_certificate(relation: Relation, h: float, v0: float, jump_fraction: float = DEFAULT_JUMP_FRACTION,
+                        n_grid: int = GRID) -> SampledCertificate:
     """The sampled-data check at step h for V_g(t0) = v0, jumps admitted with ‖M^{1/2}Sδ‖ ≤ f (ε − ω(τ⁻))."""
     if not np.isfinite(h) or h <= 0:
         raise InputError(f"step h: expected a positive number of seconds, got {h}")
     if not 0 <= jump_fraction <= 1:          # (also rejects nan)
         raise InputError(f"--jump-fraction: expected a number in [0, 1], got {jump_fraction}")
+    problem, cert = relation.problem, relation.cert
     eps, a = problem.epsilon, cert.a1 / 2.0
-    r1, r2, r3 = cf.rbar1(problem, cert), cf.rbar2(problem, cert), cf.rbar3(cert)
-    rate = cf.rate_bound(r1, r2, r3, cf.signal_budget(problem, cert, rbar_max), problem.xhat_max, problem.uhat_max)
-    L = cf.drift_level(rbar_max, cert.a1)     # ω and the jump room keep r̄max (docs/robustness.md (R3))
+    rate = relation.rate_bound
+    L = relation.drift_level     # ω and the jump room keep r̄max (docs/robustness.md (R3))
     if not np.linalg.eigvalsh((cert.M + cert.M.T) / 2).min() > 0:
         base = dict(h=float(h), epsilon=eps, contraction=np.inf, intersample_gain=np.inf, intersample_drift=np.inf,
                     jump_gain=np.inf, continuous_drift_level=L, rate_bound=rate, jump_fraction=float(jump_fraction))
         return _failed(base, "contraction", ["M is not positive definite: V_g is not a norm of e (`gaas verify`)"])
-    st = _step(problem, cert, rbar_max, rate, h, n_grid)
+    st = _step(relation, h, n_grid)
     notes = list(st.notes)
     base = dict(h=float(h), epsilon=eps, contraction=st.rho, intersample_gain=st.G, intersample_drift=st.c,
                 jump_gain=st.J, continuous_drift_level=L, rate_bound=rate, jump_fraction=float(jump_fraction))
@@ -346,7 +346,7 @@ class MaxStep:
         return d
 
 
-def max_step(problem: Problem, cert: Certificate, rbar_max: float, v0: float,
+def max_step(relation: Relation, v0: float,
              jump_fraction: float = DEFAULT_JUMP_FRACTION,
              lo: float = 1e-4, hi: float = 10.0, tol: float = 1e-3, scan: int = 40) -> MaxStep:
     """Largest h with the check holding on all of [lo, h]: a log-spaced scan, then bisection on the first failure.
@@ -360,7 +360,7 @@ def max_step(problem: Problem, cert: Certificate, rbar_max: float, v0: float,
         raise InputError(f"--hi: expected a step larger than --lo = {lo:g}, got {hi}")
     if not (np.isfinite(tol) and 0 < tol < 1):
         raise InputError(f"--tol: expected a relative tolerance in (0, 1), got {tol}")
-    check = lambda h: sampled_certificate(problem, cert, rbar_max, h, v0, jump_fraction)  # noqa: E731
+    check = lambda h: sampled_certificate(relation, h, v0, jump_fraction)  # noqa: E731
     grid = np.geomspace(lo, hi, scan)
     verdicts = [(float(h), check(h).holds) for h in grid]
     if not verdicts[0][1]:
@@ -376,19 +376,19 @@ def max_step(problem: Problem, cert: Certificate, rbar_max: float, v0: float,
     return MaxStep(a, check(a), lo, hi, verdicts, again, False)
 
 
-def step_warning(problem: Problem, cert: Certificate, rbar_max: float, v0: float, step: float,
+def step_warning(relation: Relation, v0: float, step: float,
                  jump_fraction: float = DEFAULT_JUMP_FRACTION, hint_fraction: float | None = None) -> str | None:
     """One line for `gaas launch` when the sampled check fails at `step` for the run's `jump_fraction` (None when
     it holds); h* in the text is for `hint_fraction` (default: the same; `auto` runs give 0, the smallest they
     can take). Fast: one check, and a coarse max_step only when it fails."""
-    at = sampled_certificate(problem, cert, rbar_max, step, v0, jump_fraction)
+    at = sampled_certificate(relation, step, v0, jump_fraction)
     if at.holds:
         return None
     hint = jump_fraction if hint_fraction is None else hint_fraction
-    m = max_step(problem, cert, rbar_max, v0, hint, lo=min(1e-4, step / 2), hi=max(10.0, 2 * step),
+    m = max_step(relation, v0, hint, lo=min(1e-4, step / 2), hi=max(10.0, 2 * step),
                  tol=1e-2, scan=16)
     cert_h = "no step is certified" if m.h_star is None else f"the certified step is h* = {m.h_star:.4g} s"
     return (f"the step h = {step:g} s is larger than the sampled-data certificate admits ({cert_h}, jumps using "
             f"up to {hint:g} of the Corollary's allowance): ε is not guaranteed between or at samples "
-            f"(bound {at.worst_bound:.4g} > ε = {problem.epsilon:g} at f = {jump_fraction:g}; `gaas max-step` "
+            f"(bound {at.worst_bound:.4g} > ε = {relation.problem.epsilon:g} at f = {jump_fraction:g}; `gaas max-step` "
             "shows the figures)")

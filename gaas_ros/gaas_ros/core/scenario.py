@@ -11,7 +11,7 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable
+from typing import Any, Callable
 
 import numpy as np
 import yaml
@@ -27,12 +27,10 @@ from .selection import select
 from .simulation import Initial, SimOptions
 from .synthesis_options import OBJECTIVES, SynthesisOptions
 from .disturbance import Signal, parse_signal
+from .relation import Relation, Resolved
 from .plants import PLANT_TYPES, PlantSpec, Push, actuator_ids, body_id, joint_ids, load_model
 from .systems import LTI, Disturbance, Problem, as_positive, as_vector
 from .verification import INPUT_FORMS
-
-if TYPE_CHECKING:
-    from .synthesis import SynthesisResult
 
 
 @dataclass
@@ -57,11 +55,10 @@ class Scenario:
         """(x0, x̂0, û0) with û0 from the controller (initial.uhat, if given, was checked against it)."""
         return self.initial.x, self.initial.xhat, self.controller.value(self.initial.t0, self.initial.xhat)
 
-    def resolve(self, progress: Callable[[int, int, str], None] | None = None
-                ) -> tuple[Problem, Certificate, float, SynthesisResult | None]:
-        """(problem, certificate, r̄max, synthesis result or None): synthesizes if the scenario asks."""
+    def resolve(self, progress: Callable[[int, int, str], None] | None = None) -> Resolved:
+        """The scenario's relation (problem, certificate, r̄max), synthesized if the scenario asks."""
         if self.certificate is not None:
-            return self.problem, self.certificate, self.drift_budget(self.certificate), None
+            return Resolved(Relation(self.problem, self.certificate, self.drift_budget(self.certificate)))
         assert self.synthesis is not None
         from .resolve import synthesized    # cvxpy: only a synthesis needs it
 

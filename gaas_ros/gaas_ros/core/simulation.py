@@ -36,6 +36,7 @@ from .jumps import CONTINUOUS, JumpCheck
 from .linalg import expm
 from .monitor import RelationMonitor, StepReport
 from .plants import LtiPlant, Plant
+from .relation import Relation
 from .rollout import (AbstractRollout, Event, IntervalBound, Segment, interval_bound, mode_matrix, segment_sups,
                       step_jumps)
 from .systems import Problem, as_positive, as_vector, zoh
@@ -132,8 +133,7 @@ class SimulationResult:
         }
 
 
-def simulate(problem: Problem, cert: Certificate, controller: Controller, initial: Initial,
-             options: SimOptions, rbar_max: float, label: str = "gaas",
+def simulate(relation: Relation, controller: Controller, initial: Initial, options: SimOptions, label: str = "gaas",
              progress: Callable[[int, int, str], None] | None = None,
              governor: GovernorOptions | None = None, signal: Signal | None = None,
              plant: Plant | None = None) -> SimulationResult:
@@ -143,6 +143,7 @@ def simulate(problem: Problem, cert: Certificate, controller: Controller, initia
     step = options.step; margin `measured` needs the sampled mode (V_g measured at the steps). `signal`: the
     disturbance w(t) driving the plant (Scenario.disturbance_signal; None: w = 0), needs problem.disturbance.
     `plant`: what is stepped (core/plants.make_plant); None or an LtiPlant: the concrete system itself."""
+    problem, cert = relation.problem, relation.cert
     c, a = problem.concrete, problem.abstract
     if signal is not None and problem.disturbance is None:
         raise InputError("disturbance.signal: a signal needs a declared disturbance (E, bound)")
@@ -159,10 +160,10 @@ def simulate(problem: Problem, cert: Certificate, controller: Controller, initia
     gov = None
     if governor is not None and governor.active:
         governor.check_mode(options.mode)
-        gov = Governor(problem, cert, rbar_max, options.step, governor, initial.t0, v0)
+        gov = Governor(relation, options.step, governor, initial.t0, v0)
     rollout = AbstractRollout(a, controller, initial.t0, xh0, gov)
-    monitor = RelationMonitor(problem, cert, rbar_max, options.step, saturate=options.saturate,
-                              jump_fraction=monitor_fraction(problem, cert, rbar_max, options, governor, v0, gov),
+    monitor = RelationMonitor(relation, options.step, saturate=options.saturate,
+                              jump_fraction=monitor_fraction(relation, options, governor, v0, gov),
                               record_assumption=problem.disturbance is not None)
     monitor.start(initial.t0, v0)
     t_end = initial.t0 + options.duration
@@ -173,7 +174,7 @@ def simulate(problem: Problem, cert: Certificate, controller: Controller, initia
         if external:
             plant.reset(x0)
         _run_sampled(problem, rollout, monitor, rec, x0, t_end, options, drive, plant if external else None)
-    out = rec.result(label, options.mode, problem, rbar_max, monitor.checks)
+    out = rec.result(label, options.mode, relation, monitor.checks)
     out.monitor = monitor.summary()
     if problem.disturbance is not None:
         out.assumption = np.array([(s.t, s.residual, s.bound, s.mismatch) for s in monitor.assumption]
@@ -183,8 +184,8 @@ def simulate(problem: Problem, cert: Certificate, controller: Controller, initia
     return out
 
 
-def monitor_fraction(problem: Problem, cert: Certificate, rbar_max: float, options: SimOptions,
-                     governor: GovernorOptions | None, v0: float, gov: Governor | None = None) -> float:
+def monitor_fraction(relation: Relation, options: SimOptions, governor: GovernorOptions | None, v0: float,
+                     gov: Governor | None = None) -> float:
     """The jump fraction the monitor judges jumps at: in sampled mode (u held over each step, as live) the run's
     (governor.jump_fraction: the governor's own f, or with the governor off the f its options give at the
     step); in continuous mode (u = u_g at every instant) the Corollary's f = 1."""
@@ -192,7 +193,7 @@ def monitor_fraction(problem: Problem, cert: Certificate, rbar_max: float, optio
         return CONTINUOUS
     if gov is not None:
         return gov.fraction
-    return jump_fraction(problem, cert, rbar_max, options.step, governor or GovernorOptions("off"), v0)[0]
+    return jump_fraction(relation, options.step, governor or GovernorOptions("off"), v0)[0]
 
 
 class _Drive:
@@ -262,7 +263,7 @@ class _Recorder:
         u, clipped = zip(*(m.input(xx, xh, uh) for xx, xh, uh in zip(x, xhat, uhat)))
         u, clipped = np.array(u), np.array(clipped)
         rn = np.linalg.norm(rate, axis=1)
-        rb = cf.rbar(*m.r, np.linalg.norm(xhat, axis=1), np.linalg.norm(uhat, axis=1), rn)
+        rb = m.relation.rbar(np.linalg.norm(xhat, axis=1), np.linalg.norm(uhat, axis=1), rn)
         V, err, _ = m.samples(x, xhat, uhat, rb, clipped)
         self.blocks.append((t, x, xhat, uhat, u, x @ self.p.concrete.C.T, xhat @ self.p.abstract.C.T, V, err, rb,
                             rn, rn, clipped))
@@ -270,10 +271,10 @@ class _Recorder:
     def add(self, t: float, x: np.ndarray, xhat: np.ndarray, uhat: np.ndarray, rate: np.ndarray) -> None:
         self.add_block(np.array([t]), x[None], xhat[None], uhat[None], rate[None])
 
-    def result(self, label: str, mode: str, problem: Problem, rbar_max: float,
-               jumps: list[JumpCheck]) -> SimulationResult:
+    def result(self, label: str, mode: str, relation: Relation, jumps: list[JumpCheck]) -> SimulationResult:
         cols = [np.concatenate(col) for col in zip(*self.blocks)]
-        return SimulationResult(label, mode, problem.epsilon, problem.input_bound, rbar_max, *cols[:12],
+        problem = relation.problem
+        return SimulationResult(label, mode, problem.epsilon, problem.input_bound, relation.rbar_max, *cols[:12],
                                 saturated=cols[12].astype(bool), jumps=list(jumps), events=self.events)
 
 

@@ -11,6 +11,7 @@ from . import certificate as cf
 from .certificate import Certificate
 from .errors import InputError
 from .minimisers import minimal_q, minimal_rbar1, minimal_rbar2
+from .relation import Relation
 from .systems import Problem
 
 INPUT_FORMS = ("exact", "paper")
@@ -130,17 +131,16 @@ def verify(problem: Problem, cert: Certificate, rbar_max: float | None = None, i
                         f"λmax of ((A+BK)ᵀM + M(A+BK) + a1 M, M) = {cert.a1 - a1_max:.6g} at a1 = {cert.a1:g}; "
                         f"holds for every a1 < {a1_max:.6g}"))
 
-    r1, r2, r3 = cf.rbar1(problem, cert), cf.rbar2(problem, cert), cf.rbar3(cert)
-    checks.extend(_argmin_checks(problem, cert, r1, r2, tol))
-
     full = cf.drift_budget(cert.a1, eps)
     source = "given" if rbar_max is not None else "full budget a1·ε/2"
-    rmax = full if rbar_max is None else _nonneg(rbar_max)
-    drift = cf.drift_level(rmax, cert.a1)
+    rel = Relation(problem, cert, full if rbar_max is None else _nonneg(rbar_max))
+    rmax, (r1, r2, r3), drift = rel.rbar_max, rel.rbars, rel.drift_level
+    checks.extend(_argmin_checks(problem, cert, r1, r2, tol))
+
     checks.append(Check("2 r̄max / a1 ≤ ε", "Thm 4.2 (i)", drift <= eps * (1 + ETA_MAX), drift, eps * ETA_MAX,
                         f"2·{rmax:.6g}/{cert.a1:g} = {drift:.6g} against ε = {eps:g}"))
     rw, dist = cf.rbar_w(problem, cert), cf.disturbance_drift(problem, cert)
-    rate_bound = cf.rate_bound(r1, r2, r3, rmax - dist, problem.xhat_max, problem.uhat_max)
+    rate_bound = rel.rate_bound
     rate_full = cf.rate_bound(r1, r2, r3, full - dist, problem.xhat_max, problem.uhat_max)
     room = rmax - cf.domain_drift(r1, r2, problem.xhat_max, problem.uhat_max)
     checks.append(Check("r̄1‖x̂‖ + r̄2‖û‖ ≤ r̄max", "Thm 4.2 (i)", room >= 0, room, 0.0,
@@ -153,7 +153,7 @@ def verify(problem: Problem, cert: Certificate, rbar_max: float | None = None, i
         left = room - dist
         shares = (f"drift r̄1‖x̂‖max + r̄2‖û‖max = {rmax - room:.6g}, disturbance r̄_w w̄ = {rw:.6g}·"
                   f"{problem.w_bar:g} = {dist:.6g}, left for r̄3‖dû/dt‖ {left:.6g} (of r̄max = {rmax:.6g}; "
-                  f"jumps: ε − 2r̄max/a1 = {eps - cf.drift_level(rmax, cert.a1):.6g})")
+                  f"jumps: ε − 2r̄max/a1 = {eps - drift:.6g})")
         checks.append(Check("r̄1‖x̂‖ + r̄2‖û‖ + r̄_w w̄ ≤ r̄max", "Thm 4.2 (i) with Ew (docs/robustness.md)",
                             bool(left >= 0), float(left), 0.0, shares + (f"; tolerates w̄ ≤ {held:.6g} with û "
                                                                         "held" if left >= 0 else "")))

@@ -29,8 +29,8 @@ from ..core import certificate as cf
 from ..core.baseline import baseline_certificate, baseline_rbar_max
 from ..core.errors import GaasError
 from ..core.governor import jump_fraction
-from ..core.monitor import ERROR as FOUND_ERROR
-from ..core.monitor import Finding, RelationMonitor
+from ..core.monitor import Finding, Level, RelationMonitor
+from ..core.relation import Relation
 from .common import (ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, OUTPUT_ERROR, PLANT_INPUT, PLANT_STATE,
                      SIM_FUNCTION, GaasNode, run)
 from .names import MODEL_MISMATCH
@@ -75,11 +75,11 @@ class Interface(GaasNode):
         # u is held over each step (lockstep and realtime): jumps are judged at the run's jump fraction, the one
         # the planner's governor admits them at (computed as the planner computes it, on the gAAS certificate)
         run = self.certified
-        self.judged_fraction, how = jump_fraction(run.problem, run.cert, run.rbar_max, self.step, self.governor,
+        self.judged_fraction, how = jump_fraction(run.relation, self.step, self.governor,
                                                   cf.simulation_function(run.cert, *sc.initial_state()))
         self.get_logger().info(f"jumps judged at jump fraction f = {self.judged_fraction:.6g} of the Corollary's "
                                f"allowance ({how})")
-        self.monitor = RelationMonitor(problem, cert, rmax, self.step, saturate=True,        # every per-step check
+        self.monitor = RelationMonitor(Relation(problem, cert, rmax), self.step, saturate=True,   # every per-step check
                                        jump_fraction=self.judged_fraction)
         if self.mode == "realtime":      # jumps may come before the first plant/state: ω from the scenario's V_g(t0)
             self.monitor.start(self.t0, cf.simulation_function(cert, *sc.initial_state()))
@@ -283,7 +283,7 @@ class Interface(GaasNode):
     @staticmethod
     def levels(findings: list[Finding]) -> list[tuple[int, str]]:
         """The monitor's findings as diagnostic levels."""
-        return [(ERROR if lvl == FOUND_ERROR else WARN, text) for lvl, text in findings]
+        return [(ERROR if f.level is Level.ERROR else WARN, f.text) for f in findings]
 
     def apply(self, t: float, x, xhat, inp: AbstractInput, jumps, faults: list[tuple[int, str]],
               final: bool = False) -> None:

@@ -52,7 +52,7 @@ class AbstractPlanner(GaasNode):
             c = self.certified
             x0, xh0, uh0 = sc.initial_state()
             self.cert = c.cert
-            self.gov = Governor(c.problem, c.cert, c.rbar_max, self.step, self.governor, self.t0,
+            self.gov = Governor(c.relation, self.step, self.governor, self.t0,
                                 cf.simulation_function(c.cert, x0, xh0, uh0))
             self.get_logger().info(f"governor {self.governor.policy} ({self.governor.margin} margin), jump fraction "
                                    f"f = {self.gov.fraction:.6g}: {self.gov.note}")

@@ -41,6 +41,7 @@ from .errors import InputError
 from .jumps import JumpMonitor
 from .relation import Relation
 from .sampled import StepBounds, sampled_certificate, step_bounds
+from .steps import StepGrid
 from .systems import Problem
 
 POLICIES = ("off", "clip", "spread")
@@ -193,6 +194,7 @@ class Governor:
         self.fraction, self.note = jump_fraction(relation, step, options, v0)
         self.monitor = JumpMonitor(cert, problem.epsilon, relation.rbar_max, t0, v0, self.fraction)   # ω_f, as the interface
         self.t0 = float(t0)
+        self.grid = StepGrid(self.t0, self.step)                        # the planner's steps t0 + i h
         self.held = None
         if options.measures:
             self.held = governable_step(relation, self.step)
@@ -231,7 +233,7 @@ class Governor:
         i = int(round((t_m - self.t0) / self.step))
         at_step = on(pos)
         last = int(round(pos)) - 1 if at_step else int(np.floor(pos))     # the step whose interval holds t
-        grid = lambda j: self.t0 + j * self.step  # noqa: E731
+        grid = self.grid.time_of
         if at_step and last < i:                                  # at the measured step itself, after it
             return (eps - hb.c) / hb.G - V - sum(s for tau, s in self.since if tau <= t)
         while i < last:                                           # whole steps since the measurement

@@ -19,6 +19,7 @@ from .errors import GaasError
 from .governor import Governor
 from .linalg import expm
 from .roots import brentq
+from .steps import StepGrid
 from .systems import LTI
 
 MAX_EVENTS = 100_000
@@ -184,6 +185,7 @@ class AbstractRollout:
         self.sys, self.ctl, self.governor = abstract, controller, governor
         self.t, self.xhat = float(t0), np.asarray(xhat0, dtype=float).copy()
         self.t0 = self.t
+        self.grid = StepGrid(self.t0, governor.step) if governor is not None else None   # the planner's steps
         self.key = controller.region(self.t, self.xhat)
         self.mode = controller.mode(self.key, self.t)      # the applied law (the intent's while d = 0)
         if governor is not None:
@@ -230,8 +232,7 @@ class AbstractRollout:
         segments: list[Segment] = []
         events: list[Event] = []
         while self.t < t_end:
-            k = int(np.floor((self.t - self.t0) / g.step + 1e-9)) + 1
-            t_grid = self.t0 + k * g.step                  # as the planner and the sampled simulator compute t_k
+            t_grid = self.grid.time_of(self.grid.next_index(self.t))
             s, e = self._advance(min(t_grid, t_end))
             segments += s
             events += e

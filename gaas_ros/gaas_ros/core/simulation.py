@@ -37,6 +37,7 @@ from .linalg import expm
 from .monitor import RelationMonitor, StepReport
 from .plants import LtiPlant, Plant
 from .relation import Relation
+from .steps import StepGrid
 from .rollout import (AbstractRollout, Event, IntervalBound, Segment, interval_bound, mode_matrix, segment_sups,
                       step_jumps)
 from .systems import Problem, as_positive, as_vector, zoh
@@ -221,8 +222,7 @@ class _Drive:
             return np.zeros(0)
         if self.signal.kind == "random":
             return np.array(self.signal.breaks(t0, t1))
-        grid = np.arange(np.floor(t0 / step) + 1, np.ceil(t1 / step)) * step
-        return grid[(grid > t0) & (grid < t1)]
+        return StepGrid(0.0, step).inside(t0, t1)
 
 
 class _Recorder:
@@ -325,8 +325,7 @@ def _integrate_segment(problem: Problem, cert: Certificate, rec: _Recorder, seg:
                        opt: SimOptions) -> np.ndarray:
     """Integrate one segment, recording grid samples inside it and its end (left limit)."""
     n, nr, mr = problem.concrete.n, problem.abstract.n, problem.abstract.m
-    times = np.arange(np.floor(seg.t0 / opt.output_step) + 1, np.ceil(seg.t1 / opt.output_step)) * opt.output_step
-    times = np.append(times[(times > seg.t0) & (times < seg.t1)], seg.t1)
+    times = np.append(StepGrid(0.0, opt.output_step).inside(seg.t0, seg.t1), seg.t1)
     z0 = np.concatenate([x, seg.xhat0, seg.mode.u0, seg.mode.u1])
 
     def unpack(z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -370,8 +369,7 @@ def _integrate_disturbed(problem: Problem, cert: Certificate, rec: _Recorder, se
     n, nr, mr = problem.concrete.n, problem.abstract.n, problem.abstract.m
     mon = rec.monitor
     hold = min(opt.output_step, opt.step)
-    out = np.arange(np.floor(seg.t0 / opt.output_step) + 1, np.ceil(seg.t1 / opt.output_step)) * opt.output_step
-    out = out[(out > seg.t0) & (out < seg.t1)]
+    out = StepGrid(0.0, opt.output_step).inside(seg.t0, seg.t1)
     rec_t = np.append(out, seg.t1)
     holds = drive.holds(seg.t0, seg.t1, hold)
     near = np.abs(holds[:, None] - np.append(rec_t, seg.t0)[None, :]).min(axis=1, initial=np.inf) <= 1e-9 * hold
@@ -443,8 +441,8 @@ def _run_sampled(problem: Problem, rollout: AbstractRollout, monitor: RelationMo
     c = problem.concrete
     lti = LtiPlant(c.A, c.B, drive.E if drive is not None else None)
     Phi, Gam = lti.matrices(opt.step)
-    steps = int(round((t_end - rollout.t) / opt.step))
-    t0 = rollout.t
+    grid = StepGrid(rollout.t, opt.step, int(round((t_end - rollout.t) / opt.step)))
+    steps = grid.steps
     x = x0.copy()
     r = monitor.step(rollout.t, x, rollout.xhat, rollout.uhat, rollout.rate(), None, [])
     rec.add_step(r, x, rollout.xhat, rollout.uhat, rollout.rate(), float(np.linalg.norm(rollout.rate())))
@@ -456,12 +454,12 @@ def _run_sampled(problem: Problem, rollout: AbstractRollout, monitor: RelationMo
     while k < steps:
         m = 0
         if drive is None and external is None:
-            m, x, u = _sampled_block(problem, rollout, monitor, rec, x, u, t0, k, steps, opt, Phi, Gam, powers)
+            m, x, u = _sampled_block(problem, rollout, monitor, rec, x, u, grid, k, opt, Phi, Gam, powers)
         if m == 0:
             if measured:             # the planner sees V_g(t_k) on plant/state t_k before it computes step k+1
                 gov.observe(rollout.t, cf.simulation_function(monitor.cert, x, rollout.xhat, rollout.uhat))
             t_k, xhat_k, uhat_k = rollout.t, rollout.xhat, rollout.uhat
-            segments, events = rollout.advance(t0 + (k + 1) * opt.step)
+            segments, events = rollout.advance(grid.time_of(k + 1))
             rec.events += events
             bound = interval_bound(problem.abstract, segments)
             # w_k from the state at t_k (x̂, û before the advance: at t_k⁺)
@@ -476,7 +474,7 @@ def _run_sampled(problem: Problem, rollout: AbstractRollout, monitor: RelationMo
 
 
 def _sampled_block(problem: Problem, rollout: AbstractRollout, monitor: RelationMonitor, rec: _Recorder,
-                   x: np.ndarray, u: np.ndarray, t0: float, k: int, steps: int, opt: SimOptions, Phi: np.ndarray,
+                   x: np.ndarray, u: np.ndarray, grid: StepGrid, k: int, opt: SimOptions, Phi: np.ndarray,
                    Gam: np.ndarray, powers: dict[bytes, np.ndarray]) -> tuple[int, np.ndarray, np.ndarray]:
     """Propagate up to BLOCK steps with z_{k+i} = Gᵢ z_k; returns (steps taken, x, u). 0 when an event,
     a knot, clipping, or a fast abstract mode (scan step < h) needs the exact single step."""
@@ -492,7 +490,7 @@ def _sampled_block(problem: Problem, rollout: AbstractRollout, monitor: Relation
     if float(np.abs(F[:nr, :nr]).sum(axis=1).max()) * opt.step > 0.05:
         return 0, x, u                                 # the rollout would scan inside a step: stay exact
     knot = ctl.next_time_event(rollout.t)
-    room = min(BLOCK, steps - k, int(np.floor((knot - t0) / opt.step - 1e-9)) - k if np.isfinite(knot) else BLOCK)
+    room = min(BLOCK, grid.steps - k, grid.index_before(knot) - k if np.isfinite(knot) else BLOCK)
     if room < 2:
         return 0, x, u
     key = F.tobytes() + opt.step.hex().encode()
@@ -521,7 +519,7 @@ def _sampled_block(problem: Problem, rollout: AbstractRollout, monitor: Relation
     m = int(np.argmin(ok)) if not ok.all() else room
     if m < 1:
         return 0, x, u
-    t = t0 + (k + 1 + np.arange(m)) * opt.step
+    t = grid.time_of(k + 1 + np.arange(m))
     rate = (xh[:m] @ a.A.T + uh[:m] @ a.B.T) @ mode.G.T + w1[:m]
     starts = np.vstack([z0[n:], Z[:m - 1, n:]])        # ξ at the start of each step: the interval's sups
     sups = segment_sups(a, mode, starts, opt.step)

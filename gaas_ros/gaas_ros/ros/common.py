@@ -41,6 +41,7 @@ from rclpy.qos import HistoryPolicy  # noqa: E402
 from ..core.certified import Certified, Stopped, certify  # noqa: E402
 from ..core.errors import GaasError, InputError  # noqa: E402
 from ..core.scenario import Scenario  # noqa: E402
+from ..core.steps import StepGrid  # noqa: E402
 from .exit_report import bounded_shutdown, exit_line, rss_mb  # noqa: E402
 from .lean import EXECUTORS, spin_loop  # noqa: E402
 from .messages import ERROR, diagnostics, status  # noqa: E402
@@ -302,14 +303,17 @@ class GaasNode(LifecycleNode):
         self.pub_diag.publish(diagnostics(self.time_of(0), [status(f"gaas_ros: {self.get_name()}", ERROR, text, {
             "rejected": self.rejected, "foreign_node": node, "foreign_gid": gid_text(gid)})]))
 
+    @property
+    def grid(self) -> StepGrid:
+        """The run's steps t_k = t0 + k h, as the offline simulator computes them (core/steps.py)."""
+        return StepGrid(self.t0, self.step, self.steps)
+
     def time_of(self, k: int) -> float:
-        """t_k = t0 + k h, computed as the offline simulator does."""
-        return self.t0 + k * self.step
+        return self.grid.time_of(k)
 
     def index_of(self, stamp_ns: int) -> int | None:
         """k with t_k = stamp (to 1 µs), or None."""
-        k = int(round((stamp_ns * 1e-9 - self.t0) / self.step))
-        return k if abs(self.time_of(k) - stamp_ns * 1e-9) < 1e-6 else None
+        return self.grid.index_of_stamp(stamp_ns)
 
     def create_publisher(self, *args, **kwargs):
         """rclpy's publisher, counting what it publishes, and waiting while a keep-all history is full."""

@@ -80,7 +80,7 @@ def test_the_governors_rate_shrinks_with_w_and_its_jump_room_stays(w):
     p0, cert, rmax, v0 = case1(None)
     pw = case1({"bound": w})[0]
     g0, gw = governor(p0, cert, rmax, v0), governor(pw, cert, rmax, v0)
-    assert gw.rate_bound == pytest.approx(cf.signal_budget(pw, cert, rmax) / cf.rbar3(cert), rel=1e-12)
+    assert gw.rate_bound == pytest.approx(Relation(pw, cert, rmax).budget / cf.rbar3(cert), rel=1e-12)
     assert gw.rate_bound < g0.rate_bound
     # the a-priori room ε − ω(τ⁻) is that of r̄max (R3); `auto` takes f* at h, which the tighter c can only raise
     for t in (0.0, 1.0, 30.0, 1e3):

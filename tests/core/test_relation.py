@@ -41,7 +41,7 @@ def test_the_figures_are_the_papers_formulas_and_the_same_as_verify_reports() ->
 
 def test_the_monitor_governor_and_sampled_check_share_one_computation(monkeypatch: pytest.MonkeyPatch) -> None:
     rel = disturbed()
-    calls = {"rbar1": 0, "signal_budget": 0}
+    calls = {"rbar1": 0, "disturbance_drift": 0}
     for name in calls:
         real = getattr(cf, name)
 
@@ -54,7 +54,7 @@ def test_the_monitor_governor_and_sampled_check_share_one_computation(monkeypatc
     gov = Governor(rel, 0.1, GovernorOptions("spread"), 0.0, v0)
     at = sampled_certificate(rel, 0.1, v0)
     step_bounds(rel, 0.1)
-    assert calls == {"rbar1": 1, "signal_budget": 1}                  # once, however many use the relation
+    assert calls == {"rbar1": 1, "disturbance_drift": 1}                # once, however many use the relation
     assert mon.budget == rel.budget and gov.rate_bound == at.rate_bound == rel.rate_bound
 
 

@@ -238,11 +238,6 @@ def disturbance_drift(problem: Problem, cert: Certificate) -> float:
     return rbar_w(problem, cert) * problem.w_bar if problem.w_bar else 0.0
 
 
-def signal_budget(problem: Problem, cert: Certificate, rbar_max: float) -> float:
-    """r̄max − r̄_w·w̄: what is left of r̄max for r̄(x̂, û, dû/dt) (docs/robustness.md, (R3))."""
-    return rbar_max - disturbance_drift(problem, cert)
-
-
 def rbar(r1: float, r2: float, r3: float, xhat_norm, uhat_norm, rate_norm):
     """r̄(x̂, û, dû/dt) = r̄1‖x̂‖ + r̄2‖û‖ + r̄3‖dû/dt‖ (Thm 4.2 (i)); norms may be arrays (of one shape). A term
     whose r̄i is 0 is 0 even where its norm is not bounded (inf): it does not enter the relation."""
@@ -275,13 +270,6 @@ def largest_disturbance(r1: float, r2: float, r3: float, rw: float, rbar_max: fl
         return -np.inf
     return np.inf if rw == 0 else room / rw
 
-
-def tolerated_disturbance(problem: Problem, cert: Certificate, rbar_max: float, rate: float) -> float:
-    """The largest w̄ this certificate tolerates at (just above, by 1e-9: its verified rate bound stays ≥ `rate`
-    after rounding) the rate, E the declared one or I (max_disturbance; docs/robustness.md (R4))."""
-    rw = rbar_w(problem.with_disturbance_bound(0.0), cert)
-    return largest_disturbance(rbar1(problem, cert), rbar2(problem, cert), rbar3(cert), rw, rbar_max,
-                               rate * (1 + 1e-9), problem.xhat_max, problem.uhat_max)
 
 
 def domain_drift(r1: float, r2: float, xhat_max: float | None, uhat_max: float | None) -> float:

@@ -19,6 +19,7 @@ import scipy.linalg as sla
 
 from . import certificate as cf
 from .certificate import Certificate
+from .relation import Relation
 from .selection import Selection
 from .systems import Problem
 from .verification import Verification, verify
@@ -58,7 +59,7 @@ def lqr_certificates(problem: Problem, sel: Selection, beta: float, drift_fracti
         prob = problem.with_epsilon(eps)
         rmax = cf.drift_budget(a1, eps, drift_fraction)
         if disturbance_at is not None:
-            w = cf.tolerated_disturbance(prob, cert, rmax, disturbance_at)
+            w = Relation(prob, cert, rmax).tolerated_disturbance(disturbance_at)
             if not (np.isfinite(w) and w > 0):
                 continue
             prob = prob.with_disturbance_bound(w)

@@ -11,7 +11,7 @@ jump at t_k), and keeps the counters. Because `gaas simulate` and the interface 
 live and offline report the same counts by construction (docs/monitor.md).
 
 With a declared disturbance (x' = A x + B u + E w, ‖w‖ ≤ w̄) r̄ is judged against what w leaves of r̄max,
-r̄ ≤ r̄max − r̄_w w̄ (certificate.signal_budget), and each step x_{k−1} → x_k under the held u_{k−1} is
+r̄ ≤ r̄max − r̄_w w̄ (Relation.budget), and each step x_{k−1} → x_k under the held u_{k−1} is
 tested against the assumption: ‖M^{1/2} r_k‖ ≤ β(h) w̄ + noise term (disturbance.ResidualTest,
 docs/robustness.md, (R5)). A step beyond it proves ‖w‖ > w̄: from its t_k on the guarantee is void.
 

@@ -50,7 +50,7 @@ class Relation:
     def budget(self) -> float:
         """r̄max − r̄_w w̄: what a declared disturbance leaves of r̄max for r̄(x̂, û, dû/dt) (docs/robustness.md,
         (R3)); r̄max without one."""
-        return cf.signal_budget(self.problem, self.cert, self.rbar_max)
+        return self.rbar_max - cf.disturbance_drift(self.problem, self.cert)
 
     @cached_property
     def drift_level(self) -> float:
@@ -61,6 +61,13 @@ class Relation:
     def rate_bound(self) -> float:
         """The largest ‖dû/dt‖ the abstract signals may keep to under the budget (Thm 4.2 (i), (R3))."""
         return cf.rate_bound(*self.rbars, self.budget, self.problem.xhat_max, self.problem.uhat_max)
+
+    def tolerated_disturbance(self, rate: float) -> float:
+        """The largest w̄ this certificate tolerates at (just above, by 1e-9: its verified rate bound stays ≥
+        `rate` after rounding) the rate, E the declared one or I (max_disturbance; docs/robustness.md (R4))."""
+        p = self.problem
+        rw = cf.rbar_w(p.with_disturbance_bound(0.0), self.cert)
+        return cf.largest_disturbance(*self.rbars, rw, self.rbar_max, rate * (1 + 1e-9), p.xhat_max, p.uhat_max)
 
     def rbar(self, xhat_norm, uhat_norm, rate_norm):
         """r̄(x̂, û, dû/dt) = r̄1‖x̂‖ + r̄2‖û‖ + r̄3‖dû/dt‖ (Thm 4.2 (i)); norms may be arrays of one shape."""

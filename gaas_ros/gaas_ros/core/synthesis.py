@@ -52,6 +52,7 @@ from . import certificate as cf
 from .certificate import Certificate
 from .errors import InfeasibleError, InputError
 from .lqr import lqr_certificates
+from .relation import Relation
 from .sdp import solve_problem, solved
 from .selection import Affine, Selection, select
 from .synthesis_options import OBJECTIVES, SynthesisOptions  # noqa: F401  (public here too)
@@ -441,7 +442,7 @@ def _solve_in_box(problem: Problem, sel: Selection, a1: float, opt: SynthesisOpt
     rmax = cf.drift_budget(a1, eps, opt.drift_fraction)
     rate = _w_rate(opt)
     if rate is not None:                 # the largest w̄ this certificate tolerates at (just above) the rate
-        w = cf.tolerated_disturbance(prob, cert, rmax, rate)
+        w = Relation(prob, cert, rmax).tolerated_disturbance(rate)
         if not (np.isfinite(w) and w > 0):
             return _Point(a1, float("nan"), cert, eps, f"{status} but r̄1‖x̂‖ + r̄2‖û‖ + r̄3·rate use up r̄max")
         prob = prob.with_disturbance_bound(w)

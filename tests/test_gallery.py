@@ -97,7 +97,8 @@ def test_offline_runs_keep_epsilon_the_input_bound_and_every_jump(name, mode):
     sc, v = _verified(name)
     x0, xh0, _ = sc.initial_state()
     opts = dataclasses.replace(sc.simulation, mode=mode)
-    res = simulate(Relation(sc.problem, sc.certificate, v.bounds.rbar_max), sc.controller, Initial(x0, xh0, sc.initial.t0), opts, governor=sc.governor)
+    res = simulate(Relation(sc.problem, sc.certificate, v.bounds.rbar_max), sc.controller,
+                   Initial(x0, xh0, sc.initial.t0), opts, governor=sc.governor)
     s = res.summary()
     assert s["max_output_error"] <= s["max_V"] <= sc.problem.epsilon
     assert s["input_within_bound"] and s["saturated_samples"] == 0 and s["rbar_violations"] == 0

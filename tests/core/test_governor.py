@@ -118,7 +118,8 @@ def test_the_scenario_key_governor():
     sc = parse_scenario({**base, "governor": {"margin": "measured"}})
     relation = sc.resolve().relation
     with pytest.raises(InputError, match="governor.margin: 'measured' needs simulation.mode 'sampled'"):
-        simulate(relation, sc.controller, Initial(*sc.initial_state()[:2]), SimOptions(mode="continuous"), governor=sc.governor)
+        simulate(relation, sc.controller, Initial(*sc.initial_state()[:2]), SimOptions(mode="continuous"),
+                 governor=sc.governor)
 
 
 @pytest.mark.parametrize("h", [0.1, 0.2, 0.5])

@@ -102,7 +102,7 @@ def test_the_failure_names_the_fraction_and_why(motor):
     assert "at jump fraction f = 0.5" in text and "0.6 of the Corollary's allowance" in text
     assert "docs/sampled_data.md" in text
     assert f"h = {h:g} s" in text and mon.summary()["jump_fraction"] == F and mon.count["jumps_failed"] == 1
-    full = RelationMonitor(Relation(problem, cert, rmax), h)                 # the continuous Corollary: f = 1 by default
+    full = RelationMonitor(Relation(problem, cert, rmax), h)       # the continuous Corollary: f = 1 by default
     full.step(0.0, x, xh, zero, zero, None, [])
     full.step(h, full.x_at(h), xh, up, zero, None, [(tau, zero, up, xh)])
     assert full.count["jumps_failed"] == 0 and full.checks[0].fraction == 1.0
@@ -164,19 +164,20 @@ def test_one_place_decides_the_fraction_of_a_run(motor):
     capped at 1, or 1 with a note where h certifies none; the measured margin 1. The monitor of a sampled run
     and the governor take it; a continuous run's monitor keeps 1."""
     problem, cert, rmax, h = motor
-    best = sampled_certificate(Relation(problem, cert, rmax), h, 0.0).jump_fraction_certified
-    assert jump_fraction(Relation(problem, cert, rmax), h, GovernorOptions("off", jump_fraction=0.3), 0.0) == (0.3, "given")
+    relation = Relation(problem, cert, rmax)
+    best = sampled_certificate(relation, h, 0.0).jump_fraction_certified
+    assert jump_fraction(relation, h, GovernorOptions("off", jump_fraction=0.3), 0.0) == (0.3, "given")
     for policy in ("off", "spread"):
-        f, how = jump_fraction(Relation(problem, cert, rmax), h, GovernorOptions(policy), 0.0)
+        f, how = jump_fraction(relation, h, GovernorOptions(policy), 0.0)
         assert f == pytest.approx(best) and "largest" in how
-    f, how = jump_fraction(Relation(problem, cert, rmax), 1e3 * h, GovernorOptions("off"), 0.0)
+    f, how = jump_fraction(relation, 1e3 * h, GovernorOptions("off"), 0.0)
     assert f == 1.0 and "admits no jumps" in how
-    assert jump_fraction(Relation(problem, cert, rmax), h, GovernorOptions("spread", "measured"), 0.0)[0] == 1.0
+    assert jump_fraction(relation, h, GovernorOptions("spread", "measured"), 0.0)[0] == 1.0
     # governor off with the measured margin: nothing is measured, so `auto` decides
-    assert jump_fraction(Relation(problem, cert, rmax), h, GovernorOptions("off", "measured"), 0.0)[0] == pytest.approx(best)
+    assert jump_fraction(relation, h, GovernorOptions("off", "measured"), 0.0)[0] == pytest.approx(best)
     ctl = Profile(1, 1, [(0.0, [0.0])])
     for mode, want in (("sampled", best), ("continuous", 1.0)):
-        res = simulate(Relation(problem, cert, rmax), ctl, Initial(np.zeros(2), np.zeros(1)),
+        res = simulate(relation, ctl, Initial(np.zeros(2), np.zeros(1)),
                        SimOptions(duration=2 * h, mode=mode, step=h, output_step=h),
                        governor=GovernorOptions("spread"))
         assert res.monitor["jump_fraction"] == pytest.approx(want)

@@ -31,8 +31,8 @@ def dense_run(problem, cert, ctl, x0, xh0, h, duration, rmax, per_step=8, govern
     """The ZOH loop at step h, with V_g and ‖y − ŷ‖ also between samples: x(t_k + s) = Φ(s) x_k + Γ(s) u_k
     exactly; x̂, û at the same instants from the (exact, plant-independent) abstract side of a continuous run
     (an a-priori governor with step h governs both alike)."""
-    s = simulate(Relation(problem, cert, rmax), ctl, Initial(x0, xh0), SimOptions(duration=duration, mode="sampled", step=h),
-                 governor=governor)
+    s = simulate(Relation(problem, cert, rmax), ctl, Initial(x0, xh0),
+                 SimOptions(duration=duration, mode="sampled", step=h), governor=governor)
     ab = simulate(Relation(problem, cert, rmax), ctl, Initial(x0, xh0),
                   SimOptions(duration=duration, mode="continuous", output_step=h / per_step, step=h),
                   governor=governor)

@@ -26,7 +26,7 @@ def test_each_jump_is_below_the_papers_allowance(paper_cert):
 
 
 def test_literal_check_passes_all_propagated_rejects_the_second(paper_problem, paper_cert):
-    res = simulate(Relation(paper_problem, paper_cert, rbar_max=0.1), burst(), Initial(np.array(E0), np.zeros(1)),
+    res = simulate(Relation(paper_problem, paper_cert, 0.1), burst(), Initial(np.array(E0), np.zeros(1)),
                    SimOptions(duration=20.0, output_step=1e-3))
     jumps = res.jumps
     assert len(jumps) == N
@@ -44,7 +44,7 @@ def test_literal_check_passes_all_propagated_rejects_the_second(paper_problem, p
 
 def test_propagated_bound_is_a_true_upper_bound(paper_problem, paper_cert):
     """Between and at jumps the measured V_g(τ⁻) never exceeds the propagated ω(τ⁻)."""
-    res = simulate(Relation(paper_problem, paper_cert, rbar_max=0.1), burst(), Initial(np.array(E0), np.zeros(1)),
+    res = simulate(Relation(paper_problem, paper_cert, 0.1), burst(), Initial(np.array(E0), np.zeros(1)),
                    SimOptions(duration=0.05, output_step=1e-4))
     for j in res.jumps:
         assert j.v_minus <= j.omega + 1e-12

@@ -20,7 +20,7 @@ def _case1():
 
 
 def test_switching_times_are_located_to_machine_precision(paper_problem, paper_cert):
-    res = simulate(Relation(paper_problem, paper_cert, rbar_max=0.1), _case1(), Initial(np.array([40.0, 0.0]), np.array([40.1])),
+    res = simulate(Relation(paper_problem, paper_cert, 0.1), _case1(), Initial(np.array([40.0, 0.0]), np.array([40.1])),
                    SimOptions(duration=1200, output_step=1.0))
     # x̂' = −k x̂ piecewise: crossing times are known in closed form.
     t30 = np.log(40.1 / 30) / 0.001
@@ -49,7 +49,7 @@ def test_case_study_1_keeps_epsilon_and_every_jump_passes():
 def test_continuous_mode_matches_an_independent_integrator(paper_problem, paper_cert):
     """Between events the expm solution equals a tight RK solution of the same loop."""
     ctl = ramp_then_hold(1, 0.02, 50)
-    res = simulate(Relation(paper_problem, paper_cert, rbar_max=0.1), ctl, Initial(np.array([40.0, 0.0]), np.array([40.1])),
+    res = simulate(Relation(paper_problem, paper_cert, 0.1), ctl, Initial(np.array([40.0, 0.0]), np.array([40.1])),
                    SimOptions(duration=40, output_step=0.5))
 
     def rhs(t, z):
@@ -65,7 +65,7 @@ def test_continuous_mode_matches_an_independent_integrator(paper_problem, paper_
 def test_sampled_mode_is_the_exact_zoh_recursion(paper_problem, paper_cert):
     h = 0.1
     ctl = constant(1, [0.03])
-    res = simulate(Relation(paper_problem, paper_cert, rbar_max=0.1), ctl, Initial(np.array([1.0, 0.0]), np.array([1.2])),
+    res = simulate(Relation(paper_problem, paper_cert, 0.1), ctl, Initial(np.array([1.0, 0.0]), np.array([1.2])),
                    SimOptions(duration=5, mode="sampled", step=h))
     x = np.array([1.0, 0.0])
     for k in range(len(res.t) - 1):
@@ -85,7 +85,8 @@ def test_sampled_mode_converges_to_continuous(paper_problem, paper_cert):
     cont = simulate(Relation(paper_problem, paper_cert, 0.1), ctl, init, SimOptions(duration=20, output_step=0.5))
     errs = []
     for h in (0.1, 0.01):
-        samp = simulate(Relation(paper_problem, paper_cert, 0.1), ctl, init, SimOptions(duration=20, mode="sampled", step=h))
+        samp = simulate(Relation(paper_problem, paper_cert, 0.1), ctl, init,
+                        SimOptions(duration=20, mode="sampled", step=h))
         errs.append(abs(samp.x[-1] - cont.x[-1]).max())
     assert errs[1] < errs[0] / 5
 

@@ -38,8 +38,8 @@ def test_a_triangle_wave_at_the_certified_rate_keeps_epsilon_and_b(best):
     knots = [(0.0, [0.0])]
     for k in range(1, 9):
         knots.append((4.0 * k, [rho * 4.0 * (k % 2)]))
-    res = simulate(Relation(best.problem, best.certificate, rbar_max=best.verification.bounds.rbar_max), Profile(1, 1, knots), Initial(np.zeros(2), np.zeros(1)),
-                   SimOptions(duration=32, output_step=0.01))
+    res = simulate(Relation(best.problem, best.certificate, best.verification.bounds.rbar_max), Profile(1, 1, knots),
+                   Initial(np.zeros(2), np.zeros(1)), SimOptions(duration=32, output_step=0.01))
     s = res.summary()
     assert s["max_rate"] == pytest.approx(rho)
     assert s["rbar_violations"] == 0

@@ -25,9 +25,8 @@ import numpy as np
 from . import certificate as cf
 from .certificate import Certificate
 from .errors import GaasError
-from .relation import Relation
+from .relation import Relation, WithRelation
 from .scenario import Scenario, load_scenario, write_certified
-from .systems import Problem
 from .verification import Verification, verify
 
 LOCK_POLL = 0.05      # s between attempts to take the cache lock (so that a stop request is seen)
@@ -38,24 +37,12 @@ class Stopped(GaasError):
 
 
 @dataclass(frozen=True)
-class Certified:
+class Certified(WithRelation):
     scenario: Scenario          # as the node runs it: with the certificate in
     path: str                   # a scenario file with the certificate in (the input itself if it had one)
     relation: Relation
     verification: Verification
     id: str                     # certificate_id(cert, ε, r̄max)
-
-    @property
-    def problem(self) -> Problem:
-        return self.relation.problem
-
-    @property
-    def cert(self) -> Certificate:
-        return self.relation.cert
-
-    @property
-    def rbar_max(self) -> float:
-        return self.relation.rbar_max
 
 
 def certificate_id(cert: Certificate, epsilon: float, rbar_max: float) -> str:

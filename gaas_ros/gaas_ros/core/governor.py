@@ -192,7 +192,8 @@ class Governor:
         # ω, and with it the jump room, keeps r̄max
         self.rate_bound = relation.rate_bound
         self.fraction, self.note = jump_fraction(relation, step, options, v0)
-        self.monitor = JumpMonitor(cert, problem.epsilon, relation.rbar_max, t0, v0, self.fraction)   # ω_f, as the interface
+        # ω_f: the interface's rule
+        self.monitor = JumpMonitor(cert, problem.epsilon, relation.rbar_max, t0, v0, self.fraction)
         self.t0 = float(t0)
         self.grid = StepGrid(self.t0, self.step)                        # the planner's steps t0 + i h
         self.held = None

@@ -369,8 +369,9 @@ class RelationMonitor:
         self.count["undeclared_jumps"] += 1
         vm = cf.simulation_function(self.cert, x, xhat, uhat - residual)
         vp = cf.simulation_function(self.cert, x, xhat, uhat)
-        return [Finding(Level.WARN, f"undeclared jump of û at t = {t:.9g}: ‖Δû − Σδ‖ = {size:.6g} exceeds "
-                                    f"h·sup‖dû/dt‖ = {allowed:.6g}")] + self._judge(self.jumps.check(t, residual, vm, vp))
+        found = Finding(Level.WARN, f"undeclared jump of û at t = {t:.9g}: ‖Δû − Σδ‖ = {size:.6g} exceeds "
+                                    f"h·sup‖dû/dt‖ = {allowed:.6g}")
+        return [found] + self._judge(self.jumps.check(t, residual, vm, vp))
 
     def _judge(self, j: JumpCheck) -> list[Finding]:
         self.count["jumps"] += 1

@@ -74,13 +74,10 @@ class Relation:
         return cf.rbar(*self.rbars, xhat_norm, uhat_norm, rate_norm)
 
 
-@dataclass(frozen=True, eq=False)
-class Resolved:
-    """A scenario resolved (Scenario.resolve): its relation, and the synthesis result if it was synthesized
-    (its problem then carries the certified ε, and with max_disturbance w̄)."""
+class WithRelation:
+    """The problem, certificate and r̄max of a value that holds a `relation`, by name."""
 
     relation: Relation
-    synthesis: SynthesisResult | None = None
 
     @property
     def problem(self) -> Problem:
@@ -93,3 +90,12 @@ class Resolved:
     @property
     def rbar_max(self) -> float:
         return self.relation.rbar_max
+
+
+@dataclass(frozen=True, eq=False)
+class Resolved(WithRelation):
+    """A scenario resolved (Scenario.resolve): its relation, and the synthesis result if it was synthesized
+    (its problem then carries the certified ε, and with max_disturbance w̄)."""
+
+    relation: Relation
+    synthesis: SynthesisResult | None = None

@@ -16,18 +16,15 @@ planner on another certificate are refused and reported. The run is complete at 
 
 from __future__ import annotations
 
-import json
 import time
 
 import numpy as np
-from rcl_interfaces.msg import ParameterType
 from rclpy.clock import Clock, ClockType
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
 from ..core import certificate as cf
 from ..core.baseline import baseline_certificate, baseline_rbar_max
-from ..core.errors import GaasError
 from ..core.governor import jump_fraction
 from ..core.monitor import Finding, Level, RelationMonitor
 from ..core.relation import Relation
@@ -38,11 +35,10 @@ from .cdr import JointSample, float64
 from .messages import (ERROR, OK, WARN, AbstractInput, MessageError, decode, diagnostics, held_input, input_labels,
                        joint_state, parse_input, parse_jumps, state_labels, status, topic_labels, vector)
 from .names import node_of
+from .run_report import status_name
 
-METHODS = ("gaas", "baseline")
-NAME = "gaas_ros: interface"
+NAME = status_name("interface")
 STATUS_PERIOD = 0.25    # s (wall): an unchanged OK status is repeated at this period; faults go out at once
-POLICIES = ("hold", "zero")
 PEER_PERIOD = 1.0       # s (wall): how often a running interface looks for abstract publishers that joined
 STALE_REPEAT = 5.0      # s (wall): lockstep repeats its "plant/state is stale" WARN at this period
 
@@ -50,16 +46,9 @@ STALE_REPEAT = 5.0      # s (wall): lockstep repeats its "plant/state is stale" 
 class Interface(GaasNode):
     def __init__(self) -> None:
         super().__init__("interface")
-        self.method = self._param("method", "gaas", "gaas | baseline (Girard & Pappas 2009, S = 0)",
-                                  ParameterType.PARAMETER_STRING)
-        self.stale_timeout = self._param("stale_timeout", 0.5, "realtime: seconds after which a sample is stale",
-                                         ParameterType.PARAMETER_DOUBLE, floating=(0.001, 3600.0))
-        self.stale_policy = self._param("stale_policy", "hold", "realtime, stale abstract samples: hold (the last "
-                                        "valid u) | zero (u = 0)", ParameterType.PARAMETER_STRING)
-        if self.method not in METHODS:
-            raise GaasError(f"parameter method: expected one of {METHODS}, got {self.method!r}")
-        if self.stale_policy not in POLICIES:
-            raise GaasError(f"parameter stale_policy: expected one of {POLICIES}, got {self.stale_policy!r}")
+        self.method = self._param("method")
+        self.stale_timeout = self._param("stale_timeout")
+        self.stale_policy = self._param("stale_policy")
 
     def configure(self) -> None:
         super().configure()
@@ -92,7 +81,6 @@ class Interface(GaasNode):
         self.last_u: np.ndarray | None = None
         self.done = False
         self.count = dict(rejected=0, stale=0)          # the node's own; the relation's are the monitor's
-        self.summary_printed = False
         self.statuses = 0                                # /diagnostics messages published
         self.status_due, self.last_level = 0.0, None
         self.ulabels = topic_labels(PLANT_INPUT, self.m)
@@ -233,7 +221,6 @@ class Interface(GaasNode):
                    [], final=k >= self.steps)
         if k >= self.steps:
             self.done = True
-            self.print_summary()
 
     def realtime_step(self, stamp: int, x: np.ndarray, held: np.ndarray | None) -> None:
         """Step k as it comes: x_{k−1} → x_k tested against ‖w‖ ≤ w̄ under the u the plant held (its effort)
@@ -345,14 +332,8 @@ class Interface(GaasNode):
         return {"method": self.method, "epsilon": self.eps, "input_bound": self.b, "statuses": self.statuses,
                 **self.monitor.summary(), **self.count}
 
-    def print_summary(self) -> None:
-        if not self.summary_printed:
-            self.summary_printed = True
-            print("gaas-summary " + json.dumps(self.summary()), flush=True)
-
-    def close(self) -> None:
-        self.print_summary()
-        super().close()
+    def report_sections(self) -> dict[str, dict[str, object]]:
+        return {"relation": self.summary()} if self.activated else {}
 
 
 def main(argv: list[str] | None = None) -> int:

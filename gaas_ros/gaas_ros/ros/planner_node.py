@@ -18,12 +18,10 @@ computes) before it computes step k+1, so it looks ahead at most one step.
 
 from __future__ import annotations
 
-import json
 import time
 
 import numpy as np
 from rclpy.clock import Clock, ClockType
-from rcl_interfaces.msg import ParameterType
 from sensor_msgs.msg import JointState
 
 from ..core import certificate as cf
@@ -39,8 +37,7 @@ KEEP = 64             # published steps kept for measuring V_g (realtime samples
 class AbstractPlanner(GaasNode):
     def __init__(self) -> None:
         super().__init__("abstract_planner")
-        self.lookahead = self._param("lookahead", 1, "lockstep: steps computed ahead of the plant's stamp",
-                                     ParameterType.PARAMETER_INTEGER, integer=(0, 10))
+        self.lookahead = self._param("lookahead")
 
     def configure(self) -> None:
         super().configure()
@@ -148,10 +145,9 @@ class AbstractPlanner(GaasNode):
             self.pub_diag.publish(diagnostics(t, [status("gaas_ros: abstract_planner governor", WARN, text, values)]))
         self.limits_reported = len(self.gov.limits)
 
-    def close(self) -> None:
-        if getattr(self, "gov", None) is not None:
-            print("gaas-governor " + json.dumps(self.gov.summary(self.rollout.t)), flush=True)
-        super().close()
+    def report_sections(self) -> dict[str, dict[str, object]]:
+        gov = getattr(self, "gov", None)          # configured: the governor's report
+        return {} if gov is None else {"governor": gov.summary(self.rollout.t)}
 
 
 def main(argv: list[str] | None = None) -> int:

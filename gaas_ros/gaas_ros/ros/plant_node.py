@@ -9,7 +9,7 @@ step_timeout); it ends the run at once, with an ERROR naming it, only when a pee
 graph (it exited, was killed, or was silent past the DDS participant lease, ros/dds.py) or a required
 reader of plant/state is unmatched. Before t_0 (once active) it waits until every expected subscriber of
 plant/state and the interface's plant/input publisher have matched, so no message is lost; the run's
-start and end are OK statuses on /diagnostics ("running", "run complete").
+start and end are its statuses' key `phase` on /diagnostics (ros/run_report.py).
 """
 
 from __future__ import annotations
@@ -18,7 +18,6 @@ import dataclasses
 import time
 
 import numpy as np
-from rcl_interfaces.msg import ParameterType
 from rclpy.clock import Clock as Clock_, ClockType
 from rclpy.qos import ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
@@ -31,28 +30,20 @@ from .dds import lease_text
 from .names import NODES, node_of
 from .messages import (ERROR, OK, WARN, MessageError, decode, diagnostics, input_labels, joint_state, parse_input,
                        stamp_ns, state_labels, status, topic_labels, vector)
+from .run_report import ABORTED, COMPLETE, PHASE, RUNNING, latency_text, status_name
 from .timeouts import NAMING_GRACE
+
+STATUS = status_name("plant_simulator")
 
 
 class PlantSimulator(GaasNode):
     def __init__(self) -> None:
         super().__init__("plant_simulator")
-        self.expected = self._param("expected_subscribers", 2, "plant/state subscribers to wait for before t0 "
-                                    "(the planner and the interface; 3 with a recorder)",
-                                    ParameterType.PARAMETER_INTEGER, integer=(0, 100))
-        self.ready_timeout = self._param("ready_timeout", 0.0, "seconds to wait for the peers before t0 "
-                                         "(0: as long as it takes)",
-                                         ParameterType.PARAMETER_DOUBLE, floating=(0.0, 3600.0))
-        self.step_timeout = self._param("step_timeout", 10.0, "lockstep: seconds without u_k after which the "
-                                        "wait is reported (WARN, again every step_timeout); it waits on while "
-                                        "the peers are in the graph",
-                                        ParameterType.PARAMETER_DOUBLE, floating=(0.01, 3600.0))
-        self.stale_timeout = self._param("stale_timeout", 0.5, "realtime: seconds without plant/input that "
-                                         "are reported (the last u is held)", ParameterType.PARAMETER_DOUBLE,
-                                         floating=(0.001, 3600.0))
-        self.disturbance_scale = self._param("disturbance_scale", 0.0, "multiplies the scenario's disturbance "
-                                             "signal (0: the signal's own scale)", ParameterType.PARAMETER_DOUBLE,
-                                             floating=(0.0, 1e6))
+        self.expected = self._param("expected_subscribers")
+        self.ready_timeout = self._param("ready_timeout")
+        self.step_timeout = self._param("step_timeout")
+        self.stale_timeout = self._param("stale_timeout")
+        self.disturbance_scale = self._param("disturbance_scale")
 
     def configure(self) -> None:
         super().configure()
@@ -135,15 +126,16 @@ class PlantSimulator(GaasNode):
             text = "; ".join(f"{p} runs certificate {i}, this plant {self.certified.id}" for p, i in wrong.items())
             self.get_logger().error(f"not starting with {PLANT_INPUT} from another certificate: {text}")
             self.pub_diag.publish(diagnostics(self.time_of(0), [status(
-                "gaas_ros: plant_simulator", ERROR, f"certificate mismatch: {text}", {"steps": 0})]))
+                STATUS, ERROR, f"certificate mismatch: {text}", {"steps": 0})]))
         planner = all(s.get_publisher_count() >= 1 for s in self.sub_abstract)   # worst_case: x̂ and û heard
         if subs >= self.expected and pubs >= 1 and interfaces and planner and not wrong:
             self.waiting.cancel()
             kind = "reliable subscribers" if self.mode == "lockstep" else "subscribers"   # ready_subscribers()
             self.get_logger().info(f"started: {subs} {kind} on {PLANT_STATE}, {self.steps} steps of {self.step:g} s")
             self.pub_diag.publish(diagnostics(self.time_of(0), [status(
-                "gaas_ros: plant_simulator", OK, f"running: {self.steps} steps of {self.step:g} s",
-                {"steps": self.steps, "step": self.step, "subscribers": subs, "certificate_id": self.certified.id})]))
+                STATUS, OK, f"running: {self.steps} steps of {self.step:g} s",
+                {PHASE: RUNNING, "steps": self.steps, "step": self.step, "subscribers": subs,
+                 "certificate_id": self.certified.id})]))
             self.started_wall = time.monotonic()
             if self.mode == "lockstep":
                 self.peers = self.run_peers()
@@ -257,7 +249,7 @@ class PlantSimulator(GaasNode):
         except PlantError as exc:
             self.get_logger().error(f"{exc} (t = {self.time_of(self.k):g}); ending the run")
             self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(
-                "gaas_ros: plant_simulator", ERROR, str(exc), {"steps": self.k})]))
+                STATUS, ERROR, str(exc), {"steps": self.k})]))
             self.finish(1)
             return False
         self.k += 1
@@ -290,7 +282,7 @@ class PlantSimulator(GaasNode):
                         + ("holding the last u" if self.u_k >= 0 else "applying u = 0 (no input yet)"))
                 self.get_logger().error(text)
                 self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(
-                    f"gaas_ros: {self.get_name()}", ERROR, text, {"stale_steps": self.stale_inputs})]))
+                    STATUS, ERROR, text, {"stale_steps": self.stale_inputs})]))
         if self.k >= self.steps:
             self.get_logger().info(f"run complete: {self.steps} steps")
             self.finish(0)
@@ -326,7 +318,7 @@ class PlantSimulator(GaasNode):
                 f"participant lease ({lease_text()}); ending the run")
         self.get_logger().error(text)
         self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(
-            "gaas_ros: plant_simulator", ERROR, text, {"steps": self.k, "left": ", ".join(left)})]))
+            STATUS, ERROR, text, {"steps": self.k, "left": ", ".join(left)})]))
         self.watchdog.cancel()
         self.finish(1)
 
@@ -343,26 +335,31 @@ class PlantSimulator(GaasNode):
                 f"or the planner stalls); lockstep waits while they are in the graph")
         self.get_logger().warning(text)
         self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(
-            "gaas_ros: plant_simulator", WARN, text, {"steps": self.k, "waited": round(waited, 1)})]))
+            STATUS, WARN, text, {"steps": self.k, "waited": round(waited, 1)})]))
 
     def reject_input(self, reason: str) -> None:
         self.reject(reason, self.time_of(self.k))
 
-    def latency_report(self) -> str:
-        """Realtime: p50/p99/max of the loop latency and the deadline misses (latency > step)."""
+    def latency(self) -> dict[str, float] | None:
+        """Realtime: p50/p99/max of the loop latency [ms] and the deadline misses (latency > step, or never
+        answered) of the steps taken; None before any input matched a published state."""
         lat = np.array(self.latencies) * 1e3
         if lat.size == 0:
-            return "latency: no input matched a published state"
-        misses = int((lat > self.step * 1e3).sum()) + len(self.sent)   # late, or never answered
-        return (f"latency p50 {np.percentile(lat, 50):.3f} ms, p99 {np.percentile(lat, 99):.3f} ms, "
-                f"max {lat.max():.3f} ms; deadline misses {misses} of {self.k}")
+            return None
+        return {"p50_ms": float(np.percentile(lat, 50)), "p99_ms": float(np.percentile(lat, 99)),
+                "max_ms": float(lat.max()), "misses": int((lat > self.step * 1e3).sum()) + len(self.sent),
+                "steps": self.k}
+
+    def report_sections(self) -> dict[str, dict[str, object]]:
+        lat = self.latency() if self.mode == "realtime" else None
+        return {} if lat is None else {"latency": lat}
 
     def stopped_early(self) -> None:
         """A stop asked for (SIGINT, SIGTERM) before the last step: said in the log and on /diagnostics."""
         text = f"run stopped by a signal at step {self.k} of {self.steps} (t = {self.time_of(self.k):g})"
         self.get_logger().warning(text)
         self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(
-            "gaas_ros: plant_simulator", WARN, text, {"steps": self.k, "rejected": self.rejected,
+            STATUS, WARN, text, {"steps": self.k, "rejected": self.rejected,
                                                        "stale_steps": self.stale_inputs})]))
 
     def finish(self, code: int) -> None:
@@ -370,10 +367,11 @@ class PlantSimulator(GaasNode):
             self.loop_s = time.monotonic() - self.started_wall      # the launcher's real-time factor
         if self.mode == "realtime":
             self.sent.pop(self.k, None)                 # the last state needs no answer
-            self.get_logger().info(self.latency_report())
+            self.get_logger().info(latency_text(self.latency()))
         self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(
-            "gaas_ros: plant_simulator", OK if code == 0 else WARN, "run complete" if code == 0 else "run aborted",
-            {"steps": self.k, "rejected": self.rejected, "stale_steps": self.stale_inputs})]))
+            STATUS, OK if code == 0 else WARN, "run complete" if code == 0 else "run aborted",
+            {PHASE: COMPLETE if code == 0 else ABORTED, "steps": self.k, "rejected": self.rejected,
+             "stale_steps": self.stale_inputs})]))
         self.finished, self.exit_code = True, code
 
 

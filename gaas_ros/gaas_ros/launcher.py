@@ -136,7 +136,7 @@ class Launch:
             raise GaasError(f"{self.scenario_path}: the certificate fails {v.failures()} "
                             f"(`gaas verify {self.scenario_path}` shows every check); no node started")
         self.certificate_id = c.id
-        self.step_check = (c.problem, c.cert, c.rbar_max, v.bounds.initial_value)   # for warn_step
+        self.step_check = (c.relation, v.bounds.initial_value)   # for warn_step
         o = self.governor
         flags = governor_names(lambda opt: opt.flag)
         self.governor_options = c.scenario.governor.overridden(o.get("governor"), o.get("governor_margin"),
@@ -192,7 +192,7 @@ class Launch:
         if self.governor_options.measures and self.mode == "lockstep":
             from .core.governor import governable_step
 
-            governable_step(*self.step_check[:3], step)
+            governable_step(self.step_check[0], step)
         if self.record:
             Path(self.record).parent.mkdir(parents=True, exist_ok=True)
         return scenario, step, duration
@@ -263,9 +263,9 @@ class Launch:
         from .core.governor import jump_fraction
         from .core.sampled import step_warning
 
-        problem, cert, rmax, v0 = self.step_check
-        f, how = jump_fraction(problem, cert, rmax, step, self.governor_options, v0)
-        text = step_warning(problem, cert, rmax, v0, step, f, self.governor_options.fraction_to_certify())
+        relation, v0 = self.step_check
+        f, how = jump_fraction(relation, step, self.governor_options, v0)
+        text = step_warning(relation, v0, step, f, self.governor_options.fraction_to_certify())
         if text:
             print(f"gaas launch: warning: {text}; the planner and the interface use the jump fraction "
                   f"f = {f:.3g}, {how}", file=sys.stderr, flush=True)

@@ -36,6 +36,8 @@ from .jumps import CONTINUOUS, JumpCheck
 from .linalg import expm
 from .monitor import RelationMonitor, StepReport
 from .plants import LtiPlant, Plant
+from .relation import Relation
+from .steps import StepGrid
 from .rollout import (AbstractRollout, Event, IntervalBound, Segment, interval_bound, mode_matrix, segment_sups,
                       step_jumps)
 from .systems import Problem, as_positive, as_vector, zoh
@@ -132,8 +134,7 @@ class SimulationResult:
         }
 
 
-def simulate(problem: Problem, cert: Certificate, controller: Controller, initial: Initial,
-             options: SimOptions, rbar_max: float, label: str = "gaas",
+def simulate(relation: Relation, controller: Controller, initial: Initial, options: SimOptions, label: str = "gaas",
              progress: Callable[[int, int, str], None] | None = None,
              governor: GovernorOptions | None = None, signal: Signal | None = None,
              plant: Plant | None = None) -> SimulationResult:
@@ -143,6 +144,7 @@ def simulate(problem: Problem, cert: Certificate, controller: Controller, initia
     step = options.step; margin `measured` needs the sampled mode (V_g measured at the steps). `signal`: the
     disturbance w(t) driving the plant (Scenario.disturbance_signal; None: w = 0), needs problem.disturbance.
     `plant`: what is stepped (core/plants.make_plant); None or an LtiPlant: the concrete system itself."""
+    problem, cert = relation.problem, relation.cert
     c, a = problem.concrete, problem.abstract
     if signal is not None and problem.disturbance is None:
         raise InputError("disturbance.signal: a signal needs a declared disturbance (E, bound)")
@@ -159,10 +161,10 @@ def simulate(problem: Problem, cert: Certificate, controller: Controller, initia
     gov = None
     if governor is not None and governor.active:
         governor.check_mode(options.mode)
-        gov = Governor(problem, cert, rbar_max, options.step, governor, initial.t0, v0)
+        gov = Governor(relation, options.step, governor, initial.t0, v0)
     rollout = AbstractRollout(a, controller, initial.t0, xh0, gov)
-    monitor = RelationMonitor(problem, cert, rbar_max, options.step, saturate=options.saturate,
-                              jump_fraction=monitor_fraction(problem, cert, rbar_max, options, governor, v0, gov),
+    monitor = RelationMonitor(relation, options.step, saturate=options.saturate,
+                              jump_fraction=monitor_fraction(relation, options, governor, v0, gov),
                               record_assumption=problem.disturbance is not None)
     monitor.start(initial.t0, v0)
     t_end = initial.t0 + options.duration
@@ -173,7 +175,7 @@ def simulate(problem: Problem, cert: Certificate, controller: Controller, initia
         if external:
             plant.reset(x0)
         _run_sampled(problem, rollout, monitor, rec, x0, t_end, options, drive, plant if external else None)
-    out = rec.result(label, options.mode, problem, rbar_max, monitor.checks)
+    out = rec.result(label, options.mode, relation, monitor.checks)
     out.monitor = monitor.summary()
     if problem.disturbance is not None:
         out.assumption = np.array([(s.t, s.residual, s.bound, s.mismatch) for s in monitor.assumption]
@@ -183,8 +185,8 @@ def simulate(problem: Problem, cert: Certificate, controller: Controller, initia
     return out
 
 
-def monitor_fraction(problem: Problem, cert: Certificate, rbar_max: float, options: SimOptions,
-                     governor: GovernorOptions | None, v0: float, gov: Governor | None = None) -> float:
+def monitor_fraction(relation: Relation, options: SimOptions, governor: GovernorOptions | None, v0: float,
+                     gov: Governor | None = None) -> float:
     """The jump fraction the monitor judges jumps at: in sampled mode (u held over each step, as live) the run's
     (governor.jump_fraction: the governor's own f, or with the governor off the f its options give at the
     step); in continuous mode (u = u_g at every instant) the Corollary's f = 1."""
@@ -192,7 +194,7 @@ def monitor_fraction(problem: Problem, cert: Certificate, rbar_max: float, optio
         return CONTINUOUS
     if gov is not None:
         return gov.fraction
-    return jump_fraction(problem, cert, rbar_max, options.step, governor or GovernorOptions("off"), v0)[0]
+    return jump_fraction(relation, options.step, governor or GovernorOptions("off"), v0)[0]
 
 
 class _Drive:
@@ -220,8 +222,7 @@ class _Drive:
             return np.zeros(0)
         if self.signal.kind == "random":
             return np.array(self.signal.breaks(t0, t1))
-        grid = np.arange(np.floor(t0 / step) + 1, np.ceil(t1 / step)) * step
-        return grid[(grid > t0) & (grid < t1)]
+        return StepGrid(0.0, step).inside(t0, t1)
 
 
 class _Recorder:
@@ -262,7 +263,7 @@ class _Recorder:
         u, clipped = zip(*(m.input(xx, xh, uh) for xx, xh, uh in zip(x, xhat, uhat)))
         u, clipped = np.array(u), np.array(clipped)
         rn = np.linalg.norm(rate, axis=1)
-        rb = cf.rbar(*m.r, np.linalg.norm(xhat, axis=1), np.linalg.norm(uhat, axis=1), rn)
+        rb = m.relation.rbar(np.linalg.norm(xhat, axis=1), np.linalg.norm(uhat, axis=1), rn)
         V, err, _ = m.samples(x, xhat, uhat, rb, clipped)
         self.blocks.append((t, x, xhat, uhat, u, x @ self.p.concrete.C.T, xhat @ self.p.abstract.C.T, V, err, rb,
                             rn, rn, clipped))
@@ -270,10 +271,10 @@ class _Recorder:
     def add(self, t: float, x: np.ndarray, xhat: np.ndarray, uhat: np.ndarray, rate: np.ndarray) -> None:
         self.add_block(np.array([t]), x[None], xhat[None], uhat[None], rate[None])
 
-    def result(self, label: str, mode: str, problem: Problem, rbar_max: float,
-               jumps: list[JumpCheck]) -> SimulationResult:
+    def result(self, label: str, mode: str, relation: Relation, jumps: list[JumpCheck]) -> SimulationResult:
         cols = [np.concatenate(col) for col in zip(*self.blocks)]
-        return SimulationResult(label, mode, problem.epsilon, problem.input_bound, rbar_max, *cols[:12],
+        problem = relation.problem
+        return SimulationResult(label, mode, problem.epsilon, problem.input_bound, relation.rbar_max, *cols[:12],
                                 saturated=cols[12].astype(bool), jumps=list(jumps), events=self.events)
 
 
@@ -324,8 +325,7 @@ def _integrate_segment(problem: Problem, cert: Certificate, rec: _Recorder, seg:
                        opt: SimOptions) -> np.ndarray:
     """Integrate one segment, recording grid samples inside it and its end (left limit)."""
     n, nr, mr = problem.concrete.n, problem.abstract.n, problem.abstract.m
-    times = np.arange(np.floor(seg.t0 / opt.output_step) + 1, np.ceil(seg.t1 / opt.output_step)) * opt.output_step
-    times = np.append(times[(times > seg.t0) & (times < seg.t1)], seg.t1)
+    times = np.append(StepGrid(0.0, opt.output_step).inside(seg.t0, seg.t1), seg.t1)
     z0 = np.concatenate([x, seg.xhat0, seg.mode.u0, seg.mode.u1])
 
     def unpack(z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -369,8 +369,7 @@ def _integrate_disturbed(problem: Problem, cert: Certificate, rec: _Recorder, se
     n, nr, mr = problem.concrete.n, problem.abstract.n, problem.abstract.m
     mon = rec.monitor
     hold = min(opt.output_step, opt.step)
-    out = np.arange(np.floor(seg.t0 / opt.output_step) + 1, np.ceil(seg.t1 / opt.output_step)) * opt.output_step
-    out = out[(out > seg.t0) & (out < seg.t1)]
+    out = StepGrid(0.0, opt.output_step).inside(seg.t0, seg.t1)
     rec_t = np.append(out, seg.t1)
     holds = drive.holds(seg.t0, seg.t1, hold)
     near = np.abs(holds[:, None] - np.append(rec_t, seg.t0)[None, :]).min(axis=1, initial=np.inf) <= 1e-9 * hold
@@ -442,8 +441,8 @@ def _run_sampled(problem: Problem, rollout: AbstractRollout, monitor: RelationMo
     c = problem.concrete
     lti = LtiPlant(c.A, c.B, drive.E if drive is not None else None)
     Phi, Gam = lti.matrices(opt.step)
-    steps = int(round((t_end - rollout.t) / opt.step))
-    t0 = rollout.t
+    grid = StepGrid(rollout.t, opt.step, int(round((t_end - rollout.t) / opt.step)))
+    steps = grid.steps
     x = x0.copy()
     r = monitor.step(rollout.t, x, rollout.xhat, rollout.uhat, rollout.rate(), None, [])
     rec.add_step(r, x, rollout.xhat, rollout.uhat, rollout.rate(), float(np.linalg.norm(rollout.rate())))
@@ -455,12 +454,12 @@ def _run_sampled(problem: Problem, rollout: AbstractRollout, monitor: RelationMo
     while k < steps:
         m = 0
         if drive is None and external is None:
-            m, x, u = _sampled_block(problem, rollout, monitor, rec, x, u, t0, k, steps, opt, Phi, Gam, powers)
+            m, x, u = _sampled_block(problem, rollout, monitor, rec, x, u, grid, k, opt, Phi, Gam, powers)
         if m == 0:
             if measured:             # the planner sees V_g(t_k) on plant/state t_k before it computes step k+1
                 gov.observe(rollout.t, cf.simulation_function(monitor.cert, x, rollout.xhat, rollout.uhat))
             t_k, xhat_k, uhat_k = rollout.t, rollout.xhat, rollout.uhat
-            segments, events = rollout.advance(t0 + (k + 1) * opt.step)
+            segments, events = rollout.advance(grid.time_of(k + 1))
             rec.events += events
             bound = interval_bound(problem.abstract, segments)
             # w_k from the state at t_k (x̂, û before the advance: at t_k⁺)
@@ -475,7 +474,7 @@ def _run_sampled(problem: Problem, rollout: AbstractRollout, monitor: RelationMo
 
 
 def _sampled_block(problem: Problem, rollout: AbstractRollout, monitor: RelationMonitor, rec: _Recorder,
-                   x: np.ndarray, u: np.ndarray, t0: float, k: int, steps: int, opt: SimOptions, Phi: np.ndarray,
+                   x: np.ndarray, u: np.ndarray, grid: StepGrid, k: int, opt: SimOptions, Phi: np.ndarray,
                    Gam: np.ndarray, powers: dict[bytes, np.ndarray]) -> tuple[int, np.ndarray, np.ndarray]:
     """Propagate up to BLOCK steps with z_{k+i} = Gᵢ z_k; returns (steps taken, x, u). 0 when an event,
     a knot, clipping, or a fast abstract mode (scan step < h) needs the exact single step."""
@@ -491,7 +490,7 @@ def _sampled_block(problem: Problem, rollout: AbstractRollout, monitor: Relation
     if float(np.abs(F[:nr, :nr]).sum(axis=1).max()) * opt.step > 0.05:
         return 0, x, u                                 # the rollout would scan inside a step: stay exact
     knot = ctl.next_time_event(rollout.t)
-    room = min(BLOCK, steps - k, int(np.floor((knot - t0) / opt.step - 1e-9)) - k if np.isfinite(knot) else BLOCK)
+    room = min(BLOCK, grid.steps - k, grid.index_before(knot) - k if np.isfinite(knot) else BLOCK)
     if room < 2:
         return 0, x, u
     key = F.tobytes() + opt.step.hex().encode()
@@ -520,7 +519,7 @@ def _sampled_block(problem: Problem, rollout: AbstractRollout, monitor: Relation
     m = int(np.argmin(ok)) if not ok.all() else room
     if m < 1:
         return 0, x, u
-    t = t0 + (k + 1 + np.arange(m)) * opt.step
+    t = grid.time_of(k + 1 + np.arange(m))
     rate = (xh[:m] @ a.A.T + uh[:m] @ a.B.T) @ mode.G.T + w1[:m]
     starts = np.vstack([z0[n:], Z[:m - 1, n:]])        # ξ at the start of each step: the interval's sups
     sups = segment_sups(a, mode, starts, opt.step)

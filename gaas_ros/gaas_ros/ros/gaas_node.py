@@ -27,6 +27,7 @@ from rclpy.qos import QoSProfile
 from ..core.certified import Certified, Stopped, certify
 from ..core.errors import GaasError, InputError
 from ..core.scenario import Scenario
+from ..core.steps import StepGrid
 from .loop_publisher import LoopPublisher, unacknowledged
 from .messages import ERROR, diagnostics, status
 from .names import DIAGNOSTICS
@@ -177,6 +178,7 @@ class GaasNode(LifecycleNode):
         self.duration = self.duration or self.scenario.simulation.duration
         self.t0 = self.scenario.initial.t0
         self.steps = int(round(self.duration / self.step))
+        self.grid = StepGrid(self.t0, self.step, self.steps)   # t_k = t0 + k h, as offline (core/steps.py)
         self.qos = control_qos(self.depth, self.mode)
         self.declare_parameter("certificate_id", self.certified.id, ParameterDescriptor(
             name="certificate_id", type=ParameterType.PARAMETER_STRING, read_only=True,
@@ -234,13 +236,11 @@ class GaasNode(LifecycleNode):
             "rejected": self.rejected, "foreign_node": node, "foreign_gid": gid_text(gid)})]))
 
     def time_of(self, k: int) -> float:
-        """t_k = t0 + k h, computed as the offline simulator does."""
-        return self.t0 + k * self.step
+        return self.grid.time_of(k)
 
     def index_of(self, stamp_ns: int) -> int | None:
         """k with t_k = stamp (to 1 µs), or None."""
-        k = int(round((stamp_ns * 1e-9 - self.t0) / self.step))
-        return k if abs(self.time_of(k) - stamp_ns * 1e-9) < 1e-6 else None
+        return self.grid.index_of_stamp(stamp_ns)
 
     def next_index(self, topic: str, stamp_ns: int, last: int) -> tuple[int | None, str]:
         """(k, "") when the stamp may follow step `last` on a topic one sender steps along (lockstep:

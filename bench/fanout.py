@@ -59,7 +59,7 @@ def role(name: str, steps: int) -> None:
     from rclpy.executors import SingleThreadedExecutor
     from std_msgs.msg import Float64
 
-    from gaas_ros.ros.lean import spin_loop
+    from gaas_ros.ros.compat.lean import spin_loop
     from gaas_ros.ros.qos import control_qos
 
     rclpy.init()
@@ -103,7 +103,7 @@ def run_fanout(steps: int) -> dict[str, float]:
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
 
-    from gaas_ros.ros.lean import spin_loop
+    from gaas_ros.ros.compat.lean import spin_loop
     from gaas_ros.ros.qos import control_qos
 
     d = domain()

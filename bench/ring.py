@@ -2,7 +2,7 @@
 
 Run as `python -m bench.ring relay IN OUT LOOP` (a relay) or imported (the driver is node 0 of the
 ring). Same QoS as the control loop, one node per process, subscription callbacks, spun by rclpy's
-SingleThreadedExecutor (loop "standard") or by the nodes' lean loop (loop "lean", ros/lean.py).
+SingleThreadedExecutor (loop "standard") or by the nodes' lean loop (loop "lean", ros/compat/lean.py).
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ def relay(topic_in: str, topic_out: str, loop: str, mode: str) -> None:
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from sensor_msgs.msg import JointState
 
-    from gaas_ros.ros.lean import spin_loop
+    from gaas_ros.ros.compat.lean import spin_loop
     from gaas_ros.ros.qos import control_qos
 
     rclpy.init()
@@ -51,7 +51,7 @@ def run_ring(steps: int, period: float = 0.0, loop: str = "standard", hops: int 
     from rclpy.executors import SingleThreadedExecutor
     from sensor_msgs.msg import JointState
 
-    from gaas_ros.ros.lean import spin_loop
+    from gaas_ros.ros.compat.lean import spin_loop
     from gaas_ros.ros.qos import control_qos
 
     d = domain()

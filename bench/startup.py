@@ -41,7 +41,7 @@ sys.exit(0 if len(heard) == 4 else 1)
 
 
 HUNG = 30.0      # s: a bare process still running then is stuck in FastDDS's participant destruction (it
-                 # busy-spins in set_listener, eProsima/Fast-DDS#6513; ros/teardown.py): killed, sample redone
+                 # busy-spins in set_listener, eProsima/Fast-DDS#6513; ros/compat/teardown.py): killed, sample redone
 
 
 def _bare(env: dict[str, str], hung: list[list[int]]) -> float:

@@ -10,7 +10,7 @@ from gaas_ros.ros.run_report import RunReport
 
 HANG = """
 import time
-from gaas_ros.ros.teardown import bounded_shutdown
+from gaas_ros.ros.compat.teardown import bounded_shutdown
 print("reported", flush=True)
 with bounded_shutdown("hanging_node", 3):
     time.sleep(60)            # stands in for a destroy_node() that never returns
@@ -34,7 +34,7 @@ def test_a_prompt_teardown_is_left_alone():
 
 def test_a_teardown_that_hangs_holding_the_gil_is_ended_with_its_stacks():
     """A hang that holds the GIL (a C call that never releases it, as FastDDS's participant destruction can:
-    ros/teardown.py) starves the timer thread: faulthandler's own thread prints every thread's stack
+    ros/compat/teardown.py) starves the timer thread: faulthandler's own thread prints every thread's stack
     after 2 × SHUTDOWN_GRACE, then libc's own timer thread ends the process with its announced code (no GIL,
     no signal: `ros2 launch` sees the code too)."""
     gil = HANG.replace("time.sleep(60)", "import re; re.match(r'(a+)+$', 'a' * 64 + 'b')   # holds the GIL")

@@ -42,7 +42,7 @@ class Proc:
 
     def code(self) -> int | None:
         """Its exit code, None while it runs. SIGALRM after its run report is its watchdog: the DDS teardown
-        or the interpreter's exit hung after everything was done (ros/teardown.py), so the code is the
+        or the interpreter's exit hung after everything was done (ros/compat/teardown.py), so the code is the
         reported one."""
         rc = self.popen.poll()
         return self.report.exit_code if rc == -signal.SIGALRM and self.report is not None else rc

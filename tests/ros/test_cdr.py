@@ -1,4 +1,4 @@
-"""ros/cdr.py against rclpy's own serialization: what we encode rclpy decodes to the same message, what
+"""ros/compat/cdr.py against rclpy's own serialization: what we encode rclpy decodes to the same message, what
 rclpy encodes we decode to the same fields, and malformed bytes are a CdrError, never another exception."""
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
-from gaas_ros.ros import cdr
+from gaas_ros.ros.compat import cdr
 from gaas_ros.ros.messages import MessageError, decode
 
 TEXT = st.text(st.characters(blacklist_characters="\x00", blacklist_categories=("Cs",)), max_size=12)  # UTF-8; no NUL

@@ -16,7 +16,7 @@ from test_lockstep import assert_equal_trajectories, offline
 
 
 def test_rclpy_internals_used_by_the_lean_loop_are_there():
-    """Fails loudly if an rclpy upgrade changes what ros/lean.py uses."""
+    """Fails loudly if an rclpy upgrade changes what ros/compat/lean.py uses."""
     from rclpy.impl.implementation_singleton import rclpy_implementation as impl
     from rclpy.subscription import Subscription
     from sensor_msgs.msg import JointState
@@ -59,7 +59,7 @@ def test_lean_loop_takes_one_sample_per_wake_or_all_when_draining():
     from rclpy.executors import SingleThreadedExecutor
     from sensor_msgs.msg import JointState
 
-    from gaas_ros.ros import lean
+    from gaas_ros.ros.compat import lean
     from gaas_ros.ros.qos import control_qos
 
     ctx = rclpy.Context()

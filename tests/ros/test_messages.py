@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from gaas_ros.core.rollout import IntervalBound
-from gaas_ros.ros.cdr import JointStateCodec
+from gaas_ros.ros.compat.cdr import JointStateCodec
 from gaas_ros.ros.messages import MessageError, decode, input_labels, input_message, parse_input
 
 TOPIC = "/abstract/input"

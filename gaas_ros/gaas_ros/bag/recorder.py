@@ -41,8 +41,9 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from ..ros.message_types import message_class  # noqa: E402
 from .definitions import full_definition  # noqa: E402
-from ..ros.teardown import bounded_shutdown, rss_mb  # noqa: E402
-from ..ros.lean import spin_loop  # noqa: E402
+from ..ros.compat.teardown import bounded_shutdown  # noqa: E402
+from ..ros.run_report import rss_mb  # noqa: E402
+from ..ros.compat.lean import spin_loop  # noqa: E402
 from ..ros.qos import control_qos  # noqa: E402
 from ..ros.run_report import REPORT_QOS, ReportPublisher, RunReport, decode, delivered_counts  # noqa: E402
 from ..ros.stopping import STOP, install  # noqa: E402

@@ -20,7 +20,6 @@ from typing import Callable
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
-from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.qos import QoSProfile
 
@@ -28,6 +27,7 @@ from ..core.certified import Certified, Stopped, certify
 from ..core.errors import GaasError, InputError
 from ..core.scenario import Scenario
 from ..core.steps import StepGrid
+from .compat.lifecycle import answer_unavailable_transitions, given_parameter, parameter_event_publisher
 from .loop_publisher import LoopPublisher, unacknowledged
 from .messages import ERROR, diagnostics, status
 from .names import DIAGNOSTICS
@@ -35,9 +35,8 @@ from .options import BY_NAME, LOOKAHEAD_MAX, Option, OptionError, governor_names
 from .peer_certificates import PeerCertificates
 from .provenance import SourceGuards, gid_text
 from .qos import control_qos
-from .run_report import ReportPublisher, RunReport, status_name
+from .run_report import ReportPublisher, RunReport, rss_mb, status_name
 from .stopping import HURRY, STOP, Flag
-from .teardown import rss_mb
 
 AHEAD_MAX = LOOKAHEAD_MAX    # lockstep: a stamp more steps ahead than the planner's largest lookahead is "from the future"
 KINDS = {str: ParameterType.PARAMETER_STRING, float: ParameterType.PARAMETER_DOUBLE,
@@ -73,7 +72,7 @@ class GaasNode(LifecycleNode):
         self.stop, self.hurry = stop, hurry            # asked to stop; asked again (do not wait for slow readers)
         self.report = ReportPublisher(self)           # ~/run_report, published as the node leaves (close)
         self.peers = PeerCertificates(self)
-        self._guard_change_state()
+        answer_unavailable_transitions(self)
         self.finished = False                          # the run is over (complete, aborted or shut down)
         self.exit_code = 0
         self.loop_s: float | None = None               # the plant: wall time of its loop, in the run report
@@ -94,23 +93,6 @@ class GaasNode(LifecycleNode):
         self.rejected = 0
 
     # --- lifecycle ----------------------------------------------------------------------------
-    def _guard_change_state(self) -> None:
-        """A change_state request for a transition the current state lacks makes rclpy raise inside the
-        service callback (and the executor would raise it here): answer success = false instead."""
-        service = self._service_change_state
-        callback = service.callback
-
-        def change_state(request, response):
-            try:
-                return callback(request, response)
-            except rclpy_implementation.RCLError:
-                label = self._state_machine.current_state[1]
-                self.get_logger().warning(f"transition {request.transition.label or request.transition.id} "
-                                          f"is not available from state {label}")
-                response.success = False
-                return response
-        service.callback = change_state
-
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
         try:
             self.configure()
@@ -144,7 +126,7 @@ class GaasNode(LifecycleNode):
             self.get_logger().error("cleanup refused after a run began; shut the node down and start anew")
             return FAILURE
         for pub in list(self.publishers):
-            if pub is not self._parameter_event_publisher:
+            if pub is not parameter_event_publisher(self):
                 self.destroy_publisher(pub)
         self.undeclare_parameter("certificate_id")
         return SUCCESS
@@ -207,8 +189,8 @@ class GaasNode(LifecycleNode):
                 return o.check(self.declare_parameter(name, o.node_default, descriptor(o)).value)
             except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
                 # the descriptor refused the value given (-p): say why as Option.check says it (one wording)
-                given = self._parameter_overrides.get(name)
-                o.check(given.value if given is not None else o.node_default)
+                given = given_parameter(self, name)
+                o.check(given if given is not None else o.node_default)
                 raise GaasError(f"parameter {name}: {exc.args[0] if exc.args else exc}") from None
         except OptionError as exc:
             raise GaasError(f"parameter {name}: {exc}") from None

@@ -32,7 +32,7 @@ from .gaas_node import GaasNode
 from .names import (ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, MODEL_MISMATCH, OUTPUT_ERROR, PLANT_INPUT,
                     PLANT_STATE, SIM_FUNCTION, node_of)
 from .node_main import run
-from .cdr import JointSample, float64
+from .compat.cdr import JointSample, float64
 from .messages import (ERROR, OK, WARN, AbstractInput, MessageError, decode, diagnostics, held_input, input_labels,
                        joint_state, parse_input, parse_jumps, state_labels, status, topic_labels, vector)
 from .run_report import status_name

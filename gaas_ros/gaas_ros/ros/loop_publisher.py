@@ -9,11 +9,11 @@ from typing import Callable
 
 import rclpy
 from rclpy.duration import Duration
-from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.node import Node
 from rclpy.publisher import Publisher
 from rclpy.qos import HistoryPolicy, QoSProfile
 
+from .compat.rcl_error import RCLError
 from .timeouts import ACK_TIMEOUT, DELIVER_TIMEOUT
 
 
@@ -32,7 +32,7 @@ class LoopPublisher:
     def publish(self, msg) -> None:
         try:
             self.publisher.publish(msg)
-        except rclpy_implementation.RCLError:
+        except RCLError:
             if not self.keeps_all:
                 raise
             if not self._send_when_acknowledged(msg):
@@ -54,7 +54,7 @@ class LoopPublisher:
             try:
                 self.publisher.publish(msg)
                 break
-            except rclpy_implementation.RCLError:
+            except RCLError:
                 pass
         log.info(f"{topic}: the reader caught up after {time.monotonic() - blocked:.1f} s")
         return True
@@ -72,7 +72,7 @@ def unacknowledged(node: Node, hurry: Callable[[], bool]) -> list[str]:
             try:
                 if pub.wait_for_all_acked(Duration(nanoseconds=int(min(max(left, 0.0), 0.25) * 1e9))):
                     break
-            except rclpy_implementation.RCLError:    # the context is shut down: nothing more can be delivered
+            except RCLError:    # the context is shut down: nothing more can be delivered
                 left = 0.0
             if left <= 0.0:
                 late.append(pub.topic_name)

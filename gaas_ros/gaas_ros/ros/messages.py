@@ -10,7 +10,7 @@ abstract/input (sensor_msgs/JointState) carries labelled entries; `name[i]` labe
 The sups are over the step's interval (t_{k−1}, t_k] (the instant t_0 for the first step); +inf says the
 planner cannot bound that quantity. abstract/jumps is published only for a step whose `jumps` > 0.
 
-The loop's JointStates go out and come in as CDR bytes (ros/cdr.py): `joint_state` builds the bytes,
+The loop's JointStates go out and come in as CDR bytes (ros/compat/cdr.py): `joint_state` builds the bytes,
 `decode` reads them into a JointSample (the fields read below: name, position, velocity, stamp).
 """
 
@@ -26,7 +26,7 @@ from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
 from ..core.rollout import IntervalBound
-from .cdr import NS, CdrError, JointSample, JointStateCodec, decode_joint_state
+from .compat.cdr import NS, CdrError, JointSample, JointStateCodec, decode_joint_state
 from .names import ABSTRACT_INPUT, ABSTRACT_STATE, PLANT_INPUT, PLANT_STATE
 
 if TYPE_CHECKING:

@@ -1,6 +1,6 @@
 """The harness of a node process: `bootstrap()` (DDS on loopback, the run's FastDDS profile, signals that only
 ask to stop), then `run(factory)`: configure and activate (autostart), spin until the run completes or a
-stop is asked, publish the run report, and a teardown that cannot hang (ros/teardown.py). Its exit code.
+stop is asked, publish the run report, and a teardown that cannot hang (ros/compat/teardown.py). Its exit code.
 """
 
 from __future__ import annotations
@@ -55,9 +55,9 @@ def _run(factory: Callable[[], GaasNode], argv: list[str] | None) -> int:
 
     from ..core.errors import GaasError
     from .gaas_node import SUCCESS
-    from .lean import spin_loop
-    from .provenance import GuardedExecutor
-    from .teardown import bounded_shutdown
+    from .compat.lean import spin_loop
+    from .compat.rcl_take import GuardedExecutor
+    from .compat.teardown import bounded_shutdown
     from .timeouts import LINGER
 
     STOP = stopping.STOP

@@ -24,7 +24,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from ..core.plants import PlantError, make_plant
-from .cdr import clock
+from .compat.cdr import clock
 from .gaas_node import GaasNode
 from .names import ABSTRACT_INPUT, ABSTRACT_STATE, CLOCK, NODES, PLANT_INPUT, PLANT_STATE, node_of
 from .node_main import run

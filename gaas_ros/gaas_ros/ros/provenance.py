@@ -8,76 +8,26 @@ and domain that publishes by mistake (a second planner, a test injector, a bag r
 It does not stop a process that impersonates the node before the node starts; that needs DDS Security,
 which the FastDDS of these wheels is built without (docs/failures.md).
 
-rclpy's take leaves the publisher GID out of the message info, so a guarded subscription is taken here
-with rcl's own `rcl_take_serialized_message` (ctypes, on the library rclpy loaded) and deserialized by
-rclpy. Both spin loops take through `deliver`: the lean loop (ros/lean.py) and `GuardedExecutor`.
-tests/ros/test_provenance.py fails loudly if the rcl structures change.
+A guarded subscription's samples are taken with their publisher's GID (compat/rcl_take.py: rclpy's take
+leaves it out) and deserialized by rclpy. Both spin loops take through `deliver`: the lean loop
+(compat/lean.py) and `compat.rcl_take.GuardedExecutor`.
 """
 
 from __future__ import annotations
 
-import ctypes
 import time
-import weakref
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.serialization import deserialize_message
 from rclpy.subscription import Subscription
 
+from .compat.rcl_take import SerializedTaker, call_back, info_dict, register
 from .names import node_of
 
-GID_SIZE = 16                 # RMW_GID_STORAGE_SIZE (rmw/types.h, Jazzy)
-TAKE_FAILED = 401             # RCL_RET_SUBSCRIPTION_TAKE_FAILED: nothing to take
 UNNAMED_TIMEOUT = 30.0        # s: before the pin, a sample whose publisher the graph cannot name is refused after this
-
-
-class _Allocator(ctypes.Structure):
-    _fields_ = [("allocate", ctypes.c_void_p), ("deallocate", ctypes.c_void_p), ("reallocate", ctypes.c_void_p),
-                ("zero_allocate", ctypes.c_void_p), ("state", ctypes.c_void_p)]
-
-
-class _Bytes(ctypes.Structure):         # rcutils_uint8_array_t = rcl_serialized_message_t
-    _fields_ = [("buffer", ctypes.POINTER(ctypes.c_uint8)), ("buffer_length", ctypes.c_size_t),
-                ("buffer_capacity", ctypes.c_size_t), ("allocator", _Allocator)]
-
-
-class _MessageInfo(ctypes.Structure):   # rmw_message_info_t
-    _fields_ = [("source_timestamp", ctypes.c_int64), ("received_timestamp", ctypes.c_int64),
-                ("publication_sequence_number", ctypes.c_uint64), ("reception_sequence_number", ctypes.c_uint64),
-                ("implementation_identifier", ctypes.c_char_p), ("gid", ctypes.c_uint8 * GID_SIZE),
-                ("from_intra_process", ctypes.c_bool)]
-
-
-def _loaded(name: str) -> ctypes.CDLL:
-    """A library rclpy has loaded (its path from /proc/self/maps: the wheels keep it outside the search path)."""
-    with open("/proc/self/maps") as maps:
-        for line in maps:
-            path = line.split()[-1]
-            if path.rsplit("/", 1)[-1].startswith(name + ".so"):
-                return ctypes.CDLL(path)
-    raise RuntimeError(f"{name} is not loaded: import rclpy first")
-
-
-class _Rcl:
-    def __init__(self) -> None:
-        rcl, rcutils = _loaded("librcl"), _loaded("librcutils")
-        self.take = rcl.rcl_take_serialized_message
-        self.take.argtypes = [ctypes.c_void_p, ctypes.POINTER(_Bytes), ctypes.POINTER(_MessageInfo), ctypes.c_void_p]
-        self.take.restype = ctypes.c_int
-        self.reset_error = rcutils.rcutils_reset_error
-        rcutils.rcutils_get_default_allocator.restype = _Allocator
-        self.allocator = rcutils.rcutils_get_default_allocator()
-        self.init = rcutils.rcutils_uint8_array_init
-        self.init.argtypes = [ctypes.POINTER(_Bytes), ctypes.c_size_t, ctypes.POINTER(_Allocator)]
-        self.fini = rcutils.rcutils_uint8_array_fini
-        self.fini.argtypes = [ctypes.POINTER(_Bytes)]
-
-
-_RCL: _Rcl | None = None
 
 
 def gid_text(gid: bytes) -> str:
@@ -98,30 +48,13 @@ class Guard:
     unreported: dict[bytes, float] = field(default_factory=dict)   # refused, not named yet: GID → since
     held: deque = field(default_factory=deque)         # before the pin: samples whose publisher is not named yet
     since: float | None = None                         # when the oldest held sample came
-    buffer: _Bytes | None = None
-
-    def take(self) -> tuple[bytes, _MessageInfo] | None:
-        global _RCL
-        if _RCL is None:
-            _RCL = _Rcl()
-        if self.buffer is None:
-            self.buffer = _Bytes()
-            if _RCL.init(ctypes.byref(self.buffer), 256, ctypes.byref(_RCL.allocator)) != 0:
-                raise RuntimeError("rcutils_uint8_array_init failed")
-        info = _MessageInfo()
-        with self.sub.handle:
-            ret = _RCL.take(self.sub.handle.pointer, ctypes.byref(self.buffer), ctypes.byref(info), None)
-        if ret == TAKE_FAILED:
-            _RCL.reset_error()
-            return None
-        if ret != 0:
-            _RCL.reset_error()
-            raise RuntimeError(f"{self.sub.topic_name}: rcl_take_serialized_message returned {ret}")
-        return ctypes.string_at(self.buffer.buffer, self.buffer.buffer_length), info
+    taker: SerializedTaker | None = None
 
     def receive(self) -> None:
         """Take one sample into the queue (release() hands it on)."""
-        taken = self.take()
+        if self.taker is None:
+            self.taker = SerializedTaker(self.sub)
+        taken = self.taker.take()
         if taken is not None:
             self.held.append(taken)
             self.since = self.since or time.monotonic()
@@ -180,27 +113,12 @@ class Guard:
         if self.unreported:
             self.report_unnamed()
 
-    def dispatch(self, data: bytes, info: _MessageInfo) -> None:
-        msg = data if self.sub.raw else deserialize_message(data, self.sub.msg_type)
-        if self.sub._callback_type is Subscription.CallbackType.MessageOnly:
-            self.sub.callback(msg)
-        else:
-            self.sub.callback(msg, {"source_timestamp": info.source_timestamp,
-                                    "received_timestamp": info.received_timestamp,
-                                    "publication_sequence_number": info.publication_sequence_number,
-                                    "reception_sequence_number": info.reception_sequence_number})
+    def dispatch(self, data: bytes, info) -> None:
+        call_back(self.sub, data if self.sub.raw else deserialize_message(data, self.sub.msg_type), info_dict(info))
 
     def close(self) -> None:
-        if self.buffer is not None and _RCL is not None:
-            _RCL.fini(ctypes.byref(self.buffer))
-            self.buffer = None
-
-
-_GUARDS: "weakref.WeakKeyDictionary[Subscription, Guard]" = weakref.WeakKeyDictionary()   # rclpy's objects stay untouched
-
-
-def guard_of(sub: Subscription) -> Guard | None:
-    return _GUARDS.get(sub)
+        if self.taker is not None:
+            self.taker.close()
 
 
 class SourceGuards:
@@ -213,7 +131,8 @@ class SourceGuards:
 
     def guard(self, sub: Subscription, publisher: str) -> None:
         expected = f"{self.node.get_namespace().rstrip('/')}/{publisher}"
-        _GUARDS[sub] = guard = Guard(sub, expected, self.on_foreign, self.on_drop, self.publisher_nodes)
+        guard = Guard(sub, expected, self.on_foreign, self.on_drop, self.publisher_nodes)
+        register(sub, guard)
         self.guards.append(guard)
         if len(self.guards) == 1:     # what waits for the graph to name a publisher
             self.node.create_timer(0.05, lambda: [g.tick() for g in self.guards],
@@ -227,17 +146,3 @@ class SourceGuards:
     def close(self) -> None:
         for guard in self.guards:
             guard.close()
-
-
-class GuardedExecutor(SingleThreadedExecutor):
-    """rclpy's executor, taking a guarded subscription's samples through its Guard."""
-
-    def _take_subscription(self, sub):
-        guard = guard_of(sub)
-        if guard is None:
-            return super()._take_subscription(sub)
-        guard.receive()
-
-        async def _execute() -> None:
-            guard.release()
-        return _execute

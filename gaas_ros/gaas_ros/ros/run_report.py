@@ -32,10 +32,10 @@ from dataclasses import dataclass, field
 
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rclpy.duration import Duration
-from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from .compat.rcl_error import RCLError
 from .stopping import LAUNCHER
 from .timeouts import REPORT_WAIT
 
@@ -129,6 +129,12 @@ def latency_text(latency: dict[str, object] | None) -> str:
             f"deadline misses {latency['misses']} of {latency['steps']}")
 
 
+def rss_mb() -> float:
+    """Resident memory of this process [MiB] (Linux /proc)."""
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+
+
 def report_topic(node: str, namespace: str = "") -> str:
     """The absolute name of `node`'s run report in `namespace`."""
     ns = namespace.strip("/")
@@ -162,7 +168,7 @@ class ReportPublisher:
                 time.sleep(0.01)
             self.pub.publish(encode(report))
             self.pub.wait_for_all_acked(Duration(nanoseconds=int(max(end - time.monotonic(), 0.0) * 1e9)))
-        except rclpy_implementation.RCLError:       # the context is down (rclpy shut down under us): nothing to send
+        except RCLError:       # the context is down (rclpy shut down under us): nothing to send
             return
         self.node.get_logger().info(f"run report: exit code {report.exit_code}, published "
                                     f"{sum(report.counts.values())} messages on {len(report.counts)} topics")

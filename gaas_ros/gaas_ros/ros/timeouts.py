@@ -24,6 +24,6 @@ EXIT_GRACE = DELIVER_GRACE   # launcher: the planner and interface end by themse
 NAMING_GRACE = 30.0      # plant: a reader DDS unmatched is named once the ROS graph drops its node (the graph
                          # lagged the unmatch by more than 5 s beside 2 CPU burners), or the run ends after this
                          # naming the readers the graph still lists
-STACKS_LEAD = 0.5        # a hung teardown or exit prints every stack this long before it is ended (ros/teardown.py)
+STACKS_LEAD = 0.5        # a hung teardown or exit prints every stack this long before it is ended (ros/compat/teardown.py)
 READY_TIMEOUT = 60.0     # launcher: every process ready (lifecycle active, recorder subscribed) within this
 THREAD_JOIN = 5.0        # launcher, observer: a helper thread (output reader, spin thread) ends within this

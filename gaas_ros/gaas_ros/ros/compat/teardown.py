@@ -1,4 +1,12 @@
-"""A process's last seconds: its resident memory for the run report, and a teardown that cannot hang it."""
+"""A teardown that cannot hang a process whose run is done.
+
+Limitation: FastDDS 2.14 can busy-spin for good in DomainParticipant::set_listener(nullptr) while destroying a
+    participant whose peer leaves at the same moment, holding the GIL; the process would then be killed, and a
+    complete run counted as failed.
+Upstream: eProsima/Fast-DDS#6513.
+Remove when: the distro's FastDDS carries the fix (Jazzy's wheels ship 2.14).
+Drift test: tests/test_teardown.py
+"""
 
 from __future__ import annotations
 
@@ -11,13 +19,7 @@ import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-from .timeouts import EXIT_MARGIN, SHUTDOWN_GRACE, STACKS_LEAD
-
-
-def rss_mb() -> float:
-    """Resident memory of this process [MiB] (Linux /proc)."""
-    with open("/proc/self/statm") as f:
-        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+from ..timeouts import EXIT_MARGIN, SHUTDOWN_GRACE, STACKS_LEAD
 
 
 @contextmanager

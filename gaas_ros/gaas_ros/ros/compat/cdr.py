@@ -1,5 +1,11 @@
 """sensor_msgs/JointState, std_msgs/Float64 and rosgraph_msgs/Clock as CDR bytes, without rosidl objects.
 
+Limitation: filling a rosidl message from Python costs ~20 µs, deserializing one ~25 µs (per message, per
+    node), several times the loop's own work per step; this codec takes 4–8 µs.
+Upstream: rosidl_generator_py's per-field conversion (C ↔ Python objects); no faster path in Jazzy.
+Remove when: rclpy's publish and take of a JointState cost about what this codec costs (bench/lockstep.py).
+Drift test: tests/ros/test_cdr.py
+
 The control loop publishes and takes these serialized (rclpy's publish of bytes, a raw subscription):
 filling a JointState through rosidl's setters and rclpy's deserialize cost several times this module's
 encode and decode (docs/ros2.md).

@@ -1,9 +1,14 @@
 """A lean spin loop: one rcl wait set over the node's subscriptions and timers, messages taken and
-dispatched directly (the standard executor rebuilds its wait set and generators on every wake).
+dispatched directly.
 
-This is the only module that touches rclpy internals (`rclpy._rclpy_pybind11.WaitSet`, entity
-handles, `take_message`, `call_timer`); tests/ros/test_lean.py fails loudly if an rclpy upgrade
-changes them. Every `SERVICE_PERIOD` the standard executor runs once, so parameter services and
+Limitation: rclpy's SingleThreadedExecutor rebuilds its wait set and generators on every wake (~0.4 ms of CPU
+    per pass), more than a lockstep step's own work.
+Upstream: ros2/rclpy#1389 (an EventsExecutor for rclpy; experimental from Kilted, not in Jazzy).
+Remove when: the events executor is in the distro we run on and measures as cheap (bench/fanout.py).
+Drift test: tests/ros/test_lean.py
+
+It uses rclpy's internals (`rclpy._rclpy_pybind11.WaitSet`, entity handles, `take_message`, `call_timer`);
+the drift test fails loudly if an rclpy upgrade changes them. Every `SERVICE_PERIOD` the standard executor runs once, so parameter services and
 anything else the node owns keep working; while messages stream in, every `STREAMING_SERVICE_PERIOD`
 (a pass of the standard executor is costly in CPU: docs/ros2.md).
 """
@@ -16,8 +21,8 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 
-from .options import EXECUTORS  # noqa: F401  (the spin loops this module makes)
-from .provenance import guard_of
+from ..options import EXECUTORS  # noqa: F401  (the spin loops this module makes)
+from .rcl_take import call_back, guard_of
 
 SERVICE_PERIOD = 0.02    # seconds between standard-executor passes (services, events: the peers' certificate_id
                          # requests at start-up wait for one, and each pass runs one callback)
@@ -75,10 +80,7 @@ class LeanLoop:
                     guard.deliver()
                     continue
                 while (taken := s.handle.take_message(s.msg_type, s.raw)) is not None:
-                    if s._callback_type is s.CallbackType.MessageOnly:
-                        s.callback(taken[0])
-                    else:
-                        s.callback(*taken)
+                    call_back(s, *taken)
                     if not self.drain:
                         break
 

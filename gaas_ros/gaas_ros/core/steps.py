@@ -1,6 +1,6 @@
 """The step grid t_k = t0 + k·h of a run: the one place its times are computed.
 
-The live nodes (ros/common.py), the offline sampled simulation and the rollout's governor steps all take t_k
+The live nodes (ros/gaas_node.py), the offline sampled simulation and the rollout's governor steps all take t_k
 from here, so that live equals offline to the last bit: t_k is always t0 + k * h in this order of operations.
 """
 

@@ -31,14 +31,13 @@ from .compat.lifecycle import answer_unavailable_transitions, given_parameter, p
 from .loop_publisher import LoopPublisher, unacknowledged
 from .messages import ERROR, diagnostics, status
 from .names import DIAGNOSTICS
-from .options import BY_NAME, LOOKAHEAD_MAX, Option, OptionError, governor_names
+from .options import BY_NAME, Option, OptionError, governor_names
 from .peer_certificates import PeerCertificates
 from .provenance import SourceGuards, gid_text
 from .qos import control_qos
 from .run_report import ReportPublisher, RunReport, rss_mb, status_name
 from .stopping import HURRY, STOP, Flag
 
-AHEAD_MAX = LOOKAHEAD_MAX    # lockstep: a stamp more steps ahead than the planner's largest lookahead is "from the future"
 KINDS = {str: ParameterType.PARAMETER_STRING, float: ParameterType.PARAMETER_DOUBLE,
          int: ParameterType.PARAMETER_INTEGER, bool: ParameterType.PARAMETER_BOOL}
 SUCCESS, FAILURE = TransitionCallbackReturn.SUCCESS, TransitionCallbackReturn.FAILURE
@@ -71,7 +70,7 @@ class GaasNode(LifecycleNode):
         super().__init__(name)
         self.stop, self.hurry = stop, hurry            # asked to stop; asked again (do not wait for slow readers)
         self.report = ReportPublisher(self)           # ~/run_report, published as the node leaves (close)
-        self.peers = PeerCertificates(self)
+        self.certificates = PeerCertificates(self)    # the peers' certificate_ids, asked once each
         answer_unavailable_transitions(self)
         self.finished = False                          # the run is over (complete, aborted or shut down)
         self.exit_code = 0
@@ -223,35 +222,6 @@ class GaasNode(LifecycleNode):
     def index_of(self, stamp_ns: int) -> int | None:
         """k with t_k = stamp (to 1 µs), or None."""
         return self.grid.index_of_stamp(stamp_ns)
-
-    def next_index(self, topic: str, stamp_ns: int, last: int) -> tuple[int | None, str]:
-        """(k, "") when the stamp may follow step `last` on a topic one sender steps along (lockstep:
-        exactly the next step; realtime: any newer one), else (None, the defect)."""
-        k, t = self.index_of(stamp_ns), stamp_ns * 1e-9
-        if k is None:
-            return None, f"{topic}: stamp t = {t:.9g} s is not on the step grid t0 + k·h"
-        if k <= last:
-            return None, (f"{topic}: stamp t = {t:.9g} s is not after the last step taken (t = "
-                          f"{self.time_of(last):.9g} s): duplicate or out of order")
-        if self.mode == "lockstep" and k != last + 1:
-            return None, (f"{topic}: stamp t = {t:.9g} s is from the future: the next step is "
-                          f"t = {self.time_of(last + 1):.9g} s")
-        return k, ""
-
-    def buffered_index(self, topic: str, stamp_ns: int, done: int, held: dict[int, dict[str, object]]
-                       ) -> tuple[int | None, str]:
-        """Lockstep, a sample held until its step comes: (k, "") for a stamp on the grid, not before step
-        `done`, not already in `held`, at most AHEAD_MAX steps ahead (the planner's lookahead); else (None,
-        the defect)."""
-        k, t = self.index_of(stamp_ns), stamp_ns * 1e-9
-        if k is None:
-            return None, f"{topic}: stamp t = {t:.9g} s is not on the step grid t0 + k·h (h = {self.step:g} s)"
-        if k < done or topic in held.get(k, {}):
-            return None, f"{topic}: stamp t = {t:.9g} s repeats a sample already received (duplicate or out of order)"
-        if k > done + AHEAD_MAX:
-            return None, (f"{topic}: stamp t = {t:.9g} s is from the future: more than {AHEAD_MAX} steps after the "
-                          f"step awaited (t = {self.time_of(done):.9g} s)")
-        return k, ""
 
     def reject(self, reason: str, t: float, label: str = "") -> None:
         """A message that cannot be used: logged and an ERROR on /diagnostics naming topic and defect."""

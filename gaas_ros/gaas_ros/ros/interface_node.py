@@ -32,6 +32,7 @@ from .gaas_node import GaasNode
 from .names import (ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, MODEL_MISMATCH, OUTPUT_ERROR, PLANT_INPUT,
                     PLANT_STATE, SIM_FUNCTION, node_of)
 from .node_main import run
+from .stamps import buffered_index
 from .compat.cdr import JointSample, float64
 from .messages import (ERROR, OK, WARN, AbstractInput, MessageError, decode, diagnostics, held_input, input_labels,
                        joint_state, parse_input, parse_jumps, state_labels, status, topic_labels, vector)
@@ -117,7 +118,7 @@ class Interface(GaasNode):
         """Offer plant/input once a planner on this certificate is heard on all three abstract topics; refuse
         the abstract samples while any publisher of them runs another certificate (an ERROR on /diagnostics
         naming both ids). A publisher without a certificate_id is reported (WARN), not refused."""
-        ids = self.peers.of_publishers(ABSTRACT_STATE)
+        ids = self.certificates.of_publishers(ABSTRACT_STATE)
         for peer, i in ids.items():
             if i == "" and peer not in self.unnamed:
                 self.unnamed.add(peer)
@@ -183,7 +184,7 @@ class Interface(GaasNode):
             if topic == PLANT_STATE:
                 self.realtime_step(stamp, value, held)
             return
-        k, defect = self.buffered_index(topic, stamp, self.monitor.count["steps"], self.pending)
+        k, defect = buffered_index(self.grid, topic, stamp, self.monitor.count["steps"], self.pending)
         if k is None:
             self.reject(defect)
         else:

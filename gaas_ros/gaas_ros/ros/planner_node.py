@@ -30,6 +30,7 @@ from ..core.rollout import AbstractRollout, IntervalBound, interval_bound, step_
 from .gaas_node import GaasNode
 from .names import ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, PLANT_STATE
 from .node_main import run
+from .stamps import next_index
 from .messages import (WARN, MessageError, decode, diagnostics, input_message, joint_state, jumps_message, state_labels,
                        status, topic_labels, vector)
 
@@ -92,7 +93,7 @@ class AbstractPlanner(GaasNode):
         try:
             msg = decode(data, PLANT_STATE, self.plant_labels)
             x = vector(msg, self.scenario.problem.concrete.n, PLANT_STATE)
-            k, defect = self.next_index(PLANT_STATE, msg.stamp, self.plant_k)
+            k, defect = next_index(self.grid, self.mode, PLANT_STATE, msg.stamp, self.plant_k)
         except MessageError as exc:
             k, defect = None, str(exc)
         if k is None:

@@ -19,20 +19,20 @@ import time
 
 import numpy as np
 from rclpy.clock import Clock as Clock_, ClockType
-from rclpy.qos import ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from ..core.plants import PlantError, make_plant
 from .compat.cdr import clock
 from .gaas_node import GaasNode
-from .names import ABSTRACT_INPUT, ABSTRACT_STATE, CLOCK, NODES, PLANT_INPUT, PLANT_STATE, node_of
+from .names import ABSTRACT_INPUT, ABSTRACT_STATE, CLOCK, PLANT_INPUT, PLANT_STATE
 from .node_main import run
-from .dds import lease_text
+from .stamps import buffered_index, next_index
 from .messages import (ERROR, OK, WARN, MessageError, decode, diagnostics, input_labels, joint_state, parse_input,
                        stamp_ns, state_labels, status, topic_labels, vector)
 from .run_report import ABORTED, COMPLETE, PHASE, RUNNING, latency_text, status_name
-from .timeouts import NAMING_GRACE
+from .latency import LatencyMeter
+from .plant_peers import PlantPeers
 
 STATUS = status_name("plant_simulator")
 
@@ -77,9 +77,8 @@ class PlantSimulator(GaasNode):
         self.pub_clock = self.loop_publisher(Clock, CLOCK, self.qos) if self.mode == "lockstep" else None
         self.last_step_wall = None
         self.started_wall: float | None = None  # monotonic time of the first step
-        self.short_since: float | None = None   # lockstep: since when plant/state has too few readers
-        self.sent: dict[int, float] = {}        # realtime: wall time each plant/state went out
-        self.latencies: list[float] = []        # realtime: plant/state publish → matching plant/input receive
+        self.peers = PlantPeers(self)
+        self.latency = LatencyMeter()           # realtime
 
     def activate(self) -> None:
         self.sub_input = self.create_loop_subscription(JointState, PLANT_INPUT, self.on_input, "interface")
@@ -94,36 +93,16 @@ class PlantSimulator(GaasNode):
         return self.finished
 
     # --- start-up -------------------------------------------------------------------------
-    def ready_subscribers(self) -> int:
-        """The plant/state readers that count towards `expected` before t0. Lockstep: the reliable ones in
-        the graph, and only once this writer has matched every reader the graph shows. A best-effort probe
-        (a test's Watch, `ros2 topic echo`) is no peer: counted, it could let the plant start before the
-        recorder had matched, and the keep-all writers do not hold for a late reader the samples written
-        before it matched."""
-        matched = self.pub_state.get_subscription_count()
-        if self.mode != "lockstep":
-            return matched
-        infos = self.get_subscriptions_info_by_topic(self.pub_state.topic_name)
-        if matched < len(infos):
-            return 0
-        return sum(1 for i in infos if i.qos_profile.reliability == ReliabilityPolicy.RELIABLE)
-
     def wait_for_peers(self) -> None:
         """t0 once every expected reader of plant/state and the interface's plant/input have matched, and an
         interface on this certificate (its certificate_id parameter) publishes plant/input. The interface
         offers plant/input only once it has heard a planner on its certificate (a link the plant cannot
         see); a recorder subscribes to plant/state only once it hears every other topic."""
-        subs = self.ready_subscribers()
+        subs = self.peers.ready_subscribers()
         pubs = self.sub_input.get_publisher_count()
-        # an interface reading plant/state is asked at once, before it offers plant/input (it does so last)
-        self.peers.ask({node_of(i)
-                               for i in self.get_subscriptions_info_by_topic(self.pub_state.topic_name)
-                               if i.node_name == "interface"})
-        ids = self.peers.of_publishers(PLANT_INPUT)
-        interfaces = [p for p, i in ids.items() if i == self.certified.id]
-        wrong = {p: i for p, i in ids.items() if i and i != self.certified.id}
-        if wrong and wrong != getattr(self, "wrong", None):
-            self.wrong = wrong
+        interfaces, wrong = self.peers.interfaces()
+        if wrong and wrong != self.peers.wrong:
+            self.peers.wrong = wrong
             text = "; ".join(f"{p} runs certificate {i}, this plant {self.certified.id}" for p, i in wrong.items())
             self.get_logger().error(f"not starting with {PLANT_INPUT} from another certificate: {text}")
             self.pub_diag.publish(diagnostics(self.time_of(0), [status(
@@ -131,7 +110,7 @@ class PlantSimulator(GaasNode):
         planner = all(s.get_publisher_count() >= 1 for s in self.sub_abstract)   # worst_case: x̂ and û heard
         if subs >= self.expected and pubs >= 1 and interfaces and planner and not wrong:
             self.waiting.cancel()
-            kind = "reliable subscribers" if self.mode == "lockstep" else "subscribers"   # ready_subscribers()
+            kind = "reliable subscribers" if self.mode == "lockstep" else "subscribers"   # PlantPeers
             self.get_logger().info(f"started: {subs} {kind} on {PLANT_STATE}, {self.steps} steps of {self.step:g} s")
             self.pub_diag.publish(diagnostics(self.time_of(0), [status(
                 STATUS, OK, f"running: {self.steps} steps of {self.step:g} s",
@@ -139,7 +118,7 @@ class PlantSimulator(GaasNode):
                  "certificate_id": self.certified.id})]))
             self.started_wall = time.monotonic()
             if self.mode == "lockstep":
-                self.peers = self.run_peers()
+                self.peers.known = self.peers.in_graph()
                 self.wait_said = 0.0
                 self.publish_step()
                 self.watchdog = self.create_timer(0.5, self.check_progress, clock=self.steady)
@@ -169,7 +148,7 @@ class PlantSimulator(GaasNode):
             self.pub_clock.publish(clock(stamp_ns(t)))
         self.last_step_wall = time.monotonic()
         if self.mode == "realtime":
-            self.sent[self.k] = self.last_step_wall
+            self.latency.sent_state(self.k)
 
     def on_input(self, data: bytes) -> None:
         try:
@@ -181,16 +160,14 @@ class PlantSimulator(GaasNode):
         if self.finished:
             return
         # realtime: newer than the input in force; lockstep: the input for the step awaited, t_k
-        k, defect = self.next_index(PLANT_INPUT, msg.stamp,
-                                    self.u_k if self.mode == "realtime" else self.k - 1)
+        k, defect = next_index(self.grid, self.mode, PLANT_INPUT, msg.stamp,
+                               self.u_k if self.mode == "realtime" else self.k - 1)
         if k is None:
             self.reject_input(defect)
             return
         if self.mode == "realtime":
             self.u, self.u_k, self.input_wall = u, k, time.monotonic()
-            sent = self.sent.pop(k, None)
-            if sent is not None:
-                self.latencies.append(time.monotonic() - sent)
+            self.latency.answered(k)
             return
         if self.k >= self.steps:
             self.get_logger().info(f"run complete: {self.steps} steps, t = {self.time_of(self.k):g}")
@@ -224,7 +201,7 @@ class PlantSimulator(GaasNode):
         if self.mode == "realtime":
             self.latest[topic] = value
             return
-        k, defect = self.buffered_index(topic, msg.stamp, self.k, self.abstract)
+        k, defect = buffered_index(self.grid, topic, msg.stamp, self.k, self.abstract)
         if k is None:
             self.reject_input(defect)
             return
@@ -289,37 +266,15 @@ class PlantSimulator(GaasNode):
             self.finish(0)
 
     # --- lockstep: the peers ------------------------------------------------------------------
-    def run_peers(self) -> dict[str, str]:
-        """The processes of the run on this node's loop topics (the graph): node → the topic it is on."""
-        peers = {}
-        for topic, infos in ((PLANT_STATE, self.get_subscriptions_info_by_topic(self.pub_state.topic_name)),
-                             (PLANT_INPUT, self.get_publishers_info_by_topic(self.sub_input.topic_name))):
-            for i in infos:
-                if i.node_name in NODES and i.node_name != self.get_name():
-                    peers.setdefault(node_of(i), topic)
-        return peers
-
     def check_peers(self) -> None:
         """End the run, ERROR naming them, if peers left the graph or plant/state has fewer readers than expected."""
-        now = self.run_peers()
-        self.peers.update(now)
-        left = {p: t for p, t in self.peers.items() if p not in now}
-        subs = self.pub_state.get_subscription_count()
-        if not left and subs >= self.expected:
-            self.short_since = None
+        left = self.peers.left()
+        if left is None:
             return
-        if not left:       # DDS unmatched a reader before the graph dropped its node: wait to name it
-            self.short_since = self.short_since or time.monotonic()
-            if time.monotonic() - self.short_since < NAMING_GRACE:
-                return
-        gone = ("; ".join(f"{p} (on {t})" for p, t in left.items())
-                or f"a reader (the ROS graph still lists {', '.join(sorted(now)) or 'none'})")
-        text = (f"{gone} left the run at t = {self.time_of(self.k):g} ({subs}/{self.expected} readers of "
-                f"{PLANT_STATE} matched): it exited, was killed, or was silent for longer than the DDS "
-                f"participant lease ({lease_text()}); ending the run")
+        text, gone = left
         self.get_logger().error(text)
         self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(
-            STATUS, ERROR, text, {"steps": self.k, "left": ", ".join(left)})]))
+            STATUS, ERROR, text, {"steps": self.k, "left": ", ".join(gone)})]))
         self.watchdog.cancel()
         self.finish(1)
 
@@ -341,18 +296,8 @@ class PlantSimulator(GaasNode):
     def reject_input(self, reason: str) -> None:
         self.reject(reason, self.time_of(self.k))
 
-    def latency(self) -> dict[str, float] | None:
-        """Realtime: p50/p99/max of the loop latency [ms] and the deadline misses (latency > step, or never
-        answered) of the steps taken; None before any input matched a published state."""
-        lat = np.array(self.latencies) * 1e3
-        if lat.size == 0:
-            return None
-        return {"p50_ms": float(np.percentile(lat, 50)), "p99_ms": float(np.percentile(lat, 99)),
-                "max_ms": float(lat.max()), "misses": int((lat > self.step * 1e3).sum()) + len(self.sent),
-                "steps": self.k}
-
     def report_sections(self) -> dict[str, dict[str, object]]:
-        lat = self.latency() if self.mode == "realtime" else None
+        lat = self.latency.summary(self.k, self.step) if self.mode == "realtime" else None
         return {} if lat is None else {"latency": lat}
 
     def stopped_early(self) -> None:
@@ -367,8 +312,8 @@ class PlantSimulator(GaasNode):
         if self.started_wall is not None:
             self.loop_s = time.monotonic() - self.started_wall      # the launcher's real-time factor
         if self.mode == "realtime":
-            self.sent.pop(self.k, None)                 # the last state needs no answer
-            self.get_logger().info(latency_text(self.latency()))
+            self.latency.sent.pop(self.k, None)         # the last state needs no answer
+            self.get_logger().info(latency_text(self.latency.summary(self.k, self.step)))
         self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(
             STATUS, OK if code == 0 else WARN, "run complete" if code == 0 else "run aborted",
             {PHASE: COMPLETE if code == 0 else ABORTED, "steps": self.k, "rejected": self.rejected,

@@ -8,7 +8,7 @@
   below bag; they import no rclpy, so they sit below ros too;
 * ros: gaas_ros/ros/ (nodes, messages, QoS, graph tools);
 * bag: gaas_ros/bag/ (recorder, reader, tools, recovery);
-* launcher: launcher.py, process_group.py, run_description.py, run_observer.py, run_summary.py and entry.py (the processes' entry points);
+* launcher: launcher.py, process_group.py, run_plan.py, run_description.py, run_observer.py, run_summary.py and entry.py (the processes' entry points);
   cli: cli.py. The package's __init__.py files belong to their directory's layer.
 
 Every import counts, at module level and inside functions (a function-level import runs when the
@@ -32,7 +32,7 @@ def layer(module: str) -> str:
     if len(parts) >= 2 and parts[1] in ("core", "ros", "bag"):
         return parts[1]
     if module in ("gaas_ros.launcher", "gaas_ros.run_description", "gaas_ros.run_observer", "gaas_ros.run_summary",
-                  "gaas_ros.process_group",
+                  "gaas_ros.process_group", "gaas_ros.run_plan",
                   "gaas_ros.entry"):
         return "launcher"      # the run description is shared by the launcher and the launch file; entry
                                # starts the nodes (ros) and the recorder (bag)

@@ -19,19 +19,19 @@ import time
 from pathlib import Path
 from typing import Mapping
 
-from .core.certified import certify
-from .core.errors import GaasError, InputError
-from . import run_summary
+from . import run_plan, run_summary
+from .core.errors import InputError
 from .process_group import Proc, ProcessGroup
-from .ros.run_report import COMPLETE, RunReport, delivered_counts
 from .ros.names import CLOCK
+from .ros.options import OPTIONS, checked
+from .ros.run_report import COMPLETE, RunReport, delivered_counts
 from .ros.timeouts import DRAIN, EXIT_GRACE, READY_TIMEOUT
-from .ros.options import OPTIONS, checked, governor_names
+from .run_description import LOOP, RECORDED, RECORDER_LAST, namespace
 from .run_summary import plant_text
-from .run_description import LOOP, RECORDED, RECORDER_LAST, namespace, parameters, recorder_arguments
 
 RECORDED_TOPICS = [spec.partition(":")[0] for spec in RECORDED]
-ASK_EVERY = 1.0     # s: a node's lifecycle state is asked (get_state) when no transition event said it this long
+RECORDER_WANTS = {mode: [t for t in RECORDED_TOPICS if t != RECORDER_LAST and (t != CLOCK or mode == "lockstep")]
+                  for mode in ("lockstep", "realtime")}    # the recorder is ready once subscribed to these
 
 
 class Launch:
@@ -51,38 +51,19 @@ class Launch:
         self.record, self.namespace, self.method = v["record"], v["namespace"], v["method"]
         self.ready_timeout, self.quiet, self.executor, self.lookahead = ready_timeout, quiet, v["executor"], v["lookahead"]
         self.json_output = json_output
-        self.governor = {k: v[k] for k in ("governor", "governor_margin", "governor_fraction") if v[k]}
         self.fail_on_violation = fail_on_violation
         self.group: ProcessGroup | None = None
         self.stopping = False
         self.observer = None
         self.loaded = None                              # the certified scenario (certified_scenario)
+        self.plan: run_plan.RunPlan | None = None
 
     def options(self, scenario: str | None = None) -> dict[str, object]:
         """This run as the run options of run_description.py (what gaas.launch.py takes)."""
         return {"scenario": scenario or self.scenario_path, **self.values}
 
     def commands(self, scenario: str, step: float | None = None) -> dict[str, list[str]]:
-        """The arguments of each process (after the executable): the loop nodes' --ros-args, the recorder's."""
-        opts = self.options(scenario)
-        params = parameters(opts)
-        params["plant_simulator"]["ready_timeout"] = float(self.ready_timeout)
-        out = {name: self._ros_args(params[name]) for name in LOOP}
-        rec = recorder_arguments(opts, scenario, {"method": self.method, "mode": self.mode,
-                                                  "step": str(step or self.step or "")})
-        if rec:
-            out["recorder"] = [*rec, *self._ros_args({})]
-        return out
-
-    # --- processes -------------------------------------------------------------------------
-    def _ros_args(self, params: dict[str, object]) -> list[str]:
-        args = ["--ros-args"]
-        for k, v in params.items():
-            args += ["-p", f"{k}:={v}"]
-        ns = namespace({"namespace": self.namespace})
-        if ns:
-            args += ["-r", f"__ns:={ns}"]
-        return args
+        return run_plan.commands(self.values, scenario, step, self.ready_timeout)
 
     def report(self, name: str) -> RunReport | None:
         return self.observer.reports.get(name) if self.observer is not None else None
@@ -92,13 +73,12 @@ class Launch:
         the plant already stepping (it starts only once its peers are active and matched)."""
         end = time.monotonic() + self.ready_timeout
         waiting: dict[str, str | None] = {p.name: None for p in self.procs}     # name → its last state seen
-        asked = {p.name: time.monotonic() for p in self.procs}
         while waiting and self.observer.started is None and self.observer.ended is None:
             for p in [p for p in self.procs if p.name in waiting]:
                 if p.popen.poll() is not None and not (p.code() == 0 and p.name in LOOP):   # (0: a short run, over)
                     raise RuntimeError(f"{p.name} exited with code {p.popen.returncode} before it was ready"
                                        + (f" (state: {waiting[p.name]})" if waiting[p.name] else ""))
-                state = self._readiness(p, asked)
+                state = "active" if p.code() == 0 else self.observer.readiness(p.name, RECORDER_WANTS[self.mode])
                 waiting[p.name] = state or waiting[p.name]
                 if state == "active":
                     del waiting[p.name]
@@ -109,45 +89,13 @@ class Launch:
                     f"{n} ({s or 'no lifecycle service yet'})" for n, s in waiting.items())))
             time.sleep(0.05)
 
-    def _readiness(self, p: Proc, asked: dict[str, float]) -> str | None:
-        """"active" once `p` is ready: a loop node by its transition events (get_state where none came for
-        ASK_EVERY), the recorder by its subscriptions in the graph, any loop node that exited 0 (its run is over)."""
-        if p.code() == 0:
-            return "active"
-        if p.name == "recorder":
-            wanted = [t for t in RECORDED_TOPICS if t != RECORDER_LAST and (t != CLOCK or self.mode == "lockstep")]
-            return "active" if self.observer.subscribed("recorder", wanted) else None
-        state = self.observer.states.get(p.name)
-        if state != "active" and time.monotonic() - asked[p.name] > ASK_EVERY:
-            asked[p.name] = time.monotonic()
-            state = self.observer.lifecycle_state(p.name) or state
-        return state
-
     # --- the run -----------------------------------------------------------------------------
     def certified_scenario(self, directory: str | None = None) -> str:  # noqa: ARG002  (kept for callers)
-        """Resolve the certificate once (core/certified.py: cached by scenario content, so the nodes read
-        the same one) and verify it; the nodes get a scenario with it in.
-
-        Raises (InputError, InfeasibleError, GaasError for a failed verdict) before any node starts.
-        """
-        c = certify(self.scenario_path, log=lambda text: print(f"gaas launch: {text}", file=sys.stderr, flush=True))
-        v = c.verification
-        if not v.passed:
-            raise GaasError(f"{self.scenario_path}: the certificate fails {v.failures()} "
-                            f"(`gaas verify {self.scenario_path}` shows every check); no node started")
-        self.certificate_id = c.id
-        self.step_check = (c.relation, v.bounds.initial_value)   # for warn_step
-        o = self.governor
-        flags = governor_names(lambda opt: opt.flag)
-        self.governor_options = c.scenario.governor.overridden(o.get("governor"), o.get("governor_margin"),
-                                                               o.get("governor_fraction"), flags)
-        self.governor_options.check_mode(self.mode, flags["margin"] if "governor_margin" in o else "governor.margin")
-        signal = c.scenario.disturbance_signal
-        if signal is not None and signal.state_dependent and self.method != "gaas":
-            raise InputError(f"{self.scenario_path}: disturbance.signal worst_case runs live with --method gaas only "
-                             "(the plant takes e and M from the gAAS certificate); `gaas compare` runs it per method")
-        self.loaded = c.scenario
-        return c.path
+        """Certify the scenario and check the options against it (run_plan.plan); the path the nodes get."""
+        self.plan = run_plan.plan(self.scenario_path, self.values,
+                                  lambda text: print(f"gaas launch: {text}", file=sys.stderr, flush=True))
+        self.loaded = self.plan.scenario
+        return self.plan.path
 
     @property
     def procs(self) -> list[Proc]:
@@ -189,10 +137,7 @@ class Launch:
         step = float(self.step or self.loaded.simulation.step)
         duration = float(self.duration or self.loaded.simulation.duration)
         self.warn_step(step)
-        if self.governor_options.measures and self.mode == "lockstep":
-            from .core.governor import governable_step
-
-            governable_step(self.step_check[0], step)
+        self.plan.check_step(step)
         if self.record:
             Path(self.record).parent.mkdir(parents=True, exist_ok=True)
         return scenario, step, duration
@@ -257,18 +202,9 @@ class Launch:
             time.sleep(0.02)
 
     def warn_step(self, step: float) -> None:
-        """Warn (stderr, not refuse) when the step is larger than the sampled-data certificate admits for the
-        run's jump fraction (core/governor.jump_fraction, which the planner and the interface use too); h* in
-        the text is for the smallest fraction the run could take (`auto`: 0, any f certified)."""
-        from .core.governor import jump_fraction
-        from .core.sampled import step_warning
-
-        relation, v0 = self.step_check
-        f, how = jump_fraction(relation, step, self.governor_options, v0)
-        text = step_warning(relation, v0, step, f, self.governor_options.fraction_to_certify())
-        if text:
-            print(f"gaas launch: warning: {text}; the planner and the interface use the jump fraction "
-                  f"f = {f:.3g}, {how}", file=sys.stderr, flush=True)
+        """Warn (stderr, not refuse) when the step is larger than the sampled-data certificate admits."""
+        if text := self.plan.step_warning(step):
+            print(f"gaas launch: warning: {text}", file=sys.stderr, flush=True)
 
     def supervise(self, plant: Proc) -> int:
         """Until the plant announces the end of the run on /diagnostics (or exits): 0 when it completed. A
@@ -296,7 +232,7 @@ class Launch:
         return run_summary.RunResult(
             self.method, self.mode, code, wall, duration, {p.name: p.report for p in self.procs if p.report},
             {p.name: p.code() for p in self.procs}, None if self.loaded is None else plant_text(self.loaded.plant),
-            getattr(self, "certificate_id", None), self.record, self.namespace)
+            self.plan.certificate_id if self.plan is not None else None, self.record, self.namespace)
 
 
 def _stdout_to_stderr() -> int:

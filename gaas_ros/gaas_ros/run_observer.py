@@ -24,6 +24,7 @@ from .ros.run_report import ENDED, PHASE, REPORT_QOS, RUNNING, RunReport, decode
 from .ros.timeouts import THREAD_JOIN
 
 PLANT_STATUS = status_name("plant_simulator")
+ASK_EVERY = 1.0     # s: a node's lifecycle state is asked (get_state) when no transition event said it this long
 
 
 class RunObserver:
@@ -38,6 +39,8 @@ class RunObserver:
         self.ended: str | None = None                # the plant's last phase: complete / aborted
         self.reports: dict[str, RunReport] = {}      # process → its run report
         self.states: dict[str, str] = {}             # node → the goal state of its last transition event
+        self.asked: dict[str, float] = {}            # node → when its get_state was last asked
+        self.created = time.monotonic()
         self.certificates: dict[str, str] = {}       # node → certificate_id, from their statuses
         # every entity before the spin thread starts: rclpy's executor is not safe against entities added
         # from another thread while it waits (the spin thread can die of it, and readiness would never be seen)
@@ -83,6 +86,17 @@ class RunObserver:
             print(f"gaas launch: observer: {exc}", file=sys.stderr, flush=True)
             return
         self.reports[report.node] = report
+
+    def readiness(self, name: str, recorder_topics: list[str]) -> str | None:
+        """"active" once `name` is ready: a loop node by its transition events (get_state where none said it for
+        ASK_EVERY), the recorder by its subscriptions to `recorder_topics` in the graph; else its state, if known."""
+        if name == "recorder":
+            return "active" if self.subscribed("recorder", recorder_topics) else None
+        state = self.states.get(name)
+        if state != "active" and time.monotonic() - self.asked.get(name, self.created) > ASK_EVERY:
+            self.asked[name] = time.monotonic()
+            state = self.lifecycle_state(name) or state
+        return state
 
     def lifecycle_state(self, node: str, timeout: float = 1.0) -> str | None:
         """The node's lifecycle state label ('unconfigured', 'active', …), None if its service does not

@@ -26,21 +26,19 @@ from std_msgs.msg import Float64
 from ..core import certificate as cf
 from ..core.baseline import baseline_certificate, baseline_rbar_max
 from ..core.governor import jump_fraction
-from ..core.monitor import Finding, Level, RelationMonitor
+from ..core.monitor import RelationMonitor
 from ..core.relation import Relation
 from .gaas_node import GaasNode
 from .names import (ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, MODEL_MISMATCH, OUTPUT_ERROR, PLANT_INPUT,
-                    PLANT_STATE, SIM_FUNCTION, node_of)
+                    PLANT_STATE, SIM_FUNCTION)
 from .node_main import run
+from .planner_watch import PlannerWatch
+from .relation_status import RelationStatus, levels
 from .stamps import buffered_index
 from .compat.cdr import JointSample, float64
-from .messages import (ERROR, OK, WARN, AbstractInput, MessageError, decode, diagnostics, held_input, input_labels,
-                       joint_state, parse_input, parse_jumps, state_labels, status, topic_labels, vector)
-from .run_report import status_name
+from .messages import (ERROR, WARN, AbstractInput, MessageError, decode, held_input, input_labels, joint_state,
+                       parse_input, parse_jumps, state_labels, topic_labels, vector)
 
-NAME = status_name("interface")
-STATUS_PERIOD = 0.25    # s (wall): an unchanged OK status is repeated at this period; faults go out at once
-PEER_PERIOD = 1.0       # s (wall): how often a running interface looks for abstract publishers that joined
 STALE_REPEAT = 5.0      # s (wall): lockstep repeats its "plant/state is stale" WARN at this period
 
 
@@ -82,80 +80,33 @@ class Interface(GaasNode):
         self.last_u: np.ndarray | None = None
         self.done = False
         self.count = dict(rejected=0, stale=0)          # the node's own; the relation's are the monitor's
-        self.statuses = 0                                # /diagnostics messages published
-        self.status_due, self.last_level = 0.0, None
+        self.relation_status = RelationStatus(self)      # its statuses on /diagnostics
         self.ulabels = topic_labels(PLANT_INPUT, self.m)
         self.names = {PLANT_STATE: state_labels(self.scenario),      # as published
                       ABSTRACT_STATE: topic_labels(ABSTRACT_STATE, self.nr), ABSTRACT_INPUT: input_labels(self.mr)}
-        self.pub_u = None                                # offered once the planner is heard and agrees (check_peers)
+        self.pub_u = None                                # offered once the planner is heard and agrees (PlannerWatch)
         self.pub_v = self.loop_publisher(Float64, SIM_FUNCTION, self.qos)
         self.pub_err = self.loop_publisher(Float64, OUTPUT_ERROR, self.qos)
         # the realized mismatch of each tested step, the smallest w̄ its residual is consistent with (docs/robustness.md);
         # offered always (a recorder matches every loop topic before the plant starts), written only with a disturbance
         self.pub_mismatch = self.loop_publisher(Float64, MODEL_MISMATCH, self.qos)
         self.assumed = problem.disturbance is not None
-        self.unnamed: set[str] = set()                   # abstract publishers without a certificate_id (reported)
-        self.refusing = ""                               # why abstract samples are refused ("" : accepted)
-        self.held: list[tuple[str, bytes]] = []          # samples that came before plant/input was offered
+        self.planners = PlannerWatch(self)               # who may drive it, and what it holds until then
 
     def activate(self) -> None:
         self.subs = {topic: self.create_loop_subscription(
-            JointState, topic, lambda data, t=topic: self.receive(t, data),
+            JointState, topic, lambda data, t=topic: self.planners.receive(t, data),
             "plant_simulator" if topic == PLANT_STATE else "abstract_planner")
             for topic in (PLANT_STATE, ABSTRACT_STATE, ABSTRACT_INPUT, ABSTRACT_JUMPS)}
         # The plant starts once plant/input is offered: that waits here until the planner's topics have
         # matched (the plant cannot see this link; discovery may take a FastDDS re-announcement, ~3 s)
         # and the planner runs the same certificate.
         steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.peer_timer = self.create_timer(0.02, self.check_peers, clock=steady)
+        self.planners.timer = self.create_timer(0.02, self.planners.check, clock=steady)
         self.create_timer(self.stale_timeout / 2, self.check_plant_alive, clock=steady)
 
     def run_complete(self) -> bool:
         return self.activated and self.done
-
-    # --- peers: one certificate per run -------------------------------------------------------
-    def check_peers(self) -> None:
-        """Offer plant/input once a planner on this certificate is heard on all three abstract topics; refuse
-        the abstract samples while any publisher of them runs another certificate (an ERROR on /diagnostics
-        naming both ids). A publisher without a certificate_id is reported (WARN), not refused."""
-        ids = self.certificates.of_publishers(ABSTRACT_STATE)
-        for peer, i in ids.items():
-            if i == "" and peer not in self.unnamed:
-                self.unnamed.add(peer)
-                self.publish_status(self.time_of(self.monitor.count["steps"]), float("nan"), float("nan"),
-                                    [(WARN, f"{peer} publishes {ABSTRACT_STATE} without a certificate_id parameter: "
-                                            "its certificate cannot be compared")], True)
-        wrong = {p: i for p, i in ids.items() if i and i != self.certified.id}
-        reason = "; ".join(f"{p} runs certificate {i}, this interface {self.certified.id}" for p, i in wrong.items())
-        if reason and reason != self.refusing:
-            self.get_logger().error(f"refusing the abstract samples: {reason}")
-            self.publish_status(self.time_of(self.monitor.count["steps"]), float("nan"), float("nan"),
-                                [(ERROR, f"certificate mismatch: {reason}; abstract samples refused")], True)
-        self.refusing = reason
-        if self.pub_u is not None or wrong:
-            return
-        planners = {p for p, i in ids.items() if i == self.certified.id}
-        topics = (ABSTRACT_STATE, ABSTRACT_INPUT, ABSTRACT_JUMPS)
-        heard = planners and all(self.subs[t].get_publisher_count() >= 1 and planners <= {
-            node_of(i)
-            for i in self.get_publishers_info_by_topic(self.resolve_topic_name(t))} for t in topics)
-        if heard:
-            self.pub_u = self.loop_publisher(JointState, PLANT_INPUT, self.qos)
-            self.peer_timer.cancel()          # from now on a slower look for planners that join later
-            self.create_timer(PEER_PERIOD, self.check_peers, clock=Clock(clock_type=ClockType.STEADY_TIME))
-            self.get_logger().info(f"abstract inputs matched: {', '.join(sorted(planners))} on certificate "
-                                   f"{self.certified.id}; offering {PLANT_INPUT}")
-            held, self.held = self.held, []
-            for t, data in held:
-                self.receive(t, data)
-
-    def receive(self, topic: str, data: bytes) -> None:
-        if topic != PLANT_STATE and self.refusing:
-            self.reject(f"{topic}: sample refused: {self.refusing}")
-        elif self.pub_u is None:
-            self.held.append((topic, data))
-        else:
-            self.on_message(topic, data)
 
     # --- input -----------------------------------------------------------------------------
     def on_message(self, topic: str, data: bytes) -> None:
@@ -178,9 +129,9 @@ class Interface(GaasNode):
             self.latest[topic] = (time.monotonic(), value)
             if topic == ABSTRACT_JUMPS and value:
                 x = self.latest.get(PLANT_STATE, (0.0, None))[1]      # measured with the latest x, if any
-                found = self.levels(self.monitor.check_jumps(value, None if x is None else lambda _t: x))
+                found = levels(self.monitor.check_jumps(value, None if x is None else lambda _t: x))
                 if found:               # said at once: the next plant/state may be long in coming, or never come
-                    self.publish_status(stamp * 1e-9, float("nan"), float("nan"), found, True)
+                    self.relation_status.say(stamp * 1e-9, found)
             if topic == PLANT_STATE:
                 self.realtime_step(stamp, value, held)
             return
@@ -231,10 +182,10 @@ class Interface(GaasNode):
         k = self.index_of(stamp)
         previous, self.previous = self.previous, (k, x)
         if self.assumed and held is not None and k is not None and previous and previous[0] == k - 1:
-            found = self.levels(self.monitor.assume(t, x, (self.step, previous[1], held), k))
+            found = levels(self.monitor.assume(t, x, (self.step, previous[1], held), k))
             self.publish_mismatch(t)
             if found:
-                self.publish_status(t, float("nan"), float("nan"), found, True)
+                self.relation_status.say(t, found)
         if ABSTRACT_STATE not in self.latest or ABSTRACT_INPUT not in self.latest:
             return
         self.done = k is not None and k >= self.steps
@@ -246,7 +197,7 @@ class Interface(GaasNode):
             self.pub_u.publish(joint_state(t, u, self.ulabels))
             text = (f"abstract samples are stale: {age:.3f} s old > stale_timeout {self.stale_timeout:g} s; "
                     + ("holding the last valid u" if hold else "applying u = 0"))
-            self.publish_status(t, float("nan"), float("nan"), [(ERROR, text)], True)
+            self.relation_status.say(t, [(ERROR, text)])
             return
         self.apply(t, x, self.latest[ABSTRACT_STATE][1], self.latest[ABSTRACT_INPUT][1], None, [])
 
@@ -266,12 +217,7 @@ class Interface(GaasNode):
             done = self.monitor.count["steps"]
             text = (f"plant/state is stale: no sample for {age:.3f} s > stale_timeout {self.stale_timeout:g} s"
                     + ("" if self.mode == "realtime" else f" (lockstep: waiting for t = {self.time_of(done):.9g} s)"))
-            self.publish_status(self.time_of(done), float("nan"), float("nan"), [(level, text)], True)
-
-    @staticmethod
-    def levels(findings: list[Finding]) -> list[tuple[int, str]]:
-        """The monitor's findings as diagnostic levels."""
-        return [(ERROR if f.level is Level.ERROR else WARN, f.text) for f in findings]
+            self.relation_status.say(self.time_of(done), [(level, text)])
 
     def apply(self, t: float, x, xhat, inp: AbstractInput, jumps, faults: list[tuple[int, str]],
               final: bool = False) -> None:
@@ -290,7 +236,7 @@ class Interface(GaasNode):
             self.publish_mismatch(t)
         if finite:
             self.last_u = u
-        self.publish_status(t, r.V, r.output_error, faults + self.levels(r.findings), final)
+        self.relation_status.publish(t, r.V, r.output_error, faults + levels(r.findings), final)
 
     def publish_mismatch(self, t: float) -> None:
         """The realized mismatch of the step to t, if it was tested (docs/robustness.md, (R6))."""
@@ -298,30 +244,8 @@ class Interface(GaasNode):
         if a is not None and a.t == t:
             self.pub_mismatch.publish(float64(a.mismatch))
 
-    def publish_status(self, t: float, V: float, err: float, faults: list[tuple[int, str]], force: bool) -> None:
-        """A status on every fault, on every change of level, at the last step and every STATUS_PERIOD."""
-        level = max([OK] + [f[0] for f in faults])
-        for lvl, text in faults:        # one call site per severity: rclpy refuses a severity change at a site
-            if lvl == ERROR:
-                self.get_logger().error(text)
-            else:
-                self.get_logger().warning(text)
-        now = time.monotonic()
-        if not (faults or force or level != self.last_level or now >= self.status_due):
-            return
-        self.status_due, self.last_level = now + STATUS_PERIOD, level
-        self.statuses += 1
-        message = "; ".join(f[1] for f in faults) or f"relation holds: margin ε − V_g = {self.eps - V:.6g}"
-        values = {"method": self.method, "t": t, "V_g": V, "output_error": err, "epsilon": self.eps,
-                  "input_bound": self.b, "margin": self.eps - V, **self.monitor.count, **self.count}
-        if self.assumed:                       # the assumption test beside its bound (docs/robustness.md, (R6))
-            last = self.monitor.last_assumption()
-            values.update(w_bar=self.problem.w_bar, model_mismatch=last.mismatch if last else 0.0,
-                          mismatch_steps=self.monitor.mismatch_steps)
-        self.pub_diag.publish(diagnostics(t, [status(f"{NAME} relation", level, message, values)]))
-
     def reject(self, reason: str) -> None:
-        self.statuses += 1
+        self.relation_status.published += 1      # GaasNode.reject publishes one
         super().reject(reason, self.time_of(self.monitor.count["steps"]), " input")
         self.count["rejected"] = self.rejected
 
@@ -330,7 +254,8 @@ class Interface(GaasNode):
         self.count["rejected"] = self.rejected
 
     def summary(self) -> dict[str, object]:
-        return {"method": self.method, "epsilon": self.eps, "input_bound": self.b, "statuses": self.statuses,
+        return {"method": self.method, "epsilon": self.eps, "input_bound": self.b,
+                "statuses": self.relation_status.published,
                 **self.monitor.summary(), **self.count}
 
     def report_sections(self) -> dict[str, dict[str, object]]:

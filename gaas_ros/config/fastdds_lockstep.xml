@@ -5,7 +5,7 @@
      heartbeat period. The lease: FastDDS drops a participant it has not heard from for this long (default 20 s); a
      stopped reader (SIGSTOP, a debugger) would be dropped, the keep-all writers would stop waiting for it
      and lockstep would lose data. With 600 s a stall up to 10 min is waited out; a longer one
-     unmatches the reader and the plant ends the run with an ERROR naming it (ros/common.py).
+     unmatches the reader and the plant ends the run with an ERROR naming it (ros/plant_peers.py).
      Transports stay the defaults (shared memory and UDP); ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
      still applies on top. -->
 <dds xmlns="http://www.eprosima.com">
@@ -32,7 +32,7 @@
     </participant>
     <!-- Start-up and stop, separate from the lease above: a reliable writer's heartbeat every
          50 ms instead of FastDDS's 3 s. A reader acknowledges only when it gets a heartbeat, so a node
-         waiting at exit for its readers' acknowledgements (ros/common.py: unacknowledged) would wait up to 3 s
+         waiting at exit for its readers' acknowledgements (ros/loop_publisher.py: unacknowledged) would wait up to 3 s
          for samples the readers already have; a lost sample is repaired at this period too. -->
     <data_writer profile_name="gaas_ros_writer" is_default_profile="true">
       <times>

@@ -60,6 +60,8 @@ def run_node(name: str, argv: list[str] | None = None) -> int:
         print(help_text(name))
         return 0
     main = _main(name)
+    if stopping.STOP.is_set():                    # stopped during the imports: no DDS participant to make
+        return stopping.leave(0)
     if name == "recorder":                        # its main takes the arguments without the program name
         return stopping.leave(main(None if argv is None else argv[1:]))
     return stopping.leave(main(argv))

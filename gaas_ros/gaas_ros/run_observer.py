@@ -18,7 +18,7 @@ from lifecycle_msgs.srv import GetState
 from rclpy.executors import SingleThreadedExecutor
 
 from .ros.dds import use_profile
-from .ros.qos import control_qos
+from .ros.qos import diagnostics_qos
 from .ros.names import DIAGNOSTICS
 from .ros.run_report import ENDED, PHASE, REPORT_QOS, RUNNING, RunReport, decode, report_topic, status_name
 from .ros.timeouts import THREAD_JOIN
@@ -45,7 +45,7 @@ class RunObserver:
         # every entity before the spin thread starts: rclpy's executor is not safe against entities added
         # from another thread while it waits (the spin thread can die of it, and readiness would never be seen)
         self.clients = {n: self.node.create_client(GetState, f"{n}/get_state") for n in nodes}
-        self.node.create_subscription(DiagnosticArray, DIAGNOSTICS, self.on_diagnostics, control_qos(100, mode))
+        self.node.create_subscription(DiagnosticArray, DIAGNOSTICS, self.on_diagnostics, diagnostics_qos(100, mode))
         for name in nodes:      # rcl_lifecycle's publisher: reliable, volatile, depth 10
             self.node.create_subscription(TransitionEvent, f"{name}/transition_event",
                                           lambda m, n=name: self.states.__setitem__(n, m.goal_state.label), 10)

@@ -5,7 +5,8 @@ descriptions), the same nodes with the same parameters and the same recorded top
 gaas_ros/run_description.py. The nodes are managed (lifecycle) nodes with autostart; each finds the
 run's certificate in the shared cache (one synthesis per scenario) and verifies it. The launch ends
 when the three nodes of the loop have exited (each does when the run completes), or at once when the
-plant fails; the recorder is then stopped with SIGINT and finalizes its file.
+plant fails; the recorder is then stopped with SIGINT and finalizes its file. Ctrl-C at any moment, start-up
+included, ends every process by itself with 0 (the prefix: ros/stopping.py).
 """
 
 import os
@@ -18,6 +19,7 @@ from launch.events import Shutdown
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
+from gaas_ros.ros.stopping import LAUNCH_PREFIX
 from gaas_ros.run_description import LOOP, OPTIONS, namespace, parameters, recorder_arguments
 
 
@@ -30,9 +32,11 @@ def _nodes(context):
     if record:
         os.makedirs(os.path.dirname(os.path.abspath(values["record"])), exist_ok=True)
         actions.append(Node(package="gaas_ros", executable="recorder", name="recorder", namespace=ns,
-                            output="screen", arguments=record))
+                            output="screen", arguments=record, prefix=LAUNCH_PREFIX, exec_name="recorder"))
+    # prefix: each process starts with SIGINT/SIGTERM blocked until its handlers are in (ros/stopping.py), so
+    # a Ctrl-C during the interpreter's start-up only asks it to stop; exec_name keeps launch's label (not "env")
     loop = [Node(package="gaas_ros", executable=name, name=name, namespace=ns, output="screen",
-                 parameters=[params[name]]) for name in LOOP]
+                 parameters=[params[name]], prefix=LAUNCH_PREFIX, exec_name=name) for name in LOOP]
     exited = set()
 
     def on_exit(event, _context):

@@ -52,7 +52,10 @@ class Probe:
         ids = {"configure": Transition.TRANSITION_CONFIGURE, "activate": Transition.TRANSITION_ACTIVATE,
                "deactivate": Transition.TRANSITION_DEACTIVATE, "cleanup": Transition.TRANSITION_CLEANUP}
         req = ChangeState.Request()
-        req.transition.id = ids[label]
+        if label == "shutdown":          # one label, three transitions (from each primary state)
+            req.transition.label = label
+        else:
+            req.transition.id = ids[label]
         return self.call(ChangeState, f"/{node}/change_state", req, timeout=300).success
 
     def parameter(self, node: str, name: str):

@@ -4,7 +4,7 @@ The launch package is not installable here: the launch file runs against the sta
 tests/test_launch_description.py, and each Node it asks for is started the way launch_ros (jazzy,
 launch_ros/actions/node.py) does it:
 
-* the command: the executable found in the package's lib directory (ExecutableInPackage: `which` in
+* the command: the Node's `prefix` (shlex-split), the executable found in the package's lib directory (ExecutableInPackage: `which` in
   <prefix>/lib/gaas_ros, where setup.cfg installs the console scripts; here the venv's bin, beside the
   interpreter), then `arguments`, then `--ros-args`, `-r __node:=NAME`, `-r __ns:=/NS` (only with a
   namespace), and `--params-file FILE` for each parameter dictionary;
@@ -20,6 +20,7 @@ launch_ros/actions/node.py) does it:
 
 from __future__ import annotations
 
+import shlex
 import shutil
 import signal
 import subprocess
@@ -75,7 +76,8 @@ def node_command(node, directory: Path) -> list[str]:
     kw = node.kwargs
     executable = shutil.which(kw["executable"], path=str(Path(sys.executable).parent))
     assert executable, f"no console script {kw['executable']} beside {sys.executable}"
-    command = [executable, *(str(a) for a in kw.get("arguments") or []), "--ros-args"]
+    prefix = shlex.split(kw["prefix"]) if kw.get("prefix") else []      # launch: shlex-split, then the command
+    command = [*prefix, executable, *(str(a) for a in kw.get("arguments") or []), "--ros-args"]
     if kw.get("name") is not None:
         command += ["-r", f"__node:={kw['name']}"]
     if absolute(kw.get("namespace")) is not None:

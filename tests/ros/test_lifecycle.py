@@ -26,10 +26,7 @@ def test_configure_activate_run_and_no_node_subscribes_to_clock():
         names = probe.parameter_names("interface")
         assert {"autostart", "scenario", "mode", "duration", "step", "method", "governor"} <= set(names)
         assert "certificate_id" not in names                        # set by configure
-        for n in LOOP:
-            assert probe.transition(n, "configure"), procs[n].output
-        assert {n: probe.state(n) for n in LOOP} == {n: "inactive" for n in LOOP}
-        ids = {n: probe.parameter(n, "certificate_id") for n in LOOP}
+        ids = configure_cleanup_configure(probe, procs)
         assert len(set(ids.values())) == 1 and len(ids["interface"]) == 16, ids
         assert not probe.transition("interface", "deactivate")       # only active → inactive exists
         for n in LOOP:
@@ -49,6 +46,82 @@ def test_configure_activate_run_and_no_node_subscribes_to_clock():
                 p.stop()
     assert codes == {n: 0 for n in LOOP}, {n: p.output for n, p in procs.items()}
     assert "run complete: 30 steps" in procs["plant_simulator"].output
+
+
+def configure_cleanup_configure(probe: Probe, procs: dict) -> dict[str, str]:
+    """configure → cleanup → configure on every node, the state and certificate_id checked after each; the
+    certificate ids of the second configure (equal to the first's)."""
+    for n in LOOP:
+        assert probe.transition(n, "configure"), procs[n].output
+    assert {n: probe.state(n) for n in LOOP} == {n: "inactive" for n in LOOP}
+    first = {n: probe.parameter(n, "certificate_id") for n in LOOP}
+    for n in LOOP:
+        assert probe.transition(n, "cleanup"), procs[n].output
+    assert {n: probe.state(n) for n in LOOP} == {n: "unconfigured" for n in LOOP}
+    assert not [n for n in LOOP if "certificate_id" in probe.parameter_names(n)]
+    for n in LOOP:
+        assert probe.transition(n, "configure"), procs[n].output
+    assert {n: probe.state(n) for n in LOOP} == {n: "inactive" for n in LOOP}
+    again = {n: probe.parameter(n, "certificate_id") for n in LOOP}
+    assert again == first, (first, again)
+    return again
+
+
+def test_every_transition_and_shutdown_from_each_state():
+    """The standard transitions as `ros2 lifecycle set` sends them, on the three nodes of a run: configure,
+    cleanup and configure again; activate (the run starts); deactivate, the plant first (the run ends: a
+    second activate is refused); cleanup, configure, activate (a new run from t0, nothing of the first one
+    rejected); then shutdown from active (the interface), inactive (the planner, deactivated) and
+    unconfigured (the plant, deactivated and cleaned up), each process ending 0."""
+    from rosproc import Watch
+
+    domain = unique_domain()
+    params = {"scenario": CONFIG / "case_study_1.yaml", "duration": 100000.0, "autostart": "false"}
+    procs = {n: ros2_run(n, params, domain) for n in LOOP}
+    order = ("plant_simulator", "interface", "abstract_planner")      # the plant first: its readers stay
+    probe, watch = Probe(domain), Watch(domain)
+
+    def walk(label: str, state: str, nodes=order) -> None:
+        for n in nodes:
+            assert probe.transition(n, label), (n, label, procs[n].output)
+        assert {n: probe.state(n) for n in nodes} == {n: state for n in nodes}, label
+
+    def running() -> int:
+        return sum(st.message.startswith("running") for st in list(watch.statuses))
+
+    try:
+        configure_cleanup_configure(probe, procs)
+        walk("activate", "active", reversed(order))
+        assert watch.until(lambda: running() == 1, 120), {n: p.output for n, p in procs.items()}
+        assert watch.wait_sim_time(0.5, 120)
+        walk("deactivate", "inactive")
+        assert not probe.transition("interface", "activate")           # a deactivated run is not resumed
+        assert probe.state("interface") == "inactive"
+        walk("cleanup", "unconfigured")
+        assert not [n for n in LOOP if "certificate_id" in probe.parameter_names(n)]
+        watch.t = -1.0                     # the first run's writers are gone: what comes now is the second's
+        walk("configure", "inactive")
+        ids = {n: probe.parameter(n, "certificate_id") for n in LOOP}
+        assert len(set(ids.values())) == 1 and len(ids["interface"]) == 16, ids
+        walk("activate", "active", reversed(order))
+        assert watch.until(lambda: running() == 2, 120), {n: p.output for n, p in procs.items()}
+        assert watch.wait_sim_time(0.5, 120)
+        walk("deactivate", "inactive", ("plant_simulator", "abstract_planner"))
+        walk("cleanup", "unconfigured", ("plant_simulator",))
+        for n in LOOP:
+            assert probe.transition(n, "shutdown"), procs[n].output
+        codes = {n: p.wait(120) for n, p in procs.items()}
+    finally:
+        watch.close()
+        probe.close()
+        for p in procs.values():
+            if p.popen.poll() is None:
+                p.stop()
+    assert codes == {n: 0 for n in LOOP}, {n: p.output for n, p in procs.items()}
+    for n, state in (("plant_simulator", "unconfigured"), ("abstract_planner", "inactive"), ("interface", "active")):
+        assert f"shutdown from {state}" in procs[n].output, procs[n].output
+    everything = "".join(p.output for p in procs.values())
+    assert "Traceback" not in everything and "rejected:" not in everything, everything
 
 
 def test_a_failing_certificate_leaves_the_node_unconfigured(tmp_path):

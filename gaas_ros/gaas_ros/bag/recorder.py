@@ -1,8 +1,12 @@
 """Recorder: raw CDR subscriptions written to rosbag2-compatible MCAP (the README, "Recordings").
 
 The bytes are the ones raw subscriptions deliver (not re-serialized: in these wheels
-serialize_message pads the buffer). log_time = receive time, publish_time = the publisher's source
-timestamp. Chunks are flushed every FLUSH_PERIOD, so a crash loses at most that much (`gaas bag recover`
+serialize_message pads the buffer). publish_time = the publisher's source timestamp (wall clock), as
+rosbag2 writes it. log_time = the receive time (wall clock); in lockstep (`--expect lockstep`) with /clock
+recorded, the simulated time at receipt instead, as `ros2 bag record --use-sim-time` writes it: the latest
+/clock received (0 before the first, as ROS time before any /clock), so that a recording's timeline is its
+simulated run and its messages stay in non-decreasing log_time (MCAP readers rely on it). A message that
+arrives before its step's /clock (the plant publishes plant/state first) is logged at the step before. Chunks are flushed every FLUSH_PERIOD, so a crash loses at most that much (`gaas bag recover`
 salvages the rest). On SIGINT/SIGTERM the executor is drained of every message already received, then the
 file is finalized (summary, statistics, indexes). The drain ends once nothing has arrived for RECORDER_QUIET;
 with `--reports NODE,…` (the launcher's) it reads those nodes' run reports (ros/run_report.py): once every one
@@ -39,19 +43,21 @@ from rclpy.node import Node  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticStatus  # noqa: E402
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 
+from ..ros.compat.cdr import CdrError, decode_clock  # noqa: E402
 from ..ros.message_types import message_class  # noqa: E402
+from ..ros.names import CLOCK  # noqa: E402
 from .definitions import full_definition  # noqa: E402
 from ..ros.compat.teardown import bounded_shutdown  # noqa: E402
 from ..ros.run_report import rss_mb  # noqa: E402
 from ..ros.compat.lean import spin_loop  # noqa: E402
-from ..ros.qos import control_qos  # noqa: E402
+from ..ros.qos import offered_qos  # noqa: E402
 from ..ros.run_report import REPORT_QOS, ReportPublisher, RunReport, decode, delivered_counts  # noqa: E402
 from ..ros.stopping import STOP, install  # noqa: E402
 from ..ros.timeouts import DRAIN, RECORDER_QUIET  # noqa: E402
 from .reader import METADATA  # noqa: E402
 
 BATCH_PERIOD = 0.005    # s: after a wake that recorded something, let samples gather (taken all at once, one
-                        # wake instead of one per sample; log_time is DDS's reception time, so unchanged)
+                        # wake instead of one per sample; the reception time is DDS's, so unchanged)
 FLUSH_PERIOD = 0.25     # s: chunks are closed and written at least this often (see bag/recover.py)
 
 DEFAULT_DEPTH = 1000
@@ -103,6 +109,10 @@ class Recorder(Node):
         self.output = output
         self.closed = False
         self.matched: set[str] = set()
+        self.clock_topic = self.resolve(CLOCK)
+        recorded = discover or self.clock_topic in {self.resolve(t) for t in topics}
+        self.sim_time = expect == "lockstep" and recorded    # log_time from /clock (the module's docstring)
+        self.sim_ns = 0                                       # the latest /clock received, ns
         steady = Clock(clock_type=ClockType.STEADY_TIME)   # with use_sim_time, ROS-clock timers wait for /clock
         # every 20 ms while a wanted topic is not subscribed (the plant waits for plant/state's last reader), then
         # no more; discovering every topic: every 100 ms for the whole run
@@ -151,7 +161,7 @@ class Recorder(Node):
         durable = all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)
         reliable = all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
         if not offered:                           # what our nodes will offer in this mode
-            ref = control_qos(1, self.expect)
+            ref = offered_qos(topic, self.expect)
             durable = ref.durability == DurabilityPolicy.TRANSIENT_LOCAL
             reliable = ref.reliability == ReliabilityPolicy.RELIABLE
         # KEEP_ALL, so nothing that arrived is dropped here. (A keep-last writer still overwrites what the
@@ -198,12 +208,22 @@ class Recorder(Node):
             return
         received = int(info.get("received_timestamp") or time.time_ns())
         source = int(info.get("source_timestamp") or received)
-        self.writer.add_message(channel_id=channel, log_time=received, data=bytes(data), publish_time=source,
-                                sequence=self.counts[topic])
+        if topic == self.clock_topic and self.sim_time:
+            self.advance_clock(data)
+        self.writer.add_message(channel_id=channel, log_time=self.sim_ns if self.sim_time else received,
+                                data=bytes(data), publish_time=source, sequence=self.counts[topic])
         self.counts[topic] += 1
         self.written += 1
         self.unflushed += 1
         self.check_sequence(topic, int(info.get("publication_sequence_number") or 0))
+
+    def advance_clock(self, data: bytes) -> None:
+        """The simulated time from a /clock sample; never back (log_time stays non-decreasing)."""
+        try:
+            self.sim_ns = max(self.sim_ns, decode_clock(data))
+        except CdrError as exc:
+            self.get_logger().warning(f"{self.clock_topic}: a sample does not decode ({exc}); log_time keeps "
+                                      f"{self.sim_ns} ns")
 
     def check_sequence(self, topic: str, sn: int) -> None:
         """A writer numbers its samples 1, 2, 3, ... (DDS sequence numbers). With one writer on the topic a

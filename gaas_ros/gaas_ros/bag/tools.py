@@ -78,15 +78,16 @@ def play(path: str, rate: float = 1.0, topics: list[str] | None = None, clock: b
         time.sleep(delay)                                   # let subscribers discover us
         start_wall, start_log, n = None, None, 0
         for rec in records(path, list(pubs)):
-            if start_wall is None:
-                start_wall, start_log = time.monotonic(), rec.log_time
-            due = start_wall + (rec.log_time - start_log) / 1e9 / rate
-            while (wait := due - time.monotonic()) > 0:
-                time.sleep(min(wait, 0.05))
+            if start_wall is not None:
+                due = start_wall + (rec.log_time - start_log) / 1e9 / rate
+                while (wait := due - time.monotonic()) > 0:
+                    time.sleep(min(wait, 0.05))
             if clock_pub is not None:
                 clock_pub.publish(Clock(clock=to_time(rec.log_time / 1e9)))
             pubs[rec.topic].publish(rec.data)               # the recorded CDR bytes as they are
             n += 1
+            if start_wall is None:      # the schedule starts once the first message is out: none goes early
+                start_wall, start_log = time.monotonic(), rec.log_time
         time.sleep(0.3)
         print(f"played {n} messages on {len(pubs)} topics")
     finally:

@@ -5,7 +5,11 @@ Lifecycle (rclpy.lifecycle, the standard services: `ros2 lifecycle get /interfac
       synthesis per scenario content, cached) and verify it; a failing certificate leaves the node
       unconfigured with an ERROR naming the failed checks. The certificate's id is then the read-only
       parameter `certificate_id` and is on /diagnostics.
+  inactive --cleanup--> unconfigured: the publishers and certificate_id are removed; configure may follow again.
   inactive --activate--> active: the run (subscriptions and timers are created here).
+  active --deactivate--> inactive: the run ends (its subscriptions, timers and clients are destroyed; the
+      peers wait for it). It is not resumed: activate is refused until cleanup and configure start a new run
+      (a lifecycle manager cycles all three nodes, the plant first).
   any --shutdown--> finalized: the node ends.
 Parameter `autostart` (default true): configure and activate at once, so that a plain `ros2 run` works
 alone; a configure that fails then ends the process with exit code 2. A node whose run completed (its
@@ -27,14 +31,14 @@ from ..core.certified import Certified, Stopped, certify
 from ..core.errors import GaasError, InputError
 from ..core.scenario import Scenario
 from ..core.steps import StepGrid
-from .compat.lifecycle import answer_unavailable_transitions, given_parameter, parameter_event_publisher
+from .compat.lifecycle import answer_unavailable_transitions, given_parameter, undeclare_own
 from .loop_publisher import LoopPublisher, unacknowledged
 from .messages import ERROR, diagnostics, status
 from .names import DIAGNOSTICS
 from .options import BY_NAME, Option, OptionError, governor_names
 from .peer_certificates import PeerCertificates
 from .provenance import SourceGuards, gid_text
-from .qos import control_qos
+from .qos import control_qos, diagnostics_qos
 from .run_report import ReportPublisher, RunReport, rss_mb, status_name
 from .stopping import HURRY, STOP, Flag
 
@@ -76,7 +80,10 @@ class GaasNode(LifecycleNode):
         self.exit_code = 0
         self.loop_s: float | None = None               # the plant: wall time of its loop, in the run report
         self.configured_error = ""                     # why the last configure failed
-        self.activated = False
+        self.activated = False                         # activated at least once (close() reports the runs)
+        self.before_configure: set[object] = set(self.publishers)   # the publishers before configure
+        self.before_run: set[object] | None = None     # active: the entities that existed before activate
+        self.run_ended = False                         # deactivated: configure must come before activate
         self.autostart = self._param("autostart")
         self.scenario_path = self._param("scenario")
         self.mode = self._param("mode")
@@ -93,41 +100,41 @@ class GaasNode(LifecycleNode):
 
     # --- lifecycle ----------------------------------------------------------------------------
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self.before_configure = set(self.publishers)
         try:
             self.configure()
         except Stopped as exc:
             self.configured_error = str(exc)
             self.get_logger().info(f"configure abandoned: {exc}")
+            self._unconfigure()
             return FAILURE
         except GaasError as exc:
             self.configured_error = str(exc)
             self.get_logger().error(f"configure failed: {exc}")
+            self._unconfigure()
             return FAILURE
-        self.configured_error = ""
+        self.configured_error, self.run_ended = "", False
         return SUCCESS
 
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
-        if self.activated:
-            self.get_logger().error("a run cannot be resumed once deactivated; shut the node down and start anew")
+        if self.run_ended:
+            self.get_logger().error("activate refused: this node's run ended at deactivate (a run is not "
+                                    "paused and resumed); cleanup and configure start a new one")
             return FAILURE
         self.activated = True
         self.rss_ready = rss_mb()
+        self.before_run = self._entities()
         self.activate()
         return super().on_activate(state)
 
     def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
-        self.get_logger().error("deactivate refused: a run cannot be paused (the peers step on this node); "
-                                "shut it down instead")
-        return FAILURE
+        self.get_logger().warning("deactivated: this run ends here (its peers wait for it); cleanup and "
+                                  "configure start a new one")
+        self._end_run()
+        return super().on_deactivate(state)
 
     def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
-        if self.activated:
-            self.get_logger().error("cleanup refused after a run began; shut the node down and start anew")
-            return FAILURE
-        for pub in list(self.publishers):
-            if pub is not parameter_event_publisher(self):
-                self.destroy_publisher(pub)
-        self.undeclare_parameter("certificate_id")
+        self._unconfigure()
         return SUCCESS
 
     def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
@@ -137,7 +144,36 @@ class GaasNode(LifecycleNode):
 
     def on_error(self, state: LifecycleState) -> TransitionCallbackReturn:
         self.get_logger().error(f"error while {state.label}: back to unconfigured")
+        self._end_run()
+        self._unconfigure()
         return SUCCESS
+
+    def _entities(self) -> set[object]:
+        return {*self.subscriptions, *self.timers, *self.clients}
+
+    def _end_run(self) -> None:
+        """Undo activate: the subscriptions, timers and clients the run created (the publishers stay until
+        cleanup), its source guards and the peers' certificate answers. The run cannot be activated again
+        (run_ended); a configure starts a new one."""
+        if self.before_run is None:
+            return
+        self.source_guards.close()
+        self.source_guards = SourceGuards(self, self._report_foreign, self._drop)
+        self.certificates = PeerCertificates(self)
+        subs, timers = set(self.subscriptions), set(self.timers)
+        for entity in self._entities() - self.before_run:
+            destroy = (self.destroy_subscription if entity in subs else
+                       self.destroy_timer if entity in timers else self.destroy_client)
+            destroy(entity)
+        self.before_run, self.run_ended = None, True
+
+    def _unconfigure(self) -> None:
+        """Undo configure: the publishers it and the run created, and the certificate_id parameter (a later
+        configure declares them anew)."""
+        for pub in set(self.publishers) - self.before_configure:
+            self.destroy_publisher(pub)
+        if self.has_parameter("certificate_id"):
+            undeclare_own(self, "certificate_id")
 
     def configure(self) -> None:
         """Scenario, certificate (verified), governor, step grid and the /diagnostics publisher."""
@@ -164,7 +200,7 @@ class GaasNode(LifecycleNode):
         self.declare_parameter("certificate_id", self.certified.id, ParameterDescriptor(
             name="certificate_id", type=ParameterType.PARAMETER_STRING, read_only=True,
             description="hash of the certificate this node runs on (set by configure; core/certified.py)"))
-        self.pub_diag = self.loop_publisher(DiagnosticArray, DIAGNOSTICS, self.qos)
+        self.pub_diag = self.loop_publisher(DiagnosticArray, DIAGNOSTICS, diagnostics_qos(self.depth, self.mode))
         self.get_logger().info(f"configured: certificate {self.certified.id} ({self.certified.path}), "
                                f"{self.steps} steps of {self.step:g} s, {self.mode}")
 

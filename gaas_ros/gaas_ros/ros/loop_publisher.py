@@ -64,9 +64,13 @@ def unacknowledged(node: Node, hurry: Callable[[], bool]) -> list[str]:
     """Wait until every reliable reader acknowledged what `node` published (at most DELIVER_TIMEOUT, or
     ACK_TIMEOUT in a hurry); the topics still unacknowledged then. A writer destroyed with a sample in
     repair loses it (the last messages of a run would go unrecorded). A reader that died without leaving
-    (kill -9) never acknowledges: its topic is named, after the wait."""
+    (kill -9) never acknowledges: its topic is named, after the wait. Only keep-all writers are waited on
+    (lockstep: every sample counts); a keep-last one (realtime /diagnostics, /parameter_events) replaces what a
+    slow reader has not taken anyway, and a stalled reader must not hold the exit."""
     start, late, said = time.monotonic(), [], False
     for pub in node.publishers:
+        if pub.qos_profile.history != HistoryPolicy.KEEP_ALL:
+            continue
         while True:
             left = start + (ACK_TIMEOUT if hurry() else DELIVER_TIMEOUT) - time.monotonic()
             try:

@@ -83,7 +83,7 @@ def _run(factory: Callable[[], GaasNode], argv: list[str] | None) -> int:
         loop = spin_loop(node, executor, node.executor_kind)
         while rclpy.ok() and not node.finished and not node.run_complete() and not STOP.is_set():
             loop.spin_once(timeout_sec=0.1)
-        if STOP.is_set() and node.activated and not (node.finished or node.run_complete()):
+        if STOP.is_set() and node.before_run is not None and not (node.finished or node.run_complete()):
             node.stopped_early()
         code = code or node.exit_code
         # Realtime (best-effort: nothing to acknowledge) spins LINGER on, so that the last samples leave;

@@ -11,7 +11,8 @@ handlers (death by the signal) for every signal that had a Python handler, but l
 What no Python code can cover is the interpreter's own start-up before the entry point runs (tens of
 ms; with the PyPI wheels' bootstrapper, which re-executes the interpreter, more). A parent that starts
 a node with both signals blocked (`blocked()`: the launcher does) closes that window too: a signal
-sent then stays pending, and `install()` unblocks it into our handler.
+sent then stays pending, and `install()` unblocks it into our handler. A spawner that cannot block them
+itself (ros2 launch) starts the console script behind LAUNCH_PREFIX, which does the same.
 A process that `gaas launch` started (LAUNCHER in its environment) gets SIGTERM when the launcher dies,
 even by SIGKILL (`follow_launcher`, Linux's parent-death signal): the loop nodes would otherwise run the
 run to its end, and the recorder record until someone signals it.
@@ -49,6 +50,11 @@ HURRY = Flag()    # SIGTERM, or a second signal: do not wait long for readers at
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 _SIGTERM = int(signal.SIGTERM)     # a plain int: the handler compares without calling into the enum
 LAUNCHER = "GAAS_LAUNCHER_PID"     # the PID of the launcher that started this process
+# The command prefix of gaas.launch.py's processes: coreutils env (≥ 8.31) blocks both signals, then execs the
+# console script (the mask is inherited across exec, the bootstrapper's re-exec included) until install().
+# Only env's own start-up, under a millisecond after exec, precedes the block: a signal then ends the process
+# by the signal (exit −2) before anything began.
+LAUNCH_PREFIX = "env --block-signal=SIGINT,SIGTERM"
 PR_SET_PDEATHSIG = 1               # linux/prctl.h
 
 

@@ -173,3 +173,10 @@ def float64(value: float) -> bytes:
 def clock(stamp_ns: int) -> bytes:
     """rosgraph_msgs/Clock."""
     return LITTLE + _STAMP.pack(*divmod(stamp_ns, NS))
+
+
+def decode_clock(data: bytes) -> int:
+    """rosgraph_msgs/Clock: its time in ns."""
+    _need(data, 0, 12)
+    sec, nanosec = struct.unpack(_ORDER.get(bytes(data[:2]), "<") + "iI", data[4:12])
+    return sec * NS + nanosec

@@ -30,11 +30,10 @@ from .node_main import run
 from .stamps import buffered_index, next_index
 from .messages import (ERROR, OK, WARN, MessageError, decode, diagnostics, input_labels, joint_state, parse_input,
                        stamp_ns, state_labels, status, topic_labels, vector)
-from .run_report import ABORTED, COMPLETE, PHASE, RUNNING, latency_text, status_name
+from .run_report import ABORTED, COMPLETE, PHASE, RUNNING, latency_text
 from .latency import LatencyMeter
-from .plant_peers import PlantPeers
+from .plant_peers import STATUS, PlantPeers
 
-STATUS = status_name("plant_simulator")
 
 
 class PlantSimulator(GaasNode):
@@ -119,9 +118,8 @@ class PlantSimulator(GaasNode):
             self.started_wall = time.monotonic()
             if self.mode == "lockstep":
                 self.peers.known = self.peers.in_graph()
-                self.wait_said = 0.0
                 self.publish_step()
-                self.watchdog = self.create_timer(0.5, self.check_progress, clock=self.steady)
+                self.peers.watchdog = self.create_timer(0.5, self.peers.check_progress, clock=self.steady)
             else:
                 self.publish_step()
                 self.create_timer(self.step, self.realtime_tick, clock=self.steady)
@@ -174,16 +172,16 @@ class PlantSimulator(GaasNode):
             self.finish(0)
             return
         if self.pub_state.get_subscription_count() < self.expected:   # never step past a reader that left
-            self.check_peers()
+            self.peers.check()
             return
         if self.pending_u is not None:
             self.reject_input(f"{PLANT_INPUT}: stamp t = {self.time_of(k):.9g} s repeats a sample already received "
                               "(duplicate or out of order)")
             return
-        if self.wait_said:
+        if self.peers.wait_said:
             self.get_logger().info(f"{PLANT_INPUT} for t = {self.time_of(self.k):g} came after "
                                    f"{time.monotonic() - self.last_step_wall:.1f} s; going on")
-            self.wait_said = 0.0
+            self.peers.wait_said = 0.0
         self.pending_u = u
         self.try_step()
 
@@ -264,34 +262,6 @@ class PlantSimulator(GaasNode):
         if self.k >= self.steps:
             self.get_logger().info(f"run complete: {self.steps} steps")
             self.finish(0)
-
-    # --- lockstep: the peers ------------------------------------------------------------------
-    def check_peers(self) -> None:
-        """End the run, ERROR naming them, if peers left the graph or plant/state has fewer readers than expected."""
-        left = self.peers.left()
-        if left is None:
-            return
-        text, gone = left
-        self.get_logger().error(text)
-        self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(
-            STATUS, ERROR, text, {"steps": self.k, "left": ", ".join(gone)})]))
-        self.watchdog.cancel()
-        self.finish(1)
-
-    def check_progress(self) -> None:
-        """Lockstep watchdog: a peer that left ends the run; a wait for u_k is reported every step_timeout."""
-        if self.finished:
-            return
-        self.check_peers()
-        waited = time.monotonic() - self.last_step_wall
-        if self.finished or waited <= self.step_timeout or time.monotonic() - self.wait_said < self.step_timeout:
-            return
-        self.wait_said = time.monotonic()
-        text = (f"waiting for {PLANT_INPUT} for t = {self.time_of(self.k):g}: none for {waited:.0f} s (the interface "
-                f"or the planner stalls); lockstep waits while they are in the graph")
-        self.get_logger().warning(text)
-        self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(
-            STATUS, WARN, text, {"steps": self.k, "waited": round(waited, 1)})]))
 
     def reject_input(self, reason: str) -> None:
         self.reject(reason, self.time_of(self.k))

@@ -9,8 +9,12 @@ import time
 from rclpy.qos import ReliabilityPolicy
 
 from .dds import lease_text
+from .messages import ERROR, WARN, diagnostics, status
 from .names import NODES, PLANT_INPUT, PLANT_STATE, node_of
+from .run_report import status_name
 from .timeouts import NAMING_GRACE
+
+STATUS = status_name("plant_simulator")
 
 
 class PlantPeers:
@@ -19,6 +23,8 @@ class PlantPeers:
         self.known: dict[str, str] = {}          # lockstep, from t0: peer node → the topic it is on
         self.short_since: float | None = None    # since when plant/state has had too few readers
         self.wrong: dict[str, str] | None = None  # the last certificate mismatch said
+        self.watchdog = None                      # lockstep, from t0: check_progress's timer
+        self.wait_said = 0.0                      # lockstep: when the wait for u_k was last reported
 
     def ready_subscribers(self) -> int:
         """The plant/state readers that count towards `expected` before t0. Lockstep: the reliable ones in
@@ -76,3 +82,33 @@ class PlantPeers:
         return (f"{who} left the run at t = {n.time_of(n.k):g} ({subs}/{n.expected} readers of {PLANT_STATE} "
                 f"matched): it exited, was killed, or was silent for longer than the DDS participant lease "
                 f"({lease_text()}); ending the run"), gone
+
+    def check(self) -> None:
+        """Lockstep: end the run, ERROR naming them, if peers left the graph or plant/state has fewer readers
+        than expected."""
+        left = self.left()
+        if left is None:
+            return
+        n, (text, gone) = self.node, left
+        n.get_logger().error(text)
+        n.pub_diag.publish(diagnostics(n.time_of(n.k), [status(STATUS, ERROR, text, {"steps": n.k,
+                                                                                     "left": ", ".join(gone)})]))
+        if self.watchdog is not None:
+            self.watchdog.cancel()
+        n.finish(1)
+
+    def check_progress(self) -> None:
+        """Lockstep watchdog: a peer that left ends the run; a wait for u_k is reported every step_timeout."""
+        n = self.node
+        if n.finished:
+            return
+        self.check()
+        waited = time.monotonic() - n.last_step_wall
+        if n.finished or waited <= n.step_timeout or time.monotonic() - self.wait_said < n.step_timeout:
+            return
+        self.wait_said = time.monotonic()
+        text = (f"waiting for {PLANT_INPUT} for t = {n.time_of(n.k):g}: none for {waited:.0f} s (the interface "
+                f"or the planner stalls); lockstep waits while they are in the graph")
+        n.get_logger().warning(text)
+        n.pub_diag.publish(diagnostics(n.time_of(n.k), [status(STATUS, WARN, text,
+                                                              {"steps": n.k, "waited": round(waited, 1)})]))

@@ -4,7 +4,6 @@ entry keeps its guarantee offline while a pushed cart-pole is flagged by the ass
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 from pathlib import Path
 
@@ -166,6 +165,7 @@ def _run(sc, duration: float | None = None):
                              plant=make_plant(sc))
 
 
+@pytest.mark.slow
 def test_cartpole_holds_epsilon_and_its_mismatch_stays_within_w_bar() -> None:
     sc = load_scenario(CARTPOLE)
     assert sc.plant.type == "mujoco" and sc.plant.model == MODEL.resolve()
@@ -180,6 +180,7 @@ def test_cartpole_holds_epsilon_and_its_mismatch_stays_within_w_bar() -> None:
     assert np.array_equal(res.x, again.x) and np.array_equal(res.u, again.u)      # deterministic end to end
 
 
+@pytest.mark.slow
 def test_pushed_cartpole_is_flagged_by_the_assumption_monitor() -> None:
     sc = load_scenario(EXAMPLES / "cartpole_pushed.yaml")
     assert sc.plant.push is not None

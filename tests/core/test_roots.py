@@ -15,7 +15,7 @@ def _cases():
     for _ in range(300):
         c = rng.normal(size=4)
         root = rng.uniform(-1, 1)
-        f = (lambda x, c=c, r=root: (x - r) * (c[0] ** 2 + 0.1 + c[1] * (x - r) ** 2) + c[2] * (x - r) ** 3)
+        f = (lambda x, c=c, r=root: (x - r) * (c[0] ** 2 + 0.1 + c[1] * (x - r) ** 2) + c[2] * (x - r) ** 3)  # noqa: E731
         if f(-1.5) * f(1.5) < 0:
             yield f, -1.5, 1.5
     for _ in range(100):                    # a component of exp(F s) ξ crossing a threshold, as rollout.py does
@@ -36,6 +36,7 @@ def _cases():
 
 
 @pytest.mark.parametrize("tol", [(2e-12, 8.881784197001252e-16), (4 * 2.220446049250313e-16 * 7.0, 4 * 2.220446049250313e-16)])
+@pytest.mark.slow
 def test_brentq_equals_scipy_to_the_bit(tol):
     n = 0
     for f, a, b in _cases():

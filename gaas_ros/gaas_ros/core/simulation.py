@@ -38,7 +38,7 @@ from .monitor import RelationMonitor, StepReport
 from .plants import LtiPlant, Plant
 from .rollout import (AbstractRollout, Event, IntervalBound, Segment, interval_bound, mode_matrix, segment_sups,
                       step_jumps)
-from .systems import Problem, as_positive, as_vector, zoh
+from .systems import Problem, as_positive, as_vector, zoh  # noqa: F401 (zoh: the tests import it from here)
 
 MODES = ("continuous", "sampled")
 DISTURBANCE_KEYS = ("w_bar", "signal_budget", "mismatch_steps", "mismatch_first_step", "mismatch_first_t",

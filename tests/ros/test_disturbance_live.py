@@ -16,7 +16,7 @@ from gaas_ros.bag.tools import loaded
 
 from paths import ROOT
 from rosproc import gaas, unique_domain
-from test_lockstep import assert_equal_trajectories, assert_same_counts, launch, offline
+from reference import assert_equal_trajectories, assert_same_counts, launch, offline
 
 CASE1 = yaml.safe_load((ROOT / "gaas_ros" / "config" / "case_study_1.yaml").read_text())
 

@@ -13,78 +13,18 @@ import pytest
 
 from gaas_ros.bag.reader import records
 
+from inject import INJECTED, READERS, run_injected
 from paths import CONFIG, ROOT
-from rosproc import Process, Watch, gaas, unique_domain
-
-# who reads each input topic: a rejection names the reader (`gaas_ros: <node>`) and the topic
-READERS = {"/plant/state": ("interface", "abstract_planner"), "/plant/input": ("plant_simulator",),
-           "/abstract/state": ("interface",), "/abstract/input": ("interface",), "/abstract/jumps": ("interface",)}
-INJECTED = tuple(READERS)      # every input topic of the loop
+from rosproc import Watch, gaas, unique_domain
 
 
-def _injector(domain):
-    import rclpy
-    from sensor_msgs.msg import JointState
-
-    from gaas_ros.ros.qos import control_qos
-
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=domain)
-    node = rclpy.create_node("fault_injector", context=ctx)
-    pubs = {t: node.create_publisher(JointState, t, control_qos(10))
-            for t in INJECTED}
-    return ctx, node, pubs
-
-
-def run_injected(run: Process, domain: int, messages: list[tuple[str, object]]) -> int:
-    """Once `run` steps, inject `messages` [(topic, JointState or bytes)] with inject_while_held; the run's
-    exit code."""
-    ctx, node, pubs = _injector(domain)
-    try:
-        assert run.wait_for("started:", 90), run.output
-        inject_while_held(run, domain, pubs, messages)
-        return run.wait(600)
-    finally:
-        node.destroy_node()
-        import rclpy
-        rclpy.try_shutdown(context=ctx)
-
-
-def rejections(statuses, but: str = "") -> list:
-    """The "rejected message" ERRORs among the statuses, except those of the node `but`."""
-    return [st for st in statuses if st.level[0] == 2 and "rejected message" in st.message
-            and not (but and st.name.startswith(f"gaas_ros: {but}"))]
-
-
-def inject_while_held(run: Process, domain: int, pubs: dict, messages: list[tuple[str, object]]) -> None:
-    """Publish `messages` [(topic, JointState)] into a lockstep run held still: the planner is stopped
-    (SIGSTOP, by PID) so the loop cannot end before every injected message has arrived, whatever the
-    machine's speed. Each publisher first matches every reader (and the recorder); the planner resumes
-    once the other readers have reported their rejections (it reports its own after that), or after 5 s,
-    well inside the plant's lockstep step_timeout (10 s)."""
-    pids = {n: int(p) for n, p in re.findall(r"\[launch\] started (\w+) \(pid (\d+)\)", run.output)}
-    with Watch(domain) as watch:
-        for topic, pub in pubs.items():          # the readers of the topic, and the recorder if there is one
-            want = len(READERS[topic]) + ("recorder" in pids)
-            assert watch.until(lambda: pub.get_subscription_count() >= want, 60), (topic, pub.get_subscription_count())
-        assert watch.until(lambda: watch.diagnostics.get_publisher_count() >= 3, 60), "/diagnostics not matched"
-        os.kill(pids["abstract_planner"], signal.SIGSTOP)
-        try:
-            for topic, msg in messages:
-                pubs[topic].publish(msg)
-            others = sum(len([r for r in READERS[t] if r != "abstract_planner"]) for t, _ in messages)
-            watch.until(lambda: len(rejections(watch.statuses, but="abstract_planner")) >= others, 5.0)
-        finally:                                 # (a hang guard only: the recording is what the test checks)
-            os.kill(pids["abstract_planner"], signal.SIGCONT)
-
-
-def test_bad_messages_are_rejected_and_the_run_goes_on(tmp_path):
+@pytest.mark.load
+def test_bad_messages_are_rejected_and_the_run_goes_on(tmp_path, processes, ros_domain):
     from sensor_msgs.msg import JointState
 
     bag = tmp_path / "faults.mcap"
-    domain = unique_domain()
-    run = Process(["-m", "gaas_ros.cli", "launch", str(CONFIG / "case_study_1.yaml"), "--duration", "150",
-                   "--record", str(bag), "--foreign-publishers", "accept"], domain, cwd=ROOT)
+    run = processes(["-m", "gaas_ros.cli", "launch", str(CONFIG / "case_study_1.yaml"), "--duration", "150",
+                     "--record", str(bag), "--foreign-publishers", "accept"], cwd=ROOT)
     bad = []
     for topic in INJECTED:
         for position in ([1.0, 2.0, 3.0, 4.0, 5.0], [math.nan] * (2 if "plant" in topic else 1), [math.inf, 0.0]):
@@ -92,7 +32,7 @@ def test_bad_messages_are_rejected_and_the_run_goes_on(tmp_path):
             msg.header.stamp.sec, msg.header.stamp.nanosec = 1, 12345     # off the 0.1 s step grid
             msg.position = position
             bad.append((topic, msg))
-    code = run_injected(run, domain, bad)
+    code = run_injected(run, ros_domain, bad)
     assert code == 0, run.output
     diag = [st for rec in records(bag, ["/diagnostics"]) for st in rec.message().status]
     rejected = [st for st in diag if st.level[0] == 2 and "rejected message" in st.message]
@@ -108,21 +48,20 @@ def test_bad_messages_are_rejected_and_the_run_goes_on(tmp_path):
     assert "exit status                      0" in run.output
 
 
-def test_malformed_bytes_are_rejected_and_the_run_goes_on():
+def test_malformed_bytes_are_rejected_and_the_run_goes_on(processes, ros_domain):
     """Bytes that are not a JointState (cut short, a corrupt count, not CDR), published raw on each loop
     topic: every reader rejects each with an ERROR naming the topic, and the run completes unchanged."""
     from rclpy.serialization import serialize_message
     from sensor_msgs.msg import JointState
 
-    domain = unique_domain()
-    run = Process(["-m", "gaas_ros.cli", "launch", str(CONFIG / "case_study_1.yaml"), "--duration", "150",
-                   "--foreign-publishers", "accept"], domain, cwd=ROOT)
+    run = processes(["-m", "gaas_ros.cli", "launch", str(CONFIG / "case_study_1.yaml"), "--duration", "150",
+                     "--foreign-publishers", "accept"], cwd=ROOT)
     msg = JointState()
     msg.header.stamp.sec, msg.name, msg.position = 1, ["x[0]", "x[1]"], [1.0, 2.0]
     whole = serialize_message(msg)
     corrupt = whole[:20] + (2**31).to_bytes(4, "little") + whole[24:]
     bad = [(t, data) for t in INJECTED for data in (whole[:30], corrupt, b"\x07\x07 not CDR")]
-    code = run_injected(run, domain, bad)
+    code = run_injected(run, ros_domain, bad)
     assert code == 0, run.output
     # each reader's ERROR, from its log (a /diagnostics reader that matches late would miss best-effort statuses)
     malformed = [line for line in run.output.splitlines()
@@ -133,25 +72,23 @@ def test_malformed_bytes_are_rejected_and_the_run_goes_on():
     assert "exit status                      0" in run.output
 
 
-def test_topic_echo_once_during_a_run():
-    domain = unique_domain()
-    run = Process(["-m", "gaas_ros.cli", "launch", str(CONFIG / "case_study_1.yaml"), "--duration", "100000"], domain,
-                  cwd=ROOT)                               # longer than the test: it is stopped with SIGINT
-    try:
-        assert run.wait_for("started:", 90), run.output
-        r = gaas(["topic", "echo", "plant/state", "--once", "--wait", "60"], domain, timeout=120)
-        assert r.returncode == 0, r.stderr
-        assert "header:" in r.stdout and "position:" in r.stdout and "x[0]" in r.stdout
-        r = gaas(["topic", "list", "-t"], domain, timeout=60)
-        assert "/plant/state [sensor_msgs/msg/JointState]" in r.stdout
-        r = gaas(["node", "list"], domain, timeout=60)
-        assert {"/interface", "/abstract_planner", "/plant_simulator"} <= set(r.stdout.split())
-        r = gaas(["topic", "hz", "/plant/state", "--reports", "1", "--window", "1.5"], domain, timeout=60)
-        assert "average rate:" in r.stdout
-    finally:
-        assert run.stop(timeout=30) == 130
+def test_topic_echo_once_during_a_run(processes, ros_domain):
+    domain = ros_domain
+    run = processes(["-m", "gaas_ros.cli", "launch", str(CONFIG / "case_study_1.yaml"), "--duration", "100000"],
+                    expect=130, stop_timeout=30, cwd=ROOT)     # longer than the test: stopped with SIGINT after it
+    assert run.wait_for("started:", 90), run.output
+    r = gaas(["topic", "echo", "plant/state", "--once", "--wait", "60"], domain, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert "header:" in r.stdout and "position:" in r.stdout and "x[0]" in r.stdout
+    r = gaas(["topic", "list", "-t"], domain, timeout=60)
+    assert "/plant/state [sensor_msgs/msg/JointState]" in r.stdout
+    r = gaas(["node", "list"], domain, timeout=60)
+    assert {"/interface", "/abstract_planner", "/plant_simulator"} <= set(r.stdout.split())
+    r = gaas(["topic", "hz", "/plant/state", "--reports", "1", "--window", "1.5"], domain, timeout=60)
+    assert "average rate:" in r.stdout
 
 
+@pytest.mark.load
 def test_realtime_mode_runs_on_wall_clock(tmp_path):
     bag = tmp_path / "rt.mcap"
     r = gaas(["launch", str(CONFIG / "case_study_2.yaml"), "--mode", "realtime", "--duration", "3", "--step", "0.05",
@@ -170,16 +107,15 @@ def test_node_without_scenario_fails_clearly():
     assert "Traceback" not in r.stderr
 
 
-def test_parameters_are_read_only():
+def test_parameters_are_read_only(processes, ros_domain):
     import rclpy
     from rcl_interfaces.srv import SetParameters
     from rclpy.parameter import Parameter
 
-    domain = unique_domain()
-    node_proc = Process(["-m", "gaas_ros.cli", "run", "abstract_planner", "--ros-args", "-p",
-                         f"scenario:={CONFIG / 'case_study_1.yaml'}"], domain)
+    node_proc = processes(["-m", "gaas_ros.cli", "run", "abstract_planner", "--ros-args", "-p",
+                           f"scenario:={CONFIG / 'case_study_1.yaml'}"])       # exits 0 on SIGINT after the test
     ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=domain)
+    rclpy.init(context=ctx, domain_id=ros_domain)
     node = rclpy.create_node("param_probe", context=ctx)
     try:
         assert node_proc.wait_for("configured: certificate", 60), node_proc.output
@@ -194,32 +130,28 @@ def test_parameters_are_read_only():
     finally:
         node.destroy_node()
         rclpy.try_shutdown(context=ctx)
-        assert node_proc.stop() == 0
 
 
 @pytest.mark.parametrize("policy", ["hold", "zero"])
-def test_realtime_staleness_is_reported_and_the_safe_input_applied(tmp_path, policy):
+@pytest.mark.load
+def test_realtime_staleness_is_reported_and_the_safe_input_applied(tmp_path, processes, ros_domain, policy):
     """Planner paused (SIGSTOP) 1.5 s, later the plant: ERROR on /diagnostics naming what is stale; while
     the abstract samples are stale the interface applies the configured safe input, never an extrapolation.
     Each pause starts at a simulated time the plant has reached (t = 1 s, then 4 s of 8), so both fall inside
     the run however slowly it starts; the pauses themselves are wall-clock, as realtime staleness is."""
     bag = tmp_path / "stale.mcap"
-    domain = unique_domain()
-    run = Process(["-m", "gaas_ros.cli", "launch", str(CONFIG / "case_study_2.yaml"), "--mode", "realtime",
-                   "--step", "0.01", "--duration", "8", "--stale-timeout", "0.3", "--stale-policy", policy,
-                   "--record", str(bag)], domain, cwd=ROOT)
-    try:
-        assert run.wait_for("started:", 90), run.output
-        pids = {n: int(p) for n, p in re.findall(r"\[launch\] started (\w+) \(pid (\d+)\)", run.output)}
-        with Watch(domain) as watch:
-            for victim, at in (("abstract_planner", 1.0), ("plant_simulator", 4.0)):
-                assert watch.wait_sim_time(at, 60), (victim, watch.t, run.output)
-                os.kill(pids[victim], signal.SIGSTOP)        # a process we started, by PID
-                time.sleep(1.5)
-                os.kill(pids[victim], signal.SIGCONT)
-        code = run.wait(120)
-    finally:
-        run.stop()
+    run = processes(["-m", "gaas_ros.cli", "launch", str(CONFIG / "case_study_2.yaml"), "--mode", "realtime",
+                     "--step", "0.01", "--duration", "8", "--stale-timeout", "0.3", "--stale-policy", policy,
+                     "--record", str(bag)], cwd=ROOT)
+    assert run.wait_for("started:", 90), run.output
+    pids = {n: int(p) for n, p in re.findall(r"\[launch\] started (\w+) \(pid (\d+)\)", run.output)}
+    with Watch(ros_domain) as watch:
+        for victim, at in (("abstract_planner", 1.0), ("plant_simulator", 4.0)):
+            assert watch.wait_sim_time(at, 60), (victim, watch.t, run.output)
+            os.kill(pids[victim], signal.SIGSTOP)        # a process we started, by PID
+            time.sleep(1.5)
+            os.kill(pids[victim], signal.SIGCONT)
+    code = run.wait(120)
     assert code == 0, run.output
     diag = [st for rec in records(bag, ["/diagnostics"]) for st in rec.message().status]
     stale_abstract = [st for st in diag if st.level[0] == 2 and "abstract samples are stale" in st.message]

@@ -19,7 +19,7 @@ from gaas_ros.bag.definitions import SEPARATOR, full_definition, msg_text
 from gaas_ros.run_description import LOOP, parameters, recorder_arguments
 from paths import CONFIG, ROOT
 from rosproc import ros2_run, unique_domain
-from test_recording import jump_steps
+from reference import jump_steps
 
 FOXGLOVE = ROOT / "tests" / "foxglove"
 LAYOUT = CONFIG / "foxglove_layout.json"

@@ -13,8 +13,8 @@ from gaas_ros.bag.tools import loaded
 
 from paths import CONFIG, ROOT
 from rosproc import Process, unique_domain
-from test_faults import run_injected
-from test_lockstep import assert_equal_trajectories, offline
+from inject import run_injected
+from reference import assert_equal_trajectories, offline
 
 SIZES = {"/plant/state": 2, "/plant/input": 1, "/abstract/state": 1, "/abstract/input": 1, "/abstract/jumps": 4}
 BAD_FLOATS = st.sampled_from([math.nan, math.inf, -math.inf])

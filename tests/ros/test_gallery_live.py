@@ -9,7 +9,7 @@ from gaas_ros.bag.tools import loaded
 from gaas_ros.core.scenario import load_scenario
 
 from test_gallery import EXAMPLES, GALLERY
-from test_lockstep import assert_equal_trajectories, launch, offline
+from reference import assert_equal_trajectories, launch, offline
 
 
 @pytest.mark.parametrize("name", EXAMPLES)

@@ -11,7 +11,7 @@ from gaas_ros.core.scenario import load_scenario
 from gaas_ros.core.simulation import Initial, SimOptions, simulate
 
 from paths import CONFIG
-from test_lockstep import assert_equal_trajectories, launch, offline
+from reference import assert_equal_trajectories, launch, offline
 
 STEPS = CONFIG / "step_commands.yaml"
 DURATION = 40.0

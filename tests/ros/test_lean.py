@@ -12,7 +12,7 @@ from gaas_ros.core.scenario import load_scenario
 
 from paths import CONFIG
 from rosproc import gaas, unique_domain
-from test_lockstep import assert_equal_trajectories, offline
+from reference import assert_equal_trajectories, offline
 
 
 def test_rclpy_internals_used_by_the_lean_loop_are_there():

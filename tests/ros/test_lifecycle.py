@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import time
 
+import pytest
 import yaml
 
 from paths import CONFIG, ROOT
@@ -16,6 +17,7 @@ LOOP = ("interface", "abstract_planner", "plant_simulator")
 DATA = ROOT / "tests" / "data"
 
 
+@pytest.mark.load
 def test_configure_activate_run_and_no_node_subscribes_to_clock():
     domain = unique_domain()
     params = {"scenario": CONFIG / "case_study_1.yaml", "duration": 3.0, "autostart": "false"}

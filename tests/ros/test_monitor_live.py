@@ -16,8 +16,8 @@ from gaas_ros.core.scenario import load_scenario
 
 from paths import ROOT
 from rosproc import Process, gaas, unique_domain
-from test_faults import _injector
-from test_lockstep import assert_equal_trajectories, assert_same_counts, launch, offline
+from inject import injector as _injector
+from reference import assert_equal_trajectories, assert_same_counts, launch, offline
 
 DATA = ROOT / "tests" / "data"
 

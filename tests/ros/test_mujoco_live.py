@@ -18,7 +18,7 @@ from gaas_ros.core.scenario import load_scenario
 from paths import ROOT
 from probe import Probe
 from rosproc import gaas, ros2_run, unique_domain
-from test_lockstep import assert_equal_trajectories, assert_same_counts, launch, offline
+from reference import assert_equal_trajectories, assert_same_counts, launch, offline
 from test_standalone import LOOP, run_three
 
 CARTPOLE = ROOT / "gaas_ros" / "config" / "examples" / "cartpole.yaml"

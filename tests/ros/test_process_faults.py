@@ -16,15 +16,15 @@ from gaas_ros.bag.reader import records
 from gaas_ros.bag.recover import recover, scan
 
 from paths import CONFIG, ROOT
-from rosproc import Process, Watch, pid_alive, unique_domain
+from rosproc import Process, Watch, pid_alive
 
 NODES = ("abstract_planner", "interface", "plant_simulator", "recorder")
 
 
-def _launch(bag, domain: int) -> Process:
-    """Case study 1 in lockstep, recorded, for longer than any test waits."""
-    return Process(["-m", "gaas_ros.cli", "launch", str(CONFIG / "case_study_1.yaml"), "--duration", "100000",
-                    "--record", str(bag)], domain, cwd=ROOT)
+def _launch(processes, bag, expect: int) -> Process:
+    """Case study 1 in lockstep, recorded, for longer than any test waits; its exit code must be `expect`."""
+    return processes(["-m", "gaas_ros.cli", "launch", str(CONFIG / "case_study_1.yaml"), "--duration", "100000",
+                      "--record", str(bag)], expect=expect, cwd=ROOT)
 
 
 def _started(run: Process) -> dict[str, int]:
@@ -52,23 +52,20 @@ def _plant_stamps(bag) -> np.ndarray:
 
 
 @pytest.mark.parametrize("victim", NODES)
-def test_kill_9_of_a_node(tmp_path, victim):
+@pytest.mark.load
+def test_kill_9_of_a_node(tmp_path, processes, ros_domain, victim):
     bag = tmp_path / "run.mcap"
-    domain = unique_domain()
-    run = _launch(bag, domain)
-    try:
-        pids = _started(run)
-        with Watch(domain) as watch:                               # well into the run: 20 steps taken
-            assert watch.wait_sim_time(2.0, 120), run.output
-        assert run.wait_for("[launch] every process ready", 120), run.output   # the launcher saw it start
-        if victim == "recorder":                 # what the test salvages below is on disk
-            assert _flushed(bag, "/plant/state", 10, 120), run.output
-        os.kill(pids[victim], signal.SIGKILL)
-        killed = time.monotonic()
-        code = run.wait(60)
-        took = time.monotonic() - killed
-    finally:
-        run.stop()
+    run = _launch(processes, bag, expect=1)
+    pids = _started(run)
+    with Watch(ros_domain) as watch:                               # well into the run: 20 steps taken
+        assert watch.wait_sim_time(2.0, 120), run.output
+    assert run.wait_for("[launch] every process ready", 120), run.output   # the launcher saw it start
+    if victim == "recorder":                 # what the test salvages below is on disk
+        assert _flushed(bag, "/plant/state", 10, 120), run.output
+    os.kill(pids[victim], signal.SIGKILL)
+    killed = time.monotonic()
+    code = run.wait(60)
+    took = time.monotonic() - killed
     out = run.output
     assert code == 1, out
     assert f"gaas launch: {victim} (pid {pids[victim]}) was killed by SIGKILL during the run; stopping the others" \
@@ -89,16 +86,17 @@ def test_kill_9_of_a_node(tmp_path, victim):
     np.testing.assert_allclose(np.diff(t), 0.1, atol=1e-6)
 
 
-def test_kill_9_of_the_launcher_stops_every_process_it_started(tmp_path):
+@pytest.mark.load
+def test_kill_9_of_the_launcher_stops_every_process_it_started(tmp_path, processes, ros_domain):
     """The launcher itself dies by SIGKILL mid-run (nothing can forward a stop): each process it started
     gets SIGTERM from the kernel (its parent-death signal, ros/stopping.follow_launcher) and stops by
     itself, and the recorder finalizes a complete, readable recording."""
     bag = tmp_path / "run.mcap"
-    domain = unique_domain()
-    run = _launch(bag, domain)
+    run = _launch(processes, bag, expect=-signal.SIGKILL)
+    pids = {}
     try:
         pids = _started(run)
-        with Watch(domain) as watch:
+        with Watch(ros_domain) as watch:
             assert watch.wait_sim_time(2.0, 120), run.output
         run.popen.kill()
         run.popen.wait(10)
@@ -120,7 +118,8 @@ def test_kill_9_of_the_launcher_stops_every_process_it_started(tmp_path):
 FULL = "has not acknowledged a full history; waiting for it"
 
 
-def test_a_paused_recorder_slows_the_loop_and_loses_nothing(tmp_path):
+@pytest.mark.load
+def test_a_paused_recorder_slows_the_loop_and_loses_nothing(tmp_path, processes, ros_domain):
     """SIGSTOP the recorder until the writers' keep-all histories are full (they wait for it: the WARN),
     resume it, stop the run at once: every message of every node is recorded, no node failed.
 
@@ -131,28 +130,24 @@ def test_a_paused_recorder_slows_the_loop_and_loses_nothing(tmp_path):
     ros/dds.py, so that even a loop at 9 steps/s fills a 5000-sample history first). Should the recorder
     be dropped all the same, the test fails, naming that."""
     bag = tmp_path / "run.mcap"
-    domain = unique_domain()
-    run = _launch(bag, domain)
-    try:
-        pids = _started(run)
-        with Watch(domain) as watch:
-            recorder_reads = lambda: any(i.node_name == "recorder"  # noqa: E731
-                                         for i in watch.node.get_subscriptions_info_by_topic("/plant/state"))
-            assert watch.until(recorder_reads, 120) and watch.wait_sim_time(0.5, 120), run.output
-            os.kill(pids["recorder"], signal.SIGSTOP)
-            stopped, t_stopped = time.monotonic(), watch.t
-            try:
-                full = lambda: any(FULL in line for line in run.lines)  # noqa: E731
-                assert watch.until(lambda: full() or not recorder_reads(), 1800), run.output     # a hang guard
-                dropped = None if full() else (time.monotonic() - stopped, watch.t)
-                time.sleep(0.5)
-            finally:
-                os.kill(pids["recorder"], signal.SIGCONT)
-        time.sleep(0.5)
-        run.popen.send_signal(signal.SIGINT)                   # the recorder still has a backlog of thousands
-        code = run.wait(90)
-    finally:
-        run.stop()
+    run = _launch(processes, bag, expect=130)
+    pids = _started(run)
+    with Watch(ros_domain) as watch:
+        recorder_reads = lambda: any(i.node_name == "recorder"  # noqa: E731
+                                     for i in watch.node.get_subscriptions_info_by_topic("/plant/state"))
+        assert watch.until(recorder_reads, 120) and watch.wait_sim_time(0.5, 120), run.output
+        os.kill(pids["recorder"], signal.SIGSTOP)
+        stopped, t_stopped = time.monotonic(), watch.t
+        try:
+            full = lambda: any(FULL in line for line in run.lines)  # noqa: E731
+            assert watch.until(lambda: full() or not recorder_reads(), 1800), run.output     # a hang guard
+            dropped = None if full() else (time.monotonic() - stopped, watch.t)
+            time.sleep(0.5)
+        finally:
+            os.kill(pids["recorder"], signal.SIGCONT)
+    time.sleep(0.5)
+    run.popen.send_signal(signal.SIGINT)                   # the recorder still has a backlog of thousands
+    code = run.wait(90)
     out = run.output
     if dropped is not None:
         summary = re.search(r"recorded / published.*", out)

@@ -22,8 +22,8 @@ from gaas_ros.core.scenario import load_scenario
 from gaas_ros.ros.names import node_of
 
 from paths import CONFIG, ROOT
-from rosproc import Process, Watch, unique_domain
-from test_lockstep import offline
+from rosproc import Watch, unique_domain
+from reference import offline
 
 SCENARIO = CONFIG / "case_study_1.yaml"
 MARK = "intruder"          # frame_id of the intruder's messages: the test tells them apart in the recording
@@ -69,14 +69,14 @@ def _foreign_reports(statuses) -> dict[str, str]:
 
 
 @pytest.mark.parametrize("policy", ["refuse", "accept"])
-def test_an_intruder_in_lockstep_is_refused_and_the_run_equals_offline(tmp_path, policy):
+def test_an_intruder_in_lockstep_is_refused_and_the_run_equals_offline(tmp_path, processes, ros_domain, policy):
     bag = tmp_path / "run.mcap"
-    domain = unique_domain()
+    domain = ros_domain
     sc = load_scenario(SCENARIO)
     problem = sc.resolve()[0]
     step, duration = sc.simulation.step, 60.0
-    run = Process(["-m", "gaas_ros.cli", "launch", str(SCENARIO), "--duration", f"{duration:g}", "--record", str(bag),
-                   "--foreign-publishers", policy], domain, cwd=ROOT)
+    run = processes(["-m", "gaas_ros.cli", "launch", str(SCENARIO), "--duration", f"{duration:g}", "--record",
+                     str(bag), "--foreign-publishers", policy], cwd=ROOT)
     ctx, node, pubs = _intruder(domain)
     try:
         with Watch(domain) as watch:
@@ -97,7 +97,6 @@ def test_an_intruder_in_lockstep_is_refused_and_the_run_equals_offline(tmp_path,
             code = run.wait(300)
             reports = _foreign_reports(watch.statuses)
     finally:
-        run.stop()
         node.destroy_node()
         import rclpy
         rclpy.try_shutdown(context=ctx)
@@ -129,13 +128,13 @@ def test_an_intruder_in_lockstep_is_refused_and_the_run_equals_offline(tmp_path,
     assert re.search(r"rejected messages\s+(\d+)", out) and int(re.search(r"rejected messages\s+(\d+)", out)[1]) >= 6
 
 
-def test_an_intruder_in_realtime_is_refused_and_reported(tmp_path):
+def test_an_intruder_in_realtime_is_refused_and_reported(processes, ros_domain):
     """Realtime alike: the newer-stamped intruder samples are refused and each reader reports it once."""
-    domain = unique_domain()
+    domain = ros_domain
     sc = load_scenario(CONFIG / "case_study_2.yaml")
     problem = sc.resolve()[0]
-    run = Process(["-m", "gaas_ros.cli", "launch", str(CONFIG / "case_study_2.yaml"), "--mode", "realtime",
-                   "--duration", "6", "--step", "0.05"], domain, cwd=ROOT)
+    run = processes(["-m", "gaas_ros.cli", "launch", str(CONFIG / "case_study_2.yaml"), "--mode", "realtime",
+                     "--duration", "6", "--step", "0.05"], cwd=ROOT)
     ctx, node, pubs = _intruder(domain)
     try:
         with Watch(domain) as watch:
@@ -148,7 +147,6 @@ def test_an_intruder_in_realtime_is_refused_and_reported(tmp_path):
                 (watch.statuses, run.output)
             code = run.wait(120)
     finally:
-        run.stop()
         node.destroy_node()
         import rclpy
         rclpy.try_shutdown(context=ctx)

@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 
 from paths import CONFIG, ROOT
+from reference import jump_steps
 from rosproc import Process, Watch, gaas, pid_alive, unique_domain
 
 TOPICS = {"/abstract/state": "sensor_msgs/msg/JointState", "/abstract/input": "sensor_msgs/msg/JointState",
@@ -19,16 +20,6 @@ TOPICS = {"/abstract/state": "sensor_msgs/msg/JointState", "/abstract/input": "s
           "/clock": "rosgraph_msgs/msg/Clock", "/interface/model_mismatch": "std_msgs/msg/Float64"}
 JUMPS = "/abstract/jumps"      # published only for a step with jumps (docs/monitor.md)
 MISMATCH = "/interface/model_mismatch"   # only with a declared disturbance (docs/robustness.md): empty here
-
-
-def jump_steps(duration, h=0.1):
-    """The number of steps of case study 1 with jumps in [0, duration], from the offline simulation."""
-    import math
-
-    from test_lockstep import offline
-
-    off = offline(CONFIG / "case_study_1.yaml", h, duration)
-    return len({math.ceil(j.t / h - 1e-9) for j in off.jumps})
 
 
 @pytest.fixture(scope="module")
@@ -109,6 +100,7 @@ def test_bag_plot_writes_the_figure(recording, tmp_path):
     assert png.read_bytes()[:4] == b"\x89PNG"
 
 
+@pytest.mark.load
 def test_bag_play_recreates_topics_with_recorded_timing(recording):
     import rclpy
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -157,15 +149,15 @@ def test_bag_play_recreates_topics_with_recorded_timing(recording):
     assert [list(a[1].position) for a in arrivals] == [list(r.message().position) for r in recorded]
 
 
-def test_sigint_mid_run_leaves_a_valid_mcap_and_no_process(tmp_path):
+@pytest.mark.load
+def test_sigint_mid_run_leaves_a_valid_mcap_and_no_process(tmp_path, processes, ros_domain):
     from gaas_ros.bag.reader import records, summary
 
     bag = tmp_path / "cut.mcap"
-    domain = unique_domain()
-    run = Process(["-m", "gaas_ros.cli", "launch", str(CONFIG / "case_study_1.yaml"), "--record", str(bag)], domain,
-                  cwd=ROOT)
+    run = processes(["-m", "gaas_ros.cli", "launch", str(CONFIG / "case_study_1.yaml"), "--record", str(bag)],
+                    expect=130, stop_timeout=30, cwd=ROOT)
     assert run.wait_for("started:", 90), run.output
-    with Watch(domain) as watch:             # mid-run: 50 of the 12 001 steps taken
+    with Watch(ros_domain) as watch:             # mid-run: 50 of the 12 001 steps taken
         assert watch.wait_sim_time(5.0, 120), run.output
     code = run.stop(timeout=30)
     assert code == 130, run.output

@@ -169,6 +169,7 @@ print("stopped", stopping.STOP.is_set(), "hurried", stopping.HURRY.is_set(), flu
 """
 
 
+@pytest.mark.load
 def test_a_storm_of_signals_neither_kills_nor_hangs_the_handlers():
     """SIGINT and SIGTERM as fast as one process can send them, for 2 s, at a process with the stop handlers
     installed: each lands inside the previous handler sooner or later. The process keeps running and exits

@@ -11,7 +11,7 @@ from gaas_ros.bag.tools import loaded
 
 from paths import CONFIG
 from rosproc import gaas, unique_domain
-from test_lockstep import assert_equal_trajectories, offline
+from reference import assert_equal_trajectories, offline
 
 HOUR = 3600.0
 # Allowed RSS growth per process over the hour: the recorder keeps its chunk index, and each lockstep

@@ -21,17 +21,17 @@ from gaas_ros.bag.tools import loaded
 from gaas_ros.core.scenario import load_scenario
 
 from paths import CONFIG, ROOT
-from rosproc import Process, Watch, unique_domain
-from test_lockstep import assert_equal_trajectories, offline
+from rosproc import Process, Watch
+from reference import assert_equal_trajectories, offline
 
 STALL = 60.0
 SCENARIO = CONFIG / "case_study_1.yaml"
 NONE_LOST = r"recorded / published\s+(\d+) / (\d+) on (\d+) topics \(none lost\)"
 
 
-def _launch(bag, domain: int, duration: float, *extra: str) -> Process:
-    return Process(["-m", "gaas_ros.cli", "launch", str(SCENARIO), "--duration", f"{duration:g}",
-                    "--record", str(bag), *extra], domain, cwd=ROOT)
+def _launch(processes, bag, duration: float, *extra: str, expect: int = 0, **kwargs) -> Process:
+    return processes(["-m", "gaas_ros.cli", "launch", str(SCENARIO), "--duration", f"{duration:g}",
+                      "--record", str(bag), *extra], expect=expect, cwd=ROOT, **kwargs)
 
 
 def _stall(run: Process, domain: int, victim: str, at: float) -> tuple[float, float, float]:
@@ -60,18 +60,16 @@ def _stall(run: Process, domain: int, victim: str, at: float) -> tuple[float, fl
 # 300 s: the first jump of û is at t ≈ 290 s, so all 9 topics carry messages. The recorder's stall holds
 # the loop only once the writers' keep-all histories are full (5000 samples): its run is longer than
 # that, so it cannot end while the recorder is stopped.
-@pytest.mark.parametrize("victim, duration", [("recorder", 700.0), ("interface", 300.0),
-                                              ("abstract_planner", 300.0), ("plant_simulator", 300.0)])
-def test_a_60_s_stall_in_lockstep_loses_nothing(tmp_path, victim, duration):
+@pytest.mark.parametrize("victim, duration", [pytest.param("recorder", 700.0, marks=pytest.mark.load),
+                                              ("interface", 300.0),
+                                              pytest.param("abstract_planner", 300.0, marks=pytest.mark.load),
+                                              ("plant_simulator", 300.0)])
+def test_a_60_s_stall_in_lockstep_loses_nothing(tmp_path, processes, ros_domain, victim, duration):
     bag = tmp_path / "run.mcap"
-    domain = unique_domain()
-    run = _launch(bag, domain, duration)
+    run = _launch(processes, bag, duration)
     started = time.monotonic()
-    try:
-        t_stop, t_half, t_cont = _stall(run, domain, victim, 100.0)
-        code = run.wait(900)
-    finally:
-        run.stop()
+    t_stop, t_half, t_cont = _stall(run, ros_domain, victim, 100.0)
+    code = run.wait(900)
     out = run.output
     m = re.search(NONE_LOST, out)
     steps = int(re.search(r"\n\s+steps\s+(\d+)", out)[1]) if re.search(r"\n\s+steps\s+(\d+)", out) else None
@@ -98,17 +96,13 @@ def test_a_60_s_stall_in_lockstep_loses_nothing(tmp_path, victim, duration):
     assert_equal_trajectories(loaded(str(bag)), offline(SCENARIO, sc.simulation.step, duration))
 
 
-def test_a_60_s_planner_stall_in_realtime_is_reported_and_the_loop_recovers(tmp_path):
+def test_a_60_s_planner_stall_in_realtime_is_reported_and_the_loop_recovers(tmp_path, processes, ros_domain):
     """Realtime: the interface reports the stale abstract samples; after SIGCONT the planner publishes
     again and the run completes (what the planner missed meanwhile is not promised)."""
     bag = tmp_path / "run.mcap"
-    domain = unique_domain()
-    run = _launch(bag, domain, STALL + 12.0, "--mode", "realtime")
-    try:
-        t_stop, _, t_cont = _stall(run, domain, "abstract_planner", 2.0)
-        code = run.wait(300)
-    finally:
-        run.stop()
+    run = _launch(processes, bag, STALL + 12.0, "--mode", "realtime")
+    t_stop, _, t_cont = _stall(run, ros_domain, "abstract_planner", 2.0)
+    code = run.wait(300)
     out = run.output
     print(f"realtime planner stall: t = {t_stop:g} → {t_cont:g} s; "
           f"{(re.search(r'recorded / published.*', out) or [''])[0]}")
@@ -128,28 +122,24 @@ SHORT_LEASE = """<?xml version="1.0" encoding="UTF-8" ?>
 """
 
 
-def test_a_reader_silent_past_the_lease_ends_the_run_naming_it(tmp_path):
+@pytest.mark.load
+def test_a_reader_silent_past_the_lease_ends_the_run_naming_it(tmp_path, processes):
     """The user's own FastDDS profile is kept (here a 3 s lease): the recorder stopped for longer is dropped
     from the graph, and the plant ends the run at once with an ERROR naming it; the launcher counts."""
     profile = tmp_path / "short_lease.xml"
     profile.write_text(SHORT_LEASE)
     bag = tmp_path / "run.mcap"
-    domain = unique_domain()
-    run = Process(["-m", "gaas_ros.cli", "launch", str(SCENARIO), "--duration", "700", "--record", str(bag)],
-                  domain, cwd=ROOT, env={"FASTRTPS_DEFAULT_PROFILES_FILE": str(profile)})
+    run = _launch(processes, bag, 700, expect=1, env={"FASTRTPS_DEFAULT_PROFILES_FILE": str(profile)})
+    # the plant stepping (its "started:") with the recorder matched: start-up is over
+    assert run.wait_for("matched /plant/state", 120) and run.wait_for("started:", 120), run.output
+    pids = {n: int(p) for n, p in re.findall(r"\[launch\] started (\w+) \(pid (\d+)\)", run.output)}
+    os.kill(pids["recorder"], signal.SIGSTOP)
     try:
-        # the plant stepping (its "started:") with the recorder matched: start-up is over
-        assert run.wait_for("matched /plant/state", 120) and run.wait_for("started:", 120), run.output
-        pids = {n: int(p) for n, p in re.findall(r"\[launch\] started (\w+) \(pid (\d+)\)", run.output)}
-        os.kill(pids["recorder"], signal.SIGSTOP)
-        try:
-            assert run.wait_for("left the run", 300), run.output      # a hang guard; the lease is 3 s
-        finally:
-            with contextlib.suppress(ProcessLookupError):
-                os.kill(pids["recorder"], signal.SIGCONT)
-        code = run.wait(120)
+        assert run.wait_for("left the run", 300), run.output      # a hang guard; the lease is 3 s
     finally:
-        run.stop()
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(pids["recorder"], signal.SIGCONT)
+    code = run.wait(120)
     out = run.output
     print(re.search(r"left the run.*", out)[0], (re.search(r"recorded / published.*", out) or [""])[0])
     assert code == 1, out

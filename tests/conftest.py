@@ -1,9 +1,10 @@
-"""Shared fixtures: the paper's systems and certificate, a loopback-only ROS environment, and the
-loaded-machine mode (`--cpu-load N`, docs/testing.md)."""
+"""Shared fixtures: the paper's systems and certificate, a loopback-only ROS environment, the loaded-machine
+mode (`--cpu-load N`) and the markers of the test tiers (docs/testing.md)."""
 
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 import pytest
 
@@ -16,6 +17,18 @@ from cpuload import CpuLoad  # noqa: E402
 
 PAPER_M = [[3.9544, 1.1805], [1.1805, 4.2262]]
 PAPER_K = [[-1.3298, -1.4108]]
+ROS_TESTS = Path(__file__).parent / "ros"
+
+
+@pytest.hookimpl(tryfirst=True)     # before -m selects, and before pytest-xdist reads the groups
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Everything under tests/ros is `ros`; every `ros` test runs in one pytest-xdist group, so on one
+    worker, one after another (under `-n 2 --dist loadgroup` the other worker takes the rest)."""
+    for item in items:
+        if ROS_TESTS in item.path.parents:
+            item.add_marker(pytest.mark.ros)
+        if item.get_closest_marker("ros"):
+            item.add_marker(pytest.mark.xdist_group("ros"))
 
 
 def pytest_addoption(parser: pytest.Parser) -> None:
@@ -42,6 +55,8 @@ def cpu_load(request: pytest.FixtureRequest):
     if not n:
         yield None
         return
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        raise pytest.UsageError("--cpu-load runs in one pytest process: each -n worker would start its own burners")
     load = CpuLoad(n, request.config.getoption("--cpu-load-limit"))
     load.start()
     try:

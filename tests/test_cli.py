@@ -37,6 +37,7 @@ def test_verify_text_shows_the_budget_split():
     assert "0.0486435" in r.stdout and "0.0608044" in r.stdout and "verdict: PASS" in r.stdout
 
 
+@pytest.mark.slow
 def test_compare_case_study_2_with_plots(tmp_path):
     r = gaas("compare", str(CONFIG / "case_study_2.yaml"), "--json", "--plot", str(tmp_path))
     assert r.returncode == 0, r.stderr
@@ -88,6 +89,7 @@ def test_missing_file_exits_2():
     assert r.returncode == 2 and "cannot read the scenario file" in r.stderr
 
 
+@pytest.mark.slow
 def test_synthesize_writes_a_scenario_that_verifies(tmp_path):
     out = tmp_path / "certified.yaml"
     r = gaas("synthesize", str(CONFIG / "case_study_1_synthesis.yaml"), "--json", "-o", str(out))
@@ -101,6 +103,7 @@ def test_synthesize_writes_a_scenario_that_verifies(tmp_path):
                                                                                            rel=1e-6)
 
 
+@pytest.mark.slow
 def test_infeasible_synthesis_exits_3(tmp_path):
     data = yaml.safe_load((CONFIG / "case_study_1_synthesis.yaml").read_text())
     # an unstable mode no input reaches: no stabilising K exists (SDP and the LQR seed both fail)

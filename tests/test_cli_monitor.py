@@ -3,6 +3,7 @@ refused with exit 2, verify naming an invariant zero at zero, max-step's h* equa
 
 import json
 
+import pytest
 import yaml
 
 from paths import CONFIG, ROOT
@@ -25,6 +26,7 @@ def test_simulate_flags_a_burst_between_samples():
     assert s["rbar_violations"] == 40 and s["max_rate"] > 2.9 * 0.0486
 
 
+@pytest.mark.slow
 def test_a_measured_margin_that_cannot_be_governed_exits_2(tmp_path):
     data = yaml.safe_load((DATA / "fast_plant.yaml").read_text())
     data["budget"] = {"rbar_max": 6.25}                        # a1 ε / 2: the held loop settles above ε
@@ -38,6 +40,7 @@ def test_a_measured_margin_that_cannot_be_governed_exits_2(tmp_path):
     assert gaas("simulate", str(DATA / "fast_plant.yaml")).returncode == 0
 
 
+@pytest.mark.slow
 def test_the_measured_margin_out_of_step_is_refused_with_exit_2():
     """V_g is measured at the steps: the measured margin needs sampled offline and lockstep live."""
     sc = str(DATA / "fast_plant.yaml")
@@ -59,6 +62,7 @@ def test_verify_says_when_the_concrete_system_has_an_invariant_zero_at_zero():
     assert json.loads(r.stdout)["invariant_zero_at_zero"] is False
 
 
+@pytest.mark.slow
 def test_max_step_h_star_is_its_trade_off_entry():
     """The trade-off entries are the same computation (tolerance, scan) as h_star: the entry for the chosen f is
     h_star, and the entry for f = 0.25 is what `--jump-fraction 0.25` reports as h_star."""

@@ -15,6 +15,7 @@ from test_cli import gaas
 CASE1 = str(CONFIG / "case_study_1.yaml")
 
 
+@pytest.mark.slow
 def test_max_step_json_matches_core_and_holds_at_h_star():
     r = gaas("max-step", CASE1, "--json", "--tol", "1e-3")
     assert r.returncode == 0, r.stderr
@@ -30,6 +31,7 @@ def test_max_step_json_matches_core_and_holds_at_h_star():
     assert all(a > b for a, b in zip(hs, hs[1:]))            # more jump room, smaller step
 
 
+@pytest.mark.slow
 def test_max_step_text_and_exit_codes():
     r = gaas("max-step", CASE1)
     assert r.returncode == 0 and "largest certified step h* =" in r.stdout and "HOLDS" in r.stdout

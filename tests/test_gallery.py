@@ -34,6 +34,7 @@ def _verified(name: str):
 
 
 @pytest.mark.parametrize("name", EXAMPLES)
+@pytest.mark.slow
 def test_synthesis_from_the_spec_is_at_least_as_good_as_the_committed_certificate(name):
     spec = load_scenario(GALLERY / f"{name}_synthesis.yaml")
     res = synthesize(spec.problem, spec.synthesis)
@@ -48,6 +49,7 @@ def test_synthesis_from_the_spec_is_at_least_as_good_as_the_committed_certificat
     assert v.bounds.jump_room == pytest.approx(res.verification.bounds.jump_room, rel=TOL, abs=1e-9)
 
 
+@pytest.mark.slow
 def test_synthesize_output_keeps_the_room_for_jumps(tmp_path):
     # `gaas synthesize -o` used to drop drift_fraction: the written scenario had the whole budget a1 ε / 2
     # for drift, so verify and the nodes rejected every jump the spec had left room for.

@@ -3,6 +3,8 @@ give that number to the digits printed."""
 
 import re
 
+import pytest
+
 from gaas_ros.cli import main
 from paths import ROOT
 
@@ -21,6 +23,7 @@ def _digits(text: str) -> tuple[float, int]:
     return float(number), len(number.split(".")[1])
 
 
+@pytest.mark.slow
 def test_the_flagship_rate(capsys):
     value, places = _digits(_documented("synthesize config/case_study_1_synthesis.yaml").split("≤", 1)[1])
     assert main(["synthesize", str(ROOT / "config/case_study_1_synthesis.yaml")]) == 0
@@ -28,6 +31,7 @@ def test_the_flagship_rate(capsys):
     assert round(rate, places) == value
 
 
+@pytest.mark.slow
 def test_the_case_study_step(capsys):
     value, places = _digits(_documented("max-step config/case_study_1.yaml"))
     assert main(["max-step", str(ROOT / "config/case_study_1.yaml")]) == 0

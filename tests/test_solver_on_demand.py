@@ -23,6 +23,7 @@ def _run(code: str) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+@pytest.mark.slow
 def test_a_given_certificate_is_read_verified_and_run_without_the_solver() -> None:
     result = _run(f"""
 import json, sys
@@ -51,6 +52,7 @@ print(json.dumps({{"passed": report.passed, "synthesized": synthesis is not None
     assert result["loaded"] == [], f"loaded without a synthesis: {result['loaded']}"
 
 
+@pytest.mark.slow
 def test_a_synthesis_scenario_loads_the_solver_only_when_resolved() -> None:
     result = _run(f"""
 import json, sys, yaml

@@ -48,6 +48,7 @@ def test_a_zero_bound_changes_nothing(case_1, plain):
         plain.verification.check(DISTURBANCE_CHECK)
 
 
+@pytest.mark.slow
 def test_max_rate_leaves_r_w_w_bar_to_the_disturbance(case_1, plain):
     res = synthesize(case_1.problem.with_disturbance_bound(W_BAR), FAST)
     b = res.verification.bounds
@@ -60,6 +61,7 @@ def test_max_rate_leaves_r_w_w_bar_to_the_disturbance(case_1, plain):
     assert b.rbar3 * res.objective_value + b.rbar_w * W_BAR <= cf.drift_budget(res.certificate.a1, 0.5) * (1 + 1e-9)
 
 
+@pytest.mark.slow
 def test_max_disturbance_on_case_study_1(case_1, most_w):
     w = most_w.objective_value
     assert w > 0 and most_w.problem.w_bar == w
@@ -77,6 +79,7 @@ def test_max_disturbance_on_case_study_1(case_1, most_w):
     assert not over.passed and not over.check(DISTURBANCE_CHECK).passed
 
 
+@pytest.mark.slow
 def test_max_disturbance_and_max_rate_agree(case_1, most_w):
     """max_rate at the w̄ that max_disturbance certified at RATE admits about RATE (the two are one budget)."""
     back = synthesize(most_w.problem, FAST)
@@ -104,6 +107,7 @@ def test_max_disturbance_ignores_the_declared_bound(case_1):
     assert declared.objective_value == synthesize(case_1.problem, opts).objective_value > 0
 
 
+@pytest.mark.slow
 def test_min_epsilon_grows_with_the_disturbance(paper_problem):
     opts = SynthesisOptions(objective="min_epsilon", rate=0.0608, a1_range=(0.1, 10.0), a1_grid=3, a1_refine=2)
     without = synthesize(paper_problem, opts)

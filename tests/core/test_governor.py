@@ -31,6 +31,7 @@ def holds(s):
             and s["jumps_measured_failed"] == 0 and s["rbar_violations"] == 0 and s["input_within_bound"])
 
 
+@pytest.mark.slow
 def test_aggressive_gain_breaks_the_corollary_without_the_governor_and_not_with_it():
     off, _ = run("aggressive_gain.yaml", "off")
     assert off.summary()["jumps_apriori_failed"] == 3            # k̂ × 10: every jump beyond its allowance

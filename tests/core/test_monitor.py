@@ -58,6 +58,7 @@ def test_a_burst_between_samples_is_an_rbar_violation(factor, mode):
     assert s["max_rbar"] == pytest.approx(factor * res.rbar_max, rel=1e-9)
 
 
+@pytest.mark.slow
 def test_the_interval_bound_is_rigorous_and_tight_for_a_gain_controller():
     """Case study 1's piecewise gain: sup ‖dû/dt‖ over each step ≥ its dense samples, and within 1e-6."""
     sc = load_scenario(CONFIG / "case_study_1.yaml")
@@ -124,6 +125,7 @@ def dense_governed(sc, per_step=12):
     return np.array(V), np.array(xs), gov
 
 
+@pytest.mark.slow
 def test_the_measured_margin_keeps_epsilon_on_a_fast_plant():
     """a1·h = 0.25, jump fraction 1, margin measured: V_g ≤ ε at every sample and between them (dense ZOH),
     no jump fails a-priori or measured, and our replay is the simulator's run."""

@@ -43,6 +43,7 @@ def problems(draw, max_n: int = 6):
 
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(problems())
+@pytest.mark.slow
 def test_synthesized_certificates_pass_an_independent_verification(problem):
     sel = select(problem)
     # Skip near-degenerate draws whose feedthrough ‖Q‖ + ‖R‖ alone would use up b (a clear InfeasibleError).

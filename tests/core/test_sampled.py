@@ -126,6 +126,7 @@ def test_missing_bounds_and_unbounded_jumps_are_named(paper_problem, paper_cert)
         sampled_certificate(paper_problem, paper_cert, RMAX, 0.1, 0.0, jump_fraction=-1)
 
 
+@pytest.mark.slow
 def test_max_step_is_the_edge_of_the_certified_range(paper_problem, paper_cert):
     tol = 1e-3
     m = max_step(paper_problem, paper_cert, RMAX, 0.0, tol=tol)
@@ -141,6 +142,7 @@ def test_max_step_is_the_edge_of_the_certified_range(paper_problem, paper_cert):
 
 # --- validation against the exact ZOH loop, densely between samples -------------------------------
 
+@pytest.mark.slow
 def test_case_study_1_at_h_star_keeps_epsilon_between_samples():
     sc, problem, cert, rmax = _case1()
     x0, xh0, _ = sc.initial_state()

@@ -162,12 +162,14 @@ def check_message(msg: str, data: Any) -> None:
 
 @FUZZ
 @given(st.one_of(JUNK, st.dictionaries(st.one_of(st.sampled_from(TOP_KEYS), KEYS), JUNK, max_size=6)))
+@pytest.mark.slow
 def test_random_structures_give_only_input_errors(data):
     parse_or_input_error(data)
 
 
 @FUZZ
 @given(structured_documents())
+@pytest.mark.slow
 def test_random_scenario_shaped_documents_give_only_input_errors(data):
     parse_or_input_error(data)
 
@@ -246,6 +248,7 @@ def test_random_bytes_give_only_input_errors(raw):
                  st.builds(lambda d, cut: yaml.safe_dump(d)[:cut], st.sampled_from(list(CONFIGS.values())),
                            st.integers(0, 2000)),
                  st.builds(lambda a, b: a + b, YAML_SNIPPETS, st.text(max_size=40))))
+@pytest.mark.slow
 def test_random_text_gives_only_input_errors(text):
     _load_text(text)
 

@@ -24,6 +24,7 @@ def test_each_jump_is_below_the_papers_allowance(paper_cert):
     assert cf.jump_size(paper_cert, np.array([DELTA])) < 0.1
 
 
+@pytest.mark.slow
 def test_literal_check_passes_all_propagated_rejects_the_second(paper_problem, paper_cert):
     res = simulate(paper_problem, paper_cert, burst(), Initial(np.array(E0), np.zeros(1)),
                    SimOptions(duration=20.0, output_step=1e-3), rbar_max=0.1)

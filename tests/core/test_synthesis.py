@@ -54,6 +54,7 @@ def test_min_epsilon_for_the_papers_rate(paper_problem):
     assert res.problem.epsilon == pytest.approx(res.objective_value)
 
 
+@pytest.mark.slow
 def test_drift_fraction_leaves_room_for_jumps(paper_problem):
     res = synthesize(paper_problem, SynthesisOptions(drift_fraction=0.8, a1_grid=10, a1_refine=4))
     b = res.verification.bounds
@@ -68,6 +69,7 @@ def _zero_at_zero_problem(uhat_max=0.1):
     return Problem(concrete, abstract, 1.0, 10.0, xhat_max=5.0, uhat_max=uhat_max)
 
 
+@pytest.mark.slow
 def test_invariant_zero_at_zero_is_detected_and_handled():
     problem = _zero_at_zero_problem()
     assert invariant_zero_at_zero(problem.concrete)
@@ -106,6 +108,7 @@ def test_options_are_validated():
         SynthesisOptions(objective="fastest")
 
 
+@pytest.mark.slow
 def test_scs_fallback_solver_also_certifies(paper_problem):
     res = synthesize(paper_problem, SynthesisOptions(solver="scs", a1_grid=6, a1_refine=2))
     assert res.verification.passed and res.objective_value > 0.0608
@@ -120,6 +123,7 @@ def _two_mass_problem() -> Problem:
     return Problem(concrete, abstract, 0.2, 5.0, xhat_max=None, uhat_max=1.0)
 
 
+@pytest.mark.slow
 def test_exact_selection_leaves_no_rounding_noise_that_would_demand_xhat_max():
     # lstsq gave Q ~ 4e-16 and AP − PÂ + BQ ~ 4e-16: counted as ≠ 0, synthesis asked for xhat_max
     # (InputError) and, with it, put a spurious r̄1‖x̂‖ into the budget.
@@ -133,6 +137,7 @@ def test_exact_selection_leaves_no_rounding_noise_that_would_demand_xhat_max():
     assert res.verification.passed and b.rbar1 == 0 and b.rbar2 == 0 and b.rate_bound > 0.5
 
 
+@pytest.mark.slow
 def test_min_epsilon_is_tight_when_rbar2_is_positive():
     # The SDP bounds r̄2‖û‖ + r̄3ρ by Cauchy–Schwarz; without the exact re-evaluation at the solution the
     # reported ε was larger than the same (M, K, a1) certifies (its admissible rate came out ≈ 3 instead of 0.5).
@@ -178,6 +183,7 @@ def test_an_unbounded_rate_certifies_the_decay_rate_its_pair_has():
 
 
 @pytest.mark.parametrize("b, polished", [(100.0, True), (3.0, False)])
+@pytest.mark.slow
 def test_q_is_the_papers_minimiser_at_the_final_m_where_it_fits_the_input_bound(b, polished):
     """Velocity output (r̄1 > 0): the SDP picks Q with its W-variables; at the final M the paper's minimiser
     (eq. linear QRS select 1) replaces it where that verifies. At b = 3 it does not fit ‖u‖ ≤ b (‖Q‖ x̂max

@@ -64,6 +64,7 @@ def test_the_search_stops_at_an_unbounded_value():
     assert best == math.inf and evaluations == 5
 
 
+@pytest.mark.slow
 def test_with_the_sdp_the_search_matches_the_40_point_grid_at_the_cliff():
     """Bench family n = 2 (seed 0): the rate rises with a1 until the W bound stops holding the optimum
     near a1 = 0.61, then collapses by two orders of magnitude. Every solve must be trusted."""
@@ -94,6 +95,7 @@ def test_cliffs_anywhere_in_the_range_are_followed_to_their_edge():
     assert sum(r >= 0.99 for r in ratios) >= 0.95 * len(ratios)
 
 
+@pytest.mark.slow
 def test_with_scs_the_search_matches_the_40_point_grid():
     """Bench family n = 2 (seed 0) with SCS, which stops short of "optimal" at most a1 (core/sdp.py): only
     the solves it calls optimal steer the search, and it is not worse than the 40-point grid of the same

@@ -7,13 +7,11 @@ from dataclasses import dataclass
 
 from rosproc import Process
 
-ANY = None      # `expect=ANY`: the exit code is the test's own business
-
 
 @dataclass
 class Started:
     process: Process
-    expect: int | None          # the exit code it must have after the test (ANY: not checked)
+    expect: int | None          # the exit code it must have after the test (None: the test's own business)
     stop_timeout: float         # the SIGINT grace of its stop, s
 
 
@@ -36,7 +34,7 @@ class Processes:
         wrong = []
         for s in self.started:
             code = s.process.stop(timeout=s.stop_timeout)      # at once for one that has ended
-            if s.expect is not ANY and code != s.expect:
+            if s.expect is not None and code != s.expect:
                 command = " ".join(map(str, s.process.popen.args))[:160]
                 tail = "\n".join(s.process.lines[-20:])
                 wrong.append(f"{command} exited with {code}, not {s.expect}; its last lines:\n{tail}")

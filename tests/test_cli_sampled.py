@@ -21,8 +21,9 @@ def test_max_step_json_matches_core_and_holds_at_h_star():
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     sc = load_scenario(CASE1)
-    problem, cert, rmax, _ = sc.resolve()
-    core = max_step(problem, cert, rmax, cf.simulation_function(cert, *sc.initial_state()), tol=1e-3)
+    relation = sc.resolve().relation
+    cert = relation.cert
+    core = max_step(relation, cf.simulation_function(cert, *sc.initial_state()), tol=1e-3)
     assert out["h_star"] == pytest.approx(core.h_star, rel=1e-12)
     at = out["max_step"]["at_h_star"]
     assert at["holds"] and at["worst_bound"] <= out["epsilon"] and at["jump_fraction"] == 0.5
@@ -69,7 +70,7 @@ def test_the_launcher_warns_for_the_runs_own_jump_fraction(tmp_path, capsys):
     certified at no step of case study 1, so the same step warns and names it."""
     for options, warns in (({"governor": "off"}, False), ({"governor": "off", "governor_fraction": "1"}, True),
                            ({"governor_fraction": "0.75"}, False), ({"governor_fraction": "0.9"}, True)):
-        launch = Launch(CASE1, **options)
+        launch = Launch(CASE1, options)
         launch.certified_scenario(str(tmp_path))
         launch.warn_step(0.1)
         err = capsys.readouterr().err

@@ -10,6 +10,8 @@ import sys
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
+from .ros.options import BY_NAME, OPTIONS, Option, OptionError, governor_names
+
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")   # DDS stays on loopback
 
 EXIT_OK, EXIT_FAIL, EXIT_INPUT, EXIT_INFEASIBLE = 0, 1, 2, 3
@@ -120,10 +122,13 @@ def cmd_synthesize(args: argparse.Namespace) -> int:
     return _verdict(args, v)
 
 
-def _verified(sc: Any, args: argparse.Namespace) -> tuple[Any, Any, float, Any, Any]:
+def _verified(sc: Any, args: argparse.Namespace) -> tuple[Any, Any, Any]:
+    """(relation, verification, synthesis result or None): --rbar-max, if given, in place of the scenario's."""
+    from .core.relation import Relation
     from .core.verification import verify
 
-    problem, cert, rmax, syn = sc.resolve(_progress(not args.json))
+    resolved = sc.resolve(_progress(not args.json))
+    problem, cert, rmax, syn = resolved.problem, resolved.cert, resolved.rbar_max, resolved.synthesis
     if getattr(args, "rbar_max", None) is not None:
         rmax = args.rbar_max
     form = getattr(args, "input_form", None) or sc.input_form
@@ -133,7 +138,7 @@ def _verified(sc: Any, args: argparse.Namespace) -> tuple[Any, Any, float, Any, 
     if syn is not None:
         v.notes.insert(0, "certificate synthesized from the scenario's synthesis options")
         v.notes.extend(syn.selection.notes)
-    return problem, cert, rmax, v, syn
+    return Relation(problem, cert, rmax), v, syn
 
 
 def cmd_verify(args: argparse.Namespace) -> int:
@@ -144,7 +149,8 @@ def cmd_verify(args: argparse.Namespace) -> int:
     from .core.selection import invariant_zero_at_zero
 
     sc = _load(args)
-    problem, cert, rmax, v, _ = _verified(sc, args)
+    rel, v, _ = _verified(sc, args)
+    problem, cert = rel.problem, rel.cert
     zero = invariant_zero_at_zero(problem.concrete)
     if zero:
         v.notes.append("the concrete system has an invariant zero at zero ([A B; C 0] loses rank at s = 0): the "
@@ -157,8 +163,8 @@ def cmd_verify(args: argparse.Namespace) -> int:
         from .core.governor import jump_fraction
 
         v0, step = v.bounds.initial_value, sc.simulation.step
-        f, how = jump_fraction(problem, cert, rmax, step, sc.governor, v0)     # the run's, as the nodes take it
-        sampled = sampled_certificate(problem, cert, rmax, step, v0, f)
+        f, how = jump_fraction(rel, step, sc.governor, v0)     # the run's, as the nodes take it
+        sampled = sampled_certificate(rel, step, v0, f)
         text += (f"\nsampled-data check at simulation.step = {sampled.h:g} (info, docs/sampled_data.md): "
                  f"{'holds' if sampled.holds else 'FAILS'}, bound {sampled.worst_bound:.6g} against ε, jumps may "
                  f"use {sampled.jump_fraction:.6g} of the Corollary's allowance (the run's jump fraction, {how}; "
@@ -173,15 +179,16 @@ def cmd_max_step(args: argparse.Namespace) -> int:
     from .report import max_step_text, sampled_text
 
     sc = _load(args)
-    problem, cert, rmax, v, _ = _verified(sc, args)
+    rel, v, _ = _verified(sc, args)
+    problem, rmax = rel.problem, rel.rbar_max
     if not v.passed:
         return _verdict(args, v)
     v0 = v.bounds.initial_value
-    m = max_step(problem, cert, rmax, v0, args.jump_fraction, lo=args.lo, hi=args.hi, tol=args.tol)
-    configured = sampled_certificate(problem, cert, rmax, sc.simulation.step, v0, args.jump_fraction)
+    m = max_step(rel, v0, args.jump_fraction, lo=args.lo, hi=args.hi, tol=args.tol)
+    configured = sampled_certificate(rel, sc.simulation.step, v0, args.jump_fraction)
     # the same computation (tolerance, scan) for every f, so the entry for --jump-fraction is h_star itself
     trade = [(f, m.h_star if f == args.jump_fraction else
-              max_step(problem, cert, rmax, v0, f, lo=args.lo, hi=args.hi, tol=args.tol).h_star)
+              max_step(rel, v0, f, lo=args.lo, hi=args.hi, tol=args.tol).h_star)
              for f in (0.0, 0.25, 0.5, 0.75)]
     text = "\n".join([f"scenario {sc.name}: sampled-data certificate (ε = {problem.epsilon:g}, r̄max = {rmax:g})",
                       max_step_text(m, problem.epsilon), "",
@@ -204,39 +211,45 @@ def _sim_options(sc: Any, args: argparse.Namespace) -> Any:
 
 
 def _governor(sc: Any, args: argparse.Namespace) -> Any:
-    """The scenario's governor with --governor / --governor-margin / --governor-fraction applied."""
-    return sc.governor.overridden(args.governor, args.governor_margin, args.governor_fraction)
+    """The scenario's governor with --governor / --governor-margin / --governor-fraction applied (an error in
+    one names its flag)."""
+    flags = governor_names(lambda o: o.flag)
+    gov = sc.governor.overridden(args.governor, args.governor_margin, args.governor_fraction, flags)
+    if args.governor_margin:
+        gov.check_mode(args.mode or sc.simulation.mode, flags["margin"])
+    return gov
 
 
 def _sim_inputs(sc: Any, args: argparse.Namespace) -> tuple[Any, ...]:
-    """(problem, certificate, r̄max, verification, initial state, options, governor) of a simulation command."""
+    """(relation, verification, initial state, options, governor) of a simulation command."""
     from .core.simulation import Initial
 
-    problem, cert, rmax, v, _ = _verified(sc, args)
+    rel, v, _ = _verified(sc, args)
     x0, xh0, _ = sc.initial_state()
-    return problem, cert, rmax, v, Initial(x0, xh0, sc.initial.t0), _sim_options(sc, args), _governor(sc, args)
+    return rel, v, Initial(x0, xh0, sc.initial.t0), _sim_options(sc, args), _governor(sc, args)
 
 
 def _run(sc: Any, args: argparse.Namespace, with_baseline: bool) -> tuple[Any, list[Any], Any]:
     from .core.baseline import baseline_certificate, baseline_rbar_max
+    from .core.relation import Relation
     from .core.simulation import simulate
     from .core.verification import verify
 
     from .core.plants import make_plant
 
-    problem, cert, rmax, v, init, opts, gov = _sim_inputs(sc, args)
+    rel, v, init, opts, gov = _sim_inputs(sc, args)
+    problem, cert = rel.problem, rel.cert
     signal = sc.disturbance_signal
     plant = (lambda: make_plant(sc)) if sc.plant.type != "lti" else (lambda: None)   # a MuJoCo plant per run
-    results = [simulate(problem, cert, sc.controller, init, opts, rmax, "gaas", _progress(not args.json), gov,
-                        signal, plant())]
+    results = [simulate(rel, sc.controller, init, opts, "gaas", _progress(not args.json), gov, signal, plant())]
     baseline = None
     if with_baseline:
         cert_b = baseline_certificate(problem, cert)
         rmax_b = baseline_rbar_max(problem, cert_b)
         baseline = (cert_b, verify(problem, cert_b, rbar_max=rmax_b, input_form=v.bounds.input_form,
                                    initial=sc.initial_state()))
-        results.append(simulate(problem, cert_b, sc.controller, init, opts, rmax_b, "baseline", governor=gov,
-                                signal=signal, plant=plant()))
+        results.append(simulate(Relation(problem, cert_b, rmax_b), sc.controller, init, opts, "baseline",
+                                governor=gov, signal=signal, plant=plant()))
     return (problem, cert, v), results, baseline
 
 
@@ -312,8 +325,8 @@ def _compare_governors(args: argparse.Namespace) -> int:
     from .report import jumps_text, limits_text, simulation_text
 
     sc = _load(args)
-    problem, cert, rmax, v, init, opts, chosen = _sim_inputs(sc, args)
-    results = [simulate(problem, cert, sc.controller, init, opts, rmax, f"governor {p}", _progress(not args.json),
+    rel, v, init, opts, chosen = _sim_inputs(sc, args)
+    results = [simulate(rel, sc.controller, init, opts, f"governor {p}", _progress(not args.json),
                         GovernorOptions(p, chosen.margin), sc.disturbance_signal) for p in POLICIES]
     plots = _plots(args, sc, results, with_input=True)
     text = "\n".join([f"scenario {sc.name}: the abstract planner's jump governor, off / clip / spread "
@@ -381,7 +394,8 @@ def _certified_mismatch(args: argparse.Namespace, f: Any) -> int:
     from .core.scenario import load_scenario
 
     sc = load_scenario(args.certified)
-    problem, cert, _, _ = sc.resolve(_progress(not args.json))
+    resolved = sc.resolve(_progress(not args.json))
+    problem, cert = resolved.problem, resolved.cert
     if (problem.concrete.n, problem.concrete.m) != (f.n, f.m):
         raise InputError(f"--certified: {args.certified} has n = {problem.concrete.n}, m = {problem.concrete.m}; "
                          f"the model's selection n = {f.n}, m = {f.m}")
@@ -400,17 +414,9 @@ def cmd_launch(args: argparse.Namespace) -> int:
 
     if args.plot and not args.record:
         raise _input_error("--plot needs --record FILE.mcap (the figures are drawn from the recording)")
-    if not 0.001 <= args.stale_timeout <= 3600:
-        raise _input_error(f"--stale-timeout: expected seconds in [0.001, 3600], got {args.stale_timeout:g}")
-    if args.disturbance_scale is not None and not 0 < args.disturbance_scale <= 1e6:
-        raise _input_error(f"--disturbance-scale: expected a factor in (0, 1e6], got {args.disturbance_scale:g}")
-    code = Launch(args.scenario, mode=args.mode, duration=args.duration, step=args.step, record=args.record,
-                  namespace=args.namespace, method=args.method, quiet=args.quiet, executor=args.executor,
-                  lookahead=args.lookahead, stale_policy=args.stale_policy, stale_timeout=args.stale_timeout,
-                  governor=args.governor, governor_margin=args.governor_margin,
-                  governor_fraction=args.governor_fraction, fail_on_violation=args.fail_on_violation,
-                  json_output=args.json, foreign_publishers=args.foreign_publishers,
-                  disturbance_scale=args.disturbance_scale).run()
+    options = {o.name: getattr(args, o.name) for o in OPTIONS if not o.positional}
+    code = Launch(args.scenario, options, quiet=args.quiet, fail_on_violation=args.fail_on_violation,
+                  json_output=args.json).run()
     if args.plot and code == 0:
         from .bag.tools import plot
 
@@ -481,14 +487,26 @@ def cmd_node(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _option_argument(s: argparse.ArgumentParser, o: Option) -> None:
+    """`--name` of run option `o`: its type, accepted values, default and help (ros/options.py)."""
+    def value(text: str) -> object:
+        try:
+            return o.check(text)
+        except OptionError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+
+    value.__name__ = o.kind.__name__
+    if o.positional:
+        s.add_argument(o.name, type=value, help=o.help().replace("%", "%%"))
+        return
+    s.add_argument(o.flag, type=value, default=o.check(o.default) if o.default else None,
+                   metavar=o.metavar or ("{" + ",".join(o.choices) + "}" if o.choices else None),
+                   help=o.help().replace("%", "%%"))
+
+
 def _governor_args(s: argparse.ArgumentParser) -> None:
-    s.add_argument("--governor", choices=("off", "clip", "spread"),
-                   help="jump and rate governor of the abstract planner (default: the scenario's, else spread)")
-    s.add_argument("--governor-margin", choices=("apriori", "measured"),
-                   help="the governor's margin: the a-priori ω, or ω restarted from measured V_g (sampled/live)")
-    s.add_argument("--governor-fraction", metavar="F|auto",
-                   help="jumps use at most F of the Corollary's allowance; auto: the largest the sampled-data "
-                        "certificate admits at the step (default: the scenario's, else auto)")
+    for name in ("governor", "governor_margin", "governor_fraction"):
+        _option_argument(s, BY_NAME[name])
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -570,35 +588,15 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=cmd_linearize)
 
     s = sub.add_parser("launch", help="run planner, interface, plant (and recorder) as ROS 2 processes")
-    s.add_argument("scenario")
-    s.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep")
-    s.add_argument("--duration", type=float, help="run length [s] (default: the scenario's)")
-    s.add_argument("--step", type=float, help="control step h [s] (default: the scenario's simulation.step)")
-    s.add_argument("--record", metavar="FILE.mcap", help="record every topic to this MCAP file")
-    s.add_argument("--namespace", help="push all nodes into this namespace")
-    s.add_argument("--method", choices=("gaas", "baseline"), default="gaas",
-                   help="interface: gAAS or the Girard & Pappas 2009 baseline (S = 0)")
+    for o in OPTIONS:
+        _option_argument(s, o)
     s.add_argument("--plot", metavar="DIR", help="after the run, draw the figures from the recording into DIR")
     s.add_argument("--quiet", action="store_true", help="do not echo the nodes' output")
-    s.add_argument("--executor", choices=("lean", "standard"), default="lean",
-                   help="nodes' spin loop: the lean wait-set loop (default) or rclpy's SingleThreadedExecutor")
-    s.add_argument("--lookahead", type=int, default=1, choices=range(0, 11), metavar="L",
-                   help="lockstep: steps the planner computes ahead of the plant (default 1; 0: strictly in step)")
-    s.add_argument("--stale-timeout", type=float, default=0.5, metavar="S",
-                   help="realtime: age [s] after which a sample is stale (default 0.5)")
-    s.add_argument("--stale-policy", choices=("hold", "zero"), default="hold",
-                   help="realtime, stale abstract samples: hold the last valid u (default) or apply u = 0")
-    s.add_argument("--foreign-publishers", choices=("refuse", "accept"), default="refuse",
-                   help="refuse (default): the loop uses a topic's samples only from the node that should publish "
-                   "them; accept: from any publisher (fault injection)")
-    s.add_argument("--disturbance-scale", type=float, metavar="K",
-                   help="multiply the scenario's disturbance signal by K > 0 (e.g. 3: past w̄ on purpose)")
     s.add_argument("--fail-on-violation", action="store_true",
                    help="exit 1 when the interface reports ε exceeded, a failed jump, r̄ > r̄max or a mismatch beyond "
                    "w̄ (as `gaas simulate`)")
     s.add_argument("--json", action="store_true",
                    help="print the summary as one JSON object on stdout (the nodes' output goes to stderr)")
-    _governor_args(s)
     s.set_defaults(func=cmd_launch)
 
     s = sub.add_parser("run", help="run one node (what `ros2 run gaas_ros NODE` does)")

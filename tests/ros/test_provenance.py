@@ -73,7 +73,7 @@ def test_an_intruder_in_lockstep_is_refused_and_the_run_equals_offline(tmp_path,
     bag = tmp_path / "run.mcap"
     domain = ros_domain
     sc = load_scenario(SCENARIO)
-    problem = sc.resolve()[0]
+    problem = sc.resolve().problem
     step, duration = sc.simulation.step, 60.0
     run = processes(["-m", "gaas_ros.cli", "launch", str(SCENARIO), "--duration", f"{duration:g}", "--record",
                      str(bag), "--foreign-publishers", policy], cwd=ROOT)
@@ -132,7 +132,7 @@ def test_an_intruder_in_realtime_is_refused_and_reported(processes, ros_domain):
     """Realtime alike: the newer-stamped intruder samples are refused and each reader reports it once."""
     domain = ros_domain
     sc = load_scenario(CONFIG / "case_study_2.yaml")
-    problem = sc.resolve()[0]
+    problem = sc.resolve().problem
     run = processes(["-m", "gaas_ros.cli", "launch", str(CONFIG / "case_study_2.yaml"), "--mode", "realtime",
                      "--duration", "6", "--step", "0.05"], cwd=ROOT)
     ctx, node, pubs = _intruder(domain)

@@ -18,18 +18,19 @@ computes) before it computes step k+1, so it looks ahead at most one step.
 
 from __future__ import annotations
 
-import json
 import time
 
 import numpy as np
 from rclpy.clock import Clock, ClockType
-from rcl_interfaces.msg import ParameterType
 from sensor_msgs.msg import JointState
 
 from ..core import certificate as cf
 from ..core.governor import Governor
 from ..core.rollout import AbstractRollout, IntervalBound, interval_bound, step_jumps
-from .common import ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, PLANT_STATE, GaasNode, run
+from .gaas_node import GaasNode
+from .names import ABSTRACT_INPUT, ABSTRACT_JUMPS, ABSTRACT_STATE, PLANT_STATE
+from .node_main import run
+from .stamps import next_index
 from .messages import (WARN, MessageError, decode, diagnostics, input_message, joint_state, jumps_message, state_labels,
                        status, topic_labels, vector)
 
@@ -39,8 +40,7 @@ KEEP = 64             # published steps kept for measuring V_g (realtime samples
 class AbstractPlanner(GaasNode):
     def __init__(self) -> None:
         super().__init__("abstract_planner")
-        self.lookahead = self._param("lookahead", 1, "lockstep: steps computed ahead of the plant's stamp",
-                                     ParameterType.PARAMETER_INTEGER, integer=(0, 10))
+        self.lookahead = self._param("lookahead")
 
     def configure(self) -> None:
         super().configure()
@@ -52,7 +52,7 @@ class AbstractPlanner(GaasNode):
             c = self.certified
             x0, xh0, uh0 = sc.initial_state()
             self.cert = c.cert
-            self.gov = Governor(c.problem, c.cert, c.rbar_max, self.step, self.governor, self.t0,
+            self.gov = Governor(c.relation, self.step, self.governor, self.t0,
                                 cf.simulation_function(c.cert, x0, xh0, uh0))
             self.get_logger().info(f"governor {self.governor.policy} ({self.governor.margin} margin), jump fraction "
                                    f"f = {self.gov.fraction:.6g}: {self.gov.note}")
@@ -67,9 +67,9 @@ class AbstractPlanner(GaasNode):
         self.limits_reported = 0
         self.xlabels = topic_labels(ABSTRACT_STATE, a.n)
         self.plant_labels = state_labels(sc)
-        self.pub_state = self.create_publisher(JointState, ABSTRACT_STATE, self.qos)
-        self.pub_input = self.create_publisher(JointState, ABSTRACT_INPUT, self.qos)
-        self.pub_jumps = self.create_publisher(JointState, ABSTRACT_JUMPS, self.qos)
+        self.pub_state = self.loop_publisher(JointState, ABSTRACT_STATE, self.qos)
+        self.pub_input = self.loop_publisher(JointState, ABSTRACT_INPUT, self.qos)
+        self.pub_jumps = self.loop_publisher(JointState, ABSTRACT_JUMPS, self.qos)
         self.started: float | None = None     # realtime: wall time of t0, from the plant's first state
 
     def activate(self) -> None:
@@ -93,7 +93,7 @@ class AbstractPlanner(GaasNode):
         try:
             msg = decode(data, PLANT_STATE, self.plant_labels)
             x = vector(msg, self.scenario.problem.concrete.n, PLANT_STATE)
-            k, defect = self.next_index(PLANT_STATE, msg.stamp, self.plant_k)
+            k, defect = next_index(self.grid, self.mode, PLANT_STATE, msg.stamp, self.plant_k)
         except MessageError as exc:
             k, defect = None, str(exc)
         if k is None:
@@ -148,10 +148,9 @@ class AbstractPlanner(GaasNode):
             self.pub_diag.publish(diagnostics(t, [status("gaas_ros: abstract_planner governor", WARN, text, values)]))
         self.limits_reported = len(self.gov.limits)
 
-    def close(self) -> None:
-        if getattr(self, "gov", None) is not None:
-            print("gaas-governor " + json.dumps(self.gov.summary(self.rollout.t)), flush=True)
-        super().close()
+    def report_sections(self) -> dict[str, dict[str, object]]:
+        gov = getattr(self, "gov", None)          # configured: the governor's report
+        return {} if gov is None else {"governor": gov.summary(self.rollout.t)}
 
 
 def main(argv: list[str] | None = None) -> int:

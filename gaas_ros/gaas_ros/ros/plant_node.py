@@ -9,7 +9,7 @@ step_timeout); it ends the run at once, with an ERROR naming it, only when a pee
 graph (it exited, was killed, or was silent past the DDS participant lease, ros/dds.py) or a required
 reader of plant/state is unmatched. Before t_0 (once active) it waits until every expected subscriber of
 plant/state and the interface's plant/input publisher have matched, so no message is lost; the run's
-start and end are OK statuses on /diagnostics ("running", "run complete").
+start and end are its statuses' key `phase` on /diagnostics (ros/run_report.py).
 """
 
 from __future__ import annotations
@@ -18,41 +18,33 @@ import dataclasses
 import time
 
 import numpy as np
-from rcl_interfaces.msg import ParameterType
 from rclpy.clock import Clock as Clock_, ClockType
-from rclpy.qos import ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from ..core.plants import PlantError, make_plant
-from .cdr import clock
-from .common import ABSTRACT_INPUT, ABSTRACT_STATE, CLOCK, PLANT_INPUT, PLANT_STATE, GaasNode, run
-from .dds import lease_text
-from .names import NODES, node_of
+from .compat.cdr import clock
+from .gaas_node import GaasNode
+from .names import ABSTRACT_INPUT, ABSTRACT_STATE, CLOCK, PLANT_INPUT, PLANT_STATE
+from .node_main import run
+from .stamps import buffered_index, next_index
 from .messages import (ERROR, OK, WARN, MessageError, decode, diagnostics, input_labels, joint_state, parse_input,
                        stamp_ns, state_labels, status, topic_labels, vector)
-from .timeouts import NAMING_GRACE
+from .run_report import ABORTED, COMPLETE, PHASE, RUNNING, latency_text, status_name
+from .latency import LatencyMeter
+from .plant_peers import PlantPeers
+
+STATUS = status_name("plant_simulator")
 
 
 class PlantSimulator(GaasNode):
     def __init__(self) -> None:
         super().__init__("plant_simulator")
-        self.expected = self._param("expected_subscribers", 2, "plant/state subscribers to wait for before t0 "
-                                    "(the planner and the interface; 3 with a recorder)",
-                                    ParameterType.PARAMETER_INTEGER, integer=(0, 100))
-        self.ready_timeout = self._param("ready_timeout", 0.0, "seconds to wait for the peers before t0 "
-                                         "(0: as long as it takes)",
-                                         ParameterType.PARAMETER_DOUBLE, floating=(0.0, 3600.0))
-        self.step_timeout = self._param("step_timeout", 10.0, "lockstep: seconds without u_k after which the "
-                                        "wait is reported (WARN, again every step_timeout); it waits on while "
-                                        "the peers are in the graph",
-                                        ParameterType.PARAMETER_DOUBLE, floating=(0.01, 3600.0))
-        self.stale_timeout = self._param("stale_timeout", 0.5, "realtime: seconds without plant/input that "
-                                         "are reported (the last u is held)", ParameterType.PARAMETER_DOUBLE,
-                                         floating=(0.001, 3600.0))
-        self.disturbance_scale = self._param("disturbance_scale", 0.0, "multiplies the scenario's disturbance "
-                                             "signal (0: the signal's own scale)", ParameterType.PARAMETER_DOUBLE,
-                                             floating=(0.0, 1e6))
+        self.expected = self._param("expected_subscribers")
+        self.ready_timeout = self._param("ready_timeout")
+        self.step_timeout = self._param("step_timeout")
+        self.stale_timeout = self._param("stale_timeout")
+        self.disturbance_scale = self._param("disturbance_scale")
 
     def configure(self) -> None:
         super().configure()
@@ -80,14 +72,13 @@ class PlantSimulator(GaasNode):
         self.k = 0
         self.labels = state_labels(self.scenario)
         self.input_labels = topic_labels(PLANT_INPUT, c.m)
-        self.pub_state = self.create_publisher(JointState, PLANT_STATE, self.qos)
+        self.pub_state = self.loop_publisher(JointState, PLANT_STATE, self.qos)
         # /clock stays for recordings and replay; no node of the loop subscribes to it (they step on plant/state)
-        self.pub_clock = self.create_publisher(Clock, CLOCK, self.qos) if self.mode == "lockstep" else None
+        self.pub_clock = self.loop_publisher(Clock, CLOCK, self.qos) if self.mode == "lockstep" else None
         self.last_step_wall = None
         self.started_wall: float | None = None  # monotonic time of the first step
-        self.short_since: float | None = None   # lockstep: since when plant/state has too few readers
-        self.sent: dict[int, float] = {}        # realtime: wall time each plant/state went out
-        self.latencies: list[float] = []        # realtime: plant/state publish → matching plant/input receive
+        self.peers = PlantPeers(self)
+        self.latency = LatencyMeter()           # realtime
 
     def activate(self) -> None:
         self.sub_input = self.create_loop_subscription(JointState, PLANT_INPUT, self.on_input, "interface")
@@ -102,51 +93,32 @@ class PlantSimulator(GaasNode):
         return self.finished
 
     # --- start-up -------------------------------------------------------------------------
-    def ready_subscribers(self) -> int:
-        """The plant/state readers that count towards `expected` before t0. Lockstep: the reliable ones in
-        the graph, and only once this writer has matched every reader the graph shows. A best-effort probe
-        (a test's Watch, `ros2 topic echo`) is no peer: counted, it could let the plant start before the
-        recorder had matched, and the keep-all writers do not hold for a late reader the samples written
-        before it matched."""
-        matched = self.pub_state.get_subscription_count()
-        if self.mode != "lockstep":
-            return matched
-        infos = self.get_subscriptions_info_by_topic(self.pub_state.topic_name)
-        if matched < len(infos):
-            return 0
-        return sum(1 for i in infos if i.qos_profile.reliability == ReliabilityPolicy.RELIABLE)
-
     def wait_for_peers(self) -> None:
         """t0 once every expected reader of plant/state and the interface's plant/input have matched, and an
         interface on this certificate (its certificate_id parameter) publishes plant/input. The interface
         offers plant/input only once it has heard a planner on its certificate (a link the plant cannot
         see); a recorder subscribes to plant/state only once it hears every other topic."""
-        subs = self.ready_subscribers()
+        subs = self.peers.ready_subscribers()
         pubs = self.sub_input.get_publisher_count()
-        # an interface reading plant/state is asked at once, before it offers plant/input (it does so last)
-        self.ask_certificates({node_of(i)
-                               for i in self.get_subscriptions_info_by_topic(self.pub_state.topic_name)
-                               if i.node_name == "interface"})
-        ids = self.peer_certificates(PLANT_INPUT)
-        interfaces = [p for p, i in ids.items() if i == self.certified.id]
-        wrong = {p: i for p, i in ids.items() if i and i != self.certified.id}
-        if wrong and wrong != getattr(self, "wrong", None):
-            self.wrong = wrong
+        interfaces, wrong = self.peers.interfaces()
+        if wrong and wrong != self.peers.wrong:
+            self.peers.wrong = wrong
             text = "; ".join(f"{p} runs certificate {i}, this plant {self.certified.id}" for p, i in wrong.items())
             self.get_logger().error(f"not starting with {PLANT_INPUT} from another certificate: {text}")
             self.pub_diag.publish(diagnostics(self.time_of(0), [status(
-                "gaas_ros: plant_simulator", ERROR, f"certificate mismatch: {text}", {"steps": 0})]))
+                STATUS, ERROR, f"certificate mismatch: {text}", {"steps": 0})]))
         planner = all(s.get_publisher_count() >= 1 for s in self.sub_abstract)   # worst_case: x̂ and û heard
         if subs >= self.expected and pubs >= 1 and interfaces and planner and not wrong:
             self.waiting.cancel()
-            kind = "reliable subscribers" if self.mode == "lockstep" else "subscribers"   # ready_subscribers()
+            kind = "reliable subscribers" if self.mode == "lockstep" else "subscribers"   # PlantPeers
             self.get_logger().info(f"started: {subs} {kind} on {PLANT_STATE}, {self.steps} steps of {self.step:g} s")
             self.pub_diag.publish(diagnostics(self.time_of(0), [status(
-                "gaas_ros: plant_simulator", OK, f"running: {self.steps} steps of {self.step:g} s",
-                {"steps": self.steps, "step": self.step, "subscribers": subs, "certificate_id": self.certified.id})]))
+                STATUS, OK, f"running: {self.steps} steps of {self.step:g} s",
+                {PHASE: RUNNING, "steps": self.steps, "step": self.step, "subscribers": subs,
+                 "certificate_id": self.certified.id})]))
             self.started_wall = time.monotonic()
             if self.mode == "lockstep":
-                self.peers = self.run_peers()
+                self.peers.known = self.peers.in_graph()
                 self.wait_said = 0.0
                 self.publish_step()
                 self.watchdog = self.create_timer(0.5, self.check_progress, clock=self.steady)
@@ -176,7 +148,7 @@ class PlantSimulator(GaasNode):
             self.pub_clock.publish(clock(stamp_ns(t)))
         self.last_step_wall = time.monotonic()
         if self.mode == "realtime":
-            self.sent[self.k] = self.last_step_wall
+            self.latency.sent_state(self.k)
 
     def on_input(self, data: bytes) -> None:
         try:
@@ -188,16 +160,14 @@ class PlantSimulator(GaasNode):
         if self.finished:
             return
         # realtime: newer than the input in force; lockstep: the input for the step awaited, t_k
-        k, defect = self.next_index(PLANT_INPUT, msg.stamp,
-                                    self.u_k if self.mode == "realtime" else self.k - 1)
+        k, defect = next_index(self.grid, self.mode, PLANT_INPUT, msg.stamp,
+                               self.u_k if self.mode == "realtime" else self.k - 1)
         if k is None:
             self.reject_input(defect)
             return
         if self.mode == "realtime":
             self.u, self.u_k, self.input_wall = u, k, time.monotonic()
-            sent = self.sent.pop(k, None)
-            if sent is not None:
-                self.latencies.append(time.monotonic() - sent)
+            self.latency.answered(k)
             return
         if self.k >= self.steps:
             self.get_logger().info(f"run complete: {self.steps} steps, t = {self.time_of(self.k):g}")
@@ -231,7 +201,7 @@ class PlantSimulator(GaasNode):
         if self.mode == "realtime":
             self.latest[topic] = value
             return
-        k, defect = self.buffered_index(topic, msg.stamp, self.k, self.abstract)
+        k, defect = buffered_index(self.grid, topic, msg.stamp, self.k, self.abstract)
         if k is None:
             self.reject_input(defect)
             return
@@ -257,7 +227,7 @@ class PlantSimulator(GaasNode):
         except PlantError as exc:
             self.get_logger().error(f"{exc} (t = {self.time_of(self.k):g}); ending the run")
             self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(
-                "gaas_ros: plant_simulator", ERROR, str(exc), {"steps": self.k})]))
+                STATUS, ERROR, str(exc), {"steps": self.k})]))
             self.finish(1)
             return False
         self.k += 1
@@ -290,43 +260,21 @@ class PlantSimulator(GaasNode):
                         + ("holding the last u" if self.u_k >= 0 else "applying u = 0 (no input yet)"))
                 self.get_logger().error(text)
                 self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(
-                    f"gaas_ros: {self.get_name()}", ERROR, text, {"stale_steps": self.stale_inputs})]))
+                    STATUS, ERROR, text, {"stale_steps": self.stale_inputs})]))
         if self.k >= self.steps:
             self.get_logger().info(f"run complete: {self.steps} steps")
             self.finish(0)
 
     # --- lockstep: the peers ------------------------------------------------------------------
-    def run_peers(self) -> dict[str, str]:
-        """The processes of the run on this node's loop topics (the graph): node → the topic it is on."""
-        peers = {}
-        for topic, infos in ((PLANT_STATE, self.get_subscriptions_info_by_topic(self.pub_state.topic_name)),
-                             (PLANT_INPUT, self.get_publishers_info_by_topic(self.sub_input.topic_name))):
-            for i in infos:
-                if i.node_name in NODES and i.node_name != self.get_name():
-                    peers.setdefault(node_of(i), topic)
-        return peers
-
     def check_peers(self) -> None:
         """End the run, ERROR naming them, if peers left the graph or plant/state has fewer readers than expected."""
-        now = self.run_peers()
-        self.peers.update(now)
-        left = {p: t for p, t in self.peers.items() if p not in now}
-        subs = self.pub_state.get_subscription_count()
-        if not left and subs >= self.expected:
-            self.short_since = None
+        left = self.peers.left()
+        if left is None:
             return
-        if not left:       # DDS unmatched a reader before the graph dropped its node: wait to name it
-            self.short_since = self.short_since or time.monotonic()
-            if time.monotonic() - self.short_since < NAMING_GRACE:
-                return
-        gone = ("; ".join(f"{p} (on {t})" for p, t in left.items())
-                or f"a reader (the ROS graph still lists {', '.join(sorted(now)) or 'none'})")
-        text = (f"{gone} left the run at t = {self.time_of(self.k):g} ({subs}/{self.expected} readers of "
-                f"{PLANT_STATE} matched): it exited, was killed, or was silent for longer than the DDS "
-                f"participant lease ({lease_text()}); ending the run")
+        text, gone = left
         self.get_logger().error(text)
         self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(
-            "gaas_ros: plant_simulator", ERROR, text, {"steps": self.k, "left": ", ".join(left)})]))
+            STATUS, ERROR, text, {"steps": self.k, "left": ", ".join(gone)})]))
         self.watchdog.cancel()
         self.finish(1)
 
@@ -343,37 +291,33 @@ class PlantSimulator(GaasNode):
                 f"or the planner stalls); lockstep waits while they are in the graph")
         self.get_logger().warning(text)
         self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(
-            "gaas_ros: plant_simulator", WARN, text, {"steps": self.k, "waited": round(waited, 1)})]))
+            STATUS, WARN, text, {"steps": self.k, "waited": round(waited, 1)})]))
 
     def reject_input(self, reason: str) -> None:
         self.reject(reason, self.time_of(self.k))
 
-    def latency_report(self) -> str:
-        """Realtime: p50/p99/max of the loop latency and the deadline misses (latency > step)."""
-        lat = np.array(self.latencies) * 1e3
-        if lat.size == 0:
-            return "latency: no input matched a published state"
-        misses = int((lat > self.step * 1e3).sum()) + len(self.sent)   # late, or never answered
-        return (f"latency p50 {np.percentile(lat, 50):.3f} ms, p99 {np.percentile(lat, 99):.3f} ms, "
-                f"max {lat.max():.3f} ms; deadline misses {misses} of {self.k}")
+    def report_sections(self) -> dict[str, dict[str, object]]:
+        lat = self.latency.summary(self.k, self.step) if self.mode == "realtime" else None
+        return {} if lat is None else {"latency": lat}
 
     def stopped_early(self) -> None:
         """A stop asked for (SIGINT, SIGTERM) before the last step: said in the log and on /diagnostics."""
         text = f"run stopped by a signal at step {self.k} of {self.steps} (t = {self.time_of(self.k):g})"
         self.get_logger().warning(text)
         self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(
-            "gaas_ros: plant_simulator", WARN, text, {"steps": self.k, "rejected": self.rejected,
+            STATUS, WARN, text, {"steps": self.k, "rejected": self.rejected,
                                                        "stale_steps": self.stale_inputs})]))
 
     def finish(self, code: int) -> None:
         if self.started_wall is not None:
             self.loop_s = time.monotonic() - self.started_wall      # the launcher's real-time factor
         if self.mode == "realtime":
-            self.sent.pop(self.k, None)                 # the last state needs no answer
-            self.get_logger().info(self.latency_report())
+            self.latency.sent.pop(self.k, None)         # the last state needs no answer
+            self.get_logger().info(latency_text(self.latency.summary(self.k, self.step)))
         self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(
-            "gaas_ros: plant_simulator", OK if code == 0 else WARN, "run complete" if code == 0 else "run aborted",
-            {"steps": self.k, "rejected": self.rejected, "stale_steps": self.stale_inputs})]))
+            STATUS, OK if code == 0 else WARN, "run complete" if code == 0 else "run aborted",
+            {PHASE: COMPLETE if code == 0 else ABORTED, "steps": self.k, "rejected": self.rejected,
+             "stale_steps": self.stale_inputs})]))
         self.finished, self.exit_code = True, code
 
 

@@ -19,8 +19,8 @@ from gaas_ros.bag.definitions import SEPARATOR, full_definition, msg_text
 from gaas_ros.ros.run_report import delivered_counts
 from gaas_ros.run_description import LOOP, parameters, recorder_arguments
 from paths import CONFIG, ROOT
+from reference import jump_steps
 from rosproc import Watch, ros2_run, unique_domain
-from test_recording import jump_steps
 
 FOXGLOVE = ROOT / "tests" / "foxglove"
 LAYOUT = CONFIG / "foxglove_layout.json"

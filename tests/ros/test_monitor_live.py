@@ -14,9 +14,9 @@ from gaas_ros.bag.tools import info_text, loaded
 from gaas_ros.core.scenario import load_scenario
 
 from paths import ROOT
+from inject import injector as _injector
+from reference import assert_equal_trajectories, assert_same_counts, launch, offline
 from rosproc import Process, Watch, gaas, unique_domain
-from test_faults import _injector
-from test_lockstep import assert_equal_trajectories, assert_same_counts, launch, offline
 
 DATA = ROOT / "tests" / "data"
 

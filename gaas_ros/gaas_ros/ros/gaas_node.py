@@ -22,8 +22,7 @@ from collections import Counter
 from typing import Callable
 
 from diagnostic_msgs.msg import DiagnosticArray
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
-from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rcl_interfaces.msg import ParameterDescriptor, ParameterType
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.qos import QoSProfile
 
@@ -31,35 +30,19 @@ from ..core.certified import Certified, Stopped, certify
 from ..core.errors import GaasError, InputError
 from ..core.scenario import Scenario
 from ..core.steps import StepGrid
-from .compat.lifecycle import answer_unavailable_transitions, given_parameter, undeclare_own
+from .compat.lifecycle import answer_unavailable_transitions, undeclare_own
 from .loop_publisher import LoopPublisher, unacknowledged
 from .messages import ERROR, diagnostics, status
 from .names import DIAGNOSTICS
-from .options import BY_NAME, Option, OptionError, governor_names
+from .options import governor_names
+from .parameters import declare
 from .peer_certificates import PeerCertificates
-from .provenance import SourceGuards, gid_text
+from .provenance import SourceGuards
 from .qos import control_qos, diagnostics_qos
 from .run_report import ReportPublisher, RunReport, rss_mb, status_name
 from .stopping import HURRY, STOP, Flag
 
-KINDS = {str: ParameterType.PARAMETER_STRING, float: ParameterType.PARAMETER_DOUBLE,
-         int: ParameterType.PARAMETER_INTEGER, bool: ParameterType.PARAMETER_BOOL}
 SUCCESS, FAILURE = TransitionCallbackReturn.SUCCESS, TransitionCallbackReturn.FAILURE
-
-
-def descriptor(o: Option) -> ParameterDescriptor:
-    """The read-only ParameterDescriptor of `o`: its type, range, accepted values and description. Typed
-    dynamically where users write another type: a double as an integer (`-p duration:=2`), a string option
-    that takes numbers as a double (`governor_fraction:=0.5`) and YAML words as a bool (`governor:=off`);
-    Option.check takes the value."""
-    desc = ParameterDescriptor(name=o.name, type=KINDS[o.kind], description=o.description, read_only=True,
-                               additional_constraints=o.allowed(), dynamic_typing=o.kind is float or
-                               (o.kind is str and bool(o.choices)))
-    if o.bounds and o.kind is float:
-        desc.floating_point_range = [FloatingPointRange(from_value=o.bounds[0], to_value=o.bounds[1])]
-    elif o.bounds and o.kind is int:
-        desc.integer_range = [IntegerRange(from_value=int(o.bounds[0]), to_value=int(o.bounds[1]), step=1)]
-    return desc
 
 
 class GaasNode(LifecycleNode):
@@ -95,7 +78,7 @@ class GaasNode(LifecycleNode):
         self.margin = self._param("governor_margin")
         self.fraction = self._param("governor_fraction")
         self.foreign = self._param("foreign_publishers")
-        self.source_guards = SourceGuards(self, self._report_foreign, self._drop)
+        self.source_guards = SourceGuards(self, self._drop)
         self.rejected = 0
 
     # --- lifecycle ----------------------------------------------------------------------------
@@ -158,7 +141,7 @@ class GaasNode(LifecycleNode):
         if self.before_run is None:
             return
         self.source_guards.close()
-        self.source_guards = SourceGuards(self, self._report_foreign, self._drop)
+        self.source_guards = SourceGuards(self, self._drop)
         self.certificates = PeerCertificates(self)
         subs, timers = set(self.subscriptions), set(self.timers)
         for entity in self._entities() - self.before_run:
@@ -216,19 +199,7 @@ class GaasNode(LifecycleNode):
         self.get_logger().warning("stopped by a signal before the run completed")
 
     def _param(self, name: str) -> object:
-        """Declare parameter `name` of ros/options.py (read-only, its range and description) and
-        return its value as the Option checks it; a GaasError names the parameter."""
-        o = BY_NAME[name]
-        try:
-            try:
-                return o.check(self.declare_parameter(name, o.node_default, descriptor(o)).value)
-            except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
-                # the descriptor refused the value given (-p): say why as Option.check says it (one wording)
-                given = given_parameter(self, name)
-                o.check(given if given is not None else o.node_default)
-                raise GaasError(f"parameter {name}: {exc.args[0] if exc.args else exc}") from None
-        except OptionError as exc:
-            raise GaasError(f"parameter {name}: {exc}") from None
+        return declare(self, name)
 
     def create_loop_subscription(self, msg_type: type, topic: str, callback: Callable[[bytes], None], publisher: str):
         """A subscription to a control-loop topic whose samples are used only from the node `publisher` of
@@ -243,21 +214,8 @@ class GaasNode(LifecycleNode):
         """A sample of a publisher that is not the expected node: counted as rejected, never used."""
         self.rejected += 1
 
-    def _report_foreign(self, topic: str, node: str, gid: bytes) -> None:
-        """A publisher that is not the expected node: reported once (ERROR, log and /diagnostics)."""
-        who = f"node {node}" if node else "a publisher the ROS graph does not name"
-        text = (f"{topic}: foreign publisher {who} (GID {gid_text(gid)}): its samples are refused; only the "
-                "node that should publish them drives the loop")
-        self.get_logger().error(text)
-        self.pub_diag.publish(diagnostics(self.time_of(0), [status(status_name(self.get_name()), ERROR, text, {
-            "rejected": self.rejected, "foreign_node": node, "foreign_gid": gid_text(gid)})]))
-
     def time_of(self, k: int) -> float:
         return self.grid.time_of(k)
-
-    def index_of(self, stamp_ns: int) -> int | None:
-        """k with t_k = stamp (to 1 µs), or None."""
-        return self.grid.index_of_stamp(stamp_ns)
 
     def reject(self, reason: str, t: float, label: str = "") -> None:
         """A message that cannot be used: logged and an ERROR on /diagnostics naming topic and defect."""

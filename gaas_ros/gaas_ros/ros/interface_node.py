@@ -179,7 +179,7 @@ class Interface(GaasNode):
         when x_{k−1} came too; then u_k from the newest abstract samples, or the stale policy."""
         now = time.monotonic()
         t = stamp * 1e-9
-        k = self.index_of(stamp)
+        k = self.grid.index_of_stamp(stamp)
         previous, self.previous = self.previous, (k, x)
         if self.assumed and held is not None and k is not None and previous and previous[0] == k - 1:
             found = levels(self.monitor.assume(t, x, (self.step, previous[1], held), k))

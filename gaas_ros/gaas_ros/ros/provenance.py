@@ -25,7 +25,9 @@ from rclpy.serialization import deserialize_message
 from rclpy.subscription import Subscription
 
 from .compat.rcl_take import SerializedTaker, call_back, info_dict, register
+from .messages import ERROR, diagnostics, status
 from .names import node_of
+from .run_report import status_name
 
 UNNAMED_TIMEOUT = 30.0        # s: before the pin, a sample whose publisher the graph cannot name is refused after this
 
@@ -122,12 +124,22 @@ class Guard:
 
 
 class SourceGuards:
-    """A node's guarded loop subscriptions: each topic's samples only from the node of this namespace that should
-    publish them. `on_foreign(topic, node, gid)` is told once per foreign publisher, `on_drop()` per sample refused."""
+    """A GaasNode's guarded loop subscriptions: each topic's samples only from the node of this namespace that
+    should publish them. A foreign publisher is reported once (ERROR, log and /diagnostics); `on_drop()` is told
+    of each sample refused."""
 
-    def __init__(self, node, on_foreign: Callable[[str, str, bytes], None], on_drop: Callable[[], None]) -> None:
-        self.node, self.on_foreign, self.on_drop = node, on_foreign, on_drop
+    def __init__(self, node, on_drop: Callable[[], None]) -> None:
+        self.node, self.on_drop = node, on_drop
         self.guards: list[Guard] = []
+
+    def on_foreign(self, topic: str, node: str, gid: bytes) -> None:
+        n = self.node
+        who = f"node {node}" if node else "a publisher the ROS graph does not name"
+        text = (f"{topic}: foreign publisher {who} (GID {gid_text(gid)}): its samples are refused; only the "
+                "node that should publish them drives the loop")
+        n.get_logger().error(text)
+        n.pub_diag.publish(diagnostics(n.time_of(0), [status(status_name(n.get_name()), ERROR, text, {
+            "rejected": n.rejected, "foreign_node": node, "foreign_gid": gid_text(gid)})]))
 
     def guard(self, sub: Subscription, publisher: str) -> None:
         expected = f"{self.node.get_namespace().rstrip('/')}/{publisher}"

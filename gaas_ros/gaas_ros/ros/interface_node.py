@@ -36,10 +36,9 @@ from .planner_watch import PlannerWatch
 from .relation_status import RelationStatus, levels
 from .stamps import buffered_index
 from .compat.cdr import JointSample, float64
-from .messages import (ERROR, WARN, AbstractInput, MessageError, decode, held_input, input_labels, joint_state,
+from .messages import (ERROR, AbstractInput, MessageError, decode, held_input, input_labels, joint_state,
                        parse_input, parse_jumps, state_labels, topic_labels, vector)
 
-STALE_REPEAT = 5.0      # s (wall): lockstep repeats its "plant/state is stale" WARN at this period
 
 
 class Interface(GaasNode):
@@ -76,7 +75,6 @@ class Interface(GaasNode):
         self.last_stamp: dict[str, int] = {}              # realtime: newest stamp per topic
         self.previous: tuple[int | None, np.ndarray] | None = None   # realtime: (k, x_k) of the last plant/state
         self.last_state_wall: float | None = None         # wall time of the last plant/state
-        self.stale_said = -STALE_REPEAT                   # wall time of the last lockstep staleness WARN
         self.last_u: np.ndarray | None = None
         self.done = False
         self.count = dict(rejected=0, stale=0)          # the node's own; the relation's are the monitor's
@@ -103,7 +101,7 @@ class Interface(GaasNode):
         # and the planner runs the same certificate.
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.planners.timer = self.create_timer(0.02, self.planners.check, clock=steady)
-        self.create_timer(self.stale_timeout / 2, self.check_plant_alive, clock=steady)
+        self.create_timer(self.stale_timeout / 2, self.relation_status.check_plant_alive, clock=steady)
 
     def run_complete(self) -> bool:
         return self.activated and self.done
@@ -200,24 +198,6 @@ class Interface(GaasNode):
             self.relation_status.say(t, [(ERROR, text)])
             return
         self.apply(t, x, self.latest[ABSTRACT_STATE][1], self.latest[ABSTRACT_INPUT][1], None, [])
-
-    def check_plant_alive(self) -> None:
-        """plant/state silent for longer than stale_timeout once the run has begun: say so."""
-        if self.done or self.last_state_wall is None:
-            return
-        now = time.monotonic()
-        age = now - self.last_state_wall
-        if age > self.stale_timeout:
-            self.count["stale"] += 1
-            # lockstep waits as long as the plant takes (a stall is not a fault there): said every STALE_REPEAT
-            if self.mode == "lockstep" and now - self.stale_said < STALE_REPEAT:
-                return
-            self.stale_said = now
-            level = ERROR if self.mode == "realtime" else WARN
-            done = self.monitor.count["steps"]
-            text = (f"plant/state is stale: no sample for {age:.3f} s > stale_timeout {self.stale_timeout:g} s"
-                    + ("" if self.mode == "realtime" else f" (lockstep: waiting for t = {self.time_of(done):.9g} s)"))
-            self.relation_status.say(self.time_of(done), [(level, text)])
 
     def apply(self, t: float, x, xhat, inp: AbstractInput, jumps, faults: list[tuple[int, str]],
               final: bool = False) -> None:

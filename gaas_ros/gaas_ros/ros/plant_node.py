@@ -84,7 +84,7 @@ class PlantSimulator(GaasNode):
         self.sub_abstract = [self.create_loop_subscription(JointState, t, lambda data, t=t: self.on_abstract(t, data),
                                                            "abstract_planner")
                              for t in (ABSTRACT_STATE, ABSTRACT_INPUT) if self.reads_abstract]
-        self.started = self.said = time.monotonic()
+        self.started = self.peers.said = time.monotonic()
         self.steady = Clock_(clock_type=ClockType.STEADY_TIME)   # timers must not wait for /clock: we own it
         self.waiting = self.create_timer(0.02, self.wait_for_peers, clock=self.steady)
 
@@ -100,12 +100,6 @@ class PlantSimulator(GaasNode):
         subs = self.peers.ready_subscribers()
         pubs = self.sub_input.get_publisher_count()
         interfaces, wrong = self.peers.interfaces()
-        if wrong and wrong != self.peers.wrong:
-            self.peers.wrong = wrong
-            text = "; ".join(f"{p} runs certificate {i}, this plant {self.certified.id}" for p, i in wrong.items())
-            self.get_logger().error(f"not starting with {PLANT_INPUT} from another certificate: {text}")
-            self.pub_diag.publish(diagnostics(self.time_of(0), [status(
-                STATUS, ERROR, f"certificate mismatch: {text}", {"steps": 0})]))
         planner = all(s.get_publisher_count() >= 1 for s in self.sub_abstract)   # worst_case: x̂ and û heard
         if subs >= self.expected and pubs >= 1 and interfaces and planner and not wrong:
             self.waiting.cancel()
@@ -124,17 +118,7 @@ class PlantSimulator(GaasNode):
                 self.publish_step()
                 self.create_timer(self.step, self.realtime_tick, clock=self.steady)
             return
-        waited = time.monotonic() - self.started
-        missing = (f"{subs}/{self.expected} subscribers on {PLANT_STATE}, {len(interfaces)}/1 interface on this "
-                   f"certificate publishing {PLANT_INPUT} (it offers it once it hears the planner)"
-                   + ("" if planner else f", the planner on {ABSTRACT_STATE} and {ABSTRACT_INPUT} (worst_case)"))
-        if self.ready_timeout and waited > self.ready_timeout:
-            self.waiting.cancel()
-            self.get_logger().error(f"timed out after {self.ready_timeout:g} s waiting for the peers ({missing})")
-            self.finish(1)
-        elif time.monotonic() - self.said > 5.0:
-            self.said = time.monotonic()
-            self.get_logger().info(f"waiting for the peers: {missing}")
+        self.peers.still_waiting(subs, len(interfaces), planner)
 
     # --- stepping ---------------------------------------------------------------------------
     def publish_step(self) -> None:

@@ -10,7 +10,7 @@ from rclpy.qos import ReliabilityPolicy
 
 from .dds import lease_text
 from .messages import ERROR, WARN, diagnostics, status
-from .names import NODES, PLANT_INPUT, PLANT_STATE, node_of
+from .names import ABSTRACT_INPUT, ABSTRACT_STATE, NODES, PLANT_INPUT, PLANT_STATE, node_of
 from .run_report import status_name
 from .timeouts import NAMING_GRACE
 
@@ -25,6 +25,7 @@ class PlantPeers:
         self.wrong: dict[str, str] | None = None  # the last certificate mismatch said
         self.watchdog = None                      # lockstep, from t0: check_progress's timer
         self.wait_said = 0.0                      # lockstep: when the wait for u_k was last reported
+        self.said = time.monotonic()              # before t0: when what is missing was last said
 
     def ready_subscribers(self) -> int:
         """The plant/state readers that count towards `expected` before t0. Lockstep: the reliable ones in
@@ -42,14 +43,35 @@ class PlantPeers:
         return sum(1 for i in infos if i.qos_profile.reliability == ReliabilityPolicy.RELIABLE)
 
     def interfaces(self) -> tuple[list[str], dict[str, str]]:
-        """(publishers of plant/input on this plant's certificate, those on another: node → its certificate).
-        An interface reading plant/state is asked at once, before it offers plant/input (it does so last)."""
+        """(publishers of plant/input on this plant's certificate, those on another: node → its certificate;
+        an ERROR names them). An interface reading plant/state is asked at once, before it offers plant/input
+        (it does so last)."""
         n = self.node
         n.certificates.ask({node_of(i) for i in n.get_subscriptions_info_by_topic(n.pub_state.topic_name)
                             if i.node_name == "interface"})
         ids = n.certificates.of_publishers(PLANT_INPUT)
-        return ([p for p, i in ids.items() if i == n.certified.id],
-                {p: i for p, i in ids.items() if i and i != n.certified.id})
+        wrong = {p: i for p, i in ids.items() if i and i != n.certified.id}
+        if wrong and wrong != self.wrong:          # said once per change: an ERROR naming both ids
+            self.wrong = wrong
+            text = "; ".join(f"{p} runs certificate {i}, this plant {n.certified.id}" for p, i in wrong.items())
+            n.get_logger().error(f"not starting with {PLANT_INPUT} from another certificate: {text}")
+            n.pub_diag.publish(diagnostics(n.time_of(0), [status(STATUS, ERROR, f"certificate mismatch: {text}",
+                                                                 {"steps": 0})]))
+        return [p for p, i in ids.items() if i == n.certified.id], wrong
+
+    def still_waiting(self, subs: int, interfaces: int, planner: bool) -> None:
+        """Before t0: what is missing, said every 5 s; past ready_timeout (if set) the run ends (exit 1)."""
+        n = self.node
+        missing = (f"{subs}/{n.expected} subscribers on {PLANT_STATE}, {interfaces}/1 interface on this "
+                   f"certificate publishing {PLANT_INPUT} (it offers it once it hears the planner)"
+                   + ("" if planner else f", the planner on {ABSTRACT_STATE} and {ABSTRACT_INPUT} (worst_case)"))
+        if n.ready_timeout and time.monotonic() - n.started > n.ready_timeout:
+            n.waiting.cancel()
+            n.get_logger().error(f"timed out after {n.ready_timeout:g} s waiting for the peers ({missing})")
+            n.finish(1)
+        elif time.monotonic() - self.said > 5.0:
+            self.said = time.monotonic()
+            n.get_logger().info(f"waiting for the peers: {missing}")
 
     def in_graph(self) -> dict[str, str]:
         """The processes of the run on the plant's loop topics (the graph): node → the topic it is on."""

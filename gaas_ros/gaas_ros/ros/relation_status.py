@@ -1,5 +1,6 @@
 """The interface's statuses on /diagnostics: the relation's margin and counts, a status on every fault, on every
-change of level, at the last step and every STATUS_PERIOD; each fault also logged at its level."""
+change of level, at the last step and every STATUS_PERIOD; each fault also logged at its level. And the watch on
+plant/state's silence."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ from .messages import ERROR, OK, WARN, diagnostics, status
 from .run_report import status_name
 
 STATUS_PERIOD = 0.25    # s (wall): an unchanged OK status is repeated at this period; faults go out at once
+STALE_REPEAT = 5.0      # s (wall): lockstep repeats its "plant/state is stale" WARN at this period
 NAME = status_name("interface")
 
 
@@ -23,6 +25,7 @@ class RelationStatus:
         self.node = node
         self.published = 0                       # /diagnostics messages published
         self.due, self.last_level = 0.0, None
+        self.stale_said = -STALE_REPEAT          # wall time of the last lockstep staleness WARN
 
     def say(self, t: float, faults: list[tuple[int, str]]) -> None:
         """Faults found outside a step (V_g and ‖y − ŷ‖ not known then), said at once."""
@@ -49,3 +52,22 @@ class RelationStatus:
             values.update(w_bar=n.problem.w_bar, model_mismatch=last.mismatch if last else 0.0,
                           mismatch_steps=n.monitor.mismatch_steps)
         n.pub_diag.publish(diagnostics(t, [status(f"{NAME} relation", level, message, values)]))
+
+    def check_plant_alive(self) -> None:
+        """plant/state silent for longer than stale_timeout once the run has begun: say so."""
+        n = self.node
+        if n.done or n.last_state_wall is None:
+            return
+        now = time.monotonic()
+        age = now - n.last_state_wall
+        if age > n.stale_timeout:
+            n.count["stale"] += 1
+            # lockstep waits as long as the plant takes (a stall is not a fault there): said every STALE_REPEAT
+            if n.mode == "lockstep" and now - self.stale_said < STALE_REPEAT:
+                return
+            self.stale_said = now
+            level = ERROR if n.mode == "realtime" else WARN
+            done = n.monitor.count["steps"]
+            text = (f"plant/state is stale: no sample for {age:.3f} s > stale_timeout {n.stale_timeout:g} s"
+                    + ("" if n.mode == "realtime" else f" (lockstep: waiting for t = {n.time_of(done):.9g} s)"))
+            self.say(n.time_of(done), [(level, text)])

@@ -166,3 +166,31 @@ def test_autostart_exits_2_on_the_measured_margin_in_realtime():
     node = ros2_run("interface", {"scenario": DATA / "fast_plant.yaml", "mode": "realtime"}, unique_domain())
     assert node.wait(120) == 2, node.output
     assert "'measured' needs mode 'lockstep'" in node.output and "Traceback" not in node.output
+
+
+def test_a_bug_in_configure_or_activate_is_said_with_its_traceback(monkeypatch):
+    """rclpy swallows an exception raised in a transition callback (it only moves to on_error); a node says it
+    with the traceback, configure fails (autostart: exit 2) and activate ends the node (exit 1)."""
+    import rclpy
+    from rclpy.lifecycle import TransitionCallbackReturn
+
+    from gaas_ros.ros import interface_node
+
+    logged: list[str] = []
+    rclpy.init(args=["node", "--ros-args", "-p", f"scenario:={CONFIG / 'case_study_1.yaml'}"],
+               domain_id=unique_domain())
+    try:
+        node = interface_node.Interface()
+        monkeypatch.setattr(node.get_logger(), "error", logged.append)
+        monkeypatch.setattr(interface_node, "RelationMonitor", lambda *a, **k: 1 / 0)
+        assert node.trigger_configure() == TransitionCallbackReturn.FAILURE
+        assert "ZeroDivisionError" in node.configured_error and "Traceback" in logged[-1], logged
+        monkeypatch.undo()
+        monkeypatch.setattr(node.get_logger(), "error", logged.append)
+        assert node.trigger_configure() == TransitionCallbackReturn.SUCCESS      # configure again: it works
+        monkeypatch.setattr(node, "activate", lambda: [][0])
+        assert node.trigger_activate() == TransitionCallbackReturn.FAILURE
+        assert "IndexError" in logged[-1] and node.finished and node.exit_code == 1, logged
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown()

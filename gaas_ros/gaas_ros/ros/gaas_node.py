@@ -18,6 +18,7 @@ own step count reached) exits 0 by itself (ros/node_main.py runs it).
 
 from __future__ import annotations
 
+import traceback
 from collections import Counter
 from typing import Callable
 
@@ -96,6 +97,11 @@ class GaasNode(LifecycleNode):
             self.get_logger().error(f"configure failed: {exc}")
             self._unconfigure()
             return FAILURE
+        except Exception as exc:      # a bug: rclpy would swallow it (its transition callbacks log nothing)
+            self.configured_error = f"{type(exc).__name__}: {exc} (a bug in gaas_ros; its traceback is in the log)"
+            self.get_logger().error(f"configure failed:\n{traceback.format_exc()}")
+            self._unconfigure()
+            return FAILURE
         self.configured_error, self.run_ended = "", False
         return SUCCESS
 
@@ -107,7 +113,12 @@ class GaasNode(LifecycleNode):
         self.activated = True
         self.rss_ready = rss_mb()
         self.before_run = self._entities()
-        self.activate()
+        try:
+            self.activate()
+        except Exception:             # a bug: said, and the node ends (exit 1) instead of idling inactive
+            self.get_logger().error(f"activate failed:\n{traceback.format_exc()}")
+            self.exit_code, self.finished = 1, True
+            return FAILURE
         return super().on_activate(state)
 
     def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:

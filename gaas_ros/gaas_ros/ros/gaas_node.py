@@ -213,13 +213,9 @@ class GaasNode(LifecycleNode):
         return declare(self, name)
 
     def create_loop_subscription(self, msg_type: type, topic: str, callback: Callable[[bytes], None], publisher: str):
-        """A subscription to a control-loop topic whose samples are used only from the node `publisher` of
-        this namespace (ros/provenance.py), unless foreign_publishers is accept. The callback gets the
-        sample's CDR bytes (messages.decode reads them)."""
-        sub = self.create_subscription(msg_type, topic, callback, self.qos, raw=True)
-        if self.foreign == "refuse":
-            self.source_guards.guard(sub, publisher)
-        return sub
+        """A loop topic's subscription (CDR bytes to `callback`), used only from the node `publisher` unless
+        foreign_publishers is accept (ros/provenance.py)."""
+        return self.source_guards.subscribe(msg_type, topic, callback, self.qos, publisher, self.foreign == "refuse")
 
     def _drop(self) -> None:
         """A sample of a publisher that is not the expected node: counted as rejected, never used."""

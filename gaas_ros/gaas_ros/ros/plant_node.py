@@ -31,9 +31,18 @@ from .stamps import buffered_index, next_index
 from .messages import (ERROR, OK, WARN, MessageError, decode, diagnostics, input_labels, joint_state, parse_input,
                        stamp_ns, state_labels, status, topic_labels, vector)
 from .run_report import ABORTED, COMPLETE, PHASE, RUNNING, latency_text
-from .latency import LatencyMeter
+from .plant_realtime import PlantRealtime
 from .plant_peers import STATUS, PlantPeers
 
+
+
+def run_signal(scenario, scale: float | None):
+    """The declared disturbance's signal, scaled by the run's disturbance_scale: w_k = w(t_k) held over the step
+    with u_k, x_{k+1} = Φx_k + Γu_k + Γ_w w_k, as `gaas simulate --mode sampled` (docs/robustness.md)."""
+    signal = scenario.disturbance_signal
+    if signal is not None and scale:
+        signal = dataclasses.replace(signal, scale=signal.scale * scale)
+    return signal
 
 
 class PlantSimulator(GaasNode):
@@ -47,16 +56,10 @@ class PlantSimulator(GaasNode):
 
     def configure(self) -> None:
         super().configure()
-        self.input_wall = self.stale_reported = 0.0     # realtime: wall time of the last input, of the last report
-        self.stale_inputs = 0
         c = self.scenario.problem.concrete
         self.sys = c
         self.plant = make_plant(self.scenario)    # reset to the scenario's initial x
-        # the declared disturbance's signal: w_k = w(t_k) held over the step with u_k, x_{k+1} = Φx_k + Γu_k + Γ_w w_k,
-        # as `gaas simulate --mode sampled` (docs/robustness.md)
-        self.signal = self.scenario.disturbance_signal
-        if self.signal is not None and self.disturbance_scale:
-            self.signal = dataclasses.replace(self.signal, scale=self.signal.scale * self.disturbance_scale)
+        self.signal = run_signal(self.scenario, self.disturbance_scale)
         # worst_case: w_k from e_k = x_k − P x̂_k − S û_k (the certificate's M, P, S), so step k waits for x̂_k, û_k
         self.reads_abstract = self.signal is not None and self.signal.state_dependent
         a = self.scenario.problem.abstract
@@ -65,8 +68,6 @@ class PlantSimulator(GaasNode):
         self.latest: dict[str, np.ndarray] = {}                # realtime: the newest x̂, û
         self.pending_u: np.ndarray | None = None               # lockstep: u_k, until x̂_k and û_k are in
         self.x = self.plant.state
-        self.u = np.zeros(c.m)                   # realtime: held until the first input arrives
-        self.u_k = -1                            # realtime: the step of the input in force
         self.held: np.ndarray | None = None      # realtime: the u held over the step into x_k (plant/state's effort)
         self.k = 0
         self.labels = state_labels(self.scenario)
@@ -77,7 +78,7 @@ class PlantSimulator(GaasNode):
         self.last_step_wall = None
         self.started_wall: float | None = None  # monotonic time of the first step
         self.peers = PlantPeers(self)
-        self.latency = LatencyMeter()           # realtime
+        self.realtime = PlantRealtime(self, c.m)
 
     def activate(self) -> None:
         self.sub_input = self.create_loop_subscription(JointState, PLANT_INPUT, self.on_input, "interface")
@@ -87,9 +88,6 @@ class PlantSimulator(GaasNode):
         self.started = self.peers.said = time.monotonic()
         self.steady = Clock_(clock_type=ClockType.STEADY_TIME)   # timers must not wait for /clock: we own it
         self.waiting = self.create_timer(0.02, self.wait_for_peers, clock=self.steady)
-
-    def run_complete(self) -> bool:
-        return self.finished
 
     # --- start-up -------------------------------------------------------------------------
     def wait_for_peers(self) -> None:
@@ -105,18 +103,17 @@ class PlantSimulator(GaasNode):
             self.waiting.cancel()
             kind = "reliable subscribers" if self.mode == "lockstep" else "subscribers"   # PlantPeers
             self.get_logger().info(f"started: {subs} {kind} on {PLANT_STATE}, {self.steps} steps of {self.step:g} s")
-            self.pub_diag.publish(diagnostics(self.time_of(0), [status(
-                STATUS, OK, f"running: {self.steps} steps of {self.step:g} s",
-                {PHASE: RUNNING, "steps": self.steps, "step": self.step, "subscribers": subs,
-                 "certificate_id": self.certified.id})]))
+            self.say(OK, f"running: {self.steps} steps of {self.step:g} s", {
+                PHASE: RUNNING, "steps": self.steps, "step": self.step, "subscribers": subs,
+                "certificate_id": self.certified.id})
             self.started_wall = time.monotonic()
             if self.mode == "lockstep":
                 self.peers.known = self.peers.in_graph()
-                self.publish_step()
+            self.publish_step()
+            if self.mode == "lockstep":
                 self.peers.watchdog = self.create_timer(0.5, self.peers.check_progress, clock=self.steady)
             else:
-                self.publish_step()
-                self.create_timer(self.step, self.realtime_tick, clock=self.steady)
+                self.create_timer(self.step, self.realtime.tick, clock=self.steady)
             return
         self.peers.still_waiting(subs, len(interfaces), planner)
 
@@ -130,7 +127,7 @@ class PlantSimulator(GaasNode):
             self.pub_clock.publish(clock(stamp_ns(t)))
         self.last_step_wall = time.monotonic()
         if self.mode == "realtime":
-            self.latency.sent_state(self.k)
+            self.realtime.sent_state(self.k)
 
     def on_input(self, data: bytes) -> None:
         try:
@@ -143,13 +140,12 @@ class PlantSimulator(GaasNode):
             return
         # realtime: newer than the input in force; lockstep: the input for the step awaited, t_k
         k, defect = next_index(self.grid, self.mode, PLANT_INPUT, msg.stamp,
-                               self.u_k if self.mode == "realtime" else self.k - 1)
+                               self.realtime.u_k if self.mode == "realtime" else self.k - 1)
         if k is None:
             self.reject_input(defect)
             return
         if self.mode == "realtime":
-            self.u, self.u_k, self.input_wall = u, k, time.monotonic()
-            self.latency.answered(k)
+            self.realtime.input(k, u)
             return
         if self.k >= self.steps:
             self.get_logger().info(f"run complete: {self.steps} steps, t = {self.time_of(self.k):g}")
@@ -162,10 +158,7 @@ class PlantSimulator(GaasNode):
             self.reject_input(f"{PLANT_INPUT}: stamp t = {self.time_of(k):.9g} s repeats a sample already received "
                               "(duplicate or out of order)")
             return
-        if self.peers.wait_said:
-            self.get_logger().info(f"{PLANT_INPUT} for t = {self.time_of(self.k):g} came after "
-                                   f"{time.monotonic() - self.last_step_wall:.1f} s; going on")
-            self.peers.wait_said = 0.0
+        self.peers.input_came()
         self.pending_u = u
         self.try_step()
 
@@ -208,8 +201,7 @@ class PlantSimulator(GaasNode):
             self.x = self.plant.step(u, self.step, None if self.signal is None else self.disturbance(abstract))
         except PlantError as exc:
             self.get_logger().error(f"{exc} (t = {self.time_of(self.k):g}); ending the run")
-            self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(
-                STATUS, ERROR, str(exc), {"steps": self.k})]))
+            self.say(ERROR, str(exc), {"steps": self.k})
             self.finish(1)
             return False
         self.k += 1
@@ -225,53 +217,32 @@ class PlantSimulator(GaasNode):
         e = self.x - cert.P @ abstract[ABSTRACT_STATE] - cert.S @ abstract[ABSTRACT_INPUT]
         return self.signal.at(t, dist, cert.M, e)
 
-    def realtime_tick(self) -> None:
-        if self.finished:
-            return
-        self.held = self.u.copy()
-        if not self.advance(self.u, self.latest):
-            return
-        self.publish_step()
-        now = time.monotonic()
-        age = now - (self.input_wall or self.started_wall)
-        if age > self.stale_timeout:
-            self.stale_inputs += 1
-            if now - self.stale_reported > self.stale_timeout:      # at most once per stale_timeout
-                self.stale_reported = now
-                text = (f"{PLANT_INPUT} is stale: no input for {age:.3f} s > stale_timeout {self.stale_timeout:g} s; "
-                        + ("holding the last u" if self.u_k >= 0 else "applying u = 0 (no input yet)"))
-                self.get_logger().error(text)
-                self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(
-                    STATUS, ERROR, text, {"stale_steps": self.stale_inputs})]))
-        if self.k >= self.steps:
-            self.get_logger().info(f"run complete: {self.steps} steps")
-            self.finish(0)
-
     def reject_input(self, reason: str) -> None:
         self.reject(reason, self.time_of(self.k))
 
     def report_sections(self) -> dict[str, dict[str, object]]:
-        lat = self.latency.summary(self.k, self.step) if self.mode == "realtime" else None
+        lat = self.realtime.latency(self.k, self.step) if self.mode == "realtime" else None
         return {} if lat is None else {"latency": lat}
 
     def stopped_early(self) -> None:
         """A stop asked for (SIGINT, SIGTERM) before the last step: said in the log and on /diagnostics."""
         text = f"run stopped by a signal at step {self.k} of {self.steps} (t = {self.time_of(self.k):g})"
         self.get_logger().warning(text)
-        self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(
-            STATUS, WARN, text, {"steps": self.k, "rejected": self.rejected,
-                                                       "stale_steps": self.stale_inputs})]))
+        self.say(WARN, text, {"steps": self.k, "rejected": self.rejected, "stale_steps": self.realtime.stale_inputs})
+
+    def say(self, level: int, text: str, values: dict[str, object]) -> None:
+        """A status of the plant on /diagnostics at its current step (t_k; t0 before the first)."""
+        self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(STATUS, level, text, values)]))
 
     def finish(self, code: int) -> None:
         if self.started_wall is not None:
             self.loop_s = time.monotonic() - self.started_wall      # the launcher's real-time factor
         if self.mode == "realtime":
-            self.latency.sent.pop(self.k, None)         # the last state needs no answer
-            self.get_logger().info(latency_text(self.latency.summary(self.k, self.step)))
-        self.pub_diag.publish(diagnostics(self.time_of(self.k), [status(
-            STATUS, OK if code == 0 else WARN, "run complete" if code == 0 else "run aborted",
-            {PHASE: COMPLETE if code == 0 else ABORTED, "steps": self.k, "rejected": self.rejected,
-             "stale_steps": self.stale_inputs})]))
+            self.realtime.sent.pop(self.k, None)        # the last state needs no answer
+            self.get_logger().info(latency_text(self.realtime.latency(self.k, self.step)))
+        self.say(OK if code == 0 else WARN, "run complete" if code == 0 else "run aborted",
+                 {PHASE: COMPLETE if code == 0 else ABORTED, "steps": self.k, "rejected": self.rejected,
+                  "stale_steps": self.realtime.stale_inputs})
         self.finished, self.exit_code = True, code
 
 

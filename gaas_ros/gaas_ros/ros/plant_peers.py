@@ -119,6 +119,14 @@ class PlantPeers:
             self.watchdog.cancel()
         n.finish(1)
 
+    def input_came(self) -> None:
+        """Lockstep: u_k came; after a wait that was reported, say it came."""
+        n = self.node
+        if self.wait_said:
+            n.get_logger().info(f"{PLANT_INPUT} for t = {n.time_of(n.k):g} came after "
+                                f"{time.monotonic() - n.last_step_wall:.1f} s; going on")
+            self.wait_said = 0.0
+
     def check_progress(self) -> None:
         """Lockstep watchdog: a peer that left ends the run; a wait for u_k is reported every step_timeout."""
         n = self.node

@@ -141,6 +141,14 @@ class SourceGuards:
         n.pub_diag.publish(diagnostics(n.time_of(0), [status(status_name(n.get_name()), ERROR, text, {
             "rejected": n.rejected, "foreign_node": node, "foreign_gid": gid_text(gid)})]))
 
+    def subscribe(self, msg_type: type, topic: str, callback: Callable[[bytes], None], qos, publisher: str,
+                  refuse: bool) -> Subscription:
+        """A raw subscription (the callback gets the sample's CDR bytes), guarded when `refuse`."""
+        sub = self.node.create_subscription(msg_type, topic, callback, qos, raw=True)
+        if refuse:
+            self.guard(sub, publisher)
+        return sub
+
     def guard(self, sub: Subscription, publisher: str) -> None:
         expected = f"{self.node.get_namespace().rstrip('/')}/{publisher}"
         guard = Guard(sub, expected, self.on_foreign, self.on_drop, self.publisher_nodes)

@@ -9,6 +9,7 @@ from __future__ import annotations
 import bisect
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -92,7 +93,7 @@ class PiecewiseGain(Controller):
         self.thresholds, self.component = th, int(component)
         self.gains = [self._gain(g, f"{where}.gains[{i}]") for i, g in enumerate(gains)]
 
-    def _gain(self, g: object, where: str) -> np.ndarray:
+    def _gain(self, g: Any, where: str) -> np.ndarray:       # (as read from YAML)
         if not isinstance(g, (list, tuple)) and np.ndim(g) == 0:   # (np.ndim fails on a ragged list)
             if self.nr != self.mr:
                 raise InputError(f"{where}: a scalar gain needs n_r = m_r; give a {self.mr}x{self.nr} matrix")

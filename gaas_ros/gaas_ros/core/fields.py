@@ -18,7 +18,8 @@ class KeyMap:
     def __init__(self, data: Any, path: str) -> None:
         if not isinstance(data, dict):
             raise InputError(f"{path or 'scenario'}: expected a mapping, got {type(data).__name__}")
-        self.data, self.path, self.used = data, path, set()
+        self.data, self.path = data, path
+        self.used: set[str] = set()
 
     def key(self, k: str) -> str:
         return f"{self.path}.{k}" if self.path else k
@@ -71,7 +72,7 @@ def number(v: Any, path: str) -> float:
         x = float(v)
     except OverflowError:
         raise InputError(f"{path}: expected a finite number, got an integer beyond the float range "
-                         f"({v.bit_length()} bits)") from None
+                         f"({int(v).bit_length()} bits)") from None
     if not math.isfinite(x):
         raise InputError(f"{path}: expected a finite number, got {x}")
     return x

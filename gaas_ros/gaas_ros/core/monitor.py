@@ -171,6 +171,7 @@ class RelationMonitor:
 
     def x_at(self, tau: float) -> np.ndarray:
         """x(τ) for τ in (t_{k−1}, t_k] under the held u_{k−1}: the exact ZOH solution, as the plant integrates."""
+        assert self.prev is not None, "x_at needs a step before"
         t, x, u, _ = self.prev
         Phi, Gam = zoh(self.problem.concrete.A, self.problem.concrete.B, tau - t)
         return Phi @ x + Gam @ u
@@ -183,6 +184,7 @@ class RelationMonitor:
 
     def check_jumps(self, jumps: list[Jump], x_at: Callable[[float], np.ndarray] | None) -> list[Finding]:
         """Every jump a-priori and, when x(τ) is known (`x_at`), measured."""
+        assert self.jumps is not None, "start() comes before the first step"
         out: list[Finding] = []
         for tau, um, up, xh in jumps:
             vm = vp = None
@@ -302,6 +304,7 @@ class RelationMonitor:
             h = self.h
         key = (h, A.tobytes())
         if key not in self.tests:
+            assert self.dist is not None, "only a declared disturbance is tested"
             if len(self.tests) > 256:
                 self.tests.clear()
             self.tests[key] = ResidualTest.build(A, c.B, self.cert.M, self.dist, h)
@@ -312,6 +315,7 @@ class RelationMonitor:
         """Test the step to (t, x) from `held` = (h, x_{k−1}, u_{k−1}) (default: the last step's t, x, u) under
         the plant's ZOH; `step`: k (default: the sample about to be counted)."""
         if held is None:
+            assert self.prev is not None, "the default `held` is the last step's"
             t_prev, x0, u0, _ = self.prev
             held = (t - t_prev, x0, u0)
         h, x0, u0 = held
@@ -342,6 +346,7 @@ class RelationMonitor:
         if self.first_mismatch is not None:
             return []
         self.first_mismatch = a
+        assert self.dist is not None, "a residual test is of a declared disturbance"
         return [Finding(Level.ERROR, f"mismatch beyond w̄ = {self.dist.bound:g} at {a.text}: the guarantee is void "
                                      f"from t = {a.t:.9g} (docs/robustness.md, (R5))")]
 
@@ -358,6 +363,7 @@ class RelationMonitor:
                     jumps: list[Jump]) -> list[Finding]:
         """û_k − û_{k−1} − Σδ = ∫ dû/dt over the interval, so its norm is at most (t_k − t_{k−1}) sup‖dû/dt‖;
         anything more is a jump nobody declared, checked as a jump at t_k."""
+        assert self.prev is not None and self.jumps is not None, "called from the second step on"
         t_prev, _, _, uhat_prev = self.prev
         residual = uhat - uhat_prev
         for _, um, up, _ in jumps:
@@ -381,6 +387,7 @@ class RelationMonitor:
             self.count["jumps_failed"] += 1
             out.append(Finding(Level.ERROR, self._failed_text(j)))
         if j.measured_ok is False:
+            assert j.v_minus is not None, "measured_ok is None when V_g(τ⁻) is not measured"
             self.count["jumps_measured_failed"] += 1
             out.append(Finding(Level.ERROR, f"jump at τ = {j.t:.9g}: V_g(τ⁻) + ‖M^½Sδ‖ = "
                                             f"{j.v_minus + j.size:.6g} > ε = {self.eps:g}"))
@@ -401,7 +408,7 @@ class RelationMonitor:
     def summary(self) -> dict[str, object]:
         """The counters, max V_g, max ‖y − ŷ‖, min ε − V_g (None before the first step) and the jump fraction;
         with a declared disturbance also the assumption test's figures and the verdict."""
-        out = {**self.count, "max_V": self.max_V, "max_output_error": self.max_output_error,
+        out: dict[str, object] = {**self.count, "max_V": self.max_V, "max_output_error": self.max_output_error,
                "min_margin": float(self.min_margin) if np.isfinite(self.min_margin) else None,
                "jump_fraction": self.fraction}
         return out if self.dist is None else {**out, **self.disturbance_summary()}
@@ -410,6 +417,7 @@ class RelationMonitor:
         """w̄, r̄max − r̄_w w̄, the steps beyond w̄ (the first's step and t), the largest realized mismatch and the
         verdict: "void from t = …" from the first step beyond w̄ on."""
         first = self.first_mismatch
+        assert self.dist is not None, "only with a declared disturbance"
         if first is not None:
             verdict = f"guarantee void from t = {first.t:.9g} (‖w‖ > w̄ proven at step {first.step})"
         elif self.max_V <= self.eps and self.max_output_error <= self.eps:

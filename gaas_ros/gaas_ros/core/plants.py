@@ -313,6 +313,7 @@ def make_plant(scenario: Scenario) -> Plant:
         dist = scenario.problem.disturbance
         plant: Plant = LtiPlant(c.A, c.B, dist.E if dist is not None else None)
     else:
+        assert spec.model is not None, "the scenario loader requires plant.model for a MuJoCo plant"
         plant = MujocoPlant(spec.model, spec.state, spec.input, spec.substeps, spec.push)
     plant.reset(scenario.initial.x)
     return plant

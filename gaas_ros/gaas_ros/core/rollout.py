@@ -227,7 +227,7 @@ class AbstractRollout:
         With a spreading governor every planner step t0 + k h on the way is an event too: the release
         of the withheld rest (a jump when the margin allows, then the ramp)."""
         g = self.governor
-        if g is None or not g.spreading:
+        if g is None or self.grid is None or not g.spreading:      # (the grid is set with the governor)
             return self._advance(t_end)
         segments: list[Segment] = []
         events: list[Event] = []

@@ -108,23 +108,25 @@ def _abstract_speed(problem: Problem) -> float:
                            problem.xhat_max, problem.uhat_max)
 
 
-def _jump_map(cert: Certificate, F: np.ndarray) -> tuple[np.ndarray | None, str | None]:
+def _jump_map(cert: Certificate, F: np.ndarray) -> tuple[np.ndarray | None, str]:
     """(F S)^+ (M = FᵀF, so ‖F S δ‖ = ‖M^{1/2} S δ‖), or None when a jump in ker S moves R û (the held input lags
     it, V_g does not see it) (S9)."""
     MS = F @ cert.S
     pinv = np.linalg.pinv(MS)
     kernel = null_space(MS) if MS.size else np.eye(cert.S.shape[1])
-    if kernel.size and np.linalg.norm(cert.R @ kernel, 2) > 1e-12 * max(1.0, np.linalg.norm(cert.R, 2)):
+    if kernel.size and np.linalg.norm(cert.R @ kernel, 2) > 1e-12 * max(1.0, float(np.linalg.norm(cert.R, 2))):
         return None, ("a jump δ with S δ = 0 but R δ ≠ 0 changes the interface input and not V_g: "
                       "the Corollary's ‖M^{1/2}Sδ‖ cannot bound its effect on the held loop (only inputs without "
                       "such jumps are covered)")
-    return pinv, None
+    return pinv, ""
 
 
 def _step(relation: Relation, h: float, n_grid: int) -> _Step:
     problem, cert, rate = relation.problem, relation.cert, relation.rate_bound
     c = problem.concrete
-    Mh, Mhi = cf.Metric.of(cert.M).factor()      # M = FᵀF: ‖v‖_M = ‖F v‖, ‖Z‖_M = ‖F Z F⁻¹‖, alike in any state units
+    metric = cf.Metric.of(cert.M)
+    assert metric is not None, "sampled_certificate checks M ≻ 0 first"
+    Mh, Mhi = metric.factor()      # M = FᵀF: ‖v‖_M = ‖F v‖, ‖Z‖_M = ‖F Z F⁻¹‖, alike in any state units
     mu = log_norm(Mh, Mhi, c.A)
     dt = h / n_grid
     Phi, Gam = flow(c.A, c.B, h, n_grid)
@@ -135,7 +137,8 @@ def _step(relation: Relation, h: float, n_grid: int) -> _Step:
     notes: list[str] = []
     m0 = np.array([induced_norm(Mh, Mhi, P) for P in Phi])                     # ‖e^{Aτ}‖_M
     w_bar = problem.w_bar
-    if w_bar:       # the abstract signals keep r̄max − r̄_w w̄ (R3); w adds w̄ ∫‖M^{1/2}e^{Aτ}E‖ ≤ w̄ β(h) (S15)
+    if w_bar and problem.disturbance is not None:   # (w̄ > 0 only with one) the abstract signals keep r̄max − r̄_w w̄
+        # (R3); w adds w̄ ∫‖M^{1/2}e^{Aτ}E‖ ≤ w̄ β(h) (S15)
         budget = relation.budget
         c_drift = budget * upper_integral(m0, dt, mu) + w_bar * gain_integral(Mh, Phi, problem.disturbance.E, dt, mu)
         if rate == -np.inf:
@@ -294,8 +297,8 @@ def sampled_certificate(relation: Relation, h: float, v0: float, jump_fraction: 
     base = dict(h=float(h), epsilon=eps, contraction=st.rho, intersample_gain=st.G, intersample_drift=st.c,
                 jump_gain=st.J, continuous_drift_level=L, rate_bound=rate, jump_fraction=float(jump_fraction))
     if rate == -np.inf or L > eps or v0 > eps:
-        drift, cite = ("r̄ ≤ r̄max", "") if not problem.w_bar else ("r̄ + r̄_w w̄ ≤ r̄max", "; docs/robustness.md (R3)")
-        notes.append(f"the continuous certificate's own conditions fail (2 r̄max/a1 ≤ ε, {drift} on the domain, "
+        within, cite = ("r̄ ≤ r̄max", "") if not problem.w_bar else ("r̄ + r̄_w w̄ ≤ r̄max", "; docs/robustness.md (R3)")
+        notes.append(f"the continuous certificate's own conditions fail (2 r̄max/a1 ≤ ε, {within} on the domain, "
                      f"V_g(t0) ≤ ε{cite}): `gaas verify` names them")
         return _failed(base, "drift", notes)
     if not st.rho < 1.0 or not np.isfinite(st.c):          # (also a non-finite ρ from an overflowing e^{Ah})
@@ -314,12 +317,12 @@ def sampled_certificate(relation: Relation, h: float, v0: float, jump_fraction: 
     W, k = T.worst(f_eff)                                                      # (S13)
     part = T.at(k, f_eff)
     drift = float(v_inf + (0.0 if np.isinf(k) else st.rho ** k * (v0 - v_inf)))
-    terms = {"drift": drift, "intersample": part["free"] - drift, "jumps": part["jumps"]}
+    terms: dict[str, float] = {"drift": drift, "intersample": part["free"] - drift, "jumps": part["jumps"]}
     holds = bool(W <= eps and (np.isfinite(kappa) or jump_fraction == 0))
     return SampledCertificate(**base, jump_envelope=float(kappa), decay_rate=float(lam), sampled_drift_level=v_inf,
                               drift_level=st.G * v_inf + st.c, jump_fraction_certified=float(f_star),
                               worst_bound=float(W), worst_time=float(k * h), holds=holds,
-                              dominant=max(terms, key=terms.get), terms=terms, notes=notes)
+                              dominant=max(terms, key=terms.__getitem__), terms=terms, notes=notes)
 
 
 def _failed(base: dict, dominant: str, notes: list[str]) -> SampledCertificate:

@@ -148,12 +148,13 @@ def simulate(relation: Relation, controller: Controller, initial: Initial, optio
     c, a = problem.concrete, problem.abstract
     if signal is not None and problem.disturbance is None:
         raise InputError("disturbance.signal: a signal needs a declared disturbance (E, bound)")
-    external = plant is not None and not isinstance(plant, LtiPlant)
-    if external and options.mode != "sampled":
+    external = plant if plant is not None and not isinstance(plant, LtiPlant) else None
+    if external is not None and options.mode != "sampled":
         raise InputError("simulation.mode: a plant other than the LTI model runs in sampled mode only "
                          "(--mode sampled)")
-    if external and (plant.n, plant.m) != (c.n, c.m):
-        raise InputError(f"plant: the plant has n = {plant.n}, m = {plant.m}; the concrete system n = {c.n}, m = {c.m}")
+    if external is not None and (external.n, external.m) != (c.n, c.m):
+        raise InputError(f"plant: the plant has n = {external.n}, m = {external.m}; the concrete system n = {c.n}, "
+                         f"m = {c.m}")
     drive = _Drive(problem, cert, signal) if signal is not None else None
     x0 = as_vector(initial.x, "initial.x", c.n)
     xh0 = as_vector(initial.xhat, "initial.xhat", a.n)
@@ -172,12 +173,12 @@ def simulate(relation: Relation, controller: Controller, initial: Initial, optio
     if options.mode == "continuous":
         _run_continuous(problem, cert, rollout, monitor, rec, x0, t_end, options, drive)
     else:
-        if external:
-            plant.reset(x0)
-        _run_sampled(problem, rollout, monitor, rec, x0, t_end, options, drive, plant if external else None)
+        if external is not None:
+            external.reset(x0)
+        _run_sampled(problem, rollout, monitor, rec, x0, t_end, options, drive, external)
     out = rec.result(label, options.mode, relation, monitor.checks)
     out.monitor = monitor.summary()
-    if problem.disturbance is not None:
+    if monitor.assumption is not None:        # (recorded with a declared disturbance)
         out.assumption = np.array([(s.t, s.residual, s.bound, s.mismatch) for s in monitor.assumption]
                                   ).reshape(-1, 4)
     if gov is not None:
@@ -201,6 +202,7 @@ class _Drive:
     """w(t) of a run and E: the signal evaluated on the state (worst_case needs e = x − P x̂ − S û)."""
 
     def __init__(self, problem: Problem, cert: Certificate, signal: Signal) -> None:
+        assert problem.disturbance is not None, "simulate checks that a signal has a declared disturbance"
         self.dist, self.signal, self.cert = problem.disturbance, signal, cert
         self.E = self.dist.E
         self.held: tuple[int, np.ndarray] | None = None     # random: (k, w) of the last period [kT, (k+1)T)
@@ -272,10 +274,12 @@ class _Recorder:
         self.add_block(np.array([t]), x[None], xhat[None], uhat[None], rate[None])
 
     def result(self, label: str, mode: str, relation: Relation, jumps: list[JumpCheck]) -> SimulationResult:
-        cols = [np.concatenate(col) for col in zip(*self.blocks)]
+        t, x, xhat, uhat, u, y, yhat, V, err, rb, rate, rate_sup, clipped = (np.concatenate(col)
+                                                                             for col in zip(*self.blocks))
         problem = relation.problem
-        return SimulationResult(label, mode, problem.epsilon, problem.input_bound, relation.rbar_max, *cols[:12],
-                                saturated=cols[12].astype(bool), jumps=list(jumps), events=self.events)
+        return SimulationResult(label, mode, problem.epsilon, problem.input_bound, relation.rbar_max, t, x, xhat,
+                                uhat, u, y, yhat, V, err, rb, rate, rate_sup, saturated=clipped.astype(bool),
+                                jumps=list(jumps), events=self.events)
 
 
 def _mode_rate(problem: Problem, mode: Mode, xhat: np.ndarray, uhat: np.ndarray) -> np.ndarray:
@@ -331,9 +335,9 @@ def _integrate_segment(problem: Problem, cert: Certificate, rec: _Recorder, seg:
     def unpack(z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         return z[:n], z[n:n + nr], z[n + nr:n + nr + mr], z[n + nr + mr:]
 
+    states: np.ndarray | list[np.ndarray]                # (the solver's rows, or the exponentials' states)
     if rec.monitor.saturate:
         a = problem.abstract
-
         def rhs(_t: float, z: np.ndarray) -> np.ndarray:
             xx, xh, w0, w1 = unpack(z)
             uh = seg.mode.G @ xh + w0
@@ -441,8 +445,8 @@ def _run_sampled(problem: Problem, rollout: AbstractRollout, monitor: RelationMo
     c = problem.concrete
     lti = LtiPlant(c.A, c.B, drive.E if drive is not None else None)
     Phi, Gam = lti.matrices(opt.step)
-    grid = StepGrid(rollout.t, opt.step, int(round((t_end - rollout.t) / opt.step)))
-    steps = grid.steps
+    steps = int(round((t_end - rollout.t) / opt.step))
+    grid = StepGrid(rollout.t, opt.step, steps)
     x = x0.copy()
     r = monitor.step(rollout.t, x, rollout.xhat, rollout.uhat, rollout.rate(), None, [])
     rec.add_step(r, x, rollout.xhat, rollout.uhat, rollout.rate(), float(np.linalg.norm(rollout.rate())))
@@ -456,12 +460,13 @@ def _run_sampled(problem: Problem, rollout: AbstractRollout, monitor: RelationMo
         if drive is None and external is None:
             m, x, u = _sampled_block(problem, rollout, monitor, rec, x, u, grid, k, opt, Phi, Gam, powers)
         if m == 0:
-            if measured:             # the planner sees V_g(t_k) on plant/state t_k before it computes step k+1
+            if gov is not None and measured:   # the planner sees V_g(t_k) on plant/state t_k before it computes step k+1
                 gov.observe(rollout.t, cf.simulation_function(monitor.cert, x, rollout.xhat, rollout.uhat))
             t_k, xhat_k, uhat_k = rollout.t, rollout.xhat, rollout.uhat
             segments, events = rollout.advance(grid.time_of(k + 1))
             rec.events += events
             bound = interval_bound(problem.abstract, segments)
+            assert bound is not None, "an advance to a later t_{k+1} covers at least one segment"
             # w_k from the state at t_k (x̂, û before the advance: at t_k⁺)
             w = drive.at(t_k, x, xhat_k, uhat_k) if drive is not None else None
             x = lti.advance(x, u, opt.step, w) if external is None else external.step(u, opt.step)
@@ -489,6 +494,7 @@ def _sampled_block(problem: Problem, rollout: AbstractRollout, monitor: Relation
     F = mode_matrix(a, mode)
     if float(np.abs(F[:nr, :nr]).sum(axis=1).max()) * opt.step > 0.05:
         return 0, x, u                                 # the rollout would scan inside a step: stay exact
+    assert grid.steps is not None, "_run_sampled's grid has an end"
     knot = ctl.next_time_event(rollout.t)
     room = min(BLOCK, grid.steps - k, grid.index_before(knot) - k if np.isfinite(knot) else BLOCK)
     if room < 2:

@@ -8,11 +8,18 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, TypeVar
 
 import numpy as np
 
 from .systems import LTI, Problem, as_matrix, as_positive
 
+if TYPE_CHECKING:
+    import cvxpy as cp
+
+# The drift residuals' matrices: numbers, or in the synthesis SDP expressions in cvxpy's variables (either:
+# a feedthrough without free parameters is a matrix there too).
+Mat = TypeVar("Mat", np.ndarray, "cp.Expression", "np.ndarray | cp.Expression")
 
 @dataclass(frozen=True)
 class Certificate:
@@ -165,13 +172,13 @@ def largest_decay_rate(sys: LTI, M: np.ndarray, K: np.ndarray) -> float:
 
 # --- r̄1, r̄2, r̄3 (Thm 4.2) -----------------------------------------------------------------
 
-def drift_residual_state(problem: Problem, P: np.ndarray, Q: np.ndarray) -> np.ndarray:
+def drift_residual_state(problem: Problem, P: np.ndarray, Q: Mat) -> Mat:
     """AP − PÂ + BQ (the matrix inside eq. linear bounded var1)."""
     c, a = problem.concrete, problem.abstract
     return c.A @ P - P @ a.A + c.B @ Q
 
 
-def drift_residual_input(problem: Problem, P: np.ndarray, R: np.ndarray, S: np.ndarray) -> np.ndarray:
+def drift_residual_input(problem: Problem, P: np.ndarray, R: Mat, S: Mat) -> Mat:
     """AS + BR − PB̂ (the matrix inside eq. linear bounded var2)."""
     c, a = problem.concrete, problem.abstract
     return c.A @ S + c.B @ R - P @ a.B

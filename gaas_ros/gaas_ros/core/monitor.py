@@ -184,9 +184,9 @@ class RelationMonitor:
 
     def check_jumps(self, jumps: list[Jump], x_at: Callable[[float], np.ndarray] | None) -> list[Finding]:
         """Every jump a-priori and, when x(τ) is known (`x_at`), measured."""
-        assert self.jumps is not None, "start() comes before the first step"
         out: list[Finding] = []
         for tau, um, up, xh in jumps:
+            assert self.jumps is not None, "start() comes before the first jump"
             vm = vp = None
             if x_at is not None:
                 x = x_at(tau)
@@ -363,7 +363,7 @@ class RelationMonitor:
                     jumps: list[Jump]) -> list[Finding]:
         """û_k − û_{k−1} − Σδ = ∫ dû/dt over the interval, so its norm is at most (t_k − t_{k−1}) sup‖dû/dt‖;
         anything more is a jump nobody declared, checked as a jump at t_k."""
-        assert self.prev is not None and self.jumps is not None, "called from the second step on"
+        assert self.prev is not None, "called from the second step on"
         t_prev, _, _, uhat_prev = self.prev
         residual = uhat - uhat_prev
         for _, um, up, _ in jumps:
@@ -377,6 +377,7 @@ class RelationMonitor:
         vp = cf.simulation_function(self.cert, x, xhat, uhat)
         found = Finding(Level.WARN, f"undeclared jump of û at t = {t:.9g}: ‖Δû − Σδ‖ = {size:.6g} exceeds "
                                     f"h·sup‖dû/dt‖ = {allowed:.6g}")
+        assert self.jumps is not None, "step() starts it"
         return [found] + self._judge(self.jumps.check(t, residual, vm, vp))
 
     def _judge(self, j: JumpCheck) -> list[Finding]:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import warnings
 
 import cvxpy as cp
+import numpy as np
 
 SOLVERS = ("CLARABEL", "SCS")
 _OK = (cp.OPTIMAL, cp.OPTIMAL_INACCURATE)
@@ -53,6 +54,14 @@ def solve_problem(prob: cp.Problem, solver: str | None = None) -> str:
             v.value = value
         return fallback[0]
     return status
+
+
+def value_of(x: cp.Expression) -> np.ndarray:
+    """x's value after a solve that reported a solution (cvxpy types it Optional: None before one)."""
+    v = x.value
+    if v is None:
+        raise RuntimeError(f"{x.name()} has no value: its problem reported no solution")
+    return v
 
 
 def solved(status: str) -> bool:

@@ -43,7 +43,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Callable, cast
 
 import cvxpy as cp
 import numpy as np
@@ -53,7 +53,7 @@ from .certificate import Certificate
 from .errors import InfeasibleError, InputError
 from .lqr import lqr_certificates
 from .relation import Relation
-from .sdp import solve_problem, solved
+from .sdp import solve_problem, solved, value_of
 from .selection import Affine, Selection, select
 from .synthesis_options import OBJECTIVES, SynthesisOptions  # noqa: F401  (public here too)
 from .systems import Problem
@@ -119,6 +119,7 @@ def synthesize(problem: Problem, options: SynthesisOptions = SynthesisOptions(),
     """Search a1, solve the SDP at each, re-verify the best certificate with `verify`."""
     if options.objective == "max_disturbance":   # w̄ is what is sought: the declared bound (if any) is not used
         problem = problem.with_disturbance_bound(0.0)
+        assert problem.disturbance is not None, "with_disturbance_bound declares one"
         if not np.any(problem.disturbance.E):
             raise InputError("disturbance.E: E = 0, so w enters nowhere and every w̄ is tolerated; "
                              "max_disturbance needs E ≠ 0")
@@ -151,15 +152,16 @@ def synthesize(problem: Problem, options: SynthesisOptions = SynthesisOptions(),
                 progress(len(trace), total, f"a1 = {a1:.4g}: " + (
                     "infeasible" if points[a1] is None else f"{_label(options)} = {pt.value:.5g}"
                     + ("" if pt.trusted else " (untrusted, not followed)")))
-        pt = points[a1]
-        return pt.value if pt is not None and pt.trusted else None
+        found = points[a1]
+        return found.value if found is not None and found.trusted else None
 
     # The lowest a1 first: its SDP rate bounds every other a1's (the ceiling, module docstring); then the
     # grid from the highest a1 down, skipping an a1 whose ceiling is below the best by PRUNE_SLACK while no
     # solved value contradicts the ceiling (a1_refine = 0 is a scan: every grid value solved).
     a0 = float(grid[0])
     evaluate(a0)
-    anchor = points[a0].anchor if points[a0] is not None and options.a1_refine > 0 else None
+    p0 = points[a0]
+    anchor = p0.anchor if p0 is not None and options.a1_refine > 0 else None
     ceiling = lambda a1: anchor * a1 / a0  # noqa: E731
 
     def consistent() -> bool:
@@ -206,8 +208,11 @@ def synthesize(problem: Problem, options: SynthesisOptions = SynthesisOptions(),
         # On a flat top the best a1 moves with the solver's scatter (and so with the BLAS kernel); the plateau
         # of a1 within PLATEAU_RTOL of the best does much less: it is reported.
         a_best = max(trusted(), key=lambda item: sign * item[1].value)[0]
-        plateau = tuple(_edge(score, sorted(set(points) | set(ceilings)), a_best, side, PLATEAU_RTOL)
-                        for side in (-1, 1))
+
+        def edge(side: int) -> float:         # (what the first side solved is evaluated for the second)
+            return _edge(score, sorted(set(points) | set(ceilings)), a_best, side, PLATEAU_RTOL)
+
+        plateau = (edge(-1), edge(1))
     winner = max((pt for _, pt in trusted()), key=lambda pt: sign * pt.value)
     result = _result(problem, winner, options, sel, trace, search)
     result.a1_plateau = plateau
@@ -221,12 +226,13 @@ def _sign(options: SynthesisOptions) -> float:
 
 def _w_rate(options: SynthesisOptions) -> float | None:
     """The rate at which max_disturbance seeks w̄ (verify's `rate`), None for the other objectives."""
-    return float(options.rate) if options.objective == "max_disturbance" else None
+    return float(options.required_rate) if options.objective == "max_disturbance" else None
 
 
 def _result(problem: Problem, winner: _Point, options: SynthesisOptions, sel: Selection, trace: list,
             search: _Search, note: str | None = None) -> SynthesisResult:
     """The winner re-verified as the synthesis result (max_disturbance: on the problem with its w̄)."""
+    assert winner.cert is not None, "a point with a value has its certificate"
     final_problem = problem.with_epsilon(winner.epsilon)
     if options.objective == "max_disturbance":
         final_problem = final_problem.with_disturbance_bound(winner.value)
@@ -317,7 +323,8 @@ def _param(aff: Affine, theta: cp.Variable | None) -> cp.Expression | np.ndarray
 
 def _solve_at(problem: Problem, sel: Selection, a1: float, opt: SynthesisOptions, search: _Search) -> _Point:
     """One SDP at fixed a1 (with the W bounds in turn); value nan when no certificate verifies."""
-    tried, untrusted = [], []
+    tried: list[_Point] = []
+    untrusted: list[_Point] = []
     ladder = LADDER if opt.solver is None else ((WIDE, opt.solver.upper()), (TIGHT, opt.solver.upper()))
     for box, solver in ladder:
         search.solves += 1
@@ -373,15 +380,19 @@ def _solve_in_box(problem: Problem, sel: Selection, a1: float, opt: SynthesisOpt
         return s
 
     g = bounded_square(S, mr)                                   # ‖Mn^{1/2} S‖² ≤ g
-    weights, squares = [], []
+    weights: list[float] = []
+    squares: list[cp.Variable] = []
+    dist = problem.disturbance              # declared when w̄ > 0, and always for max_disturbance
     if not sel.pq_exact:
+        assert problem.xhat_max is not None, "_check_domain_bounds requires it"
         squares.append(bounded_square(cf.drift_residual_state(problem, sel.P, Q), a.n))
         weights.append(problem.xhat_max)
     if not sel.sr_exact:
+        assert problem.uhat_max is not None, "_check_domain_bounds requires it"
         squares.append(bounded_square(cf.drift_residual_input(problem, sel.P, R, S), mr))
         weights.append(problem.uhat_max)
-    if problem.w_bar > 0:                   # r̄_w w̄ = ε w̄ ‖Mn^{1/2} E‖ (docs/robustness.md)
-        squares.append(bounded_square(problem.disturbance.E, problem.disturbance.n_w))
+    if problem.w_bar > 0 and dist is not None:    # r̄_w w̄ = ε w̄ ‖Mn^{1/2} E‖ (docs/robustness.md)
+        squares.append(bounded_square(dist.E, dist.n_w))
         weights.append(problem.w_bar)
 
     built: dict[tuple[int, ...], cp.Problem] = {}   # by the objects: a parametrised one is compiled once (DPP)
@@ -393,17 +404,19 @@ def _solve_in_box(problem: Problem, sel: Selection, a1: float, opt: SynthesisOpt
         return solve_problem(built[key], solver)
 
     if opt.objective == "min_epsilon":
-        rho = float(opt.rate)
+        rho = float(opt.required_rate)
         if squares:
             # Cauchy–Schwarz: (Σ w_i √s_i)² ≤ (Σ w_i)(Σ w_i s_i), a convex inner approximation of the budget.
             total = sum(weights) + rho
             extra = [sum(w * s for w, s in zip(weights, squares)) + rho * g <= half ** 2 / total]
         else:
             extra = [g <= (half / rho) ** 2]
+        assert isinstance(t, cp.Variable)
         status = run(extra, t)
     elif opt.objective == "max_disturbance":  # r̄1, r̄2, r̄3·rate fixed; sought: the weight w̄ of ‖Mn^{1/2} E‖²
-        s_w = bounded_square(problem.disturbance.E, problem.disturbance.n_w)
-        status, w_sdp = _bisect_weight(run, weights + [float(opt.rate)], squares + [g], s_w, half,
+        assert dist is not None, "synthesize declares one for max_disturbance"
+        s_w = bounded_square(dist.E, dist.n_w)
+        status, w_sdp = _bisect_weight(run, weights + [float(opt.required_rate)], squares + [g], s_w, half,
                                        "r̄1‖x̂‖ + r̄2‖û‖ + r̄3·rate")
     elif not squares:
         status = run([], g)
@@ -411,13 +424,13 @@ def _solve_in_box(problem: Problem, sel: Selection, a1: float, opt: SynthesisOpt
         status, rho_sdp = _bisect_weight(run, weights, squares, g, half, "r̄1‖x̂‖ + r̄2‖û‖ + r̄_w w̄")
     if not solved(status):
         return _Point(a1, float("nan"), None, problem.epsilon, status)
-    if not input_cone and _input_gain(Yn.value, Wn.value) > beta ** 2:
+    if not input_cone and _input_gain(value_of(Yn), value_of(Wn)) > beta ** 2:
         return None
-    eps = eps_sdp = float(np.sqrt(t.value)) if isinstance(t, cp.Variable) else problem.epsilon
-    W = Wn.value / eps ** 2
+    eps = eps_sdp = float(np.sqrt(value_of(t))) if isinstance(t, cp.Variable) else problem.epsilon
+    W = value_of(Wn) / eps ** 2
     M = np.linalg.inv((W + W.T) / 2)
     M = (M + M.T) / 2
-    K = Yn.value @ np.linalg.inv(Wn.value)
+    K = value_of(Yn) @ np.linalg.inv(value_of(Wn))
     M = cf.scaled_to_bounds(M, K, c.C, eps, beta / (1 - SCHUR_MARGIN))
     value = lambda X: X.value if isinstance(X, cp.Expression) else X  # noqa: E731
     if np.linalg.eigvalsh(M).min() <= 0:
@@ -437,7 +450,7 @@ def _solve_in_box(problem: Problem, sel: Selection, a1: float, opt: SynthesisOpt
         cert = dataclasses.replace(cert, a1=a1_real)
         a1 = a1_real
     if opt.objective == "min_epsilon":     # (0 when r̄1 = r̄2 = r̄3 = 0: keep the SDP's ε, any ε > 0 would do)
-        eps = min(eps, cf.least_epsilon(problem, cert, float(opt.rate), opt.drift_fraction)) or eps
+        eps = min(eps, cf.least_epsilon(problem, cert, float(opt.required_rate), opt.drift_fraction)) or eps
     prob = problem.with_epsilon(eps)
     rmax = cf.drift_budget(a1, eps, opt.drift_fraction)
     rate = _w_rate(opt)
@@ -454,7 +467,7 @@ def _solve_in_box(problem: Problem, sel: Selection, a1: float, opt: SynthesisOpt
     # The SDP's own value of the objective: the verified one must agree with it (up to the exact
     # r̄1, r̄2, r̄_w where the SDP bounds them by Cauchy–Schwarz, which can only be better).
     if opt.objective == "min_epsilon":
-        claim, worse, better = float(np.sqrt(t.value)), val > eps_sdp * (1 + TRUST_RTOL), False
+        claim, worse, better = eps_sdp, val > eps_sdp * (1 + TRUST_RTOL), False
     elif opt.objective == "max_disturbance":
         claim = w_sdp
         worse, better = val < claim * (1 - TRUST_RTOL), False
@@ -462,7 +475,7 @@ def _solve_in_box(problem: Problem, sel: Selection, a1: float, opt: SynthesisOpt
         claim = rho_sdp
         worse, better = val < claim * (1 - TRUST_RTOL), False
     else:
-        claim = half / math.sqrt(g.value) if g.value > 0 else math.inf
+        claim = half / math.sqrt(value_of(g)) if value_of(g) > 0 else math.inf
         worse, better = val < claim * (1 - TRUST_RTOL), val > claim * (1 + TRUST_RTOL) and math.isfinite(val)
     if status.endswith(":" + cp.OPTIMAL) and not (worse or better):
         plain = opt.objective == "max_rate" and not squares and box == WIDE   # claim = a1ε/(2√g), same bounds
@@ -493,16 +506,16 @@ def _bisect_weight(run: Callable[[list, cp.Expression], str], weights: list[floa
     """Largest weight ρ of the square g with (Σw + ρ)(Σ w_i s_i + ρ g) ≤ half² feasible, the fixed terms w_i s_i
     given: (status, ρ). max_rate when r̄1, r̄2 or r̄_w w̄ > 0 (g of r̄3, ρ the rate); max_disturbance (g of r̄_w,
     ρ = w̄, the rate's term fixed)."""
-    base = sum(w * s for w, s in zip(weights, squares))
+    base = cast(cp.Expression, sum(w * s for w, s in zip(weights, squares)))     # (squares is never empty)
     status = run([], base)
-    if not solved(status) or (sum(weights)) * base.value > half ** 2:
+    if not solved(status) or (sum(weights)) * value_of(base) > half ** 2:
         return f"infeasible:{fixed} alone exceed the budget", 0.0
     rho = cp.Parameter(nonneg=True)
     probe = base + rho * g                  # one problem for every ρ tried
 
     def fits(value: float) -> bool:
         rho.value = value
-        return solved(run([], probe)) and (sum(weights) + value) * (base.value + value * g.value) <= half ** 2
+        return solved(run([], probe)) and (sum(weights) + value) * (value_of(base) + value * value_of(g)) <= half ** 2
 
     lo, hi = 0.0, 1.0
     while hi < 1e9 and fits(hi):

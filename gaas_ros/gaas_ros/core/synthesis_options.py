@@ -39,3 +39,10 @@ class SynthesisOptions:
             raise InputError("synthesis.a1_grid must be ≥ 2 and synthesis.a1_refine ≥ 0")
         if self.solver is not None and self.solver.upper() not in ("CLARABEL", "SCS"):
             raise InputError(f"synthesis.solver: expected clarabel or scs, got {self.solver!r}")
+
+    @property
+    def required_rate(self) -> float:
+        """`rate`, for the RATE_OBJECTIVES (which __post_init__ has made give one)."""
+        if self.rate is None:
+            raise InputError(f"synthesis.rate: {self.objective} takes no rate")
+        return self.rate

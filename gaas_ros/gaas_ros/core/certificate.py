@@ -21,6 +21,7 @@ if TYPE_CHECKING:
 # a feedthrough without free parameters is a matrix there too).
 Mat = TypeVar("Mat", np.ndarray, "cp.Expression", "np.ndarray | cp.Expression")
 
+
 @dataclass(frozen=True)
 class Certificate:
     """(M, K, a1, P, Q, R, S) of V_g and u_g (eqs. linear simulation function, linear explicit interface function)."""

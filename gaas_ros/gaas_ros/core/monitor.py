@@ -409,9 +409,10 @@ class RelationMonitor:
     def summary(self) -> dict[str, object]:
         """The counters, max V_g, max ‖y − ŷ‖, min ε − V_g (None before the first step) and the jump fraction;
         with a declared disturbance also the assumption test's figures and the verdict."""
-        out: dict[str, object] = {**self.count, "max_V": self.max_V, "max_output_error": self.max_output_error,
-               "min_margin": float(self.min_margin) if np.isfinite(self.min_margin) else None,
-               "jump_fraction": self.fraction}
+        out: dict[str, object] = {
+            **self.count, "max_V": self.max_V, "max_output_error": self.max_output_error,
+            "min_margin": float(self.min_margin) if np.isfinite(self.min_margin) else None,
+            "jump_fraction": self.fraction}
         return out if self.dist is None else {**out, **self.disturbance_summary()}
 
     def disturbance_summary(self) -> dict[str, object]:

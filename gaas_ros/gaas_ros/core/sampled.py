@@ -126,7 +126,7 @@ def _step(relation: Relation, h: float, n_grid: int) -> _Step:
     c = problem.concrete
     metric = cf.Metric.of(cert.M)
     assert metric is not None, "sampled_certificate checks M ≻ 0 first"
-    Mh, Mhi = metric.factor()      # M = FᵀF: ‖v‖_M = ‖F v‖, ‖Z‖_M = ‖F Z F⁻¹‖, alike in any state units
+    Mh, Mhi = metric.factor()     # M = FᵀF: ‖v‖_M = ‖F v‖, ‖Z‖_M = ‖F Z F⁻¹‖, alike in any state units
     mu = log_norm(Mh, Mhi, c.A)
     dt = h / n_grid
     Phi, Gam = flow(c.A, c.B, h, n_grid)
@@ -137,8 +137,8 @@ def _step(relation: Relation, h: float, n_grid: int) -> _Step:
     notes: list[str] = []
     m0 = np.array([induced_norm(Mh, Mhi, P) for P in Phi])                     # ‖e^{Aτ}‖_M
     w_bar = problem.w_bar
-    if w_bar and problem.disturbance is not None:   # (w̄ > 0 only with one) the abstract signals keep r̄max − r̄_w w̄
-        # (R3); w adds w̄ ∫‖M^{1/2}e^{Aτ}E‖ ≤ w̄ β(h) (S15)
+    # the abstract signals keep r̄max − r̄_w w̄ (R3); w adds w̄ ∫‖M^{1/2}e^{Aτ}E‖ ≤ w̄ β(h) (S15)
+    if w_bar and problem.disturbance is not None:      # (w̄ > 0 only with a declared disturbance)
         budget = relation.budget
         c_drift = budget * upper_integral(m0, dt, mu) + w_bar * gain_integral(Mh, Phi, problem.disturbance.E, dt, mu)
         if rate == -np.inf:

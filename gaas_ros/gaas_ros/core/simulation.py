@@ -338,6 +338,7 @@ def _integrate_segment(problem: Problem, cert: Certificate, rec: _Recorder, seg:
     states: np.ndarray | list[np.ndarray]                # (the solver's rows, or the exponentials' states)
     if rec.monitor.saturate:
         a = problem.abstract
+
         def rhs(_t: float, z: np.ndarray) -> np.ndarray:
             xx, xh, w0, w1 = unpack(z)
             uh = seg.mode.G @ xh + w0
@@ -460,7 +461,7 @@ def _run_sampled(problem: Problem, rollout: AbstractRollout, monitor: RelationMo
         if drive is None and external is None:
             m, x, u = _sampled_block(problem, rollout, monitor, rec, x, u, grid, k, opt, Phi, Gam, powers)
         if m == 0:
-            if gov is not None and measured:   # the planner sees V_g(t_k) on plant/state t_k before it computes step k+1
+            if gov is not None and measured:  # the planner sees V_g(t_k) on plant/state t_k before it computes k+1
                 gov.observe(rollout.t, cf.simulation_function(monitor.cert, x, rollout.xhat, rollout.uhat))
             t_k, xhat_k, uhat_k = rollout.t, rollout.xhat, rollout.uhat
             segments, events = rollout.advance(grid.time_of(k + 1))

@@ -209,7 +209,7 @@ def synthesize(problem: Problem, options: SynthesisOptions = SynthesisOptions(),
         # of a1 within PLATEAU_RTOL of the best does much less: it is reported.
         a_best = max(trusted(), key=lambda item: sign * item[1].value)[0]
 
-        def edge(side: int) -> float:         # (what the first side solved is evaluated for the second)
+        def edge(side: int) -> float:         # (the second side sees what the first one solved)
             return _edge(score, sorted(set(points) | set(ceilings)), a_best, side, PLATEAU_RTOL)
 
         plateau = (edge(-1), edge(1))
@@ -411,7 +411,7 @@ def _solve_in_box(problem: Problem, sel: Selection, a1: float, opt: SynthesisOpt
             extra = [sum(w * s for w, s in zip(weights, squares)) + rho * g <= half ** 2 / total]
         else:
             extra = [g <= (half / rho) ** 2]
-        assert isinstance(t, cp.Variable)
+        assert isinstance(t, cp.Variable), "t = ε² is min_epsilon's variable"
         status = run(extra, t)
     elif opt.objective == "max_disturbance":  # r̄1, r̄2, r̄3·rate fixed; sought: the weight w̄ of ‖Mn^{1/2} E‖²
         assert dist is not None, "synthesize declares one for max_disturbance"

@@ -42,7 +42,7 @@ class SynthesisOptions:
 
     @property
     def required_rate(self) -> float:
-        """`rate`, for the RATE_OBJECTIVES (which __post_init__ has made give one)."""
+        """`rate`, for the RATE_OBJECTIVES (__post_init__ requires it there)."""
         if self.rate is None:
             raise InputError(f"synthesis.rate: {self.objective} takes no rate")
         return self.rate

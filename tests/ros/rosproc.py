@@ -193,10 +193,15 @@ class Watch:
     def _spin(self) -> None:
         from rclpy.executors import ExternalShutdownException
 
+        from gaas_ros.ros.compat.rcl_error import RCLError
+
         try:
             self._executor.spin()
         except ExternalShutdownException:
             pass
+        except RCLError:                # close() shut the context down while the executor built its wait set
+            if self._ctx.ok():
+                raise
 
     def _on_state(self, msg) -> None:
         self.t = max(self.t, msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)

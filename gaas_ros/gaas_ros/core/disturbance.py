@@ -12,7 +12,8 @@ from .errors import InputError
 from .fields import KeyMap, choice, integer, numbers, positive
 from . import certificate as cf
 from .sampled import flow, gain_integral, log_norm
-from .systems import Disturbance, as_vector, zoh
+from .steps import StepGrid
+from .systems import Disturbance, Problem, as_vector, zoh
 
 SIGNALS = ("constant", "sinusoid", "random", "worst_case")
 GRID = 64                 # subintervals of a step for the upper integral of β(h) (docs/robustness.md, (R5))
@@ -82,6 +83,36 @@ def parse_signal(v: Any, path: str, n_w: int) -> Signal:
         sig = Signal(kind, scale=scale)
     m.done()
     return sig
+
+
+class Drive:
+    """w(t) of a run and E: the signal evaluated on the state (worst_case needs e = x − P x̂ − S û). The one
+    evaluation of w_k: `gaas simulate` and the plant node both take it from here."""
+
+    def __init__(self, problem: Problem, cert: cf.Certificate, signal: Signal) -> None:
+        assert problem.disturbance is not None, "simulate checks that a signal has a declared disturbance"
+        self.dist, self.signal, self.cert = problem.disturbance, signal, cert
+        self.E = self.dist.E
+        self.held: tuple[int, np.ndarray] | None = None     # random: (k, w) of the last period [kT, (k+1)T)
+
+    def at(self, t: float, x: np.ndarray, xhat: np.ndarray, uhat: np.ndarray) -> np.ndarray:
+        s = self.signal
+        if s.kind == "random":                              # drawn once per period (its generator is costly)
+            k = int(np.floor(t / s.period + 1e-12))
+            if self.held is None or self.held[0] != k:
+                self.held = (k, s.at(t, self.dist))
+            return self.held[1]
+        e = x - self.cert.P @ xhat - self.cert.S @ uhat if s.state_dependent else None
+        return s.at(t, self.dist, self.cert.M, e)
+
+    def holds(self, t0: float, t1: float, step: float) -> np.ndarray:
+        """The piece boundaries in (t0, t1): the signal's own breaks, or the hold grid for a signal that varies
+        continuously (sinusoid, worst_case); none for a constant."""
+        if self.signal.kind == "constant":
+            return np.zeros(0)
+        if self.signal.kind == "random":
+            return np.array(self.signal.breaks(t0, t1))
+        return StepGrid(0.0, step).inside(t0, t1)
 
 
 def held_step(A: np.ndarray, B: np.ndarray, E: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -29,7 +29,7 @@ import numpy as np
 from . import certificate as cf
 from .certificate import Certificate
 from .controllers import Controller, Mode
-from .disturbance import Signal
+from .disturbance import Drive, Signal
 from .errors import InputError
 from .governor import Governor, GovernorOptions, Limit, jump_fraction
 from .jumps import CONTINUOUS, JumpCheck
@@ -155,7 +155,7 @@ def simulate(relation: Relation, controller: Controller, initial: Initial, optio
     if external is not None and (external.n, external.m) != (c.n, c.m):
         raise InputError(f"plant: the plant has n = {external.n}, m = {external.m}; the concrete system n = {c.n}, "
                          f"m = {c.m}")
-    drive = _Drive(problem, cert, signal) if signal is not None else None
+    drive = Drive(problem, cert, signal) if signal is not None else None
     x0 = as_vector(initial.x, "initial.x", c.n)
     xh0 = as_vector(initial.xhat, "initial.xhat", a.n)
     v0 = cf.simulation_function(cert, x0, xh0, controller.value(initial.t0, xh0))
@@ -196,35 +196,6 @@ def monitor_fraction(relation: Relation, options: SimOptions, governor: Governor
     if gov is not None:
         return gov.fraction
     return jump_fraction(relation, options.step, governor or GovernorOptions("off"), v0)[0]
-
-
-class _Drive:
-    """w(t) of a run and E: the signal evaluated on the state (worst_case needs e = x − P x̂ − S û)."""
-
-    def __init__(self, problem: Problem, cert: Certificate, signal: Signal) -> None:
-        assert problem.disturbance is not None, "simulate checks that a signal has a declared disturbance"
-        self.dist, self.signal, self.cert = problem.disturbance, signal, cert
-        self.E = self.dist.E
-        self.held: tuple[int, np.ndarray] | None = None     # random: (k, w) of the last period [kT, (k+1)T)
-
-    def at(self, t: float, x: np.ndarray, xhat: np.ndarray, uhat: np.ndarray) -> np.ndarray:
-        s = self.signal
-        if s.kind == "random":                              # drawn once per period (its generator is costly)
-            k = int(np.floor(t / s.period + 1e-12))
-            if self.held is None or self.held[0] != k:
-                self.held = (k, s.at(t, self.dist))
-            return self.held[1]
-        e = x - self.cert.P @ xhat - self.cert.S @ uhat if s.state_dependent else None
-        return s.at(t, self.dist, self.cert.M, e)
-
-    def holds(self, t0: float, t1: float, step: float) -> np.ndarray:
-        """The piece boundaries in (t0, t1): the signal's own breaks, or the hold grid for a signal that varies
-        continuously (sinusoid, worst_case); none for a constant."""
-        if self.signal.kind == "constant":
-            return np.zeros(0)
-        if self.signal.kind == "random":
-            return np.array(self.signal.breaks(t0, t1))
-        return StepGrid(0.0, step).inside(t0, t1)
 
 
 class _Recorder:
@@ -304,7 +275,7 @@ def _coupled_matrix(problem: Problem, cert: Certificate, mode: Mode) -> np.ndarr
 
 
 def _run_continuous(problem: Problem, cert: Certificate, rollout: AbstractRollout, monitor: RelationMonitor,
-                    rec: _Recorder, x0: np.ndarray, t_end: float, opt: SimOptions, drive: _Drive | None = None
+                    rec: _Recorder, x0: np.ndarray, t_end: float, opt: SimOptions, drive: Drive | None = None
                     ) -> None:
     x = x0.copy()
     rec.add(rollout.t, x, rollout.xhat, rollout.uhat, rollout.rate())
@@ -367,7 +338,7 @@ def _integrate_segment(problem: Problem, cert: Certificate, rec: _Recorder, seg:
 
 
 def _integrate_disturbed(problem: Problem, cert: Certificate, rec: _Recorder, seg: Segment, x: np.ndarray,
-                        opt: SimOptions, drive: _Drive) -> np.ndarray:
+                        opt: SimOptions, drive: Drive) -> np.ndarray:
     """_integrate_segment with w held on pieces (drive.holds), recording the same samples. Unsaturated, each
     piece is exact, z(t_{i+1}) = e^{Fτ} z(t_i) + ∫_0^τ e^{Fσ} dσ [E; 0] w_i, and tested by the monitor against the
     closed loop's x-block A + B L_x (F is block triangular: x̂, û do not depend on x) (docs/robustness.md, (R5))."""
@@ -415,7 +386,7 @@ def _integrate_disturbed(problem: Problem, cert: Certificate, rec: _Recorder, se
 
 
 def _saturated_piece(problem: Problem, rec: _Recorder, seg: Segment, z: np.ndarray, w: np.ndarray, t0: float,
-                     t1: float, drive: _Drive) -> np.ndarray:
+                     t1: float, drive: Drive) -> np.ndarray:
     """One piece of the saturated loop (u = sat u_g is not linear: integrated numerically, not tested)."""
     from scipy.integrate import solve_ivp
 
@@ -436,7 +407,7 @@ BLOCK = 1024  # sampled mode: steps propagated at once between events (powers of
 
 
 def _run_sampled(problem: Problem, rollout: AbstractRollout, monitor: RelationMonitor, rec: _Recorder,
-                 x0: np.ndarray, t_end: float, opt: SimOptions, drive: _Drive | None = None,
+                 x0: np.ndarray, t_end: float, opt: SimOptions, drive: Drive | None = None,
                  external: Plant | None = None) -> None:
     """Exact ZOH stepping, each step judged by the monitor as the interface judges it (the planner's interval
     bound and declared jumps, u from the monitor). Between events, where the loop is linear and u is not

@@ -22,6 +22,7 @@ from rclpy.clock import Clock as Clock_, ClockType
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
+from ..core.disturbance import Drive
 from ..core.plants import PlantError, make_plant
 from .compat.cdr import clock
 from .gaas_node import GaasNode
@@ -60,6 +61,7 @@ class PlantSimulator(GaasNode):
         self.sys = c
         self.plant = make_plant(self.scenario)    # reset to the scenario's initial x
         self.signal = run_signal(self.scenario, self.disturbance_scale)
+        self.drive = None if self.signal is None else Drive(self.scenario.problem, self.certified.cert, self.signal)
         # worst_case: w_k from e_k = x_k − P x̂_k − S û_k (the certificate's M, P, S), so step k waits for x̂_k, û_k
         self.reads_abstract = self.signal is not None and self.signal.state_dependent
         a = self.scenario.problem.abstract
@@ -208,14 +210,10 @@ class PlantSimulator(GaasNode):
         return True
 
     def disturbance(self, abstract: dict[str, np.ndarray]) -> np.ndarray:
-        dist, t = self.scenario.problem.disturbance, self.time_of(self.k)
-        if not self.reads_abstract:
-            return self.signal.at(t, dist)
-        if len(abstract) < 2:                     # realtime before the planner's first samples: w = 0
-            return np.zeros(dist.n_w)
-        cert = self.certified.cert
-        e = self.x - cert.P @ abstract[ABSTRACT_STATE] - cert.S @ abstract[ABSTRACT_INPUT]
-        return self.signal.at(t, dist, cert.M, e)
+        """w_k as `gaas simulate --mode sampled` evaluates it (core/disturbance.Drive)."""
+        if self.reads_abstract and len(abstract) < 2:   # realtime before the planner's first samples: w = 0
+            return np.zeros(self.scenario.problem.disturbance.n_w)
+        return self.drive.at(self.time_of(self.k), self.x, abstract.get(ABSTRACT_STATE), abstract.get(ABSTRACT_INPUT))
 
     def reject_input(self, reason: str) -> None:
         self.reject(reason, self.time_of(self.k))
